@@ -16,6 +16,9 @@ kinema_library(msgs
     tools/bag_tools.cc
     tools/topic_tools.cc
     topic_stats.cc
+    launch/launch_file.cc
+    launch/node_process.cc
+    launch/supervisor.cc
     transport.cc
     wire/writer.cc
   PUBLIC_DEPS cppzmq msgpackc-cxx Threads::Threads CLI11::CLI11 spdlog::spdlog

@@ -186,3 +186,8 @@ kinema_sim_test(sim/stream_player_test LABELS unit)
 kinema_sim_test(sim/sim_node_test LABELS integration)
 target_compile_definitions(sim_sim_node_test PRIVATE KINEMA_SIM_BIN="$<TARGET_FILE:kinema_sim>")
 add_dependencies(sim_sim_node_test kinema_sim)
+# --- launcher (issue 11): launch files in-process; kinema_launch as a process on real programs ---
+kinema_test(msgs/launcher_test LIBS kinema::msgs LABELS integration)
+target_compile_definitions(msgs_launcher_test PRIVATE KINEMA_LAUNCH_BIN="$<TARGET_FILE:kinema_launch>"
+                                                      KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(msgs_launcher_test kinema_launch kinema_topic)

@@ -98,6 +98,17 @@ class ChildProcess {
       poll(&fd, 1, 10);
     }
   }
+  // Waits until stderr contains `text` (or the timeout); returns whether it does.
+  bool WaitForStderr(const std::string& text, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (true) {
+      Drain();
+      if (err_.find(text) != std::string::npos) return true;
+      if (std::chrono::steady_clock::now() >= deadline) return false;
+      pollfd fd = {err_fd_, POLLIN, 0};
+      poll(&fd, 1, 10);
+    }
+  }
   const std::string& stdout_text() const { return out_; }
   const std::string& stderr_text() const { return err_; }
 

@@ -1,0 +1,60 @@
+# The whole pipeline on one host: generation -> retarget -> sim over ipc sockets in ${run_dir}.
+#
+#   build/nodes/kinema_launch launch/pipeline.yaml                 # Ctrl-C stops it
+#   build/nodes/kinema_launch launch/pipeline.yaml --set run_dir=/tmp/kinema2 --set render=true
+#   build/nodes/kinema_launch launch/pipeline.yaml --only retarget # one node alone
+#   build/nodes/kinema_launch launch/pipeline.yaml --print         # the resolved command lines
+#
+# Then send prompts to the generation node's command endpoint, e.g.
+#   build/nodes/kinema_topic echo sim/report --endpoint ipc:///tmp/kinema/sim.pub
+# (the format of this file: launch/README.md; the nodes' options: model/, retarget/, sim/ READMEs).
+variables:
+  run_dir: /tmp/kinema            # the ipc sockets and the random model live here
+  assets: ${launch_dir}/../assets
+  robot: ${assets}/robots/kinema_humanoid
+  # The trained default model (assets/models/default/model.yaml, issue 7) does not exist yet:
+  # the generation node's prepare step writes a small random-weight model (it moves, but not as
+  # asked). Once the default model ships, make it the default here and drop the prepare step.
+  model_dir: ${run_dir}/random_model
+  model: ${model_dir}/model.yaml
+  report_dir: ${run_dir}/reports  # the sim node writes report files per finished stream here
+  render: "false"                 # contact sheet and video in the report files (needs EGL)
+  log_level: info
+
+stop_timeout_s: 5                 # SIGTERM, then SIGKILL after this long
+
+nodes:
+  generation:
+    executable: kinema_generation
+    prepare: [kinema_generation, --write-random-model, "${model_dir}"]
+    args: [--model, "${model}", --log-level, "${log_level}",
+           --set, "node.pub_endpoint=ipc://${run_dir}/generation.pub",
+           --set, "node.command_endpoint=ipc://${run_dir}/generation.cmd"]
+    restart: on-failure
+    max_restarts: 3
+    restart_delay_s: 0.5
+    max_restart_delay_s: 4
+
+  retarget:
+    executable: kinema_retarget
+    args: [--config, "${robot}/retarget.yaml", --log-level, "${log_level}",
+           --set, "node.input_endpoints=[ipc://${run_dir}/generation.pub]",
+           --set, "node.pub_endpoint=ipc://${run_dir}/retarget.pub",
+           run]
+    restart: on-failure
+    max_restarts: 3
+    restart_delay_s: 0.5
+    max_restart_delay_s: 4
+
+  sim:
+    executable: kinema_sim
+    args: [--config, "${robot}/sim.yaml", --robot, "${robot}/kinema_humanoid.xml",
+           --scene, "${robot}/scene.xml", --log-level, "${log_level}",
+           --set, "network.retarget_endpoint=ipc://${run_dir}/retarget.pub",
+           --set, "network.pub_endpoint=ipc://${run_dir}/sim.pub",
+           --set, "output_dir=${report_dir}", --set, "render.enabled=${render}",
+           run]
+    restart: on-failure
+    max_restarts: 3
+    restart_delay_s: 0.5
+    max_restart_delay_s: 4
