@@ -23,7 +23,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> sets;
   bool print = false;
   app.add_option("file", path, "launch file (YAML), e.g. launch/pipeline.yaml")->required();
-  app.add_option("--set", sets, "override a variable of the file, e.g. --set run_dir=/tmp/k1");
+  app.add_option("--set", sets, "override a variable of the file, e.g. --set run_dir=/tmp/k1")
+      ->allow_extra_args(false);
   app.add_option("--only", only, "run only this node (its prepare command too)");
   app.add_flag("--print", print, "print each node's command line, resolved, and exit");
   app.add_option("--log-level", log_level, "the launcher's own messages: debug, info, warn")
