@@ -1,13 +1,16 @@
 // The shipped launch file, end to end: kinema_launch starts generation (a random-weight model,
 // written by its prepare step), retarget and sim over ipc sockets in a temporary folder; a
 // client starts a stream and stops it; robot frames flow with consecutive sequence numbers and
-// a final sim report arrives; SIGTERM stops all three nodes cleanly.
+// a final sim report arrives; SIGTERM stops all three nodes cleanly. Run twice: undisturbed, and
+// with the retarget node killed (SIGKILL) mid-stream: the launcher restarts it, frames resume,
+// and the sim report counts the frames lost meanwhile (input_frames_missing).
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <stdlib.h>
 
 #include <chrono>
 #include <filesystem>
+#include <regex>
 #include <set>
 #include <zmq.hpp>
 
@@ -23,7 +26,21 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-TEST(PipelineLaunchTest, FramesFlowThroughAllThreeNodesAndTheSimReports) {
+// The pid kinema_launch reported for the latest start of `node`, or -1.
+pid_t StartedPid(const std::string& log, const std::string& node) {
+  const std::regex pattern("started " + node + " \\(pid ([0-9]+)\\)");
+  pid_t pid = -1;
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), pattern);
+       it != std::sregex_iterator(); ++it) {
+    pid = static_cast<pid_t>(std::stol((*it)[1]));
+  }
+  return pid;
+}
+
+class PipelineLaunchTest : public ::testing::TestWithParam<bool> {};
+
+// Parameter: kill the retarget node with SIGKILL mid-stream.
+TEST_P(PipelineLaunchTest, FramesFlowThroughAllThreeNodesAndTheSimReports) {
   std::string pattern = (fs::temp_directory_path() / "kinema_pipeline_XXXXXX").string();
   const std::string dir = mkdtemp(pattern.data());
   testing::ChildProcess launcher(
@@ -64,13 +81,25 @@ TEST(PipelineLaunchTest, FramesFlowThroughAllThreeNodesAndTheSimReports) {
 
   std::vector<msgs::RobotFrame> frames;
   bool stopped = false;
+  const bool kill_retarget = GetParam();
+  bool killed = false;
+  size_t frames_after_restart = 0;
   std::optional<msgs::SimReport> final_report;
   const auto deadline = std::chrono::steady_clock::now() + 60s;
   while (std::chrono::steady_clock::now() < deadline && !final_report) {
     launcher.Drain();  // a full pipe would block the launcher, and the nodes behind it
     if (auto message = robot.Receive(10ms); message && message->topic == "robot/frame") {
       frames.push_back(msgs::DecodeRobotFrame(message->body));
-      if (!stopped && frames.size() >= 30) {
+      if (killed) ++frames_after_restart;
+      if (kill_retarget && !killed && frames.size() >= 30) {
+        // Mid-stream: the launcher restarts it; the generation stream goes on meanwhile.
+        const pid_t pid = StartedPid(launcher.stderr_text(), "retarget");
+        ASSERT_GT(pid, 0) << launcher.stderr_text();
+        ASSERT_EQ(kill(pid, SIGKILL), 0);
+        killed = true;
+      }
+      const bool enough = kill_retarget ? frames_after_restart >= 30 : frames.size() >= 30;
+      if (!stopped && enough) {
         const msgs::CommandReply reply = send(msgs::CommandAction::kStop);
         ASSERT_TRUE(reply.accepted) << reply.reason;
         stopped = true;
@@ -82,25 +111,46 @@ TEST(PipelineLaunchTest, FramesFlowThroughAllThreeNodesAndTheSimReports) {
     }
   }
   ASSERT_GE(frames.size(), 30u) << launcher.stderr_text();
+  int restarts_seen = 0;
   for (size_t i = 1; i < frames.size(); ++i) {
-    EXPECT_EQ(frames[i].seq, frames[i - 1].seq + 1) << "robot/frame sequence without gaps";
     EXPECT_EQ(frames[i].stream, "walk");
+    if (frames[i].seq <= frames[i - 1].seq && kill_retarget) {
+      // A new retarget process counts from 0 again (its first frames may be missed while our
+      // subscriber reconnects: ZeroMQ's slow joiner).
+      ++restarts_seen;
+      continue;
+    }
+    EXPECT_EQ(frames[i].seq, frames[i - 1].seq + 1) << "robot/frame sequence without gaps";
   }
+  EXPECT_EQ(restarts_seen, kill_retarget ? 1 : 0);
   EXPECT_TRUE(frames.back().end_of_stream);
   ASSERT_TRUE(final_report) << "no final sim/report:\n" << launcher.stderr_text();
   EXPECT_GE(final_report->frames, 30u);
   EXPECT_FALSE(final_report->checks.empty());
+  if (kill_retarget) {
+    // The frames the restart lost are in the report, not hidden.
+    EXPECT_GT(final_report->metrics.at("input_frames_missing"), 0) << launcher.stderr_text();
+    EXPECT_NE(launcher.stderr_text().find("retarget crashed (killed by signal 9"),
+              std::string::npos);
+  }
 
   launcher.Signal(SIGTERM);
   EXPECT_EQ(launcher.Wait(20s), 0) << launcher.stderr_text();
   const std::string& log = launcher.stderr_text();
   for (const char* node : {"generation", "retarget", "sim"}) {
-    EXPECT_NE(log.find(std::string("summary: ") + node + ": stopped (exit 0), restarts 0"),
+    const int restarts = kill_retarget && std::string(node) == "retarget" ? 1 : 0;
+    EXPECT_NE(log.find(std::string("summary: ") + node + ": stopped (exit 0), restarts " +
+                       std::to_string(restarts)),
               std::string::npos)
         << log;
   }
   fs::remove_all(dir);
 }
+
+INSTANTIATE_TEST_SUITE_P(Launch, PipelineLaunchTest, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& info) {
+                           return info.param ? "RetargetKilledMidStream" : "Undisturbed";
+                         });
 
 }  // namespace
 }  // namespace kinema
