@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
-#include <regex>
 #include <set>
 #include <sstream>
 
@@ -139,11 +138,10 @@ LaunchFile LoadLaunchFile(const std::string& path, const std::vector<std::string
   file.stop_timeout_s = NonNegative(config.GetDouble("stop_timeout_s", file.stop_timeout_s),
                                     path + ": stop_timeout_s");
 
-  const std::regex name_pattern("[a-z0-9_-]+");
   for (const std::string& name : config.Keys("nodes")) {
     const std::string key = "nodes." + name;
     const std::string where = path + ": " + key;
-    if (!std::regex_match(name, name_pattern)) {
+    if (name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_-") != std::string::npos) {
       throw ConfigError(where + ": a node name is lower-case letters, digits, '_' and '-'");
     }
     config.CheckKnownKeys(key, kNodeKeys);

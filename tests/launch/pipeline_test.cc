@@ -9,8 +9,8 @@
 #include <stdlib.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
-#include <regex>
 #include <set>
 #include <zmq.hpp>
 
@@ -28,13 +28,10 @@ namespace fs = std::filesystem;
 
 // The pid kinema_launch reported for the latest start of `node`, or -1.
 pid_t StartedPid(const std::string& log, const std::string& node) {
-  const std::regex pattern("started " + node + " \\(pid ([0-9]+)\\)");
-  pid_t pid = -1;
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), pattern);
-       it != std::sregex_iterator(); ++it) {
-    pid = static_cast<pid_t>(std::stol((*it)[1]));
-  }
-  return pid;
+  const std::string marker = "started " + node + " (pid ";
+  const size_t at = log.rfind(marker);
+  if (at == std::string::npos) return -1;
+  return static_cast<pid_t>(std::atol(log.c_str() + at + marker.size()));
 }
 
 class PipelineLaunchTest : public ::testing::TestWithParam<bool> {};

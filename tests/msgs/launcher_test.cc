@@ -7,9 +7,9 @@
 #include <stdlib.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <thread>
 
 #include "tests/support/child_process.h"
@@ -55,13 +55,10 @@ std::string LoadError(const std::string& yaml, const std::vector<std::string>& s
 
 // The pid kinema_launch reported for the latest start of `node`, or -1.
 pid_t StartedPid(const std::string& log, const std::string& node) {
-  const std::regex pattern("started " + node + " \\(pid ([0-9]+)\\)");
-  pid_t pid = -1;
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), pattern);
-       it != std::sregex_iterator(); ++it) {
-    pid = static_cast<pid_t>(std::stol((*it)[1]));
-  }
-  return pid;
+  const std::string marker = "started " + node + " (pid ";
+  const size_t at = log.rfind(marker);
+  if (at == std::string::npos) return -1;
+  return static_cast<pid_t>(std::atol(log.c_str() + at + marker.size()));
 }
 
 TEST(LaunchFileTest, SubstitutesVariablesAndOverrides) {
