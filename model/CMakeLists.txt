@@ -40,3 +40,5 @@ target_sources(model PRIVATE synthesis/actions.cc synthesis/body_plan.cc synthes
                              synthesis/realism.cc synthesis/stick_figure.cc
                              synthesis/upper_body.cc)
 target_link_libraries(model PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
+# The evaluation of a trained model (issue 7, kinema_evaluate): probes, runner, report (no torch).
+target_sources(model PRIVATE evaluation/evaluate.cc evaluation/probes.cc evaluation/report.cc)

@@ -18,4 +18,5 @@ target_compile_definitions(kinema_retarget PRIVATE
   KINEMA_DEFAULT_RETARGET_CONFIG="${PROJECT_SOURCE_DIR}/assets/robots/kinema_humanoid/retarget.yaml")
 kinema_executable(kinema_sim SOURCES sim_main.cc DEPS kinema::sim kinema::msgs)
 kinema_executable(kinema_train SOURCES train_main.cc DEPS kinema::model CLI11::CLI11)
+kinema_executable(kinema_evaluate SOURCES evaluate_main.cc DEPS kinema::model CLI11::CLI11)
 kinema_executable(kinema_launch SOURCES launch_main.cc DEPS kinema::msgs)

@@ -78,6 +78,7 @@ kinema_test(model/hashing_text_encoder_test LIBS kinema::model LABELS unit)
 # Training (issue 7): real LibTorch steps on a small generated data set.
 kinema_test(model/tae_training_test LIBS kinema::model LABELS model)
 kinema_test(model/ar_training_test LIBS kinema::model LABELS model)
+kinema_test(model/evaluation_test LIBS kinema::model nlohmann_json::nlohmann_json LABELS model)
 
 # --- procedural data set (issue 6) ---
 kinema_test(model/portable_random_test LIBS kinema::model LABELS unit)

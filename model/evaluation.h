@@ -1,0 +1,152 @@
+// Evaluation of a trained MotionStreamer (kinema_evaluate): what the default model can do, in
+// numbers a reader can check against issue 7's targets.
+//
+//  * TAE reconstruction: MPJPE (mm) of encode -> decode on held-out data-set clips (the test
+//    split, never trained on) and on real clips (e.g. ../shared/data/*_272.npy at 30 fps; the
+//    trainers never see them).
+//  * Prompt following: for each probed family, captions no training caption uses — half from the
+//    held-out phrasing pool (model/motion_captions.h: verbs and constructions absent from
+//    training), half training verb phrases under the held-out subjects — several seeds each; a
+//    kinematic probe on the generated motion decides success.
+//  * Streaming continuation: "walk forward" then (appended) "turn left": both behaviours in
+//    order, and the peak joint speed across the switch compared with the rest of the stream.
+//  * Stop rate: how many single-prompt generations end via the end latent before the block size.
+//  * Foot sliding of generated walks near the floor (cm/s), beside the same measure on walks
+//    from the data set's generator.
+//  * Speed: ms per latent and the real-time factor at 1 and 2 threads.
+//
+// The probes are pure functions of decoded poses (30 fps, Y up, the body facing +Z at frame 0
+// unless the motion says otherwise), so they are tested on the procedural data set's own clips.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "model/motion_families.h"
+#include "model/smpl_body.h"
+
+namespace kinema::model {
+
+class MotionStreamer;
+
+// --- probes ---
+
+// What a probe measured and whether it counts as success.
+struct ProbeResult {
+  bool success = false;
+  double value = 0.0;  // the probe's main measure (m, degrees or a fraction; see the probe)
+  std::string detail;  // e.g. "advanced 1.42 m along the initial facing"
+};
+
+// A family the evaluation prompts for, the parameters its captions describe and its probe.
+struct ProbedFamily {
+  std::string name;         // e.g. "walk_forward"
+  std::string criterion;    // the success rule in words, for the report
+  std::string data_family;  // the data set's family whose sampler draws the caption parameters
+  // Adjusts sampled parameters so that the caption says what the probe checks (e.g. a left
+  // turn of 90 degrees); returns false to reject a draw.
+  bool (*accept)(MotionParams* params);
+  ProbeResult (*probe)(const std::vector<SmplPose>& poses, double fps);
+};
+
+// walk_forward, turn_left_90, jump, wave_right_hand, squat, spin — the six of issue 7.
+std::vector<ProbedFamily> ProbedFamilies();
+
+// Yaw of each frame's root about +Y, unwrapped, radians; + = left (counter-clockwise from above).
+std::vector<double> UnwrappedYaw(const std::vector<SmplPose>& poses);
+
+// --- the evaluation ---
+
+struct EvaluationOptions {
+  std::string dataset;                  // kinema_dataset folder: test split, training statistics
+  std::vector<std::string> real_clips;  // .npy [T, 272] de-normalised features at 30 fps
+  int tae_clips = 200;                  // held-out clips for the TAE (the first N of test.txt)
+  int captions_per_family = 20;
+  int seeds_per_caption = 5;
+  int continuation_streams = 10;
+  int sliding_reference_clips = 200;  // generator walks measured for the sliding comparison
+  int speed_latents = 60;             // latents per speed measurement (after one warm-up)
+  std::vector<int> speed_threads = {1, 2};
+  int threads = 2;  // LibTorch threads for everything but the speed measurement
+  uint64_t seed = 1;
+};
+
+struct MpjpeResult {
+  std::string source;  // "held-out data-set clips (test split)" or a file name
+  int64_t clips = 0;
+  int64_t frames = 0;
+  double mpjpe_mm = 0.0;         // mean over frames and joints, global positions
+  double root_aligned_mm = 0.0;  // the same after subtracting each frame's pelvis
+};
+
+struct PromptTrial {
+  std::string caption;
+  std::string phrasing;  // "unseen words" (held-out verbs) or "unseen sentence" (known verbs)
+  uint64_t seed = 0;
+  int64_t latents = 0;
+  bool ended = false;  // by the end latent (not the block size)
+  ProbeResult result;
+};
+
+struct FamilyResult {
+  std::string family;
+  std::string criterion;
+  std::vector<PromptTrial> trials;
+  int successes() const;
+  double success_rate() const;
+  // Over the trials of one phrasing tier; 0 when there are none.
+  double success_rate(const std::string& phrasing) const;
+};
+
+struct ContinuationTrial {
+  uint64_t seed = 0;
+  int switch_frame = 0;
+  bool first_ok = false;           // walk probe on the frames before the switch
+  bool second_ok = false;          // turn probe (heading change >= 45 deg left) on the frames after
+  double switch_peak_speed = 0.0;  // m/s, max joint speed within +-4 frames of the switch
+  double other_peak_speed = 0.0;   // m/s, max joint speed elsewhere in the stream
+  bool smooth() const { return switch_peak_speed <= other_peak_speed; }
+};
+
+struct SpeedResult {
+  int threads = 0;
+  double ms_per_latent_p50 = 0.0;
+  double ms_per_latent_p95 = 0.0;
+  double realtime_factor = 0.0;  // (frames_per_latent / fps) / median latent time
+};
+
+struct EvaluationReport {
+  std::string model;  // the model config file
+  std::vector<MpjpeResult> reconstruction;
+  std::vector<FamilyResult> families;
+  std::vector<ContinuationTrial> continuation;
+  int64_t stop_trials = 0, stop_ended = 0;   // single-prompt generations, those that ended
+  double generated_walk_sliding_cm_s = 0.0;  // near-floor toe speed, generated walks
+  int64_t generated_walks = 0;
+  int64_t generated_floor_samples = 0;  // toe-frame pairs the sliding is averaged over
+  double data_walk_sliding_cm_s = 0.0;  // the same measure on the data generator's walks
+  int64_t data_walks = 0;
+  int64_t data_floor_samples = 0;
+  std::vector<SpeedResult> speed;
+  double seconds = 0.0;  // wall time of the evaluation
+
+  double overall_success_rate() const;
+  double stop_rate() const;
+};
+
+// One progress line (the caller prints it).
+using EvaluationProgress = std::function<void(const std::string& line)>;
+
+// Runs every measurement. Throws std::runtime_error naming the file for a missing data set or
+// real clip, std::invalid_argument for options out of range.
+EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& model_path,
+                               const EvaluationOptions& options,
+                               const EvaluationProgress& progress = {});
+
+// The report as JSON (every trial) and as Markdown (the tables, against the targets).
+std::string EvaluationReportJson(const EvaluationReport& report);
+std::string EvaluationReportMarkdown(const EvaluationReport& report);
+
+}  // namespace kinema::model

@@ -1,0 +1,165 @@
+// The evaluation report as JSON (every trial) and Markdown (tables against issue 7's targets).
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "model/evaluation.h"
+
+namespace kinema::model {
+namespace {
+
+// Targets of issue 7.
+constexpr double kRealClipMpjpeTargetMm = 40.0;
+constexpr double kOverallSuccessTarget = 0.80;
+constexpr double kFamilySuccessTarget = 0.60;
+constexpr double kStopRateTarget = 0.95;
+constexpr double kRealtimeTarget = 10.0;
+
+std::string Fixed(double value, int decimals) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
+  return text;
+}
+
+std::string Percent(double fraction) { return Fixed(100.0 * fraction, 1) + " %"; }
+
+const char* Verdict(bool ok) { return ok ? "met" : "**missed**"; }
+
+int SmoothCount(const EvaluationReport& report) {
+  int smooth = 0;
+  for (const ContinuationTrial& t : report.continuation) smooth += t.smooth() ? 1 : 0;
+  return smooth;
+}
+
+int InOrderCount(const EvaluationReport& report) {
+  int in_order = 0;
+  for (const ContinuationTrial& t : report.continuation) {
+    in_order += t.first_ok && t.second_ok ? 1 : 0;
+  }
+  return in_order;
+}
+
+}  // namespace
+
+std::string EvaluationReportJson(const EvaluationReport& report) {
+  nlohmann::json json;
+  json["model"] = report.model;
+  json["seconds"] = report.seconds;
+  for (const MpjpeResult& r : report.reconstruction) {
+    json["reconstruction"].push_back({{"source", r.source},
+                                      {"clips", r.clips},
+                                      {"frames", r.frames},
+                                      {"mpjpe_mm", r.mpjpe_mm},
+                                      {"root_aligned_mpjpe_mm", r.root_aligned_mm}});
+  }
+  json["prompt_following"]["overall_success_rate"] = report.overall_success_rate();
+  for (const FamilyResult& family : report.families) {
+    nlohmann::json f = {{"family", family.family},
+                        {"criterion", family.criterion},
+                        {"trials", family.trials.size()},
+                        {"successes", family.successes()},
+                        {"success_rate", family.success_rate()}};
+    for (const PromptTrial& t : family.trials) {
+      f["runs"].push_back({{"caption", t.caption},
+                           {"phrasing", t.phrasing},
+                           {"seed", t.seed},
+                           {"latents", t.latents},
+                           {"ended", t.ended},
+                           {"success", t.result.success},
+                           {"value", t.result.value},
+                           {"detail", t.result.detail}});
+    }
+    json["prompt_following"]["families"].push_back(f);
+  }
+  json["continuation"]["streams"] = report.continuation.size();
+  json["continuation"]["both_in_order"] = InOrderCount(report);
+  json["continuation"]["smooth_switch"] = SmoothCount(report);
+  for (const ContinuationTrial& t : report.continuation) {
+    json["continuation"]["runs"].push_back({{"seed", t.seed},
+                                            {"switch_frame", t.switch_frame},
+                                            {"walked_first", t.first_ok},
+                                            {"turned_left_after", t.second_ok},
+                                            {"switch_peak_joint_speed", t.switch_peak_speed},
+                                            {"other_peak_joint_speed", t.other_peak_speed}});
+  }
+  json["stop"] = {{"generations", report.stop_trials},
+                  {"ended_by_end_latent", report.stop_ended},
+                  {"rate", report.stop_rate()}};
+  json["foot_sliding_cm_s"] = {{"generated_walks", report.generated_walks},
+                               {"generated", report.generated_walk_sliding_cm_s},
+                               {"generated_floor_samples", report.generated_floor_samples},
+                               {"training_walks", report.data_walks},
+                               {"training_data", report.data_walk_sliding_cm_s},
+                               {"training_floor_samples", report.data_floor_samples}};
+  for (const SpeedResult& s : report.speed) {
+    json["speed"].push_back({{"threads", s.threads},
+                             {"ms_per_latent_p50", s.ms_per_latent_p50},
+                             {"ms_per_latent_p95", s.ms_per_latent_p95},
+                             {"realtime_factor", s.realtime_factor}});
+  }
+  return json.dump(2) + "\n";
+}
+
+std::string EvaluationReportMarkdown(const EvaluationReport& report) {
+  std::string md = "# Evaluation of " + report.model + "\n\n";
+  md += "Written by `kinema_evaluate` in " + Fixed(report.seconds, 0) +
+        " s. Targets from issue 7; every run is in the JSON report.\n\n";
+
+  md += "## TAE reconstruction (encode -> decode)\n\n";
+  md +=
+      "| data | clips | frames | MPJPE (mm) | root-aligned (mm) |\n| --- | ---: | ---: | ---: | "
+      "---: |\n";
+  for (const MpjpeResult& r : report.reconstruction) {
+    md += "| " + r.source + " | " + std::to_string(r.clips) + " | " + std::to_string(r.frames) +
+          " | " + Fixed(r.mpjpe_mm, 1) + " | " + Fixed(r.root_aligned_mm, 1) + " |\n";
+  }
+  md += "\nMPJPE over the 22 joints' global positions. Target on the real clips: <= " +
+        Fixed(kRealClipMpjpeTargetMm, 0) + " mm; the real clips are never used in training.\n\n";
+
+  md += "## Prompt following (held-out phrasings)\n\n";
+  md +=
+      "| family | success rule | runs | success | target >= 60 % |\n| --- | --- | ---: | ---: | "
+      "--- |\n";
+  for (const FamilyResult& f : report.families) {
+    md += "| " + f.family + " | " + f.criterion + " | " + std::to_string(f.trials.size()) + " | " +
+          Percent(f.success_rate()) + " | " + Verdict(f.success_rate() >= kFamilySuccessTarget) +
+          " |\n";
+  }
+  md += "| **overall** | | | " + Percent(report.overall_success_rate()) +
+        " | >= 80 %: " + Verdict(report.overall_success_rate() >= kOverallSuccessTarget) + " |\n\n";
+
+  md += "## Streaming continuation (\"a person walks forward\", then \"a person turns left\")\n\n";
+  md += "Both behaviours in order (walk >= 1 m before the switch, >= 45 deg left after): " +
+        std::to_string(InOrderCount(report)) + " / " + std::to_string(report.continuation.size()) +
+        ". Switch without a discontinuity (peak joint speed within +-4 frames of the switch <= "
+        "the peak elsewhere in the stream): " +
+        std::to_string(SmoothCount(report)) + " / " + std::to_string(report.continuation.size()) +
+        ".\n\n";
+
+  md += "## Stop\n\n" + std::to_string(report.stop_ended) + " of " +
+        std::to_string(report.stop_trials) +
+        " single-prompt generations ended via the end latent before the block size: " +
+        Percent(report.stop_rate()) +
+        " (target >= 95 %: " + Verdict(report.stop_rate() >= kStopRateTarget) + ").\n\n";
+
+  md +=
+      "## Foot sliding\n\nMean horizontal speed of toe joints within 2 cm of the floor in two "
+      "consecutive frames: generated walks (the walk_forward prompts) " +
+      Fixed(report.generated_walk_sliding_cm_s, 2) + " cm/s (" +
+      std::to_string(report.generated_walks) + " walks), training walks " +
+      Fixed(report.data_walk_sliding_cm_s, 2) + " cm/s (" + std::to_string(report.data_walks) +
+      " clips).\n\n";
+
+  md +=
+      "## Speed (one stream)\n\n| threads | ms/latent p50 | p95 | real-time factor | target >= 10x "
+      "|\n| ---: | ---: | ---: | ---: | --- |\n";
+  for (const SpeedResult& s : report.speed) {
+    md += "| " + std::to_string(s.threads) + " | " + Fixed(s.ms_per_latent_p50, 1) + " | " +
+          Fixed(s.ms_per_latent_p95, 1) + " | " + Fixed(s.realtime_factor, 1) + "x | " +
+          (s.threads == 2 ? Verdict(s.realtime_factor >= kRealtimeTarget) : "") + " |\n";
+  }
+  md += "\nA latent is 4 frames = 133 ms of motion at 30 fps.\n";
+  return md;
+}
+
+}  // namespace kinema::model

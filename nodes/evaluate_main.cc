@@ -1,0 +1,83 @@
+// kinema_evaluate: measures a trained MotionStreamer against issue 7's targets (model/evaluation.h)
+// and writes DIR/evaluation.json (every run) and DIR/evaluation.md (the tables).
+//   kinema_evaluate --model assets/models/default/model.yaml --dataset D --out DIR
+//                   [--real-clip ../shared/data/clip_000000_272.npy]...
+// Exit status 0 when the report is written, 1 on failure, 2 on a bad command line.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "model/evaluation.h"
+#include "model/model_config.h"
+#include "model/motionstreamer.h"
+
+namespace {
+
+void WriteText(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace kinema::model;
+  CLI::App app(
+      "Evaluate a trained MotionStreamer: TAE MPJPE, prompt following on held-out "
+      "phrasings, continuation, stop rate, foot sliding, speed.");
+  app.footer("Exit status: 0 report written, 1 failure, 2 bad command line. Progress on stderr.");
+  std::string model_path, out;
+  EvaluationOptions options;
+  app.add_option("--model", model_path, "model config (e.g. assets/models/default/model.yaml)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--dataset", options.dataset, "kinema_dataset folder (test split, training walks)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  app.add_option("--out", out, "folder for evaluation.json and evaluation.md")->required();
+  app.add_option("--real-clip", options.real_clips, "real .npy [T, 272] clip at 30 fps (repeat)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--tae-clips", options.tae_clips, "held-out clips for the TAE (default 200)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--captions", options.captions_per_family,
+                 "held-out captions per family (default 20)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--seeds", options.seeds_per_caption, "seeds per caption (default 5)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--continuation", options.continuation_streams, "two-prompt streams (default 10)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--speed-latents", options.speed_latents, "latents per speed run (default 60)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--speed-threads", options.speed_threads, "thread counts to time (default 1 2)")
+      ->check(CLI::Range(1, 256));
+  app.add_option("--threads", options.threads, "worker threads (default 2)")
+      ->check(CLI::Range(1, 256));
+  app.add_option("--seed", options.seed, "seed of captions and sampling (default 1)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    LoadOptions load;
+    load.intra_op_threads = options.threads;
+    const std::unique_ptr<MotionStreamer> model =
+        MotionStreamer::Load(LoadModelBundle(model_path), load);
+    const EvaluationReport report = EvaluateModel(
+        *model, model_path, options,
+        [](const std::string& line) { std::fprintf(stderr, "[evaluate] %s\n", line.c_str()); });
+    std::filesystem::create_directories(out);
+    WriteText(std::filesystem::path(out) / "evaluation.json", EvaluationReportJson(report));
+    const std::string markdown = EvaluationReportMarkdown(report);
+    WriteText(std::filesystem::path(out) / "evaluation.md", markdown);
+    std::fputs(markdown.c_str(), stdout);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "kinema_evaluate: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
