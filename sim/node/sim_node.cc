@@ -147,6 +147,7 @@ struct ActiveStream {
   double next_report_s = 0.0;
   bool eos_received = false;
   bool eos_played = false;
+  bool first_applied = false;
 };
 
 class SimNode {
@@ -269,6 +270,9 @@ class SimNode {
         health_.RecordError("frame", std::string("frame ") + std::to_string(frame->frame) +
                                          " of stream \"" + frame->stream +
                                          "\" rejected: " + RejectionName(*r));
+      } else if (!s.first_applied) {
+        NoteFirstApplied(*frame);
+        s.first_applied = true;
       }
       if (eos) {
         s.eos_played = true;
@@ -286,6 +290,20 @@ class SimNode {
     if (s.player.empty() && now - s.last_arrival_s > settings_.stream.idle_timeout_s) {
       Finish("no frames for " + std::to_string(settings_.stream.idle_timeout_s) + " s");
     }
+  }
+
+  // When the current stream's first frame was applied, on the host's steady clock (the same
+  // clock the other nodes stamp t_mono with): a client that sent the prompt at T measures
+  // prompt -> first robot frame in the simulation as first_frame_applied_t_mono_ns - T.
+  void NoteFirstApplied(const msgs::RobotFrame& frame) {
+    auto& extra = health_.counters.extra;
+    extra["streams_applied"] += 1;
+    extra["first_frame_applied_t_mono_ns"] =
+        static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                  std::chrono::steady_clock::now().time_since_epoch())
+                                  .count());
+    extra["first_frame_source_t_mono_ns"] = static_cast<uint64_t>(frame.source_t_mono_ns);
+    heartbeat_.PublishNow(publisher_, msgs::NodeState::kRunning, health_);
   }
 
   void PublishReport(bool final) {

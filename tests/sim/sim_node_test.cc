@@ -170,11 +170,28 @@ TEST_F(SimNodeTest, StreamsReportsPerStreamAndCountsWhatItCannotUse) {
     return msgs::DecodeNodeStatus(body).last_errors.count("description") == 1;
   })) << node.stderr_text();
 
+  const auto steady_ns = [] {
+    return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                     std::chrono::steady_clock::now().time_since_epoch())
+                                     .count());
+  };
+  const uint64_t before_two = steady_ns();
   publish_stream("two", 30, false);
   msgs::SimReport two;
   ASSERT_TRUE(final_report("two", &two)) << node.stderr_text();
   EXPECT_EQ(two.frames, 30u);
   EXPECT_TRUE(two.passed);
+  // The status says when stream two's first frame was applied (what the end-to-end benchmark
+  // measures prompt latency with), on this host's steady clock.
+  uint64_t applied = 0;
+  EXPECT_TRUE(receive("sim/status", [&](const std::string& body) {
+    const auto extra = msgs::DecodeNodeStatus(body).counters.extra;
+    if (!extra.count("streams_applied") || extra.at("streams_applied") != 2) return false;
+    applied = extra.at("first_frame_applied_t_mono_ns");
+    return true;
+  })) << node.stderr_text();
+  EXPECT_GE(applied, before_two);
+  EXPECT_LE(applied, steady_ns());
 
   node.Signal(SIGTERM);
   EXPECT_EQ(node.Wait(seconds(30)), 0) << node.stderr_text();
