@@ -14,6 +14,7 @@ kinema_library(msgs
     smpl_skeleton.cc
     wire/reader.cc
     tools/bag_tools.cc
+    tools/prompt_tool.cc
     tools/topic_tools.cc
     topic_stats.cc
     launch/launch_file.cc

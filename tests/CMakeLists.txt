@@ -200,3 +200,9 @@ kinema_test(launch/pipeline_test LIBS kinema::msgs LABELS integration)
 target_compile_definitions(launch_pipeline_test PRIVATE KINEMA_LAUNCH_BIN="$<TARGET_FILE:kinema_launch>"
                                                         KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(launch_pipeline_test kinema_launch kinema_generation kinema_retarget kinema_sim)
+# --- the demo (issue 11): kinema_prompt, exports from recordings, launch/run.sh ---
+kinema_test(msgs/prompt_tool_test LIBS kinema::msgs LABELS integration)
+target_compile_definitions(msgs_prompt_tool_test PRIVATE
+                           KINEMA_PROMPT_BIN="$<TARGET_FILE:kinema_prompt>"
+                           KINEMA_GENERATION_BIN="$<TARGET_FILE:kinema_generation>")
+add_dependencies(msgs_prompt_tool_test kinema_prompt kinema_generation)
