@@ -22,4 +22,20 @@ void PoseToSmplFrame(const SmplPose& pose, msgs::SmplFrame* frame) {
   }
 }
 
+SmplPose SmplFrameToPose(const msgs::SmplFrame& frame) {
+  SmplPose pose;
+  for (int k = 0; k < 3; ++k) pose.root_position[k] = frame.root_translation[k];
+  for (int j = 0; j < kJointCount; ++j) {
+    const float* q = &frame.local_rotations[4 * j];
+    Eigen::Quaterniond quaternion(q[0], q[1], q[2], q[3]);
+    quaternion.normalize();
+    if (quaternion.w() < 0) quaternion.coeffs() = -quaternion.coeffs();
+    pose.local_quaternions[j] = quaternion;
+    pose.local_rotations[j] = quaternion.toRotationMatrix();
+    for (int k = 0; k < 3; ++k) pose.positions[j][k] = frame.joint_positions[3 * j + k];
+  }
+  pose.root_orientation = pose.local_rotations[0];
+  return pose;
+}
+
 }  // namespace kinema::model

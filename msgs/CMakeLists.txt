@@ -4,6 +4,7 @@ kinema_library(msgs
     message_types.cc
     motion_command.cc
     node_status.cc
+    recorded_streams.cc
     recording.cc
     robot_description.cc
     runtime/config.cc

@@ -7,7 +7,8 @@ target_compile_definitions(kinema_doctor PRIVATE KINEMA_VERSION="${PROJECT_VERSI
 kinema_executable(kinema_topic SOURCES topic_main.cc DEPS kinema::msgs)
 kinema_executable(kinema_bag SOURCES bag_main.cc DEPS kinema::msgs)
 kinema_executable(kinema_prompt SOURCES prompt_main.cc DEPS kinema::msgs)
-kinema_executable(kinema_convert SOURCES convert_main.cc DEPS kinema::model CLI11::CLI11)
+kinema_executable(kinema_convert SOURCES convert_main.cc
+  DEPS kinema::model kinema::retarget CLI11::CLI11)
 kinema_executable(kinema_generation SOURCES generation_main.cc DEPS kinema::model CLI11::CLI11)
 target_compile_definitions(kinema_generation PRIVATE
   KINEMA_DEFAULT_MODEL_CONFIG="${PROJECT_SOURCE_DIR}/assets/models/default/model.yaml")

@@ -35,11 +35,17 @@ BatchResult RetargetMotion(const RetargetModel& model, const std::vector<msgs::S
 
 void WriteRobotCsv(const std::string& path, const RobotModel& robot,
                    const std::vector<msgs::RobotFrame>& frames, double fps) {
+  WriteRobotCsv(path, robot.Describe(), frames, fps);
+}
+
+void WriteRobotCsv(const std::string& path, const msgs::RobotDescription& description,
+                   const std::vector<msgs::RobotFrame>& frames, double fps) {
   std::ofstream file(path);
   if (!file) throw std::runtime_error(path + ": cannot open for writing");
-  file << "# robot=" << robot.name() << " model_hash=" << robot.hash() << " fps=" << fps << "\n";
+  file << "# robot=" << description.robot << " model_hash=" << description.model_hash
+       << " fps=" << fps << "\n";
   file << "time,root_x,root_y,root_z,root_qw,root_qx,root_qy,root_qz";
-  for (const RobotJoint& joint : robot.joints()) file << "," << joint.name;
+  for (const std::string& name : description.joint_names) file << "," << name;
   file << "\n";
   char number[32];
   const auto put = [&](double v) {

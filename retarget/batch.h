@@ -33,5 +33,10 @@ BatchResult RetargetMotion(const RetargetModel& model, const std::vector<msgs::S
 // path if it cannot be written.
 void WriteRobotCsv(const std::string& path, const RobotModel& robot,
                    const std::vector<msgs::RobotFrame>& frames, double fps);
+// The same for frames that come with their description instead of the robot model (a
+// recording's robot/frame and robot/description, `kinema_convert csv`): robot = its robot,
+// model_hash = its model_hash, the joint columns = its joint_names.
+void WriteRobotCsv(const std::string& path, const msgs::RobotDescription& description,
+                   const std::vector<msgs::RobotFrame>& frames, double fps);
 
 }  // namespace kinema::retarget

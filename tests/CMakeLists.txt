@@ -206,3 +206,9 @@ target_compile_definitions(msgs_prompt_tool_test PRIVATE
                            KINEMA_PROMPT_BIN="$<TARGET_FILE:kinema_prompt>"
                            KINEMA_GENERATION_BIN="$<TARGET_FILE:kinema_generation>")
 add_dependencies(msgs_prompt_tool_test kinema_prompt kinema_generation)
+kinema_test(msgs/recorded_streams_test LIBS kinema::msgs LABELS unit)
+kinema_test(model/convert_recording_test LIBS kinema::model kinema::retarget LABELS integration)
+target_compile_definitions(model_convert_recording_test PRIVATE
+                           KINEMA_CONVERT_BIN="$<TARGET_FILE:kinema_convert>"
+                           KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(model_convert_recording_test kinema_convert)
