@@ -5,18 +5,19 @@
 #   build/nodes/kinema_launch launch/pipeline.yaml --only retarget # one node alone
 #   build/nodes/kinema_launch launch/pipeline.yaml --print         # the resolved command lines
 #
-# Then send prompts to the generation node's command endpoint, e.g.
+# Then send prompts to the generation node's command endpoint and watch the sim's reports, e.g.
+#   build/nodes/kinema_prompt start "a person walks forward"   (append TEXT, stop, interactive)
 #   build/nodes/kinema_topic echo sim/report --endpoint ipc:///tmp/kinema/sim.pub
+# launch/run.sh does all of that, records, exports and summarises.
 # (the format of this file: launch/README.md; the nodes' options: model/, retarget/, sim/ READMEs).
 variables:
-  run_dir: /tmp/kinema            # the ipc sockets and the random model live here
+  run_dir: /tmp/kinema            # the ipc sockets live here
   assets: ${launch_dir}/../assets
   robot: ${assets}/robots/kinema_humanoid
-  # The trained default model (assets/models/default/model.yaml, issue 7) does not exist yet:
-  # the generation node's prepare step writes a small random-weight model (it moves, but not as
-  # asked). Once the default model ships, make it the default here and drop the prepare step.
-  model_dir: ${run_dir}/random_model
-  model: ${model_dir}/model.yaml
+  # The project's trained default model. Another one: --set model=DIR/model.yaml, e.g. a small
+  # random-weight one written by `kinema_generation --write-random-model DIR` (it moves, but not
+  # as asked).
+  model: ${assets}/models/default/model.yaml
   report_dir: ${run_dir}/reports  # the sim node writes report files per finished stream here
   render: "false"                 # contact sheet and video in the report files (needs EGL)
   log_level: info
@@ -26,7 +27,6 @@ stop_timeout_s: 5                 # SIGTERM, then SIGKILL after this long
 nodes:
   generation:
     executable: kinema_generation
-    prepare: [kinema_generation, --write-random-model, "${model_dir}"]
     args: [--model, "${model}", --log-level, "${log_level}",
            --set, "node.pub_endpoint=ipc://${run_dir}/generation.pub",
            --set, "node.command_endpoint=ipc://${run_dir}/generation.cmd"]

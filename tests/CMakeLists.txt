@@ -198,6 +198,7 @@ add_dependencies(msgs_launcher_test kinema_launch kinema_topic)
 # The shipped launch file with the three real nodes (needs the node binaries, not their libraries).
 kinema_test(launch/pipeline_test LIBS kinema::msgs LABELS integration)
 target_compile_definitions(launch_pipeline_test PRIVATE KINEMA_LAUNCH_BIN="$<TARGET_FILE:kinema_launch>"
+                                                        KINEMA_GENERATION_BIN="$<TARGET_FILE:kinema_generation>"
                                                         KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(launch_pipeline_test kinema_launch kinema_generation kinema_retarget kinema_sim)
 # --- the demo (issue 11): kinema_prompt, exports from recordings, launch/run.sh ---

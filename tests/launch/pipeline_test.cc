@@ -1,5 +1,6 @@
-// The shipped launch file, end to end: kinema_launch starts generation (a random-weight model,
-// written by its prepare step), retarget and sim over ipc sockets in a temporary folder; a
+// The shipped launch file, end to end: kinema_launch starts generation (a random-weight model
+// the test writes with kinema_generation --write-random-model), retarget and sim over ipc
+// sockets in a temporary folder; a
 // client starts a stream and stops it; robot frames flow with consecutive sequence numbers and
 // a final sim report arrives; SIGTERM stops all three nodes cleanly. Run twice: undisturbed, and
 // with the retarget node killed (SIGKILL) mid-stream: the launcher restarts it, frames resume,
@@ -40,8 +41,11 @@ class PipelineLaunchTest : public ::testing::TestWithParam<bool> {};
 TEST_P(PipelineLaunchTest, FramesFlowThroughAllThreeNodesAndTheSimReports) {
   std::string pattern = (fs::temp_directory_path() / "kinema_pipeline_XXXXXX").string();
   const std::string dir = mkdtemp(pattern.data());
-  testing::ChildProcess launcher(
-      {KINEMA_LAUNCH_BIN, KINEMA_SOURCE_DIR "/launch/pipeline.yaml", "--set", "run_dir=" + dir});
+  testing::ChildProcess writer({KINEMA_GENERATION_BIN, "--write-random-model", dir + "/model"});
+  ASSERT_EQ(writer.Wait(60s), 0) << writer.stderr_text();
+  testing::ChildProcess launcher({KINEMA_LAUNCH_BIN, KINEMA_SOURCE_DIR "/launch/pipeline.yaml",
+                                  "--set", "run_dir=" + dir, "--set",
+                                  "model=" + dir + "/model/model.yaml"});
 
   zmq::context_t context(1);
   msgs::Subscriber robot(context,
