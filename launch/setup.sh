@@ -46,6 +46,8 @@ packages=(
   libegl-dev libopengl-dev libgl1-mesa-dri ffmpeg
   # tests: an independent Python client of the wire format (msgs/README.md)
   python3-msgpack python3-zmq
+  # run.sh: its summary reads the sim report's JSON
+  jq
 )
 
 missing=()

@@ -62,8 +62,10 @@ int main(int argc, char** argv) {
   if (!random_dir.empty()) {
     try {
       model::RandomModelOptions options;
-      options.prompts = {"a person walks forward", "a person turns left", "a person waves",
-                         "a person stands still", "a person jumps"};
+      // launch/run.sh's default prompts among them.
+      options.prompts = {"a person walks forward", "a person turns left",
+                         "a person waves",         "a person turns left and waves",
+                         "a person stands still",  "a person jumps"};
       options.feature_std = 0.05f;
       const std::string path = model::WriteRandomModel(SmallRandomConfig(), random_dir, options);
       std::printf("wrote %s (prompts:", path.c_str());

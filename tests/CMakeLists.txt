@@ -213,3 +213,11 @@ target_compile_definitions(model_convert_recording_test PRIVATE
                            KINEMA_CONVERT_BIN="$<TARGET_FILE:kinema_convert>"
                            KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(model_convert_recording_test kinema_convert)
+# launch/run.sh from this build tree (--no-setup): all the binaries it runs.
+kinema_test(launch/run_script_test LIBS kinema::model LABELS integration)
+target_compile_definitions(launch_run_script_test PRIVATE
+                           KINEMA_GENERATION_BIN="$<TARGET_FILE:kinema_generation>"
+                           KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           KINEMA_BUILD_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(launch_run_script_test kinema_launch kinema_bag kinema_prompt kinema_convert
+                 kinema_generation kinema_retarget kinema_sim)

@@ -1,0 +1,128 @@
+// The README's main command, launch/run.sh, end to end from a built tree: the three nodes under
+// kinema_launch, the recorder, one short prompt (2 s) with a random-weight model, the sim report
+// with pictures, the exports and the summary. The verdict of a random model may be FAIL: the test
+// checks the files, their contents against the recording, the summary and the exit status
+// (0 PASS or 3 FAIL, matching the summary), and that every node was stopped cleanly.
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "model/bvh.h"
+#include "msgs/recorded_streams.h"
+#include "tests/support/child_process.h"
+
+namespace kinema {
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+
+std::vector<std::string> Lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+TEST(LaunchRunScriptTest, OnePromptEndToEndGivesEveryFileAndAVerdict) {
+  std::string pattern = (fs::temp_directory_path() / "kinema_run_test_XXXXXX").string();
+  const std::string dir = mkdtemp(pattern.data());
+  testing::ChildProcess writer({KINEMA_GENERATION_BIN, "--write-random-model", dir + "/model"});
+  ASSERT_EQ(writer.Wait(60s), 0) << writer.stderr_text();
+
+  const std::string out = dir + "/out";
+  const auto start = std::chrono::steady_clock::now();
+  testing::ChildProcess run({"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--no-setup",
+                             "--build-dir", KINEMA_BUILD_DIR, "--out", out, "--model",
+                             dir + "/model/model.yaml", "--max-duration", "2",
+                             "a person walks forward"});
+  const int status = run.Wait(180s);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::string log = run.stdout_text() + run.stderr_text();
+  ASSERT_TRUE(status == 0 || status == 3) << "status " << status << "\n" << log;
+  EXPECT_LT(seconds, 120.0) << log;
+  EXPECT_NE(run.stdout_text().find(status == 0 ? "Kinema: PASS" : "Kinema: FAIL"),
+            std::string::npos)
+      << log;
+  EXPECT_NE(run.stdout_text().find("\"a person walks forward\""), std::string::npos) << log;
+  EXPECT_NE(run.stdout_text().find("frames: "), std::string::npos) << log;
+
+  const std::string report = out + "/report/demo";
+  for (const std::string& file :
+       {out + "/recording.kbag", out + "/motion_smpl.bvh", out + "/robot_motion.csv",
+        report + "/report.json", report + "/report.md", report + "/plot_kinematics.png",
+        report + "/plot_physics.png", report + "/contact_sheet.png", report + "/motion.mp4"}) {
+    EXPECT_TRUE(fs::exists(file) && fs::file_size(file) > 0) << file << "\n" << log;
+  }
+
+  // The exports hold the recording's frames.
+  const msgs::RecordedSmplStream smpl = msgs::ReadSmplStream(out + "/recording.kbag", "demo");
+  EXPECT_GE(smpl.frames.size(), 30u) << "2 s of motion at 30 fps, at least 1 s of it";
+  EXPECT_TRUE(smpl.frames.back().end_of_stream);
+  const model::BvhMotion bvh = model::ReadBvh(out + "/motion_smpl.bvh");
+  EXPECT_EQ(bvh.frame_count(), static_cast<int>(smpl.frames.size()));
+  const msgs::RecordedRobotStream robot = msgs::ReadRobotStream(out + "/recording.kbag", "demo");
+  const std::vector<std::string> csv = Lines(out + "/robot_motion.csv");
+  ASSERT_GE(csv.size(), 2u);
+  EXPECT_EQ(csv.size(), robot.frames.size() + 2) << "comment, header, one row per frame";
+  EXPECT_NE(csv[1].find("root_qz," + robot.description.joint_names.front()), std::string::npos);
+
+  // Every node was stopped cleanly at the end.
+  const std::string launch_log = [&] {
+    std::string text;
+    for (const std::string& line : Lines(out + "/launch.log")) text += line + "\n";
+    return text;
+  }();
+  for (const char* node : {"generation", "retarget", "sim"}) {
+    EXPECT_NE(launch_log.find(std::string("summary: ") + node + ": stopped (exit 0)"),
+              std::string::npos)
+        << launch_log;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(LaunchRunScriptTest, InteractivePromptsFromStdinThenTheSameExportAndSummary) {
+  std::string pattern = (fs::temp_directory_path() / "kinema_run_test_XXXXXX").string();
+  const std::string dir = mkdtemp(pattern.data());
+  testing::ChildProcess writer({KINEMA_GENERATION_BIN, "--write-random-model", dir + "/model"});
+  ASSERT_EQ(writer.Wait(60s), 0) << writer.stderr_text();
+  // Two prompts, then the end of the input: start, append, stop.
+  const std::string script =
+      "(echo 'a person walks forward'; echo 'a person waves'; sleep 1) | "
+      "/bin/bash \"$0\" --no-setup --interactive --build-dir \"$1\" "
+      "--out \"$2\" --model \"$3\" --max-duration 2";
+  testing::ChildProcess run({"/bin/sh", "-c", script, KINEMA_SOURCE_DIR "/launch/run.sh",
+                             KINEMA_BUILD_DIR, dir + "/out", dir + "/model/model.yaml"});
+  const int status = run.Wait(180s);
+  const std::string log = run.stdout_text() + run.stderr_text();
+  ASSERT_TRUE(status == 0 || status == 3) << "status " << status << "\n" << log;
+  const std::string out = run.stdout_text();
+  const size_t start = out.find("start \"a person walks forward\" on stream \"demo\": accepted");
+  const size_t append = out.find("append \"a person waves\" on stream \"demo\": accepted");
+  const size_t stop = out.find("stop on stream \"demo\": accepted");
+  EXPECT_NE(start, std::string::npos) << log;
+  EXPECT_NE(append, std::string::npos) << log;
+  EXPECT_NE(stop, std::string::npos) << log;
+  EXPECT_NE(out.find(status == 0 ? "Kinema: PASS" : "Kinema: FAIL"), std::string::npos) << log;
+  const msgs::RecordedSmplStream smpl = msgs::ReadSmplStream(dir + "/out/recording.kbag", "demo");
+  EXPECT_EQ(model::ReadBvh(dir + "/out/motion_smpl.bvh").frame_count(),
+            static_cast<int>(smpl.frames.size()));
+  EXPECT_TRUE(fs::exists(dir + "/out/report/demo/report.json")) << log;
+  fs::remove_all(dir);
+}
+
+TEST(LaunchRunScriptTest, BadCommandLinesExitTwoNamingTheOption) {
+  testing::ChildProcess run(
+      {"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--no-setup", "--max-duration", "soon"});
+  EXPECT_EQ(run.Wait(30s), 2);
+  EXPECT_NE(run.stderr_text().find("--max-duration"), std::string::npos) << run.stderr_text();
+  testing::ChildProcess unknown({"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--fast"});
+  EXPECT_EQ(unknown.Wait(30s), 2);
+  EXPECT_NE(unknown.stderr_text().find("unknown option '--fast'"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace kinema
