@@ -4,6 +4,7 @@ kinema_library(msgs
     message_types.cc
     motion_command.cc
     node_status.cc
+    recorded_streams.cc
     recording.cc
     robot_description.cc
     runtime/config.cc
@@ -14,6 +15,7 @@ kinema_library(msgs
     smpl_skeleton.cc
     wire/reader.cc
     tools/bag_tools.cc
+    tools/prompt_tool.cc
     tools/topic_tools.cc
     topic_stats.cc
     launch/launch_file.cc

@@ -199,5 +199,26 @@ add_dependencies(msgs_launcher_test kinema_launch kinema_topic)
 # The shipped launch file with the three real nodes (needs the node binaries, not their libraries).
 kinema_test(launch/pipeline_test LIBS kinema::msgs LABELS integration)
 target_compile_definitions(launch_pipeline_test PRIVATE KINEMA_LAUNCH_BIN="$<TARGET_FILE:kinema_launch>"
+                                                        KINEMA_GENERATION_BIN="$<TARGET_FILE:kinema_generation>"
                                                         KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(launch_pipeline_test kinema_launch kinema_generation kinema_retarget kinema_sim)
+# --- the demo (issue 11): kinema_prompt, exports from recordings, launch/run.sh ---
+kinema_test(msgs/prompt_tool_test LIBS kinema::msgs LABELS integration)
+target_compile_definitions(msgs_prompt_tool_test PRIVATE
+                           KINEMA_PROMPT_BIN="$<TARGET_FILE:kinema_prompt>"
+                           KINEMA_GENERATION_BIN="$<TARGET_FILE:kinema_generation>")
+add_dependencies(msgs_prompt_tool_test kinema_prompt kinema_generation)
+kinema_test(msgs/recorded_streams_test LIBS kinema::msgs LABELS unit)
+kinema_test(model/convert_recording_test LIBS kinema::model kinema::retarget LABELS integration)
+target_compile_definitions(model_convert_recording_test PRIVATE
+                           KINEMA_CONVERT_BIN="$<TARGET_FILE:kinema_convert>"
+                           KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(model_convert_recording_test kinema_convert)
+# launch/run.sh from this build tree (--no-setup): all the binaries it runs.
+kinema_test(launch/run_script_test LIBS kinema::model LABELS integration)
+target_compile_definitions(launch_run_script_test PRIVATE
+                           KINEMA_GENERATION_BIN="$<TARGET_FILE:kinema_generation>"
+                           KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           KINEMA_BUILD_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(launch_run_script_test kinema_launch kinema_bag kinema_prompt kinema_convert
+                 kinema_generation kinema_retarget kinema_sim)
