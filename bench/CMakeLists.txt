@@ -45,3 +45,15 @@ set(KINEMA_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
 kinema_bench(sim_bench LIBS kinema::sim)
 target_compile_definitions(sim_bench PRIVATE KINEMA_SHARED_DIR="${KINEMA_SHARED_DIR}"
                                              KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# --- The whole pipeline (issue 11) ---
+# kinema_launch with launch/pipeline.yaml, driven like a user: prompt -> first robot frame
+# applied in the sim, and a 30 fps soak. A plain program (each measurement is minutes of real
+# time); writes JSON itself.
+add_executable(pipeline_bench EXCLUDE_FROM_ALL pipeline_bench.cc)
+target_link_libraries(pipeline_bench PRIVATE kinema_build_flags kinema::msgs CLI11::CLI11
+                                             nlohmann_json::nlohmann_json)
+target_compile_definitions(pipeline_bench PRIVATE KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                  KINEMA_NODES_DIR="${PROJECT_BINARY_DIR}/nodes")
+add_dependencies(pipeline_bench kinema_launch kinema_generation kinema_retarget kinema_sim)
+add_dependencies(bench pipeline_bench)
