@@ -18,6 +18,7 @@
 // allocates nothing.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -124,11 +125,18 @@ class KinematicChecker {
   double previous_time_ = 0.0;
   double previous_dt_ = 0.0;
   double first_time_ = 0.0;
-  std::vector<double> previous_xpos_;     // [nbody * 3]
-  std::vector<double> previous_q_;        // [joints]
-  std::vector<double> previous_qd_;       // [joints]
-  std::vector<double> foot_distance_;     // [feet] nearest ground distance this frame
-  std::vector<char> previous_contact_;    // [feet]
+  std::vector<double> previous_xpos_;   // [nbody * 3]
+  std::vector<double> previous_q_;      // [joints]
+  std::vector<double> previous_qd_;     // [joints]
+  std::vector<double> foot_distance_;   // [feet] nearest ground distance this frame
+  std::vector<char> previous_contact_;  // [feet]
+  // Sliding is measured at the foot's contact point, not its body origin: a foot rolling over
+  // its toe moves its origin (the ankle) while the toe stays put. Per foot, [3] each: the
+  // nearest ground contact point this frame (world), and last frame's in the foot's own frame
+  // and in the world.
+  std::vector<std::array<double, 3>> contact_point_;
+  std::vector<std::array<double, 3>> previous_point_local_;
+  std::vector<std::array<double, 3>> previous_point_world_;
   std::vector<double> body_penetration_;  // [nbody] max over the stream
 };
 

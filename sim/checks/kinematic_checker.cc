@@ -31,6 +31,9 @@ KinematicChecker::KinematicChecker(const SimRobot& robot, uint64_t store_stride,
   previous_qd_.resize(robot.joints().size());
   foot_distance_.resize(robot.feet().size());
   previous_contact_.resize(robot.feet().size());
+  contact_point_.resize(robot.feet().size());
+  previous_point_local_.resize(robot.feet().size());
+  previous_point_world_.resize(robot.feet().size());
   body_penetration_.assign(model_.nbody, 0.0);
   summary_.min_limit_margin_rad = kInf;
   summary_.min_body_height_m = kInf;
@@ -65,7 +68,10 @@ void KinematicChecker::Process(const FrameSample& sample, KinematicFrameMetrics*
       }
       if (penetration > body_penetration_[body]) body_penetration_[body] = penetration;
       const int foot = robot_.FootIndex(body);
-      if (foot >= 0 && c.dist < foot_distance_[foot]) foot_distance_[foot] = c.dist;
+      if (foot >= 0 && c.dist < foot_distance_[foot]) {
+        foot_distance_[foot] = c.dist;
+        for (int a = 0; a < 3; ++a) contact_point_[foot][a] = c.pos[a];
+      }
     } else if (!ground1 && robot_.IsRobotBody(b1) && robot_.IsRobotBody(b2) &&
                robot_.CountsAsSelfCollision(b1, b2) && -c.dist > f.max_self_penetration_m) {
       f.max_self_penetration_m = -c.dist;
@@ -137,14 +143,29 @@ void KinematicChecker::Process(const FrameSample& sample, KinematicFrameMetrics*
   for (size_t k = 0; k < robot_.feet().size(); ++k) {
     const bool contact = foot_distance_[k] <= contact_distance;
     f.feet_in_contact += contact ? 1 : 0;
+    const int b = robot_.feet()[k];
+    const mjtNum* x = d->xpos + 3 * b;
+    const mjtNum* r = d->xmat + 9 * b;  // foot frame -> world, row-major
     if (contact && previous_contact_[k] && differences) {
-      const int b = robot_.feet()[k];
-      const double dx = d->xpos[3 * b] - previous_xpos_[3 * b];
-      const double dy = d->xpos[3 * b + 1] - previous_xpos_[3 * b + 1];
+      // Where last frame's contact point of the foot (a point of the foot's sole) is now.
+      const std::array<double, 3>& p = previous_point_local_[k];
+      double now[3];
+      for (int a = 0; a < 3; ++a)
+        now[a] = x[a] + r[3 * a] * p[0] + r[3 * a + 1] * p[1] + r[3 * a + 2] * p[2];
+      const double dx = now[0] - previous_point_world_[k][0];
+      const double dy = now[1] - previous_point_world_[k][1];
       const double distance = std::sqrt(dx * dx + dy * dy);
       f.foot_slide_distance_m += distance;
       f.foot_slide_speed_mps = std::max(f.foot_slide_speed_mps, distance / dt);
       summary_.foot_contact_time_s += dt;
+    }
+    if (contact) {
+      const std::array<double, 3>& c = contact_point_[k];
+      const double rel[3] = {c[0] - x[0], c[1] - x[1], c[2] - x[2]};
+      for (int a = 0; a < 3; ++a) {
+        previous_point_local_[k][a] = r[a] * rel[0] + r[3 + a] * rel[1] + r[6 + a] * rel[2];
+      }
+      previous_point_world_[k] = c;
     }
     previous_contact_[k] = contact;
   }
