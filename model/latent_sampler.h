@@ -29,6 +29,22 @@ class Denoiser {
   virtual void PredictNoise(int step, const float* x, float* eps_cond, float* eps_uncond) = 0;
 };
 
+// Predicts the noise for several latents at once (one per stream of a batch): the batched
+// Denoiser. Item i is guided (conditional and unconditional branch) or not, per item.
+class BatchDenoiser {
+ public:
+  virtual ~BatchDenoiser() = default;
+  virtual int latent_dim() const = 0;
+  // Called once per batch of latents, before their steps, with `count` items: cond[i] and
+  // uncond[i] are transformer outputs [cond_dim]; uncond[i] null: item i runs the conditional
+  // branch only. The pointers need not stay valid after the call.
+  virtual void SetConditions(int count, const float* const* cond, const float* const* uncond) = 0;
+  // For x [count, latent_dim] (item-major) at respaced step `step`: eps_cond [count,
+  // latent_dim], and the rows of eps_uncond [count, latent_dim] of the guided items (the others
+  // are left as they are). Both branches of an item see its x. `count` is SetConditions'.
+  virtual void PredictNoise(int step, const float* x, float* eps_cond, float* eps_uncond) = 0;
+};
+
 struct SampleSettings {
   float cfg_scale = 4.0f;    // eps = eps_uncond + cfg_scale (eps_cond - eps_uncond); 1: cond only
   float temperature = 1.0f;  // multiplies the per-step noise
@@ -46,6 +62,16 @@ class LatentSampler {
                       SamplerTrace* trace) const = 0;
 };
 
+// One latent of a batch (DdpmSampler::SampleBatch): what Sample() takes for one stream.
+struct BatchItem {
+  const float* cond = nullptr;    // [cond_dim], the conditional transformer output
+  const float* uncond = nullptr;  // [cond_dim], the unconditional one; null: conditional only
+  SampleSettings settings;
+  NoiseSource* noise = nullptr;   // this item's own source
+  float* latent = nullptr;        // [latent_dim], receives the sample
+  SamplerTrace* trace = nullptr;  // optional, as in Sample()
+};
+
 // The published sampler: x_T ~ N(0, I) (latent_dim draws), then for steps T-1..0 a guided
 // noise prediction and a DDPM reverse step, drawing latent_dim noise values at every step
 // (step 0 included, where the noise is masked) as the reference does.
@@ -57,6 +83,13 @@ class DdpmSampler final : public LatentSampler {
   void Sample(Denoiser& denoiser, const float* cond, const float* uncond,
               const SampleSettings& settings, NoiseSource& noise, float* latent,
               SamplerTrace* trace) const override;
+  // Samples one latent for each item with one denoiser call per step for the whole batch.
+  // Each item gets exactly what Sample() with its cond, uncond, settings and noise would give
+  // (the same draws from its own source, in the same order; the same arithmetic), up to the
+  // float rounding of the batched network. An item is guided, as in Sample(), when it has an
+  // uncond and cfg_scale != 1. A non-finite value stays in its item. Throws
+  // std::invalid_argument for an item without a condition, a noise source or a latent.
+  void SampleBatch(BatchDenoiser& denoiser, const std::vector<BatchItem>& items) const;
 
  private:
   DdpmSchedule schedule_;
