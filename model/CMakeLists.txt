@@ -13,8 +13,8 @@ target_link_libraries(model PUBLIC Eigen3::Eigen)
 # --- MotionStreamer inference (issue 5) ---
 # Plain C++ (no torch headers): weights I/O, config, schedule, noise, text encoders.
 target_sources(model PRIVATE
-  ddpm.cc latent_sampler.cc model_config.cc noise.cc random_model.cc state_dict.cc text_encoder.cc
-  hashing_text_encoder.cc
+  ddpm.cc latent_sampler.cc model_config.cc motion_generator.cc noise.cc random_model.cc
+  state_dict.cc text_encoder.cc hashing_text_encoder.cc
   checkpoint/pickle.cc checkpoint/torch_zip.cc checkpoint/safetensors.cc
   checkpoint/weights_format.cc)
 target_link_libraries(model PRIVATE nlohmann_json::nlohmann_json yaml-cpp)

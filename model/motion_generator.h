@@ -63,7 +63,9 @@ struct MotionChunk {
   SamplerTrace trace;             // filled only with StreamOptions::record_trace
 };
 
-// Wall-clock milliseconds of the last Next(), by stage.
+// Wall-clock milliseconds of the last Next(), by stage. After a MotionGenerator::NextBatch
+// that sampled several streams together, head_ms is the batched DDPM loop's time, the same for
+// every stream of the batch.
 struct StepTimings {
   double transformer_ms = 0.0;  // conditions (KV-cached transformer, both CFG branches)
   double head_ms = 0.0;         // the DDPM loop (diffusion head, all steps)
@@ -115,6 +117,30 @@ class MotionGenerator {
   // (e.g. ReplayNoise to reproduce a recorded run). Throws std::invalid_argument for bad options.
   virtual std::unique_ptr<MotionStream> NewStream(
       const StreamOptions& options, std::unique_ptr<NoiseSource> noise = nullptr) const = 0;
+
+  // One Next() for each of several streams made by this generator: (*statuses)[i] is what
+  // streams[i]->Next(chunks[i]) would return, and chunks[i] changes as Next() would change it.
+  // Each stream keeps its own context, options (cfg_scale, temperature, limits) and noise
+  // source, drawn in the order Next() draws it, so the results equal those of calling Next()
+  // on each stream, up to float rounding. A stream that fails (kFailed: NaN or Inf) does not
+  // affect the others. An implementation may run the streams' work as one batch through the
+  // model (MotionStreamer batches the diffusion head's denoising steps of all the streams
+  // that sample a latent); this default calls Next() on each stream in order.
+  // `streams` and `chunks` have the same size, no null entries and no stream twice; the
+  // streams are used from the calling thread only (other threads may run other streams,
+  // or other NextBatch calls on disjoint streams, at the same time).
+  // Throws std::invalid_argument for mismatched sizes, a null entry or a repeated stream
+  // (before any stream is changed), and what Next() throws (std::logic_error for a stream not
+  // started). MotionStreamer also throws std::invalid_argument for a stream made by another
+  // generator, and makes all of its checks before any stream is changed. An exception from the
+  // model itself (not a NaN) may leave some of the streams advanced.
+  virtual void NextBatch(const std::vector<MotionStream*>& streams,
+                         const std::vector<MotionChunk*>& chunks,
+                         std::vector<StreamStatus>* statuses) const;
 };
+
+// The checks every NextBatch makes: sizes, null entries, repeated streams. Throws
+// std::invalid_argument naming the first problem.
+void CheckBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks);
 
 }  // namespace kinema::model

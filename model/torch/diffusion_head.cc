@@ -1,5 +1,6 @@
 #include "model/torch/diffusion_head.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -248,6 +249,79 @@ void HeadDenoiser::PredictNoise(int step, const float* x, float* eps_cond, float
   head_.Predict(x_rows_.data(), mods, eps_rows_.data(), &step_ws_);
   std::copy(eps_rows_.begin(), eps_rows_.begin() + n, eps_cond);
   if (eps_uncond) std::copy(eps_rows_.begin() + n, eps_rows_.begin() + 2 * n, eps_uncond);
+}
+
+BatchHeadDenoiser::BatchHeadDenoiser(const DiffusionHead& head, std::vector<int64_t> timesteps,
+                                     int cond_dim)
+    : head_(head), timesteps_(std::move(timesteps)), cond_dim_(cond_dim) {}
+
+void BatchHeadDenoiser::Reserve(int rows) {
+  if (rows <= capacity_) return;
+  const int capacity = std::max(rows, 2 * capacity_);
+  const int64_t steps = static_cast<int64_t>(timesteps_.size());
+  mods_all_ = at::zeros({steps * capacity, head_.modulation_width()});
+  cond_in_all_ = at::zeros({steps * capacity, cond_dim_});
+  y_all_ = at::zeros({steps * capacity, head_.width()});
+  step_all_ = head_.NewWorkspace(capacity);
+  capacity_ = capacity;
+}
+
+void BatchHeadDenoiser::SetConditions(int count, const float* const* cond,
+                                      const float* const* uncond) {
+  item_rows_.assign(1, 0);
+  for (int b = 0; b < count; ++b) item_rows_.push_back(item_rows_.back() + (uncond[b] ? 2 : 1));
+  rows_ = item_rows_.back();
+  Reserve(rows_);
+  const int64_t steps = static_cast<int64_t>(timesteps_.size());
+  const int64_t all = steps * rows_;
+  // Step-major: the rows of step s are [s * rows_, (s + 1) * rows_).
+  row_timesteps_.resize(static_cast<size_t>(all));
+  row_conditions_.resize(static_cast<size_t>(all) * cond_dim_);
+  for (int64_t s = 0; s < steps; ++s) {
+    for (int b = 0; b < count; ++b) {
+      const int64_t row = s * rows_ + item_rows_[b];
+      row_timesteps_[row] = timesteps_[s];
+      std::copy(cond[b], cond[b] + cond_dim_, row_conditions_.begin() + row * cond_dim_);
+      if (uncond[b]) {
+        row_timesteps_[row + 1] = timesteps_[s];
+        std::copy(uncond[b], uncond[b] + cond_dim_,
+                  row_conditions_.begin() + (row + 1) * cond_dim_);
+      }
+    }
+  }
+  mods_ = mods_all_.narrow(0, 0, all);
+  mods_ws_.rows = static_cast<int>(all);
+  mods_ws_.cond_in = cond_in_all_.narrow(0, 0, all);
+  mods_ws_.y = y_all_.narrow(0, 0, all);
+  head_.Modulations(row_timesteps_.data(), row_conditions_.data(), &mods_, &mods_ws_);
+
+  step_ws_.rows = rows_;
+  for (at::Tensor HeadWorkspace::*t :
+       {&HeadWorkspace::x_in, &HeadWorkspace::h, &HeadWorkspace::normed, &HeadWorkspace::hidden,
+        &HeadWorkspace::mlp_out, &HeadWorkspace::eps}) {
+    step_ws_.*t = (step_all_.*t).narrow(0, 0, rows_);
+  }
+  x_rows_.resize(static_cast<size_t>(rows_) * head_.latent_dim());
+  eps_rows_.resize(x_rows_.size());
+}
+
+void BatchHeadDenoiser::PredictNoise(int step, const float* x, float* eps_cond, float* eps_uncond) {
+  const int n = head_.latent_dim();
+  const int count = static_cast<int>(item_rows_.size()) - 1;
+  for (int b = 0; b < count; ++b) {
+    for (int row = item_rows_[b]; row < item_rows_[b + 1]; ++row) {
+      std::copy(x + b * n, x + (b + 1) * n, x_rows_.begin() + row * n);
+    }
+  }
+  const float* mods =
+      mods_.data_ptr<float>() + static_cast<int64_t>(step) * rows_ * head_.modulation_width();
+  head_.Predict(x_rows_.data(), mods, eps_rows_.data(), &step_ws_);
+  for (int b = 0; b < count; ++b) {
+    const float* rows = eps_rows_.data() + static_cast<size_t>(item_rows_[b]) * n;
+    std::copy(rows, rows + n, eps_cond + b * n);
+    if (item_rows_[b + 1] - item_rows_[b] == 2)
+      std::copy(rows + n, rows + 2 * n, eps_uncond + b * n);
+  }
 }
 
 }  // namespace kinema::model::torch_impl

@@ -108,4 +108,37 @@ class HeadDenoiser final : public Denoiser {
   std::vector<float> x_rows_, eps_rows_;
 };
 
+// Noise predictions for a batch of streams' latents, as HeadDenoiser computes them for each:
+// SetConditions computes the modulations of every step for every row (an item's conditional
+// row, then its unconditional one if guided) in one batch; PredictNoise runs the head once on
+// all rows. The buffers grow to the largest batch seen and are reused; a batch uses views of
+// their first rows, so a steady batch size allocates no tensor storage.
+class BatchHeadDenoiser final : public BatchDenoiser {
+ public:
+  // As HeadDenoiser. `head` must outlive this.
+  BatchHeadDenoiser(const DiffusionHead& head, std::vector<int64_t> timesteps, int cond_dim);
+
+  int latent_dim() const override { return head_.latent_dim(); }
+  void SetConditions(int count, const float* const* cond, const float* const* uncond) override;
+  void PredictNoise(int step, const float* x, float* eps_cond, float* eps_uncond) override;
+
+ private:
+  void Reserve(int rows);  // capacity for `rows` head rows per step
+
+  const DiffusionHead& head_;
+  std::vector<int64_t> timesteps_;
+  int cond_dim_;
+  int capacity_ = 0;                    // head rows per step the buffers hold
+  int rows_ = 0;                        // of the current batch
+  std::vector<int> item_rows_;          // [count + 1]: first row of each item; guided: 2 rows
+  std::vector<int64_t> row_timesteps_;  // [steps * rows]
+  std::vector<float> row_conditions_;   // [steps * rows, cond_dim]
+  at::Tensor mods_all_;                 // [steps * capacity, modulation_width]
+  at::Tensor cond_in_all_, y_all_;      // [steps * capacity, cond_dim], [.., width]
+  HeadWorkspace step_all_;              // capacity rows
+  HeadWorkspace mods_ws_, step_ws_;     // views of the first rows of the above
+  at::Tensor mods_;
+  std::vector<float> x_rows_, eps_rows_;
+};
+
 }  // namespace kinema::model::torch_impl

@@ -6,6 +6,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <mutex>
+#include <optional>
 #include <stdexcept>
 
 #include "model/latent_sampler.h"
@@ -100,6 +102,11 @@ struct MotionStreamer::Impl {
   std::shared_ptr<const TextEncoder> text_encoder;
   std::vector<float> empty_feature;  // [text_dim]
 
+  // Batched denoisers for NextBatch: one per concurrent call, kept for reuse (their buffers
+  // grow to the largest batch). A cache, not model state.
+  mutable std::mutex pool_mutex;
+  mutable std::vector<std::unique_ptr<torch_impl::BatchHeadDenoiser>> pool;
+
   std::vector<float> EncodeText(const std::string& prompt) const {
     std::vector<float> feature = text_encoder->Encode(prompt);
     if (static_cast<int>(feature.size()) != config.transformer.text_dim) {
@@ -122,6 +129,35 @@ struct MotionStreamer::Impl {
 };
 
 namespace {
+
+// A batched denoiser from the model's pool for one NextBatch call, returned when it ends.
+class DenoiserLease {
+ public:
+  explicit DenoiserLease(const MotionStreamer::Impl& model) : model_(model) {
+    {
+      std::lock_guard<std::mutex> lock(model_.pool_mutex);
+      if (!model_.pool.empty()) {
+        denoiser_ = std::move(model_.pool.back());
+        model_.pool.pop_back();
+      }
+    }
+    if (!denoiser_) {
+      denoiser_ = std::make_unique<torch_impl::BatchHeadDenoiser>(
+          model_.head, model_.sampler.timesteps(), model_.config.transformer.embed_dim);
+    }
+  }
+  ~DenoiserLease() {
+    std::lock_guard<std::mutex> lock(model_.pool_mutex);
+    model_.pool.push_back(std::move(denoiser_));
+  }
+  DenoiserLease(const DenoiserLease&) = delete;
+  DenoiserLease& operator=(const DenoiserLease&) = delete;
+  torch_impl::BatchHeadDenoiser& get() { return *denoiser_; }
+
+ private:
+  const MotionStreamer::Impl& model_;
+  std::unique_ptr<torch_impl::BatchHeadDenoiser> denoiser_;
+};
 
 class TorchLatentDecoder final : public LatentDecoder {
  public:
@@ -207,25 +243,56 @@ class TorchMotionStream final : public MotionStream {
 
   StreamStatus Next(MotionChunk* chunk) override {
     if (!started_) throw std::logic_error("stream: Next() before Start()");
+    if (const std::optional<StreamStatus> done = Settled()) return *done;
+    c10::InferenceMode inference;
+    Condition();
+    const auto start = std::chrono::steady_clock::now();
+    m_.sampler.Sample(denoiser_, last_output_[0].data(), guided_ ? last_output_[1].data() : nullptr,
+                      {options_.cfg_scale, options_.temperature}, *noise_, latent_.data(), Trace());
+    timings_.head_ms = Milliseconds(start);
+    return Finish(chunk);
+  }
+
+  const std::string& error() const override { return error_; }
+  int64_t latents_generated() const override { return generated_; }
+  const StepTimings& last_timings() const override { return timings_; }
+
+  // --- the parts of Next(), for MotionStreamer::NextBatch ---
+  const MotionStreamer::Impl& model() const { return m_; }
+  bool started() const { return started_; }
+  // The status when Next() has nothing to sample (failed, ended, at the limit), else empty.
+  std::optional<StreamStatus> Settled() {
     if (failed_) return StreamStatus::kFailed;
     if (ended_) return StreamStatus::kEnded;
     if (limited_ || (options_.max_latents > 0 && prompt_latents_ >= options_.max_latents)) {
       limited_ = true;
       return StreamStatus::kLimitReached;
     }
-    c10::InferenceMode inference;
-    const int latent_dim = m_.config.tae.latent_dim;
-    const int d = m_.config.transformer.embed_dim;
-
-    auto start = std::chrono::steady_clock::now();
+    return std::nullopt;
+  }
+  // The transformer step: the conditions of the next latent. Under InferenceMode.
+  void Condition() {
+    const auto start = std::chrono::steady_clock::now();
     UpdateConditions();
     timings_.transformer_ms = Milliseconds(start);
-
-    start = std::chrono::steady_clock::now();
-    SamplerTrace* trace = options_.record_trace ? &trace_ : nullptr;
-    m_.sampler.Sample(denoiser_, last_output_[0].data(), guided_ ? last_output_[1].data() : nullptr,
-                      {options_.cfg_scale, options_.temperature}, *noise_, latent_.data(), trace);
-    timings_.head_ms = Milliseconds(start);
+  }
+  // What the sampler needs for this stream's next latent (after Condition()).
+  BatchItem SampleItem() {
+    BatchItem item;
+    item.cond = last_output_[0].data();
+    item.uncond = guided_ ? last_output_[1].data() : nullptr;
+    item.settings = {options_.cfg_scale, options_.temperature};
+    item.noise = noise_.get();
+    item.latent = latent_.data();
+    item.trace = Trace();
+    return item;
+  }
+  void set_head_ms(double ms) { timings_.head_ms = ms; }
+  // After the latent was sampled: the end check, the decode and the bookkeeping.
+  StreamStatus Finish(MotionChunk* chunk) {
+    const int latent_dim = m_.config.tae.latent_dim;
+    const int d = m_.config.transformer.embed_dim;
+    SamplerTrace* trace = Trace();
     if (!AllFinite(latent_.data(), latent_.size())) {
       return Fail("the sampled latent " + std::to_string(generated_) +
                   " is not finite (NaN or Inf)");
@@ -252,7 +319,7 @@ class TorchMotionStream final : public MotionStream {
       return StreamStatus::kEnded;
     }
 
-    start = std::chrono::steady_clock::now();
+    const auto start = std::chrono::steady_clock::now();
     if (window_.size() == WindowCapacity() * latent_dim) {  // slide: every position moves
       window_.erase(window_.begin(), window_.begin() + latent_dim);
       cached_[0] = cached_[1] = 0;
@@ -274,11 +341,9 @@ class TorchMotionStream final : public MotionStream {
     return StreamStatus::kLatent;
   }
 
-  const std::string& error() const override { return error_; }
-  int64_t latents_generated() const override { return generated_; }
-  const StepTimings& last_timings() const override { return timings_; }
-
  private:
+  SamplerTrace* Trace() { return options_.record_trace ? &trace_ : nullptr; }
+
   size_t WindowCapacity() const {
     return static_cast<size_t>(m_.config.transformer.block_size - 1);
   }
@@ -452,6 +517,51 @@ std::unique_ptr<MotionStream> MotionStreamer::NewStream(const StreamOptions& opt
   }
   c10::InferenceMode inference;
   return std::make_unique<TorchMotionStream>(*impl_, options, std::move(noise));
+}
+
+void MotionStreamer::NextBatch(const std::vector<MotionStream*>& streams,
+                               const std::vector<MotionChunk*>& chunks,
+                               std::vector<StreamStatus>* statuses) const {
+  CheckBatch(streams, chunks);
+  std::vector<TorchMotionStream*> batch(streams.size());
+  for (size_t i = 0; i < streams.size(); ++i) {
+    batch[i] = dynamic_cast<TorchMotionStream*>(streams[i]);
+    if (!batch[i] || &batch[i]->model() != impl_.get()) {
+      throw std::invalid_argument("NextBatch: stream " + std::to_string(i) +
+                                  " was not made by this generator");
+    }
+    if (!batch[i]->started()) {
+      throw std::logic_error("NextBatch: stream " + std::to_string(i) + " was never started");
+    }
+  }
+  statuses->assign(streams.size(), StreamStatus::kFailed);
+  std::vector<size_t> sampling;  // the streams that sample a latent
+  for (size_t i = 0; i < batch.size(); ++i) {
+    if (const std::optional<StreamStatus> done = batch[i]->Settled()) {
+      (*statuses)[i] = *done;
+    } else {
+      sampling.push_back(i);
+    }
+  }
+  if (sampling.size() <= 1) {  // nothing to batch: exactly Next()
+    for (size_t i : sampling) (*statuses)[i] = batch[i]->Next(chunks[i]);
+    return;
+  }
+  c10::InferenceMode inference;
+  std::vector<BatchItem> items;
+  for (size_t i : sampling) {
+    batch[i]->Condition();  // each stream's own KV cache
+    items.push_back(batch[i]->SampleItem());
+  }
+
+  DenoiserLease denoiser(*impl_);
+  const auto start = std::chrono::steady_clock::now();
+  impl_->sampler.SampleBatch(denoiser.get(), items);
+  const double head_ms = Milliseconds(start);
+  for (size_t i : sampling) {
+    batch[i]->set_head_ms(head_ms);
+    (*statuses)[i] = batch[i]->Finish(chunks[i]);
+  }
 }
 
 MotionStreamer::Encoding MotionStreamer::Encode(const FloatArray& frames) const {
