@@ -40,8 +40,12 @@
 // end_of_stream. In real time, if the end becomes known only after the last frame was due, the
 // last pose is published once more with end_of_stream.
 //
-// Several streams share one generation thread, served in order of least buffered motion; each
-// latent is one MotionStream::Next() (streams are not batched into one forward pass).
+// Several streams share one generation thread, served in order of least buffered motion
+// (ties: the least recently served). Each round takes up to max_batch streams that need work,
+// applies their queued prompt changes and samples the next latent of each in one
+// MotionGenerator::NextBatch (MotionStreamer runs their diffusion-head steps as one batch, which
+// raises total throughput; each stream's motion is the same as alone, up to float rounding).
+// max_batch 1 serves one stream per round with MotionStream::Next()'s exact results.
 //
 // Threading: HandleCommand and PumpFrames may be called from different threads; all shared
 // state is behind one mutex that the generation thread holds only between latents.
@@ -70,6 +74,8 @@ struct GenerationSettings {
   int buffer_frames = 12;          // frames generated ahead per stream (0.4 s at 30 fps): also how
                                    // long an append takes to show, so kept short
   int max_streams = 8;             // concurrent streams; a start beyond is rejected
+  int max_batch = 8;               // streams sampled together in one batched model step
+                                   // (MotionGenerator::NextBatch); 1: one stream at a time
   size_t max_text_bytes = 1024;    // longest accepted prompt, bytes (UTF-8)
   float max_guidance_scale = 20;   // largest accepted guidance_scale
   double max_duration_s = 600;     // largest accepted max_duration of one prompt, s

@@ -1,8 +1,11 @@
-// The generation thread: picks the stream with the least buffered motion, applies its queued
-// prompt changes, samples one latent and decodes it into SmplFrames, outside the mutex.
+// The generation thread: picks up to max_batch streams with the least buffered motion, applies
+// their queued prompt changes, samples one latent for each in one batched model step and decodes
+// them into SmplFrames, outside the mutex.
+#include <algorithm>
 #include <chrono>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include "model/generation/service_state.h"
 #include "model/smpl_frame_conversion.h"
@@ -16,18 +19,24 @@ bool Eligible(const StreamSlot& slot, const GenerationSettings& settings) {
          (slot.stream && static_cast<int>(slot.buffer.size()) < settings.buffer_frames);
 }
 
-// The eligible stream with the fewest buffered frames; ties go to the least recently served.
-std::shared_ptr<StreamSlot> PickStream(GenerationService::State& state,
-                                       const GenerationSettings& settings) {
-  std::shared_ptr<StreamSlot> best;
+// Up to max_batch eligible streams, those with the fewest buffered frames first; ties go to
+// the least recently served, then to the smaller id.
+std::vector<std::shared_ptr<StreamSlot>> PickStreams(GenerationService::State& state,
+                                                     const GenerationSettings& settings) {
+  std::vector<std::shared_ptr<StreamSlot>> eligible;
   for (auto& [id, slot] : state.streams) {
-    if (!Eligible(*slot, settings)) continue;
-    if (!best || slot->buffer.size() < best->buffer.size() ||
-        (slot->buffer.size() == best->buffer.size() && slot->last_served < best->last_served)) {
-      best = slot;
-    }
+    if (Eligible(*slot, settings)) eligible.push_back(slot);
   }
-  return best;
+  const auto first = [](const std::shared_ptr<StreamSlot>& a,
+                        const std::shared_ptr<StreamSlot>& b) {
+    if (a->buffer.size() != b->buffer.size()) return a->buffer.size() < b->buffer.size();
+    if (a->last_served != b->last_served) return a->last_served < b->last_served;
+    return a->id < b->id;
+  };
+  const size_t n = std::min(eligible.size(), static_cast<size_t>(settings.max_batch));
+  std::partial_sort(eligible.begin(), eligible.begin() + n, eligible.end(), first);
+  eligible.resize(n);
+  return eligible;
 }
 
 // What one round of work on a stream produced.
@@ -52,45 +61,74 @@ void ApplyChange(const GenerationService::State& state, StreamSlot& slot, Prompt
   slot.latent_limit = change.latent_limit;
 }
 
-// Runs outside the mutex: only [gen] fields of `slot` are touched.
-RoundResult GenerateOnce(const GenerationService::State& state, const GenerationSettings& settings,
-                         StreamSlot& slot, std::deque<PromptChange> changes) {
-  RoundResult result;
-  try {
-    for (PromptChange& change : changes) ApplyChange(state, slot, change);
-    const StreamStatus status = slot.stream->Next(&slot.chunk);
-    if (status == StreamStatus::kFailed) {
-      result.error = slot.stream->error();
-      return result;
-    }
-    if (status != StreamStatus::kLatent) {
-      result.prompt_over = true;
-      return result;
-    }
-    const int frame_dim = state.generator.config().tae.frame_dim;
-    const int64_t n = static_cast<int64_t>(slot.chunk.frames.size()) / frame_dim;
-    FeatureMatrix features(n, frame_dim);
-    for (int64_t i = 0; i < n * frame_dim; ++i) features.data()[i] = slot.chunk.frames[i];
-    slot.decoder.DecodeChunk(features, &slot.poses);
-    for (const SmplPose& pose : slot.poses) {
-      msgs::SmplFrame frame;
-      frame.stream = slot.id;
-      frame.frame = slot.next_frame++;
-      frame.segment = slot.segment;
-      frame.fps = static_cast<float>(settings.fps);
-      PoseToSmplFrame(pose, &frame);
-      result.frames.push_back(std::move(frame));
-    }
-    ++slot.segment_latents;
-    if (slot.latent_limit > 0 && slot.segment_latents >= slot.latent_limit) {
-      result.prompt_over = true;
-    }
-  } catch (const std::exception& e) {
-    // A codec error (a decoded value out of range) or an unexpected model error: this stream
-    // cannot go on, the others can.
-    result.error = e.what();
+// The frames of the latent in slot.chunk, and the prompt's latent count.
+void Decode(const GenerationService::State& state, const GenerationSettings& settings,
+            StreamSlot& slot, RoundResult* result) {
+  const int frame_dim = state.generator.config().tae.frame_dim;
+  const int64_t n = static_cast<int64_t>(slot.chunk.frames.size()) / frame_dim;
+  FeatureMatrix features(n, frame_dim);
+  for (int64_t i = 0; i < n * frame_dim; ++i) features.data()[i] = slot.chunk.frames[i];
+  slot.decoder.DecodeChunk(features, &slot.poses);
+  for (const SmplPose& pose : slot.poses) {
+    msgs::SmplFrame frame;
+    frame.stream = slot.id;
+    frame.frame = slot.next_frame++;
+    frame.segment = slot.segment;
+    frame.fps = static_cast<float>(settings.fps);
+    PoseToSmplFrame(pose, &frame);
+    result->frames.push_back(std::move(frame));
   }
-  return result;
+  ++slot.segment_latents;
+  if (slot.latent_limit > 0 && slot.segment_latents >= slot.latent_limit) {
+    result->prompt_over = true;
+  }
+}
+
+// One latent for each slot, sampled together (MotionGenerator::NextBatch). Runs outside the
+// mutex: only [gen] fields of the slots are touched. A codec error (a decoded value out of
+// range) or a prompt change that cannot be applied fails that stream only; an unexpected error
+// of the batched model step fails every stream of the batch (none can be trusted to go on).
+std::vector<RoundResult> GenerateBatch(const GenerationService::State& state,
+                                       const GenerationSettings& settings,
+                                       const std::vector<std::shared_ptr<StreamSlot>>& slots,
+                                       std::vector<std::deque<PromptChange>>& changes) {
+  std::vector<RoundResult> results(slots.size());
+  std::vector<size_t> ready;  // the slots in the batch
+  std::vector<MotionStream*> streams;
+  std::vector<MotionChunk*> chunks;
+  for (size_t i = 0; i < slots.size(); ++i) {
+    try {
+      for (PromptChange& change : changes[i]) ApplyChange(state, *slots[i], change);
+      ready.push_back(i);
+      streams.push_back(slots[i]->stream.get());
+      chunks.push_back(&slots[i]->chunk);
+    } catch (const std::exception& e) {
+      results[i].error = e.what();
+    }
+  }
+  std::vector<StreamStatus> statuses;
+  try {
+    state.generator.NextBatch(streams, chunks, &statuses);
+  } catch (const std::exception& e) {
+    for (size_t i : ready) results[i].error = e.what();
+    return results;
+  }
+  for (size_t k = 0; k < ready.size(); ++k) {
+    StreamSlot& slot = *slots[ready[k]];
+    RoundResult& result = results[ready[k]];
+    if (statuses[k] == StreamStatus::kFailed) {
+      result.error = slot.stream->error();
+    } else if (statuses[k] != StreamStatus::kLatent) {
+      result.prompt_over = true;
+    } else {
+      try {
+        Decode(state, settings, slot, &result);
+      } catch (const std::exception& e) {
+        result.error = e.what();
+      }
+    }
+  }
+  return results;
 }
 
 }  // namespace
@@ -98,38 +136,44 @@ RoundResult GenerateOnce(const GenerationService::State& state, const Generation
 void RunGenerationLoop(GenerationService::State& state, const GenerationSettings& settings) {
   std::unique_lock<std::mutex> lock(state.mutex);
   while (true) {
-    std::shared_ptr<StreamSlot> slot;
+    std::vector<std::shared_ptr<StreamSlot>> slots;
     state.work.wait(lock, [&] {
       if (state.shutdown) return true;
-      slot = PickStream(state, settings);
-      return slot != nullptr;
+      slots = PickStreams(state, settings);
+      return !slots.empty();
     });
     if (state.shutdown) return;
 
-    slot->busy = true;
-    slot->last_served = ++state.rounds;
-    std::deque<PromptChange> changes;
-    changes.swap(slot->changes);
+    std::vector<std::deque<PromptChange>> changes(slots.size());
+    for (size_t i = 0; i < slots.size(); ++i) {
+      slots[i]->busy = true;
+      slots[i]->last_served = ++state.rounds;
+      changes[i].swap(slots[i]->changes);
+    }
     lock.unlock();
-    RoundResult result = GenerateOnce(state, settings, *slot, std::move(changes));
+    std::vector<RoundResult> results = GenerateBatch(state, settings, slots, changes);
     lock.lock();
 
-    slot->busy = false;
-    if (slot->retired) {  // replaced while generating: its frames go nowhere
-      state.counters.frames_discarded += result.frames.size();
-      continue;
-    }
-    if (!result.frames.empty()) ++state.counters.latents;
-    for (msgs::SmplFrame& frame : result.frames) slot->buffer.push_back(std::move(frame));
-    if (!result.error.empty()) {
-      slot->generation_done = true;
-      ++state.counters.streams_failed;
-      state.errors["generation"] = "stream '" + slot->id + "' ended: " + result.error;
-    } else if (result.prompt_over && slot->changes.empty()) {
-      if (settings.on_motion_end == OnMotionEnd::kIdle) {
-        slot->changes.push_back({false, state.idle_feature, 0});
-      } else {
-        slot->generation_done = true;
+    for (size_t i = 0; i < slots.size(); ++i) {
+      StreamSlot& slot = *slots[i];
+      RoundResult& result = results[i];
+      slot.busy = false;
+      if (slot.retired) {  // replaced while generating: its frames go nowhere
+        state.counters.frames_discarded += result.frames.size();
+        continue;
+      }
+      if (!result.frames.empty()) ++state.counters.latents;
+      for (msgs::SmplFrame& frame : result.frames) slot.buffer.push_back(std::move(frame));
+      if (!result.error.empty()) {
+        slot.generation_done = true;
+        ++state.counters.streams_failed;
+        state.errors["generation"] = "stream '" + slot.id + "' ended: " + result.error;
+      } else if (result.prompt_over && slot.changes.empty()) {
+        if (settings.on_motion_end == OnMotionEnd::kIdle) {
+          slot.changes.push_back({false, state.idle_feature, 0});
+        } else {
+          slot.generation_done = true;
+        }
       }
     }
   }

@@ -18,9 +18,9 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   config.CheckKnownKeys("", {"node", "generation"});
   config.CheckKnownKeys("node", {"model", "threads", "pub_endpoint", "command_endpoint",
                                  "allow_remote", "send_hwm", "heartbeat_period_s"});
-  config.CheckKnownKeys("generation", {"pacing", "buffer_frames", "max_streams", "max_text_bytes",
-                                       "max_guidance_scale", "max_duration_s", "default_duration_s",
-                                       "on_motion_end", "idle_prompt"});
+  config.CheckKnownKeys("generation", {"pacing", "buffer_frames", "max_streams", "max_batch",
+                                       "max_text_bytes", "max_guidance_scale", "max_duration_s",
+                                       "default_duration_s", "on_motion_end", "idle_prompt"});
   c.model = config.GetString("node.model", c.model);
   c.threads = static_cast<int>(config.GetInt("node.threads", c.threads));
   c.pub_endpoint = config.GetString("node.pub_endpoint", c.pub_endpoint);
@@ -43,6 +43,7 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   }
   g.buffer_frames = static_cast<int>(config.GetInt("generation.buffer_frames", g.buffer_frames));
   g.max_streams = static_cast<int>(config.GetInt("generation.max_streams", g.max_streams));
+  g.max_batch = static_cast<int>(config.GetInt("generation.max_batch", g.max_batch));
   const int64_t max_text =
       config.GetInt("generation.max_text_bytes", static_cast<int64_t>(g.max_text_bytes));
   g.max_guidance_scale =
@@ -50,10 +51,12 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   g.max_duration_s = config.GetDouble("generation.max_duration_s", g.max_duration_s);
   g.default_duration_s = config.GetDouble("generation.default_duration_s", g.default_duration_s);
   g.idle_prompt = config.GetString("generation.idle_prompt", g.idle_prompt);
-  if (g.buffer_frames < 1 || g.max_streams < 1 || max_text < 1 || max_text > 4096 ||
-      !(g.max_guidance_scale >= 0) || !(g.max_duration_s > 0) || !(g.default_duration_s >= 0)) {
+  if (g.buffer_frames < 1 || g.max_streams < 1 || g.max_batch < 1 || max_text < 1 ||
+      max_text > 4096 || !(g.max_guidance_scale >= 0) || !(g.max_duration_s > 0) ||
+      !(g.default_duration_s >= 0)) {
     throw msgs::ConfigError(source +
-                            ": generation: buffer_frames and max_streams must be >= 1, "
+                            ": generation: buffer_frames, max_streams and max_batch must be "
+                            ">= 1, "
                             "max_text_bytes in [1, 4096], max_guidance_scale >= 0, "
                             "max_duration_s > 0, default_duration_s >= 0");
   }

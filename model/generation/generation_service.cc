@@ -33,6 +33,7 @@ void CheckSettings(const GenerationSettings& s) {
   };
   require(s.buffer_frames >= 1, "buffer_frames must be >= 1");
   require(s.max_streams >= 1, "max_streams must be >= 1");
+  require(s.max_batch >= 1, "max_batch must be >= 1 (1: no batching)");
   require(s.max_text_bytes >= 1, "max_text_bytes must be >= 1");
   require(s.max_guidance_scale >= 0, "max_guidance_scale must be >= 0");
   require(s.max_duration_s > 0, "max_duration_s must be > 0");

@@ -195,6 +195,12 @@ TEST_F(GenerationNodeTest, BadSetupIsAClearErrorAndExitStatus) {
     EXPECT_NE(node->stderr_text().find("buffer_frame"), std::string::npos) << node->stderr_text();
   }
   {
+    auto node = StartNode({"--set", "generation.max_batch=0"});
+    EXPECT_EQ(node->Wait(20s), 2);
+    EXPECT_NE(node->stderr_text().find("max_batch must be >= 1"), std::string::npos)
+        << node->stderr_text();
+  }
+  {
     auto node = StartNode({"--set", "generation.idle_prompt=dance"});
     EXPECT_EQ(node->Wait(20s), 1);
     EXPECT_NE(node->stderr_text().find("idle prompt"), std::string::npos) << node->stderr_text();

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -177,32 +178,122 @@ TEST(GenerationServiceTest, StartAppendStopGivesOneContinuousStream) {
   EXPECT_EQ(counters.commands_accepted, 3u);
 }
 
+// Frames of the same motion: equal (tolerance 0), or close. Batched streams differ by float
+// rounding (a row's place in the head's GEMMs changes its last bits), and each sampled latent
+// feeds the next, so on this random-weight model the difference grows along the motion: about
+// 1e-6 in the first latent's frames, up to ~6e-4 by the ninth. A leak between streams would be
+// of the order of the values themselves.
+void ExpectSameMotion(const std::vector<SmplFrame>& a, const std::vector<SmplFrame>& b,
+                      float tolerance, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  float largest = 0, first_latent = 0;  // differences: all frames, the first 4
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (tolerance == 0) {
+      ASSERT_EQ(a[i].joint_positions, b[i].joint_positions) << what << ", frame " << i;
+      ASSERT_EQ(a[i].local_rotations, b[i].local_rotations) << what << ", frame " << i;
+      continue;
+    }
+    for (size_t j = 0; j < a[i].joint_positions.size(); ++j) {
+      largest = std::max(largest, std::abs(a[i].joint_positions[j] - b[i].joint_positions[j]));
+    }
+    for (size_t j = 0; j < a[i].local_rotations.size(); ++j) {
+      largest = std::max(largest, std::abs(a[i].local_rotations[j] - b[i].local_rotations[j]));
+    }
+    if (i < 4) first_latent = largest;
+  }
+  EXPECT_LE(first_latent, tolerance / 20) << what << ": the first latent's frames";
+  EXPECT_LE(largest, tolerance) << what << ": all " << a.size() << " frames";
+}
+
 TEST(GenerationServiceTest, ConcurrentStreamsAreIndependent) {
   // Two streams with the same prompt and seed, interleaved on one generation thread with a
-  // third, give identical motion: no state leaks between streams.
-  GenerationService service(Model(), Model().text_encoder(), BatchSettings());
-  Collector c;
-  for (const std::string id : {"a", "b"}) {
-    MotionCommand start = Start(id, kPrompts[0], 7);
-    start.max_duration = 1.2f;  // 9 latents, 36 frames
-    ASSERT_TRUE(service.HandleCommand(start).accepted);
+  // third, give identical motion: no state leaks between streams. Served one at a time they
+  // are equal bit for bit; batched (their rows at different places of the head's GEMMs), equal
+  // up to float rounding.
+  for (const int max_batch : {1, 8}) {
+    GenerationSettings settings = BatchSettings();
+    settings.max_batch = max_batch;
+    GenerationService service(Model(), Model().text_encoder(), settings);
+    Collector c;
+    for (const std::string id : {"a", "b"}) {
+      MotionCommand start = Start(id, kPrompts[0], 7);
+      start.max_duration = 1.2f;  // 9 latents, 36 frames
+      ASSERT_TRUE(service.HandleCommand(start).accepted);
+    }
+    ASSERT_TRUE(service.HandleCommand(Start("other", kPrompts[1], 8)).accepted);
+    ASSERT_TRUE(PumpUntil(service, c, [&] {
+      return !c.frames["a"].empty() && c.frames["a"].back().end_of_stream &&
+             !c.frames["b"].empty() && c.frames["b"].back().end_of_stream;
+    }));
+    const auto& a = c.frames["a"];
+    ASSERT_EQ(a.size(), 36u);
+    ExpectConsecutive(a);
+    ExpectSameMotion(a, c.frames["b"], max_batch == 1 ? 0.0f : 2e-3f,
+                     "max_batch " + std::to_string(max_batch));
+    EXPECT_TRUE(service.HasStream("other")) << "still going";
+    EXPECT_FALSE(c.frames["other"].empty());
   }
-  ASSERT_TRUE(service.HandleCommand(Start("other", kPrompts[1], 8)).accepted);
-  ASSERT_TRUE(PumpUntil(service, c, [&] {
-    return !c.frames["a"].empty() && c.frames["a"].back().end_of_stream && !c.frames["b"].empty() &&
-           c.frames["b"].back().end_of_stream;
-  }));
-  const auto& a = c.frames["a"];
-  const auto& b = c.frames["b"];
-  ASSERT_EQ(a.size(), 36u);
-  ASSERT_EQ(b.size(), a.size());
-  ExpectConsecutive(a);
-  for (size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a[i].joint_positions, b[i].joint_positions) << "frame " << i;
-    EXPECT_EQ(a[i].local_rotations, b[i].local_rotations) << "frame " << i;
+}
+
+TEST(GenerationServiceTest, BatchedStreamsGiveTheMotionOfStreamsServedOneAtATime) {
+  // Four streams (one without guidance, one starting later, one with an append) served in
+  // batches of up to 4 give the frames they give one latent at a time (max_batch 1), up to
+  // float rounding (see ExpectSameMotion); the counters agree.
+  std::map<int, Collector> runs;
+  std::map<int, GenerationCounters> counters;
+  for (const int max_batch : {1, 4}) {
+    GenerationSettings settings = BatchSettings();
+    settings.max_batch = max_batch;
+    GenerationService service(Model(), Model().text_encoder(), settings);
+    Collector& c = runs[max_batch];
+    for (int i = 0; i < 3; ++i) {
+      MotionCommand start = Start("s" + std::to_string(i), kPrompts[i % 2], 20 + i);
+      start.max_duration = 1.2f;  // 9 latents, 36 frames
+      if (i == 1) start.guidance_scale = 1.0f;
+      ASSERT_TRUE(service.HandleCommand(start).accepted);
+    }
+    ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["s0"].size() >= 8; }));
+    MotionCommand late = Start("s3", kPrompts[1], 23);
+    late.max_duration = 1.2f;
+    ASSERT_TRUE(service.HandleCommand(late).accepted);
+    MotionCommand append = Command("s2", CommandAction::kAppend, kPrompts[0]);
+    append.max_duration = 0.4f;  // 3 more latents
+    ASSERT_TRUE(service.HandleCommand(append).accepted);
+    ASSERT_TRUE(PumpUntil(service, c, [&] {
+      for (int i = 0; i < 4; ++i) {
+        const auto& f = c.frames["s" + std::to_string(i)];
+        if (f.empty() || !f.back().end_of_stream) return false;
+      }
+      return true;
+    }));
+    counters[max_batch] = service.counters();
   }
-  EXPECT_TRUE(service.HasStream("other")) << "still going";
-  EXPECT_FALSE(c.frames["other"].empty());
+  for (int i = 0; i < 4; ++i) {
+    const std::string id = "s" + std::to_string(i);
+    const auto& batched = runs[4].frames[id];
+    const auto& alone = runs[1].frames[id];
+    ExpectConsecutive(batched);
+    // (When the append takes effect depends on timing, which differs between the runs: s2 is
+    // compared up to its second segment.)
+    if (id != "s2") {
+      ASSERT_EQ(batched.size(), 36u) << id;
+      ASSERT_EQ(alone.size(), 36u) << id;
+    }
+    size_t common = 0;
+    while (common < std::min(batched.size(), alone.size()) && batched[common].segment == 0 &&
+           alone[common].segment == 0) {
+      ++common;
+    }
+    ExpectSameMotion(std::vector<SmplFrame>(batched.begin(), batched.begin() + common),
+                     std::vector<SmplFrame>(alone.begin(), alone.begin() + common), 2e-3f, id);
+  }
+  for (const int max_batch : {1, 4}) {
+    const GenerationCounters& n = counters[max_batch];
+    EXPECT_EQ(n.latents * 4, n.frames_published) << "max_batch " << max_batch;
+    EXPECT_EQ(n.frames_published, 3 * 36 + runs[max_batch].frames["s2"].size())
+        << "max_batch " << max_batch;
+    EXPECT_EQ(n.streams_failed, 0u) << "max_batch " << max_batch;
+  }
 }
 
 TEST(GenerationServiceTest, MotionEndEitherEndsTheStreamOrContinuesWithTheIdlePrompt) {
@@ -350,6 +441,10 @@ class PoisonedGenerator final : public MotionGenerator {
     if (options.seed == 666) noise = std::make_unique<Poisoned>(options.seed, 3 * 11 + 1);
     return inner_.NewStream(options, std::move(noise));
   }
+  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
+                 std::vector<StreamStatus>* statuses) const override {
+    inner_.NextBatch(streams, chunks, statuses);  // the streams are the real model's: batched
+  }
 
  private:
   class Poisoned final : public NoiseSource {
@@ -392,6 +487,9 @@ TEST(GenerationServiceTest, NanInGenerationEndsThatStreamWithAnError) {
 TEST(GenerationServiceTest, SettingsAndIdlePromptAreChecked) {
   GenerationSettings bad = BatchSettings();
   bad.buffer_frames = 0;
+  EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
+  bad = BatchSettings();
+  bad.max_batch = 0;
   EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
   GenerationSettings idle;
   idle.idle_prompt = "not in the table";
