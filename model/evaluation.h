@@ -2,8 +2,8 @@
 // numbers a reader can check against issue 7's targets.
 //
 //  * TAE reconstruction: MPJPE (mm) of encode -> decode on held-out data-set clips (the test
-//    split, never trained on) and on real clips (e.g. ../shared/data/*_272.npy at 30 fps; the
-//    trainers never see them).
+//    split, never trained on) and on real clips (e.g. ../shared/data/*_272.npy, recorded at 60
+//    fps and resampled to the model's 30; the trainers never see them).
 //  * Prompt following: for each probed family, captions no training caption uses — half from the
 //    held-out phrasing pool (model/motion_captions.h: verbs and constructions absent from
 //    training), half training verb phrases under the held-out subjects — several seeds each; a
@@ -61,11 +61,13 @@ std::vector<double> UnwrappedYaw(const std::vector<SmplPose>& poses);
 
 struct EvaluationOptions {
   std::string dataset;                  // kinema_dataset folder: test split, training statistics
-  std::vector<std::string> real_clips;  // .npy [T, 272] de-normalised features at 30 fps
-  int tae_clips = 200;                  // held-out clips for the TAE (the first N of test.txt)
+  std::vector<std::string> real_clips;  // .npy [T, 272] de-normalised features
+  double real_clip_fps = 60.0;  // their frame rate (../shared/data's clips: 60); resampled to 30
+  int tae_clips = 200;          // held-out clips for the TAE (the first N of test.txt)
   int captions_per_family = 20;
   int seeds_per_caption = 5;
   int continuation_streams = 10;
+  int max_latents = 0;  // latents per prompt before a generation is cut; 0: the block size - 1
   int sliding_reference_clips = 200;  // generator walks measured for the sliding comparison
   int speed_latents = 60;             // latents per speed measurement (after one warm-up)
   std::vector<int> speed_threads = {1, 2};

@@ -41,6 +41,12 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "folder for evaluation.json and evaluation.md")->required();
   app.add_option("--real-clip", options.real_clips, "real .npy [T, 272] clip at 30 fps (repeat)")
       ->check(CLI::ExistingFile);
+  app.add_option("--real-clip-fps", options.real_clip_fps,
+                 "frame rate of the real clips (default 60, as ../shared/data's)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-latents", options.max_latents,
+                 "cut each generation after N latents (default: the block size - 1)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--tae-clips", options.tae_clips, "held-out clips for the TAE (default 200)")
       ->check(CLI::PositiveNumber);
   app.add_option("--captions", options.captions_per_family,

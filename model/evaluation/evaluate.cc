@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <mutex>
 #include <set>
@@ -20,6 +21,7 @@
 #include "model/motion_quality.h"
 #include "model/motion_synthesis.h"
 #include "model/motionstreamer.h"
+#include "model/resample.h"
 #include "model/torch_runtime.h"
 #include "model/training_data.h"
 
@@ -76,8 +78,13 @@ void FinishReconstruction(double global_sum, double aligned_sum, MpjpeResult* re
   result->root_aligned_mm = 1000.0 * aligned_sum / samples;
 }
 
-FloatArray ReadRawClip(const std::string& path) {
-  const FeatureMatrix features = ReadFeatures(path);
+// A real clip at the model's 30 fps: decoded, resampled (rotations slerped) and encoded again
+// when it was recorded at another rate (velocities in the features are per frame).
+FloatArray ReadRealClip(const std::string& path, double fps) {
+  FeatureMatrix features = ReadFeatures(path);
+  if (std::abs(fps - kFps) > 1e-9) {
+    features = EncodeSequence(ResampleMotion(DecodeSequence(features), fps, kFps));
+  }
   std::vector<float> values(features.size());
   for (int64_t i = 0; i < features.size(); ++i) values[i] = static_cast<float>(features.data()[i]);
   return FloatArray({features.rows(), features.cols()}, std::move(values));
@@ -261,6 +268,8 @@ void CheckOptions(const EvaluationOptions& options) {
   require(options.continuation_streams >= 0, "continuation_streams must be >= 0");
   require(options.speed_latents >= 1, "speed_latents must be >= 1");
   require(options.threads >= 1, "threads must be >= 1");
+  require(std::isfinite(options.real_clip_fps) && options.real_clip_fps > 0.0,
+          "real_clip_fps must be > 0");
   for (int t : options.speed_threads) require(t >= 1, "speed thread counts must be >= 1");
   for (const std::string& clip : options.real_clips) {
     if (!fs::is_regular_file(clip)) throw std::runtime_error(clip + ": no such real clip");
@@ -312,7 +321,10 @@ EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& m
   EvaluationReport report;
   report.model = model_path;
   const int64_t frame_dim = model.config().tae.frame_dim;
-  const int block_latents = model.config().transformer.block_size - 1;
+  const int block_latents =
+      options.max_latents > 0
+          ? std::min(options.max_latents, model.config().transformer.block_size - 1)
+          : model.config().transformer.block_size - 1;
 
   // TAE reconstruction, whole clips on all threads (LibTorch parallelises the convolutions).
   ApplyTorchRuntime({options.threads});
@@ -336,8 +348,13 @@ EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& m
   for (const std::string& path : options.real_clips) {
     MpjpeResult result;
     result.source = fs::path(path).filename().string();
+    if (std::abs(options.real_clip_fps - kFps) > 1e-9) {
+      char rate[48];
+      std::snprintf(rate, sizeof(rate), " (%g fps, resampled to 30)", options.real_clip_fps);
+      result.source += rate;
+    }
     double global = 0.0, aligned = 0.0;
-    AddReconstruction(model, ReadRawClip(path), &result, &global, &aligned);
+    AddReconstruction(model, ReadRealClip(path, options.real_clip_fps), &result, &global, &aligned);
     FinishReconstruction(global, aligned, &result);
     report.reconstruction.push_back(result);
     say("TAE on " + result.source + ": " + std::to_string(result.mpjpe_mm) + " mm");

@@ -1,7 +1,9 @@
 // The evaluation report as JSON (every trial) and Markdown (tables against issue 7's targets).
+#include <algorithm>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "model/evaluation.h"
 
@@ -24,6 +26,16 @@ std::string Fixed(double value, int decimals) {
 std::string Percent(double fraction) { return Fixed(100.0 * fraction, 1) + " %"; }
 
 const char* Verdict(bool ok) { return ok ? "met" : "**missed**"; }
+
+// Text for a Markdown table cell: '|' would end the cell.
+std::string TableCell(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|') out += '\\';
+    out += c;
+  }
+  return out;
+}
 
 int SmoothCount(const EvaluationReport& report) {
   int smooth = 0;
@@ -118,15 +130,27 @@ std::string EvaluationReportMarkdown(const EvaluationReport& report) {
 
   md += "## Prompt following (held-out phrasings)\n\n";
   md +=
-      "| family | success rule | runs | success | target >= 60 % |\n| --- | --- | ---: | ---: | "
-      "--- |\n";
+      "Captions no training caption uses: half with held-out verbs and constructions (\"unseen "
+      "words\", e.g. \"an individual leaps in place\"), half training verb phrases under the "
+      "held-out subjects (\"unseen sentence\", e.g. \"a human jumps in place\"). The value "
+      "column is the median of the probe's measure (m, degrees or a fraction of frames).\n\n";
+  md +=
+      "| family | success rule | runs | success | unseen words | unseen sentence | median value "
+      "| target >= 60 % |\n| --- | --- | ---: | ---: | ---: | ---: | ---: | --- |\n";
   for (const FamilyResult& f : report.families) {
-    md += "| " + f.family + " | " + f.criterion + " | " + std::to_string(f.trials.size()) + " | " +
-          Percent(f.success_rate()) + " | " + Verdict(f.success_rate() >= kFamilySuccessTarget) +
-          " |\n";
+    std::vector<double> values;
+    for (const PromptTrial& t : f.trials) values.push_back(t.result.value);
+    std::sort(values.begin(), values.end());
+    const double median = values.empty() ? 0.0 : values[values.size() / 2];
+    md += "| " + f.family + " | " + TableCell(f.criterion) + " | " +
+          std::to_string(f.trials.size()) + " | " + Percent(f.success_rate()) + " | " +
+          Percent(f.success_rate("unseen words")) + " | " +
+          Percent(f.success_rate("unseen sentence")) + " | " + Fixed(median, 2) + " | " +
+          Verdict(f.success_rate() >= kFamilySuccessTarget) + " |\n";
   }
   md += "| **overall** | | | " + Percent(report.overall_success_rate()) +
-        " | >= 80 %: " + Verdict(report.overall_success_rate() >= kOverallSuccessTarget) + " |\n\n";
+        " | | | | >= 80 %: " + Verdict(report.overall_success_rate() >= kOverallSuccessTarget) +
+        " |\n\n";
 
   md += "## Streaming continuation (\"a person walks forward\", then \"a person turns left\")\n\n";
   md += "Both behaviours in order (walk >= 1 m before the switch, >= 45 deg left after): " +

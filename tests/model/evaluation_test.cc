@@ -144,9 +144,9 @@ TEST(EvaluationTest, EvaluatesASmallRandomModelIntoACompleteReport) {
   ASSERT_EQ(report.reconstruction.size(), 2u);
   EXPECT_GE(report.reconstruction[0].clips, 1);  // the test split's first (up to) 3 clips
   EXPECT_LE(report.reconstruction[0].clips, 3);
-  EXPECT_EQ(report.reconstruction[1].source, "clip_000000_272.npy");
-  EXPECT_GT(report.reconstruction[1].frames, 100);
-  EXPECT_GT(report.reconstruction[1].mpjpe_mm, 0.0);  // random weights reconstruct nothing
+  EXPECT_EQ(report.reconstruction[1].source, "clip_000000_272.npy (60 fps, resampled to 30)");
+  EXPECT_EQ(report.reconstruction[1].frames, 644 / 4 * 4);  // 1287 frames at 60 fps -> 644
+  EXPECT_GT(report.reconstruction[1].mpjpe_mm, 0.0);        // random weights reconstruct nothing
   ASSERT_EQ(report.families.size(), 6u);
   int64_t runs = 0;
   for (const FamilyResult& family : report.families) {
