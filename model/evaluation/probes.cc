@@ -14,6 +14,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegrees = 180.0 / kPi;
+// A pelvis displacement no human motion reaches: such a probe value means broken motion.
+constexpr double kImplausibleMetres = 1.0;
 
 std::string Format(const char* format, double value) {
   char text[160];
@@ -39,12 +41,15 @@ double StartingPelvisHeight(const std::vector<SmplPose>& poses) {
 ProbeResult NoMotion() { return {false, 0.0, "no frames"}; }
 
 // Walk forward: the root advances >= 1 m along the initial facing.
-ProbeResult ProbeWalkForward(const std::vector<SmplPose>& poses, double /*fps*/) {
+ProbeResult ProbeWalkForward(const std::vector<SmplPose>& poses, double fps) {
   if (poses.empty()) return NoMotion();
   const double yaw = Yaw(poses.front());
   const Eigen::Vector3d travel = poses.back().root_position - poses.front().root_position;
   const double advance = travel.x() * std::sin(yaw) + travel.z() * std::cos(yaw);
-  return {advance >= 1.0, advance, Format("advanced %.2f m along the initial facing", advance)};
+  // Faster than a sprint (10 m/s) over the whole motion is broken motion, not a walk.
+  const double seconds = poses.size() / fps;
+  return {advance >= 1.0 && advance <= 10.0 * seconds, advance,
+          Format("advanced %.2f m along the initial facing", advance)};
 }
 
 // Turn left 90 degrees: heading change within [60, 120] degrees, to the left.
@@ -63,7 +68,9 @@ ProbeResult ProbeJump(const std::vector<SmplPose>& poses, double /*fps*/) {
   double highest = standing;
   for (const SmplPose& pose : poses) highest = std::max(highest, pose.positions[0].y());
   const double rise = highest - standing;
-  return {rise >= 0.10, rise, Format("pelvis rose %.3f m above standing", rise)};
+  // Above 1 m the motion is broken, not a jump (human jumps raise the pelvis < 0.8 m).
+  return {rise >= 0.10 && rise <= kImplausibleMetres, rise,
+          Format("pelvis rose %.3f m above standing", rise)};
 }
 
 // Wave the right hand: the right wrist above the right shoulder for >= 30 % of the frames, and
@@ -114,7 +121,9 @@ ProbeResult ProbeSquat(const std::vector<SmplPose>& poses, double /*fps*/) {
   double lowest = standing;
   for (const SmplPose& pose : poses) lowest = std::min(lowest, pose.positions[0].y());
   const double drop = standing - lowest;
-  return {drop >= 0.25, drop, Format("pelvis dropped %.3f m below standing", drop)};
+  // A pelvis cannot drop more than its own height: larger values are broken motion.
+  return {drop >= 0.25 && drop <= std::min(kImplausibleMetres, standing), drop,
+          Format("pelvis dropped %.3f m below standing", drop)};
 }
 
 // Spin: the heading turns >= 300 degrees (either way) at some point of the motion.
@@ -183,15 +192,17 @@ std::vector<double> UnwrappedYaw(const std::vector<SmplPose>& poses) {
 
 std::vector<ProbedFamily> ProbedFamilies() {
   return {
-      {"walk_forward", "root advances >= 1 m along the initial facing", "walk_forward",
+      {"walk_forward", "root advances >= 1 m along the initial facing (< 10 m/s)", "walk_forward",
        AcceptWalkForward, ProbeWalkForward},
       {"turn_left_90", "heading change within [60, 120] deg to the left", "turn_in_place",
        AcceptTurnLeft90, ProbeTurnLeft90},
-      {"jump", "pelvis rises >= 10 cm above standing", "jump_in_place", AcceptJump, ProbeJump},
+      {"jump", "pelvis rises >= 10 cm (and <= 1 m) above standing", "jump_in_place", AcceptJump,
+       ProbeJump},
       {"wave_right_hand",
        "right wrist above the right shoulder >= 30 % of frames, >= 2 sideways reversals", "wave",
        AcceptWaveRightHand, ProbeWaveRightHand},
-      {"squat", "pelvis drops >= 25 cm", "squat", AcceptSquat, ProbeSquat},
+      {"squat", "pelvis drops >= 25 cm (and no more than its height, <= 1 m)", "squat", AcceptSquat,
+       ProbeSquat},
       {"spin", "|heading change| >= 300 deg", "spin", AcceptSpin, ProbeSpin},
   };
 }

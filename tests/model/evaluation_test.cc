@@ -94,6 +94,13 @@ TEST(EvaluationProbeTest, JumpAndSquatMeasureThePelvisFromStanding) {
   EXPECT_FALSE(Probe("squat", Synthesize("squat", squat)).success);
   EXPECT_FALSE(Probe("jump", Standing()).success);
   EXPECT_FALSE(Probe("squat", Standing()).success);
+  // Broken motion is not a jump or a squat: a pelvis 3 m up, or 3 m under the floor.
+  std::vector<SmplPose> flying = Standing();
+  for (size_t i = 30; i < 40; ++i) flying[i].positions[0].y() += 3.0;
+  EXPECT_FALSE(Probe("jump", flying).success);
+  std::vector<SmplPose> sinking = Standing();
+  for (size_t i = 30; i < 40; ++i) sinking[i].positions[0].y() -= 3.0;
+  EXPECT_FALSE(Probe("squat", sinking).success);
 }
 
 TEST(EvaluationProbeTest, WaveRightHandNeedsTheRightHandUpAndSwinging) {
