@@ -1,0 +1,46 @@
+# The default model: trained by launch/train_default_model.sh (kinema_train, model/training.h) on
+# the procedural data set (kinema_dataset generate --count 10000 --seed 1). Evaluation:
+# evaluation.md beside this file.
+format: kinema-model-config
+version: 1
+name: kinema-default
+tae:
+  frame_dim: 272
+  width: 256
+  down_t: 2
+  stride_t: 2
+  depth: 3
+  dilation_growth_rate: 3
+  latent_dim: 16
+  logvar_clamp: [-30, 20]
+transformer:
+  block_size: 78
+  layers: 4
+  heads: 4
+  embed_dim: 256
+  text_dim: 768
+  mlp_hidden: 0
+  rope_base: 10000
+  norm_eps: 9.99999975e-06
+head:
+  width: 384
+  blocks: 3
+  frequency_dim: 256
+diffusion:
+  train_steps: 50
+  sampling_steps: 25
+  schedule: cosine
+sampling:
+  cfg_scale: 4
+  temperature: 1
+  end_threshold: 0.100000001
+  max_latents: 0
+files:
+  tae_weights: model.safetensors
+  transformer_weights: model.safetensors
+  mean: mean.npy
+  std: std.npy
+  end_latent: end_latent.npy
+text_encoder:
+  kind: hashing
+  path: text_encoder.json
