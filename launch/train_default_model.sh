@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Re-trains the project's default MotionStreamer from scratch on this machine (about 1.5 hours
-# on 2 idle cores): data set -> TAE -> latents -> AR -> evaluation report. The shipped model in
-# assets/models/default/ was made by exactly this script with its defaults.
+# Re-trains the project's default MotionStreamer from scratch on this machine (about an hour on 2
+# idle cores: TAE ~18 min, AR ~35 min, evaluation ~5 min): data set -> TAE -> latents -> AR ->
+# evaluation report. The shipped model in assets/models/default/ was trained with these step
+# counts (its run was cut and resumed at checkpoints, so a re-run is comparable, not identical).
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
@@ -14,7 +15,7 @@ threads="${THREADS:-2}"
 seed="${SEED:-1}"
 clips="${CLIPS:-10000}"
 tae_iterations="${TAE_ITERATIONS:-3000}"
-ar_iterations="${AR_ITERATIONS:-2500}"
+ar_iterations="${AR_ITERATIONS:-1750}"
 # OpenMP workers sleep instead of spinning at barriers: on a shared 2-core machine spinning
 # made training 5x slower whenever anything else ran (measured: 0.3 vs 1.5 TAE it/s).
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"

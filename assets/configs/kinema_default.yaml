@@ -1,6 +1,6 @@
 # The project's own default MotionStreamer: sizes chosen so that TAE + AR training takes about
-# 2 hours on a 2-core CPU (launch/train_default_model.sh: TAE ~0.3 s/step x 6000, AR ~1 s/step
-# x 4000) and generation runs over 10x faster than real time (a latent is 4 frames = 133 ms).
+# an hour on a 2-core CPU (launch/train_default_model.sh: TAE ~0.36 s/step x 3000, AR ~1.2 s/step
+# x 1750) and generation runs over 10x faster than real time (a latent is 4 frames = 133 ms).
 # Parameters: TAE 5.1 M, AR 6.6 M; shipped with float16 matrices, ~23 MB. No files section: this is the sizes file kinema_train
 # reads; the trained model folder gets its own model.yaml with its files. Format:
 # model/README.md.
