@@ -19,6 +19,7 @@
 #include "model/random_model.h"
 #include "model/smpl_frame_conversion.h"
 #include "msgs/motion_command.h"
+#include "tests/support/poisoned_noise.h"
 
 namespace kinema::model {
 namespace {
@@ -438,7 +439,8 @@ class PoisonedGenerator final : public MotionGenerator {
   StreamOptions DefaultStreamOptions() const override { return inner_.DefaultStreamOptions(); }
   std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
                                           std::unique_ptr<NoiseSource> noise) const override {
-    if (options.seed == 666) noise = std::make_unique<Poisoned>(options.seed, 3 * 11 + 1);
+    if (options.seed == 666)
+      noise = std::make_unique<testing::PoisonedNoise>(options.seed, 3 * 11 + 1);
     return inner_.NewStream(options, std::move(noise));
   }
   void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
@@ -447,19 +449,6 @@ class PoisonedGenerator final : public MotionGenerator {
   }
 
  private:
-  class Poisoned final : public NoiseSource {
-   public:
-    Poisoned(uint64_t seed, int poison) : inner_(seed), poison_(poison) {}
-    void Normal(float* out, int n) override {
-      inner_.Normal(out, n);
-      if (++calls_ == poison_) out[0] = std::numeric_limits<float>::quiet_NaN();
-    }
-
-   private:
-    SeededNoise inner_;
-    int poison_;
-    int calls_ = 0;
-  };
   const MotionGenerator& inner_;
 };
 

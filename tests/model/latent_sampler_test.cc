@@ -10,6 +10,8 @@
 #include <limits>
 #include <memory>
 
+#include "tests/support/poisoned_noise.h"
+
 namespace kinema::model {
 namespace {
 
@@ -61,21 +63,6 @@ class FakeBatchDenoiser final : public BatchDenoiser {
   std::vector<const float*> cond_, uncond_;
 };
 
-// Standard normal draws, except that call `poison` (1-based) returns NaN.
-class PoisonedNoise final : public NoiseSource {
- public:
-  PoisonedNoise(uint64_t seed, int poison) : inner_(seed), poison_(poison) {}
-  void Normal(float* out, int n) override {
-    inner_.Normal(out, n);
-    if (++calls_ == poison_) out[0] = std::numeric_limits<float>::quiet_NaN();
-  }
-
- private:
-  SeededNoise inner_;
-  int poison_;
-  int calls_ = 0;
-};
-
 struct Case {
   std::vector<float> cond, uncond;  // [kCond]; uncond empty: conditional branch only
   SampleSettings settings;
@@ -84,7 +71,7 @@ struct Case {
 };
 
 std::unique_ptr<NoiseSource> Noise(const Case& c) {
-  if (c.poison > 0) return std::make_unique<PoisonedNoise>(c.seed, c.poison);
+  if (c.poison > 0) return std::make_unique<testing::PoisonedNoise>(c.seed, c.poison);
   return std::make_unique<SeededNoise>(c.seed);
 }
 

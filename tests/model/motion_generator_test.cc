@@ -19,6 +19,7 @@
 #include "model/motionstreamer.h"
 #include "model/random_model.h"
 #include "tests/model/training_fixture.h"
+#include "tests/support/poisoned_noise.h"
 
 namespace kinema::model {
 namespace {
@@ -40,21 +41,6 @@ const MotionStreamer& Model() {
   static const std::unique_ptr<MotionStreamer> model = LoadTinyModel();
   return *model;
 }
-
-// Standard normal draws, except that call `poison` (1-based) returns NaN.
-class PoisonedNoise final : public NoiseSource {
- public:
-  PoisonedNoise(uint64_t seed, int poison) : inner_(seed), poison_(poison) {}
-  void Normal(float* out, int n) override {
-    inner_.Normal(out, n);
-    if (++calls_ == poison_) out[0] = std::numeric_limits<float>::quiet_NaN();
-  }
-
- private:
-  SeededNoise inner_;
-  int poison_;
-  int calls_ = 0;
-};
 
 // How to make a stream and bring it to its position before the batched rounds.
 struct Spec {
@@ -148,7 +134,7 @@ std::unique_ptr<MotionStream> Make(const Spec& spec, uint64_t seed) {
   StreamOptions options = BaseOptions(seed);
   if (spec.options) spec.options(&options);
   std::unique_ptr<NoiseSource> noise;
-  if (spec.poison > 0) noise = std::make_unique<PoisonedNoise>(seed, spec.poison);
+  if (spec.poison > 0) noise = std::make_unique<testing::PoisonedNoise>(seed, spec.poison);
   std::unique_ptr<MotionStream> stream = Model().NewStream(options, std::move(noise));
   spec.prepare(*stream);
   return stream;
