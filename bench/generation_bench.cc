@@ -318,10 +318,13 @@ nlohmann::json Soak(const MotionStreamer& model, int streams, double seconds) {
   Pump(
       service, sink, [] { return false; }, Seconds(seconds));
   const GenerationCounters c = service.counters();
-  return {
-      {"streams", streams},       {"seconds", seconds},
-      {"frames", frames},         {"expected_frames", static_cast<int64_t>(streams * seconds * 30)},
-      {"underruns", c.underruns}, {"streams_failed", c.streams_failed}};
+  return {{"streams", streams},
+          {"seconds", seconds},
+          {"frames", frames},
+          {"expected_frames", static_cast<int64_t>(streams * seconds * 30)},
+          {"underruns", c.underruns},
+          {"late_publishes", c.late_publishes},
+          {"streams_failed", c.streams_failed}};
 }
 
 }  // namespace

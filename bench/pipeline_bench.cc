@@ -256,16 +256,18 @@ int main(int argc, char** argv) {
                                            {"p95", Percentile(downstream_ms, 0.95)}};
 
     if (soak_seconds > 0) {
-      uint64_t underruns_before = 0, underruns_after = 0;
-      const auto read_underruns = [&](uint64_t* value) {
+      // {underruns, late publishes} of the generation node.
+      std::pair<uint64_t, uint64_t> lateness_before{0, 0}, lateness_after{0, 0};
+      const auto read_lateness = [&](std::pair<uint64_t, uint64_t>* value) {
         return client.WaitFor(seconds(5), [&](const msgs::ReceivedMessage& m) {
           if (m.topic != "generation/status") return false;
           const auto extra = msgs::DecodeNodeStatus(m.body).counters.extra;
-          *value = extra.count("underruns") ? extra.at("underruns") : 0;
+          value->first = extra.count("underruns") ? extra.at("underruns") : 0;
+          value->second = extra.count("late_publishes") ? extra.at("late_publishes") : 0;
           return true;
         });
       };
-      read_underruns(&underruns_before);
+      read_lateness(&lateness_before);
       const std::string stream = "soak";
       const auto begin = Clock::now();
       client.Send(Command(stream, msgs::CommandAction::kStart, kPrompts[0], 7));
@@ -286,7 +288,7 @@ int main(int argc, char** argv) {
       const bool reported = client.WaitFor(seconds(60), [&](const msgs::ReceivedMessage& m) {
         return FinalReport(m, stream, &report);
       });
-      read_underruns(&underruns_after);
+      read_lateness(&lateness_after);
       const double seconds_run = std::chrono::duration<double>(Clock::now() - begin).count();
       out["soak"] = {{"seconds", soak_seconds},
                      {"appended_prompts", next_prompt - 1},
@@ -294,7 +296,8 @@ int main(int argc, char** argv) {
                      {"wall_seconds", seconds_run},
                      {"smpl_frames_published", client.smpl_frames[stream]},
                      {"frames_validated_by_sim", report.frames},
-                     {"generation_underruns", underruns_after - underruns_before},
+                     {"generation_underruns", lateness_after.first - lateness_before.first},
+                     {"generation_late_publishes", lateness_after.second - lateness_before.second},
                      {"sim_frames_missing", Metric(report, "input_frames_missing")},
                      {"sim_frames_late", Metric(report, "input_frames_late")},
                      {"sim_buffer_overflow", Metric(report, "input_buffer_overflow")},

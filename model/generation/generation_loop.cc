@@ -163,7 +163,8 @@ void RunGenerationLoop(GenerationService::State& state, const GenerationSettings
         continue;
       }
       if (!result.frames.empty()) ++state.counters.latents;
-      for (msgs::SmplFrame& frame : result.frames) slot.buffer.push_back(std::move(frame));
+      const auto ready = std::chrono::steady_clock::now();
+      for (msgs::SmplFrame& frame : result.frames) slot.buffer.push_back({std::move(frame), ready});
       if (!result.error.empty()) {
         slot.generation_done = true;
         ++state.counters.streams_failed;

@@ -90,6 +90,7 @@ int RunGenerationNode(zmq::context_t& context, GenerationService& service,
     h.counters.dropped = c.frames_discarded;
     h.counters.decode_errors = c.commands_malformed;
     h.counters.extra = {{"underruns", c.underruns},
+                        {"late_publishes", c.late_publishes},
                         {"streams_active", c.streams_active},
                         {"streams_started", c.streams_started},
                         {"streams_failed", c.streams_failed},

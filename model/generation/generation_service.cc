@@ -239,7 +239,8 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
     for (auto it = s.streams.begin(); it != s.streams.end();) {
       StreamSlot& slot = *it->second;
       bool finished = false;
-      const auto publish = [&](msgs::SmplFrame frame, bool last) {
+      // `ready`: when the frame was generated (a repeated last pose is ready at once).
+      const auto publish = [&](msgs::SmplFrame frame, Clock::time_point ready, bool last) {
         const uint64_t k = frame.frame;
         if (!slot.published_any || settings_.pacing == Pacing::kBatch) {
           slot.anchor = now;
@@ -247,8 +248,12 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
           slot.wall_anchor_ns = WallNowNs();
         } else {
           const Clock::time_point due = due_of(slot, k);
-          if (now - due > settings_.underrun_tolerance) {  // late: count it and re-anchor
-            ++s.counters.underruns;
+          if (now - due > settings_.underrun_tolerance) {  // late: count why, and re-anchor
+            if (ready - due > settings_.underrun_tolerance) {
+              ++s.counters.underruns;  // generation was behind
+            } else {
+              ++s.counters.late_publishes;  // the frame was ready; publishing was delayed
+            }
             slot.anchor = now;
             slot.anchor_frame = k;
             slot.wall_anchor_ns = WallNowNs();
@@ -268,20 +273,20 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
 
       if (slot.stop_requested) {
         if (!slot.buffer.empty()) {
-          publish(std::move(slot.buffer.front()), true);
+          publish(std::move(slot.buffer.front().frame), slot.buffer.front().ready, true);
           s.counters.frames_discarded += slot.buffer.size() - 1;
           finished = true;
         } else if (!slot.busy) {
           if (slot.published_any) {  // nothing buffered or coming: the last pose, once more
             msgs::SmplFrame frame = slot.last_published;
             ++frame.frame;
-            publish(std::move(frame), true);
+            publish(std::move(frame), now, true);
           }
           finished = true;
         }
       } else {
         while (!slot.buffer.empty()) {
-          const uint64_t k = slot.buffer.front().frame;
+          const uint64_t k = slot.buffer.front().frame.frame;
           // Batch: the newest frame waits for the next latent, so that when the motion ends it
           // is known to be the last and carries end_of_stream (instead of a repeated pose).
           if (settings_.pacing == Pacing::kBatch && !slot.generation_done &&
@@ -296,7 +301,7 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
             }
           }
           const bool last = slot.generation_done && slot.buffer.size() == 1;
-          publish(std::move(slot.buffer.front()), last);
+          publish(std::move(slot.buffer.front().frame), slot.buffer.front().ready, last);
           slot.buffer.pop_front();
           if (last) finished = true;
         }
@@ -304,7 +309,7 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
           if (slot.published_any) {  // everything went out before the end was known
             msgs::SmplFrame frame = slot.last_published;
             ++frame.frame;
-            publish(std::move(frame), true);
+            publish(std::move(frame), now, true);
           }
           finished = true;
         }

@@ -26,6 +26,13 @@ struct PromptChange {
   int64_t latent_limit = 0;    // latents for this prompt before its motion ends; 0: none
 };
 
+// A generated frame waiting to be published, with when it became ready: a frame published late
+// is an underrun only if it was not ready when due (otherwise the publisher was late).
+struct BufferedFrame {
+  msgs::SmplFrame frame;
+  std::chrono::steady_clock::time_point ready;
+};
+
 // One stream. Fields marked [gen] belong to the generation thread (touched only by the thread
 // that holds `busy`, or under the mutex when not busy); all others are under the mutex.
 struct StreamSlot {
@@ -41,13 +48,13 @@ struct StreamSlot {
   int64_t segment_latents = 0;           // [gen] latents generated for the current prompt
   int64_t latent_limit = 0;              // [gen] of the current prompt; 0: none
 
-  std::deque<PromptChange> changes;    // queued prompt changes, applied in order
-  std::deque<msgs::SmplFrame> buffer;  // generated, not yet published
-  bool busy = false;                   // the generation thread is working on it
-  bool stop_requested = false;         // publish one more frame, flagged end_of_stream
-  bool generation_done = false;        // nothing more will be generated (ended or failed)
-  bool retired = false;                // replaced or finished: no longer in the stream map
-  uint64_t last_served = 0;            // round counter when last generated (fairness)
+  std::deque<PromptChange> changes;  // queued prompt changes, applied in order
+  std::deque<BufferedFrame> buffer;  // generated, not yet published
+  bool busy = false;                 // the generation thread is working on it
+  bool stop_requested = false;       // publish one more frame, flagged end_of_stream
+  bool generation_done = false;      // nothing more will be generated (ended or failed)
+  bool retired = false;              // replaced or finished: no longer in the stream map
+  uint64_t last_served = 0;          // round counter when last generated (fairness)
 
   // Publishing.
   bool published_any = false;

@@ -368,13 +368,28 @@ TEST(GenerationServiceTest, RealTimePacingSpacesFramesAtTheirTimestamps) {
   // Not one burst: the last frame comes no earlier than 23 periods after the first.
   EXPECT_GE(arrival.back() - arrival.front(), std::chrono::milliseconds(23 * 1000 / 30));
   // Nominal wall-clock times are 1/30 s apart unless an underrun re-anchored the schedule.
-  if (service.counters().underruns == 0) {
+  if (service.counters().underruns == 0 && service.counters().late_publishes == 0) {
     for (size_t i = 1; i < frames.size(); ++i) {
       EXPECT_NEAR(frames[i].t_wall_ns - frames[i - 1].t_wall_ns, 1e9 / 30, 2) << i;
     }
   }
   for (size_t i = 1; i < frames.size(); ++i)
     EXPECT_GE(frames[i].t_mono_ns, frames[i - 1].t_mono_ns);
+}
+
+TEST(GenerationServiceTest, AFrameReadyInTimeButPublishedLateIsALatePublishNotAnUnderrun) {
+  GenerationService service(Model(), Model().text_encoder(), GenerationSettings{});
+  Collector c;
+  ASSERT_TRUE(service.HandleCommand(Start("late", kPrompts[0], 5)).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return !c.frames["late"].empty(); }));
+  // The publisher stalls for far longer than a frame period while the generation thread fills
+  // the buffer (the test model makes a latent in milliseconds): the next frame was ready.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const size_t before = c.frames["late"].size();
+  service.PumpFrames(Clock::now(), c.Sink());
+  EXPECT_EQ(c.frames["late"].size(), before + 1) << "one frame due: the schedule re-anchors on it";
+  EXPECT_EQ(service.counters().late_publishes, 1u);
+  EXPECT_EQ(service.counters().underruns, 0u);
 }
 
 TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
