@@ -12,8 +12,13 @@
 //   OUT/stream_texts/<id>.txt   two-segment clips, MotionStreamer's Babel-stream line
 //                               "captionA*captionB#tokensB#switch_frame"
 //   OUT/train.txt, val.txt, test.txt   clip ids, one per line
-//   OUT/mean.npy, OUT/std.npy   float32 [272] over every frame of the training split (std is
-//                               the population std, floored at DatasetConfig::std_floor)
+//   OUT/mean.npy, OUT/std.npy   float32 [272] over every frame of the training split. std is
+//                               one value per feature group (root velocity, heading change,
+//                               positions, velocities, rotations): the mean of the group's
+//                               per-dimension population std, as the published HumanML3D-272
+//                               statistics are; floored at DatasetConfig::std_floor. (Per-
+//                               dimension std would make a dimension the procedural clips never
+//                               move blow up any real motion that does move it.)
 //   OUT/heldout_captions.txt    "<id>\t<caption>" for test clips, in held-out phrasings only
 //   OUT/dataset.json            format and version, seed, counts per split and family, frames,
 //                               hours, the generation settings
@@ -28,6 +33,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "model/features.h"
@@ -50,6 +56,14 @@ struct DatasetConfig {
   int heldout_captions = 2;     // held-out captions per test clip
   double std_floor = 1e-4;      // lower bound of std.npy entries
 };
+
+// [begin, end) of the feature groups that share one std (model/features.h layout).
+inline constexpr std::pair<int, int> kFeatureGroups[] = {
+    {kRootVelocityOffset, kHeadingChangeOffset},
+    {kHeadingChangeOffset, kPositionOffset},
+    {kPositionOffset, kVelocityOffset},
+    {kVelocityOffset, kRotationOffset},
+    {kRotationOffset, kFeatureDim}};
 
 enum class Split { kTrain, kVal, kTest };
 

@@ -23,17 +23,22 @@ std::vector<int64_t> SpaceTimesteps(int num_timesteps, int count) {
 
 }  // namespace
 
-DdpmSchedule MakeCosineSchedule(int train_steps, int sampling_steps) {
+DdpmSchedule MakeCosineSchedule(int train_steps, int sampling_steps, float clip_x0) {
   if (train_steps < 1 || sampling_steps < 1 || sampling_steps > train_steps) {
     throw std::invalid_argument("DDPM schedule: need 1 <= sampling_steps (" +
                                 std::to_string(sampling_steps) + ") <= train_steps (" +
                                 std::to_string(train_steps) + ")");
+  }
+  if (!(clip_x0 >= 0) || !std::isfinite(clip_x0)) {
+    throw std::invalid_argument("DDPM schedule: clip_x0 must be >= 0, not " +
+                                std::to_string(clip_x0));
   }
   const auto alpha_bar = [](double t) {
     const double c = std::cos((t + 0.008) / 1.008 * M_PI / 2);
     return c * c;
   };
   DdpmSchedule s;
+  s.clip_x0 = clip_x0;
   for (int i = 0; i < train_steps; ++i) {
     const double t1 = static_cast<double>(i) / train_steps;
     const double t2 = static_cast<double>(i + 1) / train_steps;
@@ -90,6 +95,7 @@ DdpmStepCoefficients StepCoefficients(const DdpmSchedule& schedule, int step) {
   c.variance = static_cast<float>(schedule.posterior_variance[step]);
   c.log_variance = static_cast<float>(schedule.posterior_log_variance_clipped[step]);
   c.add_noise = step != 0;
+  c.clip_x0 = schedule.clip_x0;
   return c;
 }
 
@@ -98,7 +104,8 @@ void DdpmMean(const DdpmStepCoefficients& c, const float* x, const float* eps, i
   for (int i = 0; i < n; ++i) {
     const float a = c.sqrt_recip_alphas_cumprod * x[i];
     const float b = c.sqrt_recipm1_alphas_cumprod * eps[i];
-    const float x0 = a - b;
+    float x0 = a - b;
+    if (c.clip_x0 > 0) x0 = std::clamp(x0, -c.clip_x0, c.clip_x0);
     if (pred_xstart) pred_xstart[i] = x0;
     if (mean) {
       const float m1 = c.posterior_mean_coef1 * x0;

@@ -1,6 +1,6 @@
 // The DDPM noise schedule and one reverse step, computed exactly as the published sampler does
 // (guided-diffusion's GaussianDiffusion + SpacedDiffusion, epsilon prediction, FIXED_SMALL
-// variance, no clipping of x0).
+// variance, no clipping of x0 unless a model config sets diffusion.clip_x0).
 //
 // The schedule is float64 (as the reference holds it); a step gathers its coefficients and
 // rounds them to float32, then computes in float32 in the reference's order of operations.
@@ -27,6 +27,7 @@ struct DdpmSchedule {
   std::vector<double> posterior_log_variance_clipped;  // [steps], entry 0 replaced by entry 1
   std::vector<double> posterior_mean_coef1;            // [steps] multiplies x0
   std::vector<double> posterior_mean_coef2;            // [steps] multiplies x_t
+  float clip_x0 = 0;  // bound on |x0| before the posterior mean; 0: none (the published sampler)
 
   int steps() const { return static_cast<int>(betas.size()); }
 };
@@ -35,7 +36,8 @@ struct DdpmSchedule {
 // alpha_bar(s) = cos^2((s + 0.008) / 1.008 * pi / 2), betas clipped at 0.999, respaced to
 // `sampling_steps` evenly spaced steps (the published model: 50 of 50, i.e. no respacing).
 // Throws std::invalid_argument unless 1 <= sampling_steps <= train_steps.
-DdpmSchedule MakeCosineSchedule(int train_steps, int sampling_steps);
+// `clip_x0` > 0 clamps every predicted x0 to [-clip_x0, clip_x0] (DiffusionConfig::clip_x0).
+DdpmSchedule MakeCosineSchedule(int train_steps, int sampling_steps, float clip_x0 = 0);
 
 // The float32 coefficients of one step, gathered from the float64 schedule.
 struct DdpmStepCoefficients {
@@ -46,11 +48,13 @@ struct DdpmStepCoefficients {
   float variance = 0;      // posterior_variance
   float log_variance = 0;  // posterior_log_variance_clipped
   bool add_noise = true;   // false at step 0
+  float clip_x0 = 0;       // the schedule's; 0: x0 is not clipped
 };
 DdpmStepCoefficients StepCoefficients(const DdpmSchedule& schedule, int step);
 
-// p_mean_variance for `n` values: x0 = sqrt(1/abar) x - sqrt(1/abar - 1) eps (no clipping),
-// mean = coef1 x0 + coef2 x. Arrays are [n]; outputs may be null when not wanted.
+// p_mean_variance for `n` values: x0 = sqrt(1/abar) x - sqrt(1/abar - 1) eps (clamped to
+// +-clip_x0 if that is set), mean = coef1 x0 + coef2 x. Arrays are [n]; outputs may be null when
+// not wanted.
 void DdpmMean(const DdpmStepCoefficients& c, const float* x, const float* eps, int n, float* mean,
               float* pred_xstart);
 

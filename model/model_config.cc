@@ -133,6 +133,8 @@ void ModelConfig::Validate() const {
           "diffusion.sampling_steps",
           "must be in [1, train_steps = " + std::to_string(diffusion.train_steps) + "]",
           diffusion.sampling_steps);
+  Require(std::isfinite(diffusion.clip_x0) && diffusion.clip_x0 >= 0, "diffusion.clip_x0",
+          "must be >= 0 (0: no clipping)", diffusion.clip_x0);
   if (diffusion.schedule != "cosine") {
     throw ConfigError("model config: diffusion.schedule '" + diffusion.schedule +
                       "' is not supported (supported: cosine)");
@@ -207,11 +209,13 @@ ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& so
   head.Get("blocks", &c.head.blocks, true);
   head.Get("frequency_dim", &c.head.frequency_dim, false);
 
-  Section diffusion(root, "diffusion", source, true, {"train_steps", "sampling_steps", "schedule"});
+  Section diffusion(root, "diffusion", source, true,
+                    {"train_steps", "sampling_steps", "schedule", "clip_x0"});
   diffusion.Get("train_steps", &c.diffusion.train_steps, true);
   c.diffusion.sampling_steps = c.diffusion.train_steps;
   diffusion.Get("sampling_steps", &c.diffusion.sampling_steps, false);
   diffusion.Get("schedule", &c.diffusion.schedule, false);
+  diffusion.Get("clip_x0", &c.diffusion.clip_x0, false);
 
   Section sampling(root, "sampling", source, false,
                    {"cfg_scale", "temperature", "end_threshold", "max_latents"});

@@ -62,6 +62,11 @@ struct DiffusionConfig {
   int train_steps = 50;             // diffusion steps the head was trained with
   int sampling_steps = 50;          // steps used to sample (respaced evenly if fewer)
   std::string schedule = "cosine";  // beta schedule; only "cosine" is supported
+  // Bound on |x0|, the clean latent each step predicts, before the posterior mean (guided
+  // diffusion's clip_denoised, with a bound in latent units); 0: none, as the published sampler.
+  // Near t = T the cosine schedule multiplies the noise prediction's error by ~1000 in x0, so a
+  // briefly trained head needs it to stay on the latent distribution.
+  float clip_x0 = 0.0f;
 };
 
 // Defaults of a stream (each stream may override them).

@@ -1,9 +1,10 @@
 // Real-time playout of one stream's frames: each frame waits in a bounded buffer until its
 // nominal time, first frame arrival + stream.delay_s + (index - first index) / fps, and is
 // then handed out, in frame order. A frame that arrives after its time is counted late and
-// handed out at once; when the buffer is full the oldest frame is dropped (counted as
-// overflow; the validation then sees the gap as missing frames). With stream.realtime false
-// frames are handed out as soon as they arrive.
+// handed out at once, and the schedule re-anchors on it as on a first frame (the next frame is
+// due stream.delay_s + 1 / fps later), so a stall counts once, not for every later frame; when the
+// buffer is full the oldest frame is dropped (counted as overflow; the validation then sees the gap
+// as missing frames). With stream.realtime false frames are handed out as soon as they arrive.
 //
 // Time is passed in explicitly (seconds on a steady clock), so tests drive it.
 #pragma once

@@ -36,6 +36,8 @@ diffusion:
   train_steps: 50
   sampling_steps: 25        # respaced: halves the head's share of each latent (real-time budget)
   schedule: cosine
+  clip_x0: 5                # |x0| bound per step: keeps the briefly trained head's samples on the
+                            # latent distribution (without it they leave it from the first latent)
 
 sampling:
   cfg_scale: 4.0

@@ -456,11 +456,16 @@ DatasetSummary WriteDataset(const std::string& directory, const DatasetConfig& c
   }
   WriteText(root / "heldout_captions.txt", heldout_lines);
   std::vector<float> mean(kFeatureDim, 0.0f), stddev(kFeatureDim, 1.0f);
-  for (int c = 0; c < kFeatureDim; ++c) {
+  for (const auto& [begin, end] : kFeatureGroups) {
     if (train.n == 0) break;
-    mean[c] = static_cast<float>(train.mean[c]);
-    stddev[c] = static_cast<float>(
-        std::max(std::sqrt(train.m2[c] / static_cast<double>(train.n)), config.std_floor));
+    double group_std = 0.0;
+    for (int c = begin; c < end; ++c) {
+      mean[c] = static_cast<float>(train.mean[c]);
+      group_std += std::sqrt(train.m2[c] / static_cast<double>(train.n)) / (end - begin);
+    }
+    for (int c = begin; c < end; ++c) {
+      stddev[c] = static_cast<float>(std::max(group_std, config.std_floor));
+    }
   }
   WriteNpy((root / "mean.npy").string(), {kFeatureDim}, mean);
   WriteNpy((root / "std.npy").string(), {kFeatureDim}, stddev);
@@ -479,6 +484,7 @@ DatasetSummary WriteDataset(const std::string& directory, const DatasetConfig& c
   meta["families"] = summary.family_counts;
   meta["train_frames_for_statistics"] = train.n;
   meta["std_floor"] = config.std_floor;
+  meta["std"] = "mean of the per-dimension population std over each feature group";
   meta["settings"] = {{"min_seconds", config.clips.min_seconds},
                       {"max_seconds", config.clips.max_seconds},
                       {"two_segment_fraction", config.clips.two_segment_fraction},

@@ -90,7 +90,8 @@ struct MotionStreamer::Impl {
         tae(c.tae, tae_weights),
         transformer(c, trans_weights),
         head(c, trans_weights),
-        sampler(MakeCosineSchedule(c.diffusion.train_steps, c.diffusion.sampling_steps)) {}
+        sampler(MakeCosineSchedule(c.diffusion.train_steps, c.diffusion.sampling_steps,
+                                   c.diffusion.clip_x0)) {}
 
   ModelConfig config;
   CausalTae tae;

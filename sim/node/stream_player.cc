@@ -35,7 +35,13 @@ std::optional<msgs::RobotFrame> StreamPlayer::Pop(double now_s, InputCounters* c
   const Entry& front = queue_.front();
   const double due = DueTime(front);
   if (due > now_s) return std::nullopt;
-  if (settings_.realtime && front.arrival_s > due) ++counters->late;
+  if (settings_.realtime && front.arrival_s > due) {
+    // Played at once, and the schedule restarts from it as from a first frame (with the
+    // playout delay again): otherwise after one stall every later frame would be late too.
+    ++counters->late;
+    anchor_time_ = now_s + settings_.delay_s;
+    anchor_index_ = front.frame.frame;
+  }
   msgs::RobotFrame frame = std::move(queue_.front().frame);
   queue_.pop_front();
   return frame;

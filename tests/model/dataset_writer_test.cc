@@ -162,12 +162,19 @@ TEST(DatasetWriterTest, HumanML3DLayout) {
       ++n;
     }
   }
-  for (int c = 0; c < 272; ++c) {
-    const double m = sum[c] / n;
-    const double sd = std::sqrt(std::max(sum2[c] / n - m * m, 0.0));
-    EXPECT_NEAR(mean[c], m, 1e-5 + 1e-5 * std::abs(m)) << c;
-    EXPECT_NEAR(stddev[c], std::max(sd, config.std_floor), 1e-4 * std::max(sd, 1e-2)) << c;
-    EXPECT_GE(stddev[c], config.std_floor * 0.999);
+  // std: one value per feature group, the mean of its dimensions' population std.
+  for (const auto& [begin, end] : kFeatureGroups) {
+    double group_sd = 0.0;
+    for (int c = begin; c < end; ++c) {
+      const double m = sum[c] / n;
+      EXPECT_NEAR(mean[c], m, 1e-5 + 1e-5 * std::abs(m)) << c;
+      group_sd += std::sqrt(std::max(sum2[c] / n - m * m, 0.0)) / (end - begin);
+    }
+    for (int c = begin; c < end; ++c) {
+      EXPECT_NEAR(stddev[c], std::max(group_sd, config.std_floor), 1e-4 * std::max(group_sd, 1e-2))
+          << c;
+      EXPECT_GE(stddev[c], config.std_floor * 0.999);
+    }
   }
   // Held-out captions: test clips only, held-out phrasing only.
   for (const std::string& line : Lines(dir / "heldout_captions.txt")) {

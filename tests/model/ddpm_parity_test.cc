@@ -85,6 +85,24 @@ TEST(DdpmScheduleTest, RespacingKeepsEvenlySpacedSteps) {
   EXPECT_THROW(StepCoefficients(full, 50), std::out_of_range);
 }
 
+TEST(DdpmScheduleTest, ClipX0BoundsThePredictedCleanLatentOnly) {
+  const DdpmSchedule plain = MakeCosineSchedule(50, 25);
+  const DdpmSchedule clipped = MakeCosineSchedule(50, 25, 2.0f);
+  const int last = plain.steps() - 1;  // near t = T: x0 = ~1000 (x - eps)
+  const float x[3] = {0.5f, -0.3f, 0.01f};
+  const float eps[3] = {0.4f, -0.2f, 0.01f};
+  float mean_plain[3], x0_plain[3], mean_clipped[3], x0_clipped[3];
+  DdpmMean(StepCoefficients(plain, last), x, eps, 3, mean_plain, x0_plain);
+  DdpmMean(StepCoefficients(clipped, last), x, eps, 3, mean_clipped, x0_clipped);
+  EXPECT_GT(x0_plain[0], 50.0f);  // a 0.1 error in eps, amplified
+  EXPECT_EQ(x0_clipped[0], 2.0f);
+  EXPECT_EQ(x0_clipped[1], -2.0f);
+  EXPECT_EQ(x0_clipped[2], x0_plain[2]);  // inside the bound: unchanged
+  EXPECT_EQ(mean_clipped[2], mean_plain[2]);
+  EXPECT_LT(std::abs(mean_clipped[0]), std::abs(mean_plain[0]));
+  EXPECT_THROW(MakeCosineSchedule(50, 25, -1.0f), std::invalid_argument);
+}
+
 TEST(NoiseTest, ReplayFollowsOffsetsAndSeededIsReproducible) {
   ReplayNoise replay({0, 1, 2, 3, 4, 5, 6, 7}, {0, 4, 6});
   float out[2];

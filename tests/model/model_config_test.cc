@@ -63,6 +63,12 @@ TEST(ModelConfigTest, OptionalValuesGetTheirDefaults) {
   EXPECT_EQ(c.diffusion.sampling_steps, 50);
   EXPECT_EQ(c.transformer.rope_base, 10000.0);
   EXPECT_EQ(c.head.frequency_dim, 256);
+  EXPECT_EQ(c.diffusion.clip_x0, 0.0f);  // the published sampler: no clipping
+  const ModelConfig clipped =
+      ParseModelBundle(Replace(kMinimal, "train_steps: 50", "train_steps: 50, clip_x0: 4.5"),
+                       "test.yaml")
+          .config;
+  EXPECT_EQ(clipped.diffusion.clip_x0, 4.5f);
 }
 
 TEST(ModelConfigTest, BadConfigsAreClearErrors) {
@@ -81,6 +87,8 @@ TEST(ModelConfigTest, BadConfigsAreClearErrors) {
                     "sampling_steps");
   ExpectConfigError(Replace(ok, "train_steps: 50", "train_steps: 50, schedule: linear"),
                     "'linear' is not supported");
+  ExpectConfigError(Replace(ok, "train_steps: 50", "train_steps: 50, clip_x0: -1"),
+                    "diffusion.clip_x0 must be >= 0");
   ExpectConfigError(ok + "extras: 1\n", "'extras' is not a known section");
   ExpectConfigError(Replace(ok, "head: {width: 96, blocks: 3}", ""), "head the section is missing");
 }

@@ -45,6 +45,26 @@ TEST(StreamPlayerTest, LateFramesAreCountedAndPlayedAtOnce) {
   EXPECT_EQ(c.late, 1u);
 }
 
+TEST(StreamPlayerTest, AfterAStallTheScheduleReanchorsSoOnlyTheStalledFrameIsLate) {
+  StreamPlayer player(Settings(true), 10.0);
+  InputCounters c;
+  player.Push(Frame(0), 0.0, &c);  // due 0.1
+  ASSERT_TRUE(player.Pop(0.1, &c));
+  // The producer stalls: frame 1 (due 0.2) comes at 1.0, then frames at 10 fps again.
+  player.Push(Frame(1), 1.0, &c);
+  ASSERT_TRUE(player.Pop(1.0, &c));
+  EXPECT_EQ(c.late, 1u);
+  // Re-anchored on frame 1 with the playout delay: frame 2 is due at 1.0 + 0.1 + 0.1.
+  player.Push(Frame(2), 1.1, &c);
+  player.Push(Frame(3), 1.2, &c);
+  EXPECT_FALSE(player.Pop(1.15, &c));
+  EXPECT_NEAR(player.TimeToNext(1.15), 0.05, 1e-9);
+  ASSERT_TRUE(player.Pop(1.2 + 1e-9, &c));
+  EXPECT_FALSE(player.Pop(1.25, &c));
+  ASSERT_TRUE(player.Pop(1.3 + 1e-9, &c));
+  EXPECT_EQ(c.late, 1u);
+}
+
 TEST(StreamPlayerTest, OutOfOrderArrivalsPlayInFrameOrder) {
   StreamPlayer player(Settings(false), 30.0);
   InputCounters c;

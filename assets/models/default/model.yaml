@@ -30,6 +30,7 @@ diffusion:
   train_steps: 50
   sampling_steps: 25
   schedule: cosine
+  clip_x0: 5
 sampling:
   cfg_scale: 4
   temperature: 1
