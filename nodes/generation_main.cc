@@ -5,10 +5,14 @@
 //                     [--pacing realtime|batch] [--threads N] [--print-config]
 //   kinema_generation --write-random-model DIR   (a small model with random weights, to try the
 //                                                 pipeline; it moves, but not as asked)
+//   kinema_generation [--model model.yaml] --check-model   (load the model as the node would,
+//                                                 print what it is, exit)
 //
-// Exit status: 0 after SIGINT/SIGTERM, 1 when the model or an endpoint cannot be set up, 2 on a
-// bad command line or configuration.
+// Exit status: 0 after SIGINT/SIGTERM (or a passed --check-model), 1 when the model or an
+// endpoint cannot be set up, 2 on a bad command line or configuration.
 #include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -34,6 +38,81 @@ kinema::model::ModelConfig SmallRandomConfig() {
   return c;
 }
 
+// The config file the node and --check-model load. Throws with a message naming the file (and
+// the key, for a bad value).
+kinema::model::ModelBundle LoadBundle(const std::string& path) {
+  if (!std::filesystem::exists(path)) {
+    throw std::runtime_error(
+        "no model config at " + path +
+        (path == KINEMA_DEFAULT_MODEL_CONFIG
+             ? " (the default model is not installed); pass --model FILE, or write a random "
+               "one with --write-random-model DIR to try the pipeline"
+             : ""));
+  }
+  return kinema::model::LoadModelBundle(path);
+}
+
+int64_t ParameterCount(const std::vector<kinema::model::ExpectedTensor>& tensors) {
+  int64_t count = 0;
+  for (const kinema::model::ExpectedTensor& t : tensors) {
+    int64_t n = 1;
+    for (int64_t d : t.shape) n *= d;
+    count += n;
+  }
+  return count;
+}
+
+bool CanEncode(const kinema::model::TextEncoder& encoder, const std::string& prompt) {
+  try {
+    encoder.Encode(prompt);
+    return true;
+  } catch (const kinema::model::TextEncoderError&) {
+    return false;
+  }
+}
+
+// --check-model: loads the model exactly as the node does, prints its sizes and text encoder,
+// then builds the generation service (which encodes the idle prompt, as the node's start-up
+// does). Throws what loading throws.
+int CheckModel(const kinema::model::GenerationNodeConfig& config) {
+  using namespace kinema;  // NOLINT: a tool function of the main
+  const auto start = std::chrono::steady_clock::now();
+  const model::ModelBundle bundle = LoadBundle(config.model);
+  const std::unique_ptr<model::MotionStreamer> streamer =
+      model::MotionStreamer::Load(bundle, {config.threads});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const model::ModelConfig& c = streamer->config();
+  const int64_t tae = ParameterCount(model::MotionStreamer::ExpectedTaeWeights(c));
+  const int64_t ar = ParameterCount(model::MotionStreamer::ExpectedTransformerWeights(c));
+  std::printf("model: %s (%s), loaded in %.1f s\n", c.name.c_str(), config.model.c_str(), seconds);
+  std::printf("  tae: width %d, latent %d, %d frames per latent\n", c.tae.width, c.tae.latent_dim,
+              c.tae.frames_per_latent());
+  std::printf("  transformer: %d layers, %d heads, embed dim %d, mlp hidden %d, block %d\n",
+              c.transformer.layers, c.transformer.heads, c.transformer.embed_dim,
+              c.transformer.ResolvedMlpHidden(), c.transformer.block_size);
+  std::printf("  head: width %d, %d blocks, %d sampling steps\n", c.head.width, c.head.blocks,
+              c.diffusion.sampling_steps);
+  std::printf("  parameters: %lld (tae %lld, transformer + head %lld)\n",
+              static_cast<long long>(tae + ar), static_cast<long long>(tae),
+              static_cast<long long>(ar));
+
+  const model::TextEncoder& text = streamer->text_encoder();
+  const std::string& path = bundle.text_encoder.path;
+  std::printf("  text encoder: %s (%s): %s\n", bundle.text_encoder.kind.c_str(),
+              path.empty() ? "built in" : path.c_str(), text.name().c_str());
+  const std::string& idle = config.generation.idle_prompt;
+  const auto* table = dynamic_cast<const model::EmbeddingTable*>(&text);
+  std::printf("  prompts: %s; empty prompt \"\": %s; idle prompt \"%s\": %s\n",
+              table ? std::to_string(table->size()).c_str() : "any",
+              CanEncode(text, "") ? "present" : "missing", idle.c_str(),
+              CanEncode(text, idle) ? "present" : "missing");
+  // Fails, as the node would, when on_motion_end is idle and the idle prompt cannot be encoded.
+  const model::GenerationService service(*streamer, text, config.generation);
+  std::printf("ok: the generation node can serve this model\n");
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -43,7 +122,7 @@ int main(int argc, char** argv) {
   msgs::AddCommonOptions(app, &common);
   std::string model_path, pacing, random_dir;
   int threads = -1;
-  bool print_config = false;
+  bool print_config = false, check_model = false;
   app.add_option("--model", model_path,
                  "model config file (default: node.model, else the shipped default model)");
   app.add_option("--pacing", pacing, "realtime (30 fps) or batch (as fast as generated)")
@@ -51,6 +130,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", threads, "LibTorch intra-op threads (0 = all cores)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
+  app.add_flag("--check-model", check_model,
+               "load the model as the node would, print its sizes and text encoder, and exit");
   app.add_option("--write-random-model", random_dir,
                  "write a small model with random weights to DIR and exit");
   try {
@@ -99,19 +180,14 @@ int main(int argc, char** argv) {
   }
 
   try {
+    // Before the shutdown signal: Ctrl-C should still interrupt a long check.
+    if (check_model) return CheckModel(config);
     msgs::ShutdownSignal shutdown;  // first: threads created later inherit the blocked signals
-    if (!std::filesystem::exists(config.model)) {
-      throw std::runtime_error(
-          "no model config at " + config.model +
-          (config.model == KINEMA_DEFAULT_MODEL_CONFIG
-               ? " (the default model is not installed); pass --model FILE, or write a random "
-                 "one with --write-random-model DIR to try the pipeline"
-               : ""));
-    }
+    const model::ModelBundle bundle = LoadBundle(config.model);
     logger->info("loading {}", config.model);
     const auto start = std::chrono::steady_clock::now();
     const std::unique_ptr<model::MotionStreamer> streamer =
-        model::MotionStreamer::Load(model::LoadModelBundle(config.model), {config.threads});
+        model::MotionStreamer::Load(bundle, {config.threads});
     logger->info("model '{}' loaded in {:.2f} s; text encoder: {}", streamer->config().name,
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(),
                  streamer->text_encoder().name());

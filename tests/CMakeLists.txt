@@ -224,3 +224,9 @@ target_compile_definitions(launch_run_script_test PRIVATE
                            KINEMA_BUILD_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(launch_run_script_test kinema_launch kinema_bag kinema_prompt kinema_convert
                  kinema_generation kinema_retarget kinema_sim)
+# launch/use_published_weights.sh on a release folder made of the parity fixtures' checkpoints.
+kinema_test(launch/published_weights_test LIBS kinema::model LABELS integration)
+target_compile_definitions(launch_published_weights_test PRIVATE
+                           KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           KINEMA_BUILD_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(launch_published_weights_test kinema_generation)
