@@ -190,9 +190,10 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
   m.recenter = config.GetBool("recenter", m.recenter);
 
   ContactConfig& c = m.contact;
-  config.CheckKnownKeys("contact", {"enabled", "human_floor", "heel_height_on", "heel_height_off",
-                                    "toe_height_on", "toe_height_off", "speed_on", "speed_off",
-                                    "ground_height", "plant_weight", "ground_weight"});
+  config.CheckKnownKeys(
+      "contact", {"enabled", "human_floor", "heel_height_on", "heel_height_off", "toe_height_on",
+                  "toe_height_off", "speed_on", "speed_off", "ground_height", "plant_weight",
+                  "ground_weight", "swing_clearance", "swing_ramp_s", "pivot_after"});
   c.enabled = config.GetBool("contact.enabled", c.enabled);
   c.human_floor = config.GetDouble("contact.human_floor", c.human_floor);
   c.heel_height_on = NonNegative(config, source, "contact.heel_height_on", c.heel_height_on);
@@ -204,6 +205,9 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
   c.ground_height = config.GetDouble("contact.ground_height", c.ground_height);
   c.plant_weight = NonNegative(config, source, "contact.plant_weight", c.plant_weight);
   c.ground_weight = NonNegative(config, source, "contact.ground_weight", c.ground_weight);
+  c.swing_clearance = NonNegative(config, source, "contact.swing_clearance", c.swing_clearance);
+  c.swing_ramp_s = NonNegative(config, source, "contact.swing_ramp_s", c.swing_ramp_s);
+  c.pivot_after = NonNegative(config, source, "contact.pivot_after", c.pivot_after);
   CheckOrder(source, "heel_height_on", c.heel_height_on, "heel_height_off", c.heel_height_off);
   CheckOrder(source, "toe_height_on", c.toe_height_on, "toe_height_off", c.toe_height_off);
   CheckOrder(source, "speed_on", c.speed_on, "speed_off", c.speed_off);

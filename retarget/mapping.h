@@ -80,6 +80,17 @@ struct ContactConfig {
   double ground_height = 0.0;     // m, the robot's ground (world z)
   double plant_weight = 30.0;     // 1/m: weight of planted sole corners (x, y, z)
   double ground_weight = 30.0;    // 1/m: weight of a sole corner below the ground (z)
+  // Swing clearance: a foot with no part planted keeps its sole corners at least this high
+  // (m; 0: only above the ground), the bound rising from 0 over swing_ramp_s after lift-off. A
+  // scaled-down human swing passes within a centimetre of the floor, which a robot's foot
+  // would scuff; the bound drops back to the ground when a part plants again.
+  double swing_clearance = 0.0;
+  // Pivot: a planted foot whose human foot has turned more than this (rad) from the foot's
+  // planted heading turns with it, about the planted part, keeping that lag (a person turning
+  // on the spot pivots; holding the heading would wind the hip yaw up to its limit and snap the
+  // leg round at lift-off). Below it the foot holds still (no creep from heading jitter).
+  double pivot_after = 0.35;
+  double swing_ramp_s = 0.1;  // s
 };
 
 struct SolverConfig {

@@ -110,7 +110,8 @@ void MetricsRecorder::Add(const RetargetResult& result, const RetargetData& data
         }
         if (!have_previous_) continue;
         const Eigen::Vector2d motion = (foot.corners[k] - before.corners[k]).head<2>();
-        if (Pinned(foot, k) && Pinned(before, k) && foot.anchor == before.anchor) {
+        // A held plant (a pivot turns the anchor: its corners' motion counts as slide).
+        if (Pinned(foot, k) && Pinned(before, k)) {
           const double slide = motion.norm() * kMm;
           slide_sum_ += slide;
           ++m_.planted_corner_frames;

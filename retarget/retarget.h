@@ -15,8 +15,11 @@
 //     to the body's orientation in the robot's rest pose).
 //  4. Feet: a foot part (heel = SMPL ankle, toe = SMPL foot) the human has planted (low and slow,
 //     with hysteresis) pins the robot's sole corners of that part to the ground where the foot
-//     landed: no sliding, no penetration, no floating. A sole corner below the ground is pushed
-//     up to it.
+//     landed: no sliding, no penetration, no floating — except that once the human foot has
+//     turned more than contact.pivot_after from it, the planted foot pivots about its planted
+//     part to follow (a turn on the spot). A sole corner below the ground is pushed up to it; a
+//     foot with nothing planted keeps its corners above contact.swing_clearance (ramped in after
+//     lift-off), since a scaled human swing skims the floor.
 //  5. Solve: Gauss–Newton over the floating base and every joint with MuJoCo's kinematics and
 //     Jacobians (mj_kinematics, mj_comPos, mj_jac), warm-started from the previous frame, with
 //     temporal terms (velocity and acceleration against the previous frames), a small posture
@@ -158,6 +161,8 @@ struct FootState {
                                             Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   double heel_height = 0.0, toe_height = 0.0;  // human, above the floor, m
   double heel_speed = 0.0, toe_speed = 0.0;    // human, m/s
+  double swing_floor = 0.0;  // m above the ground: the lowest its sole corners may go now
+                             // (ContactConfig::swing_clearance, ramped; 0 while planted)
 };
 
 // Outcome of one Retarget call.
@@ -227,8 +232,9 @@ class RetargetData {
   Eigen::MatrixXd hessian;                                                          // [nv, nv]
   Eigen::VectorXd gradient, lower, upper, step, velocity, scratch;                  // [nv]
   Eigen::VectorXd qpos_scratch;                                                     // [nq]
-  // The eight sole corners ([left 0..3, right 0..3]) at the current iterate: height above the
-  // ground (m), the Jacobian of the height ([8, nv]), and whether a ground row holds it.
+  // The eight sole corners ([left 0..3, right 0..3]) at the current iterate: height above
+  // their floor (m: the ground, raised by FootState::swing_floor in a swing), the Jacobian of
+  // the height ([8, nv]), and whether a ground row holds it.
   Eigen::Matrix<double, 8, 1> corner_height;
   Eigen::Matrix<double, 8, Eigen::Dynamic, Eigen::RowMajor> corner_jacobian;
   std::array<bool, 8> corner_free{};  // not pinned and without a ground row yet

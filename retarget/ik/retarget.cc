@@ -235,6 +235,40 @@ bool FootTargetPose(const RetargetModel& model, const RetargetData& data, int bo
   return false;
 }
 
+// A planted foot turns with the human's once the human foot has turned more than
+// contact.pivot_after from its planted heading (ContactConfig::pivot_after), about the middle of
+// its planted corners, which stay on the ground.
+void PivotPlantedFoot(const RetargetModel& model, RetargetData& data, int side) {
+  FootState& foot = data.feet[side];
+  const FootSpec& spec = model.feet()[side];
+  Eigen::Vector3d origin;
+  Eigen::Matrix3d rotation;
+  if (!FootTargetPose(model, data, spec.body_id, &origin, &rotation)) return;
+  const double human_yaw = ik::YawOf(rotation * spec.rest_rotation.transpose());
+  const double lag = std::remainder(human_yaw - foot.anchor.z(), 2.0 * M_PI);
+  const double limit = model.mapping().contact.pivot_after;
+  if (std::abs(lag) <= limit) return;
+  const double yaw = foot.anchor.z() + (lag > 0 ? lag - limit : lag + limit);
+  Eigen::Vector2d pivot = Eigen::Vector2d::Zero(), mid_rest = Eigen::Vector2d::Zero();
+  int planted = 0;
+  for (int k = 0; k < 4; ++k) {
+    if (!(k < 2 ? foot.heel_planted : foot.toe_planted)) continue;
+    const Eigen::Vector2d r =
+        (ik::RotationZ(foot.anchor.z()) *
+         Eigen::Vector3d(spec.corners_rest[k].x(), spec.corners_rest[k].y(), 0))
+            .head<2>();
+    pivot += foot.anchor.head<2>() + r;
+    mid_rest += spec.corners_rest[k].head<2>();
+    ++planted;
+  }
+  if (planted == 0) return;
+  pivot /= planted;
+  mid_rest /= planted;
+  const Eigen::Vector2d offset =
+      (ik::RotationZ(yaw) * Eigen::Vector3d(mid_rest.x(), mid_rest.y(), 0)).head<2>();
+  foot.anchor = Eigen::Vector3d(pivot.x() - offset.x(), pivot.y() - offset.y(), yaw);
+}
+
 // Planted-foot detection with hysteresis, and the ground pose of each newly planted foot.
 void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, bool first) {
   const ContactConfig& c = model.mapping().contact;
@@ -259,9 +293,16 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
                                c.toe_height_off);
     if (!foot.heel_planted && !foot.toe_planted) {
       foot.anchored = false;
+      const double rise =
+          c.swing_ramp_s > 0 ? c.swing_clearance * dt / c.swing_ramp_s : c.swing_clearance;
+      foot.swing_floor = first ? 0.0 : std::min(c.swing_clearance, foot.swing_floor + rise);
       continue;
     }
-    if (foot.anchored) continue;
+    foot.swing_floor = 0.0;
+    if (foot.anchored) {
+      if (!first) PivotPlantedFoot(model, data, side);
+      continue;
+    }
     // A new plant. The foot goes down where the human's lands (its target pose; the last
     // solution if no target is on the foot body), flat, keeping the planted part's corners where
     // they are and the foot's heading.
@@ -368,9 +409,10 @@ int BuildResidual(const RetargetModel& model, RetargetData& data) {
         continue;
       }
       mj_jac(&m, d, data.point_jacobian.data(), nullptr, corner.data(), spec.body_id);
-      data.corner_height[index] = corner.z() - c.ground_height;
+      // Height above the corner's floor: the ground, raised by the swing clearance in a swing.
+      data.corner_height[index] = corner.z() - c.ground_height - foot.swing_floor;
       data.corner_jacobian.row(index) = data.point_jacobian.row(2);
-      if (corner.z() < c.ground_height) {  // below the ground: a row for its height
+      if (data.corner_height[index] < 0.0) {  // below its floor: a row for its height
         data.jacobian.row(rows) = c.ground_weight * data.point_jacobian.row(2);
         data.residual[rows] = -c.ground_weight * data.corner_height[index];
         rows += 1;

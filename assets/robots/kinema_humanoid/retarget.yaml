@@ -89,7 +89,8 @@ recenter: true             # move each stream so its first frame's pelvis is abo
 # contact: planted-foot detection on the human (heel = SMPL ankle, toe = SMPL foot joint):
 # planted when lower than *_height_on and slower than speed_on, released when higher than
 # *_height_off or faster than speed_off. A planted part's sole corners are held on the ground
-# where they landed; every sole corner is kept above it.
+# where they landed (turning with the human foot, about the planted part: a pivot); every sole
+# corner is kept above it, and a foot in swing above swing_clearance.
 contact:
   enabled: true
   human_floor: 0.0       # m, the human's ground height (Y)
@@ -102,6 +103,10 @@ contact:
   ground_height: 0.0     # m, the robot's ground (world z)
   plant_weight: 30.0     # 1/m, planted sole corners
   ground_weight: 30.0    # 1/m, sole corners below the ground
+  swing_clearance: 0.04  # m, lowest sole corner of a foot in swing (ramped up after lift-off):
+                         # the scaled human swing skims the floor (a data-set walk slid 0.75 m/s
+                         # "in contact" at 0; 0.04 m/s at 0.04)
+  swing_ramp_s: 0.1      # s
 
 solver:
   iterations: 6               # Gauss-Newton iterations per frame (warm-started)
