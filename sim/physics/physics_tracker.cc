@@ -1,4 +1,3 @@
-#include <cstdio>
 #include "sim/physics_tracker.h"
 
 #include <algorithm>
@@ -117,8 +116,6 @@ void PhysicsTracker::Step(double step_end_time, TrackingFrameMetrics* f, double*
       d->qfrc_applied[va + 3 + k] = torque[k];
     }
     *force_sum += mju_norm3(force);
-    { static double fz = 0, afz = 0, fh = 0, n = 0; fz += force[2]; afz += std::abs(force[2]); fh += std::hypot(force[0], force[1]); n += 1;
-      if (static_cast<long>(n) % 1000 == 0) std::fprintf(stderr, "DIAG assist mean fz %.1f N, mean |fz| %.1f, mean |fh| %.1f N\n", fz / n, afz / n, fh / n); }
     *torque_sum += mju_norm3(torque);
   }
 
