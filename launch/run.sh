@@ -163,8 +163,15 @@ if [ "$interactive" -eq 1 ]; then
   prompt --seed "$seed" interactive || true
   trap 'exit 130' INT
   prompts=()
-  grep -q "^  motion/smpl " <<<"$("$bin/kinema_bag" info "$out/recording.kbag")" ||
-    die "no prompt was sent: nothing to export"
+  # A started stream's frames may still be on their way into the recording (a loaded machine):
+  # give them a few seconds before concluding that nothing was sent.
+  for ((i = 0; ; i++)); do
+    grep -q "^  motion/smpl " <<<"$("$bin/kinema_bag" info "$out/recording.kbag" 2>/dev/null)" &&
+      break
+    [ "$i" -lt 100 ] || die "no prompt was sent: nothing to export"
+    alive
+    sleep 0.1
+  done
 else
   for i in "${!prompts[@]}"; do
     if [ "$i" -eq 0 ]; then
