@@ -235,6 +235,26 @@ bool FootTargetPose(const RetargetModel& model, const RetargetData& data, int bo
   return false;
 }
 
+// Where a planted sole corner is held: on the ground, at the foot's anchor.
+Eigen::Vector3d PlantedCorner(const FootSpec& spec, const FootState& foot, int k, double ground) {
+  const Eigen::Vector3d r =
+      ik::RotationZ(foot.anchor.z()) *
+      Eigen::Vector3d(spec.corners_rest[k].x(), spec.corners_rest[k].y(), 0.0);
+  return Eigen::Vector3d(foot.anchor.x() + r.x(), foot.anchor.y() + r.y(), ground);
+}
+
+bool CornerPinned(const FootState& foot, int k) {
+  return foot.anchored && (k < 2 ? foot.heel_planted : foot.toe_planted);
+}
+
+// The anchor that puts the sole point `rest` (foot frame, rest pose) above `ground` (x, y) with
+// heading `yaw`.
+Eigen::Vector3d AnchorPlacing(const Eigen::Vector2d& ground, const Eigen::Vector3d& rest,
+                              double yaw) {
+  const Eigen::Vector3d offset = ik::RotationZ(yaw) * Eigen::Vector3d(rest.x(), rest.y(), 0.0);
+  return Eigen::Vector3d(ground.x() - offset.x(), ground.y() - offset.y(), yaw);
+}
+
 // A planted foot turns with the human's once the human foot has turned more than
 // contact.pivot_after from its planted heading (ContactConfig::pivot_after), about the middle of
 // its planted corners, which stay on the ground.
@@ -249,24 +269,17 @@ void PivotPlantedFoot(const RetargetModel& model, RetargetData& data, int side) 
   const double limit = model.mapping().contact.pivot_after;
   if (std::abs(lag) <= limit) return;
   const double yaw = foot.anchor.z() + (lag > 0 ? lag - limit : lag + limit);
-  Eigen::Vector2d pivot = Eigen::Vector2d::Zero(), mid_rest = Eigen::Vector2d::Zero();
+  Eigen::Vector2d pivot = Eigen::Vector2d::Zero();
+  Eigen::Vector3d mid_rest = Eigen::Vector3d::Zero();
   int planted = 0;
   for (int k = 0; k < 4; ++k) {
-    if (!(k < 2 ? foot.heel_planted : foot.toe_planted)) continue;
-    const Eigen::Vector2d r =
-        (ik::RotationZ(foot.anchor.z()) *
-         Eigen::Vector3d(spec.corners_rest[k].x(), spec.corners_rest[k].y(), 0))
-            .head<2>();
-    pivot += foot.anchor.head<2>() + r;
-    mid_rest += spec.corners_rest[k].head<2>();
+    if (!CornerPinned(foot, k)) continue;
+    pivot += PlantedCorner(spec, foot, k, 0.0).head<2>();
+    mid_rest += spec.corners_rest[k];
     ++planted;
   }
   if (planted == 0) return;
-  pivot /= planted;
-  mid_rest /= planted;
-  const Eigen::Vector2d offset =
-      (ik::RotationZ(yaw) * Eigen::Vector3d(mid_rest.x(), mid_rest.y(), 0)).head<2>();
-  foot.anchor = Eigen::Vector3d(pivot.x() - offset.x(), pivot.y() - offset.y(), yaw);
+  foot.anchor = AnchorPlacing(pivot / planted, mid_rest / planted, yaw);
 }
 
 // Planted-foot detection with hysteresis, and the ground pose of each newly planted foot.
@@ -320,23 +333,9 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
       mid_world += 0.5 * (origin + rotation * spec.corners_body[k]);
       mid_rest += 0.5 * spec.corners_rest[k];
     }
-    const Eigen::Vector3d offset =
-        ik::RotationZ(yaw) * Eigen::Vector3d(mid_rest.x(), mid_rest.y(), 0.0);
-    foot.anchor = Eigen::Vector3d(mid_world.x() - offset.x(), mid_world.y() - offset.y(), yaw);
+    foot.anchor = AnchorPlacing(mid_world.head<2>(), mid_rest, yaw);
     foot.anchored = true;
   }
-}
-
-// Where a planted sole corner is held: on the ground, at the foot's anchor.
-Eigen::Vector3d PlantedCorner(const FootSpec& spec, const FootState& foot, int k, double ground) {
-  const Eigen::Vector3d r =
-      ik::RotationZ(foot.anchor.z()) *
-      Eigen::Vector3d(spec.corners_rest[k].x(), spec.corners_rest[k].y(), 0.0);
-  return Eigen::Vector3d(foot.anchor.x() + r.x(), foot.anchor.y() + r.y(), ground);
-}
-
-bool CornerPinned(const FootState& foot, int k) {
-  return foot.anchored && (k < 2 ? foot.heel_planted : foot.toe_planted);
 }
 
 // The first frame's starting pose: the initial pose turned about the vertical and moved on the
