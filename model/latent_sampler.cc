@@ -1,64 +1,106 @@
 #include "model/latent_sampler.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 namespace kinema::model {
+namespace {
 
-void DdpmSampler::Sample(Denoiser& denoiser, const float* cond, const float* uncond,
-                         const SampleSettings& settings, NoiseSource& noise, float* latent,
-                         SamplerTrace* trace) const {
-  const int n = denoiser.latent_dim();
-  const int steps = schedule_.steps();
-  const bool guided = uncond != nullptr && settings.cfg_scale != 1.0f;
-  denoiser.SetConditions(cond, guided ? uncond : nullptr);
-  // Fixed-size scratch on the stack for the usual latent sizes, no allocation per step.
-  constexpr int kInline = 64;
-  float inline_buffer[5 * kInline];
-  std::vector<float> heap;
-  float* buffer = inline_buffer;
-  if (n > kInline) {
-    heap.resize(5 * static_cast<size_t>(n));
-    buffer = heap.data();
+// Sample() runs the batch loop on one item through this view of its denoiser.
+class SingleItemDenoiser final : public BatchDenoiser {
+ public:
+  explicit SingleItemDenoiser(Denoiser& denoiser) : denoiser_(denoiser) {}
+  int latent_dim() const override { return denoiser_.latent_dim(); }
+  void SetConditions(int /*count*/, const float* const* cond, const float* const* uncond) override {
+    guided_ = uncond[0] != nullptr;
+    denoiser_.SetConditions(cond[0], uncond[0]);
   }
-  float* x = buffer;
-  float* eps_c = buffer + n;
-  float* eps_u = buffer + 2 * n;
-  float* eps = buffer + 3 * n;
-  float* draw = buffer + 4 * n;
-  if (trace) {
-    trace->x.resize(static_cast<size_t>(steps) * n);
-    trace->eps.resize(static_cast<size_t>(steps) * n);
-    trace->sample.resize(static_cast<size_t>(steps) * n);
+  void PredictNoise(int step, const float* x, float* eps_cond, float* eps_uncond) override {
+    denoiser_.PredictNoise(step, x, eps_cond, guided_ ? eps_uncond : nullptr);
   }
 
-  noise.Normal(x, n);  // x_T; temperature does not scale it
-  for (int s = 0; s < steps; ++s) {
-    const int step = steps - 1 - s;
-    denoiser.PredictNoise(step, x, eps_c, guided ? eps_u : nullptr);
-    if (guided) {
-      for (int i = 0; i < n; ++i) {
-        const float difference = eps_c[i] - eps_u[i];
-        eps[i] = eps_u[i] + settings.cfg_scale * difference;
-      }
-    } else {
-      std::copy(eps_c, eps_c + n, eps);
-    }
-    if (trace) {
-      std::copy(x, x + n, trace->x.begin() + static_cast<size_t>(s) * n);
-      std::copy(eps, eps + n, trace->eps.begin() + static_cast<size_t>(s) * n);
-    }
-    const DdpmStepCoefficients c = StepCoefficients(schedule_, step);
-    DdpmMean(c, x, eps, n, x, nullptr);  // x <- mean (each element reads its own x first)
-    noise.Normal(draw, n);
-    DdpmAddNoise(c, x, draw, settings.temperature, n, x);
-    if (trace) std::copy(x, x + n, trace->sample.begin() + static_cast<size_t>(s) * n);
-  }
-  std::copy(x, x + n, latent);
+ private:
+  Denoiser& denoiser_;
+  bool guided_ = false;
+};
+
+// log(alpha / sigma) of a cumulative alpha; +inf at abar = 1 (the clean end of the chain).
+double HalfLogSnr(double alpha_bar) {
+  return 0.5 * std::log(alpha_bar) - 0.5 * std::log1p(-alpha_bar);
 }
 
-void DdpmSampler::SampleBatch(BatchDenoiser& denoiser, const std::vector<BatchItem>& items) const {
+}  // namespace
+
+const char* SamplingMethodName(SamplingMethod method) {
+  switch (method) {
+    case SamplingMethod::kDdpm:
+      return "ddpm";
+    case SamplingMethod::kDdim:
+      return "ddim";
+    case SamplingMethod::kDpmSolver:
+      return "dpm-solver++";
+  }
+  return "?";
+}
+
+SamplingMethod ParseSamplingMethod(const std::string& name) {
+  for (SamplingMethod m :
+       {SamplingMethod::kDdpm, SamplingMethod::kDdim, SamplingMethod::kDpmSolver}) {
+    if (name == SamplingMethodName(m)) return m;
+  }
+  throw std::invalid_argument("unknown sampler '" + name +
+                              "' (expected ddpm, ddim or dpm-solver++)");
+}
+
+DiffusionSampler::DiffusionSampler(DdpmSchedule schedule, SamplingMethod method)
+    : schedule_(std::move(schedule)), method_(method) {
+  if (method_ == SamplingMethod::kDdpm) return;
+  for (int step = 0; step < schedule_.steps(); ++step) ode_steps_.push_back(MakeOdeStep(step));
+}
+
+// From respaced step `step` (alpha_bar a, sigma s) to the previous one (alpha_bar a', s'):
+// x' = (s'/s) x + (alpha' - s' alpha / s) D. With D = x0 this is DDIM (eta = 0) and DPM-Solver++'s
+// first-order step alike; DPM-Solver++(2M) extrapolates D from this x0 and the previous step's
+// with r = h_previous / h over the half-log-SNR lambda.
+DiffusionSampler::OdeStep DiffusionSampler::MakeOdeStep(int step) const {
+  const double ab = schedule_.alphas_cumprod[step];
+  const double ab_to = schedule_.alphas_cumprod_prev[step];
+  const double alpha = std::sqrt(ab), sigma = std::sqrt(1.0 - ab);
+  const double alpha_to = std::sqrt(ab_to), sigma_to = std::sqrt(1.0 - ab_to);
+  OdeStep c;
+  c.sqrt_recip_alphas_cumprod = static_cast<float>(schedule_.sqrt_recip_alphas_cumprod[step]);
+  c.sqrt_recipm1_alphas_cumprod = static_cast<float>(schedule_.sqrt_recipm1_alphas_cumprod[step]);
+  c.x_coefficient = static_cast<float>(sigma_to / sigma);
+  c.x0_coefficient = static_cast<float>(alpha_to - sigma_to * alpha / sigma);
+  const bool first = step == schedule_.steps() - 1;
+  const bool last = ab_to >= 1.0;  // lambda' is infinite: only the first-order step is defined
+  if (method_ == SamplingMethod::kDpmSolver && !first && !last) {
+    const double lambda = HalfLogSnr(ab);
+    const double h = HalfLogSnr(ab_to) - lambda;
+    const double h_previous = lambda - HalfLogSnr(schedule_.alphas_cumprod[step + 1]);
+    c.previous_weight = static_cast<float>(h / (2.0 * h_previous));
+  }
+  return c;
+}
+
+void DiffusionSampler::Sample(Denoiser& denoiser, const float* cond, const float* uncond,
+                              const SampleSettings& settings, NoiseSource& noise, float* latent,
+                              SamplerTrace* trace) const {
+  SingleItemDenoiser single(denoiser);
+  BatchItem item;
+  item.cond = cond;
+  item.uncond = uncond;
+  item.settings = settings;
+  item.noise = &noise;
+  item.latent = latent;
+  item.trace = trace;
+  SampleBatch(single, {item});
+}
+
+void DiffusionSampler::SampleBatch(BatchDenoiser& denoiser,
+                                   const std::vector<BatchItem>& items) const {
   const int n = denoiser.latent_dim();
   const int steps = schedule_.steps();
   const int count = static_cast<int>(items.size());
@@ -82,19 +124,19 @@ void DdpmSampler::SampleBatch(BatchDenoiser& denoiser, const std::vector<BatchIt
   }
   denoiser.SetConditions(count, conds.data(), unconds.data());
   const size_t rows = static_cast<size_t>(count) * n;
-  std::vector<float> buffer(4 * rows + n);  // once per batch of latents, not per step
+  std::vector<float> buffer(5 * rows + n);  // once per batch of latents, not per step
   float* x = buffer.data();
   float* eps_c = x + rows;
   float* eps_u = eps_c + rows;
   float* eps = eps_u + rows;
-  float* draw = eps + rows;
+  float* x0_previous = eps + rows;  // DPM-Solver++: the previous step's x0 of each item
+  float* draw = x0_previous + rows;
 
   for (int b = 0; b < count; ++b) items[b].noise->Normal(x + static_cast<size_t>(b) * n, n);
   for (int s = 0; s < steps; ++s) {
     const int step = steps - 1 - s;
     denoiser.PredictNoise(step, x, eps_c, eps_u);
-    const DdpmStepCoefficients c = StepCoefficients(schedule_, step);
-    for (int b = 0; b < count; ++b) {  // each item exactly as Sample() computes it
+    for (int b = 0; b < count; ++b) {  // each item on its own, as Sample() computes it
       const BatchItem& item = items[b];
       const size_t row = static_cast<size_t>(b) * n;
       float* xb = x + row;
@@ -111,9 +153,24 @@ void DdpmSampler::SampleBatch(BatchDenoiser& denoiser, const std::vector<BatchIt
         std::copy(xb, xb + n, item.trace->x.begin() + static_cast<size_t>(s) * n);
         std::copy(eb, eb + n, item.trace->eps.begin() + static_cast<size_t>(s) * n);
       }
-      DdpmMean(c, xb, eb, n, xb, nullptr);
-      item.noise->Normal(draw, n);
-      DdpmAddNoise(c, xb, draw, item.settings.temperature, n, xb);
+      if (method_ == SamplingMethod::kDdpm) {
+        const DdpmStepCoefficients c = StepCoefficients(schedule_, step);
+        DdpmMean(c, xb, eb, n, xb, nullptr);  // x <- mean (each element reads its own x first)
+        item.noise->Normal(draw, n);
+        DdpmAddNoise(c, xb, draw, item.settings.temperature, n, xb);
+      } else {
+        const OdeStep& c = ode_steps_[step];
+        float* previous = x0_previous + row;
+        for (int i = 0; i < n; ++i) {
+          float x0 = c.sqrt_recip_alphas_cumprod * xb[i] - c.sqrt_recipm1_alphas_cumprod * eb[i];
+          if (schedule_.clip_x0 > 0) x0 = std::clamp(x0, -schedule_.clip_x0, schedule_.clip_x0);
+          const float d = c.previous_weight == 0.0f
+                              ? x0
+                              : (1.0f + c.previous_weight) * x0 - c.previous_weight * previous[i];
+          previous[i] = x0;
+          xb[i] = c.x_coefficient * xb[i] + c.x0_coefficient * d;
+        }
+      }
       if (item.trace)
         std::copy(xb, xb + n, item.trace->sample.begin() + static_cast<size_t>(s) * n);
     }

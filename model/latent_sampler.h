@@ -1,5 +1,6 @@
-// Sampling one latent from the diffusion head: the sampler interface and the published
-// sampler (DDPM, cosine schedule, classifier-free guidance, temperature).
+// Sampling one latent from the diffusion head: the sampler interface, the published sampler
+// (DDPM, cosine schedule, classifier-free guidance, temperature) and two few-step samplers on
+// the same model (DDIM, DPM-Solver++).
 //
 // The sampler owns the denoising loop and its arithmetic on latent_dim numbers; the network
 // that predicts the noise is a Denoiser (the diffusion head, model/torch/). The stop at the end
@@ -7,11 +8,13 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "model/ddpm.h"
 #include "model/motion_generator.h"
 #include "model/noise.h"
+#include "model/sampling_method.h"
 
 namespace kinema::model {
 
@@ -47,7 +50,7 @@ class BatchDenoiser {
 
 struct SampleSettings {
   float cfg_scale = 4.0f;    // eps = eps_uncond + cfg_scale (eps_cond - eps_uncond); 1: cond only
-  float temperature = 1.0f;  // multiplies the per-step noise
+  float temperature = 1.0f;  // multiplies DDPM's per-step noise (DDIM and DPM-Solver++ have none)
 };
 
 class LatentSampler {
@@ -62,7 +65,7 @@ class LatentSampler {
                       SamplerTrace* trace) const = 0;
 };
 
-// One latent of a batch (DdpmSampler::SampleBatch): what Sample() takes for one stream.
+// One latent of a batch (DiffusionSampler::SampleBatch): what Sample() takes for one stream.
 struct BatchItem {
   const float* cond = nullptr;    // [cond_dim], the conditional transformer output
   const float* uncond = nullptr;  // [cond_dim], the unconditional one; null: conditional only
@@ -72,14 +75,17 @@ struct BatchItem {
   SamplerTrace* trace = nullptr;  // optional, as in Sample()
 };
 
-// The published sampler: x_T ~ N(0, I) (latent_dim draws), then for steps T-1..0 a guided
-// noise prediction and a DDPM reverse step, drawing latent_dim noise values at every step
-// (step 0 included, where the noise is masked) as the reference does.
-class DdpmSampler final : public LatentSampler {
+// The sampler of a schedule and a method: x_T ~ N(0, I) (latent_dim draws), then for the
+// schedule's steps T-1..0 a guided noise prediction and the method's update. DDPM draws
+// latent_dim noise values at every step (step 0 included, where the noise is masked) as the
+// reference does; DDIM and DPM-Solver++ draw only x_T. With a schedule that sets clip_x0, every
+// method clamps its x0 predictions.
+class DiffusionSampler final : public LatentSampler {
  public:
-  explicit DdpmSampler(DdpmSchedule schedule) : schedule_(std::move(schedule)) {}
+  explicit DiffusionSampler(DdpmSchedule schedule, SamplingMethod method = SamplingMethod::kDdpm);
   const std::vector<int64_t>& timesteps() const override { return schedule_.timestep_map; }
   const DdpmSchedule& schedule() const { return schedule_; }
+  SamplingMethod method() const { return method_; }
   void Sample(Denoiser& denoiser, const float* cond, const float* uncond,
               const SampleSettings& settings, NoiseSource& noise, float* latent,
               SamplerTrace* trace) const override;
@@ -92,7 +98,19 @@ class DdpmSampler final : public LatentSampler {
   void SampleBatch(BatchDenoiser& denoiser, const std::vector<BatchItem>& items) const;
 
  private:
+  // The float32 coefficients of one deterministic (DDIM / DPM-Solver++) step.
+  struct OdeStep {
+    float sqrt_recip_alphas_cumprod = 0;    // x0 = a x - b eps
+    float sqrt_recipm1_alphas_cumprod = 0;  // b
+    float x_coefficient = 0;                // x' = x_coefficient x + x0_coefficient D
+    float x0_coefficient = 0;
+    float previous_weight = 0;  // DPM-Solver++: D = (1 + w) x0 - w x0_previous; 0: first order
+  };
+  OdeStep MakeOdeStep(int step) const;
+
   DdpmSchedule schedule_;
+  SamplingMethod method_;
+  std::vector<OdeStep> ode_steps_;  // [steps], by respaced step; empty for DDPM
 };
 
 }  // namespace kinema::model

@@ -210,11 +210,18 @@ ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& so
   head.Get("frequency_dim", &c.head.frequency_dim, false);
 
   Section diffusion(root, "diffusion", source, true,
-                    {"train_steps", "sampling_steps", "schedule", "clip_x0"});
+                    {"train_steps", "sampling_steps", "sampler", "schedule", "clip_x0"});
   diffusion.Get("train_steps", &c.diffusion.train_steps, true);
   c.diffusion.sampling_steps = c.diffusion.train_steps;
   diffusion.Get("sampling_steps", &c.diffusion.sampling_steps, false);
   diffusion.Get("schedule", &c.diffusion.schedule, false);
+  std::string sampler = SamplingMethodName(c.diffusion.sampler);
+  diffusion.Get("sampler", &sampler, false);
+  try {
+    c.diffusion.sampler = ParseSamplingMethod(sampler);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(source + ": diffusion.sampler: " + std::string(e.what()));
+  }
   diffusion.Get("clip_x0", &c.diffusion.clip_x0, false);
 
   Section sampling(root, "sampling", source, false,

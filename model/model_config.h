@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "model/sampling_method.h"
+
 namespace kinema::model {
 
 // A config file or struct with a bad or inconsistent value. The message names the field, the
@@ -59,8 +61,10 @@ struct HeadConfig {
 
 // DDPM noise schedule and sampler.
 struct DiffusionConfig {
-  int train_steps = 50;             // diffusion steps the head was trained with
-  int sampling_steps = 50;          // steps used to sample (respaced evenly if fewer)
+  int train_steps = 50;     // diffusion steps the head was trained with
+  int sampling_steps = 50;  // steps used to sample (respaced evenly if fewer)
+  // The default sampler of a stream (a stream may choose another, with its own steps).
+  SamplingMethod sampler = SamplingMethod::kDdpm;
   std::string schedule = "cosine";  // beta schedule; only "cosine" is supported
   // Bound on |x0|, the clean latent each step predicts, before the posterior mean (guided
   // diffusion's clip_denoised, with a bound in latent units); 0: none, as the published sampler.

@@ -23,13 +23,18 @@
 
 #include "model/model_config.h"
 #include "model/noise.h"
+#include "model/sampling_method.h"
 
 namespace kinema::model {
 
 // Per-stream settings; MotionGenerator::DefaultStreamOptions() gives the model config's.
 struct StreamOptions {
-  float cfg_scale = 4.0f;      // classifier-free guidance; 1 = conditional branch only
-  float temperature = 1.0f;    // scales the per-step DDPM noise
+  float cfg_scale = 4.0f;    // classifier-free guidance; 1 = conditional branch only
+  float temperature = 1.0f;  // scales the per-step DDPM noise
+  // How each latent is denoised, and in how many steps: in [1, diffusion.train_steps], evenly
+  // respaced over the model's timesteps; 0: the model's diffusion.sampling_steps.
+  SamplingMethod sampler = SamplingMethod::kDdpm;
+  int sampling_steps = 0;
   float end_threshold = 0.1f;  // L2 distance to the end latent that ends the motion; <= 0: never
   int max_latents = 0;         // latents per prompt before Next() reports kLimitReached; 0: none
   uint64_t seed = 0;           // seed of the stream's SeededNoise (when no NoiseSource is given)

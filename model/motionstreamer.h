@@ -67,10 +67,11 @@ class MotionStreamer final : public MotionGenerator {
   StreamOptions DefaultStreamOptions() const override;
   std::unique_ptr<MotionStream> NewStream(
       const StreamOptions& options, std::unique_ptr<NoiseSource> noise = nullptr) const override;
-  // Runs each sampling stream's transformer step on its own KV cache, then the DDPM loop once
-  // for all of them: every step one diffusion-head forward on the rows of all the streams
-  // (2 per guided stream, 1 per stream with cfg_scale 1), then each stream's end check, decode
-  // and bookkeeping as Next() does them. A batch with a single sampling stream is Next().
+  // Runs each sampling stream's transformer step on its own KV cache, then the denoising loop
+  // once for all the streams with the same sampler (method and steps): every step one
+  // diffusion-head forward on the rows of all of them (2 per guided stream, 1 per stream with
+  // cfg_scale 1), then each stream's end check, decode and bookkeeping as Next() does them. A
+  // batch with a single sampling stream is Next().
   void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
                  std::vector<StreamStatus>* statuses) const override;
 

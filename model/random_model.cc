@@ -98,6 +98,7 @@ std::string ModelConfigYaml(const ModelConfig& c, const ModelFiles& files,
   y << YAML::Key << "diffusion" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "train_steps" << YAML::Value << c.diffusion.train_steps;
   y << YAML::Key << "sampling_steps" << YAML::Value << c.diffusion.sampling_steps;
+  y << YAML::Key << "sampler" << YAML::Value << SamplingMethodName(c.diffusion.sampler);
   y << YAML::Key << "schedule" << YAML::Value << c.diffusion.schedule;
   if (c.diffusion.clip_x0 > 0) y << YAML::Key << "clip_x0" << YAML::Value << c.diffusion.clip_x0;
   y << YAML::EndMap;

@@ -10,6 +10,7 @@ constexpr size_t kMaxStreamId = 256;
 constexpr size_t kMaxText = 4096;
 constexpr size_t kMaxEmbedding = 16384;
 constexpr uint64_t kMaxSteps = 1000;
+constexpr size_t kMaxSamplerName = 32;
 
 }  // namespace
 
@@ -34,6 +35,7 @@ std::string Encode(const MotionCommand& c) {
   if (c.seed) w.Uint("seed", *c.seed);
   if (c.guidance_scale) w.Float("guidance", *c.guidance_scale);
   if (c.sampling_steps) w.Uint("steps", *c.sampling_steps);
+  if (c.sampler) w.String("sampler", *c.sampler);
   if (c.max_duration) w.Float("max_duration", *c.max_duration);
   if (!c.options_msgpack.empty()) w.Raw("options", c.options_msgpack);
   return w.Finish();
@@ -75,6 +77,10 @@ MotionCommand DecodeMotionCommand(std::string_view bytes) {
              "expected 1 to " + std::to_string(kMaxSteps) + ", found " + std::to_string(steps));
     }
     c.sampling_steps = static_cast<uint32_t>(steps);
+  }
+  if (r.Find("sampler") != nullptr) {
+    c.sampler = r.String("sampler", kMaxSamplerName);
+    if (c.sampler->empty()) r.Fail("sampler", "expected a sampler name, found an empty string");
   }
   if (r.Find("max_duration") != nullptr) {
     // Checked as float32: a positive float64 below its smallest value would arrive as 0.

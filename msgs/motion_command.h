@@ -31,13 +31,17 @@ struct MotionCommand {
   std::optional<uint64_t> seed;            // sampling seed; absent = chosen by the node
   std::optional<float> guidance_scale;     // classifier-free guidance scale, >= 0 (model: 4)
   std::optional<uint32_t> sampling_steps;  // diffusion steps per latent, 1..1000 (model: 50)
-  std::optional<float> max_duration;       // seconds of motion for this prompt, > 0
+  // The sampler: "ddpm" (the published one), "ddim" or "dpm-solver++"; 1..32 bytes. With
+  // sampling_steps, set per stream at start (an append may repeat the stream's values).
+  std::optional<std::string> sampler;
+  std::optional<float> max_duration;  // seconds of motion for this prompt, > 0
   // Forward compatibility: further options as one msgpack map with string keys, carried
   // through unchanged (the encoding of that map; empty when absent).
   std::string options_msgpack;
 };
 
-// Wire keys: type v stream action text [embedding seed guidance steps max_duration options].
+// Wire keys: type v stream action text [embedding seed guidance steps sampler max_duration
+// options].
 std::string Encode(const MotionCommand& command);
 // Throws DecodeError; checks every constraint stated on the fields above.
 MotionCommand DecodeMotionCommand(std::string_view bytes);

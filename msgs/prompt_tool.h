@@ -27,14 +27,15 @@ struct PromptOptions {
   std::string stream = "demo";                        // stream id of the commands
   std::optional<uint64_t> seed;                       // sampling seed (start only)
   std::optional<float> guidance_scale;                // classifier-free guidance (start only)
-  std::optional<uint32_t> sampling_steps;             // must equal the model's (start, append)
+  std::optional<uint32_t> sampling_steps;             // diffusion steps per latent (start only)
+  std::optional<std::string> sampler;                 // ddpm, ddim, dpm-solver++ (start only)
   std::optional<float> max_duration_s;                // s of motion per prompt (start, append)
   double timeout_s = 5.0;                             // wait this long for each reply, s
 };
 
 // The command `action` with `text` and the options that apply to it: the per-stream ones (seed,
-// guidance) only on start, the per-prompt ones (steps, max duration) on start and append, none
-// on stop.
+// guidance, sampler, steps) only on start, the per-prompt one (max duration) on start and
+// append, none on stop.
 MotionCommand MakePromptCommand(const PromptOptions& options, CommandAction action,
                                 const std::string& text);
 

@@ -38,9 +38,15 @@ int main(int argc, char** argv) {
   CLI::Option* guidance_opt =
       app.add_option("--guidance", guidance, "classifier-free guidance scale (start)")
           ->check(CLI::NonNegativeNumber);
+  std::string sampler;
   CLI::Option* steps_opt =
-      app.add_option("--steps", steps, "diffusion steps per latent (the model's)")
+      app.add_option("--steps", steps,
+                     "diffusion steps per latent (start; default: the model's, 50 published)")
           ->check(CLI::PositiveNumber);
+  CLI::Option* sampler_opt =
+      app.add_option("--sampler", sampler,
+                     "ddpm (the published, exact), ddim or dpm-solver++ (few-step; start)")
+          ->check(CLI::IsMember({"ddpm", "ddim", "dpm-solver++"}));
   app.add_option("--timeout", options.timeout_s, "seconds to wait for each reply")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -56,6 +62,7 @@ int main(int argc, char** argv) {
   if (*duration_opt) options.max_duration_s = max_duration;
   if (*guidance_opt) options.guidance_scale = guidance;
   if (*steps_opt) options.sampling_steps = steps;
+  if (*sampler_opt) options.sampler = sampler;
   try {
     using kinema::msgs::CommandAction;
     zmq::context_t context;

@@ -74,6 +74,7 @@ kinema_test(model/streaming_equivalence_test LIBS kinema::model nlohmann_json::n
 kinema_test(model/motion_stream_test LIBS kinema::model nlohmann_json::nlohmann_json LABELS model)
 kinema_test(model/motion_generator_test LIBS kinema::model LABELS model)
 kinema_test(model/latent_sampler_test LIBS kinema::model LABELS unit)
+kinema_test(model/few_step_sampler_test LIBS kinema::model LABELS unit)
 kinema_test(model/allocation_test LIBS kinema::model nlohmann_json::nlohmann_json LABELS model)
 kinema_test(model/text_encoder_test LIBS kinema::model LABELS unit)
 kinema_test(model/hashing_text_encoder_test LIBS kinema::model LABELS unit)

@@ -133,10 +133,17 @@ msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& c
       }
     }
     if (command.sampling_steps &&
-        static_cast<int>(*command.sampling_steps) != model.diffusion.sampling_steps) {
+        static_cast<int>(*command.sampling_steps) > model.diffusion.train_steps) {
       return reject("sampling_steps " + std::to_string(*command.sampling_steps) +
-                    " is not available: this model samples with " +
-                    std::to_string(model.diffusion.sampling_steps) + " steps");
+                    " is not available: this model has " +
+                    std::to_string(model.diffusion.train_steps) + " diffusion steps");
+    }
+    if (command.sampler) {
+      try {
+        ParseSamplingMethod(*command.sampler);
+      } catch (const std::invalid_argument& e) {
+        return reject(e.what());
+      }
     }
     double duration = settings_.default_duration_s;
     if (command.max_duration) {
@@ -179,6 +186,9 @@ msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& c
         options.cfg_scale = *command.guidance_scale;
       }
       options.seed = command.seed ? *command.seed : std::random_device{}();
+      if (command.sampler) options.sampler = ParseSamplingMethod(*command.sampler);
+      if (command.sampling_steps)
+        options.sampling_steps = static_cast<int>(*command.sampling_steps);
       const bool replaces = it != s.streams.end();
       if (!replaces && static_cast<int>(s.streams.size()) >= settings_.max_streams) {
         return rejected("the node is at capacity (" + std::to_string(settings_.max_streams) +
@@ -207,6 +217,11 @@ msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& c
       StreamSlot& slot = *it->second;
       if (slot.stop_requested || slot.generation_done) {
         return rejected("the stream has ended; start a new one");
+      }
+      if ((command.sampler && ParseSamplingMethod(*command.sampler) != slot.options.sampler) ||
+          (command.sampling_steps &&
+           static_cast<int>(*command.sampling_steps) != slot.options.sampling_steps)) {
+        return rejected("the sampler and sampling_steps are set per stream, at start");
       }
       slot.changes.push_back(std::move(change));
       ++s.counters.commands_accepted;

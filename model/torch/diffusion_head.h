@@ -119,6 +119,7 @@ class BatchHeadDenoiser final : public BatchDenoiser {
   BatchHeadDenoiser(const DiffusionHead& head, std::vector<int64_t> timesteps, int cond_dim);
 
   int latent_dim() const override { return head_.latent_dim(); }
+  const std::vector<int64_t>& timesteps() const { return timesteps_; }
   void SetConditions(int count, const float* const* cond, const float* const* uncond) override;
   void PredictNoise(int step, const float* x, float* eps_cond, float* eps_uncond) override;
 

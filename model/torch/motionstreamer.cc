@@ -86,25 +86,19 @@ std::vector<double> ReadStats(const std::string& path, int frame_dim, const char
 struct MotionStreamer::Impl {
   // Consumes `trans_weights` (entries are released as they are converted).
   Impl(const ModelConfig& c, const StateDict& tae_weights, StateDict* trans_weights)
-      : config(c),
-        tae(c.tae, tae_weights),
-        transformer(c, trans_weights),
-        head(c, trans_weights),
-        sampler(MakeCosineSchedule(c.diffusion.train_steps, c.diffusion.sampling_steps,
-                                   c.diffusion.clip_x0)) {}
+      : config(c), tae(c.tae, tae_weights), transformer(c, trans_weights), head(c, trans_weights) {}
 
   ModelConfig config;
   CausalTae tae;
   ArTransformer transformer;
   DiffusionHead head;
-  DdpmSampler sampler;
   std::vector<double> mean, std;  // [frame_dim]
   std::vector<float> end_latent;  // [latent_dim]
   std::shared_ptr<const TextEncoder> text_encoder;
   std::vector<float> empty_feature;  // [text_dim]
 
-  // Batched denoisers for NextBatch: one per concurrent call, kept for reuse (their buffers
-  // grow to the largest batch). A cache, not model state.
+  // Batched denoisers for NextBatch: one per concurrent call and sampler timesteps, kept for
+  // reuse (their buffers grow to the largest batch). A cache, not model state.
   mutable std::mutex pool_mutex;
   mutable std::vector<std::unique_ptr<torch_impl::BatchHeadDenoiser>> pool;
 
@@ -134,17 +128,20 @@ namespace {
 // A batched denoiser from the model's pool for one NextBatch call, returned when it ends.
 class DenoiserLease {
  public:
-  explicit DenoiserLease(const MotionStreamer::Impl& model) : model_(model) {
+  DenoiserLease(const MotionStreamer::Impl& model, const std::vector<int64_t>& timesteps)
+      : model_(model) {
     {
       std::lock_guard<std::mutex> lock(model_.pool_mutex);
-      if (!model_.pool.empty()) {
-        denoiser_ = std::move(model_.pool.back());
-        model_.pool.pop_back();
+      const auto it = std::find_if(model_.pool.begin(), model_.pool.end(),
+                                   [&](const auto& d) { return d->timesteps() == timesteps; });
+      if (it != model_.pool.end()) {
+        denoiser_ = std::move(*it);
+        model_.pool.erase(it);
       }
     }
     if (!denoiser_) {
       denoiser_ = std::make_unique<torch_impl::BatchHeadDenoiser>(
-          model_.head, model_.sampler.timesteps(), model_.config.transformer.embed_dim);
+          model_.head, timesteps, model_.config.transformer.embed_dim);
     }
   }
   ~DenoiserLease() {
@@ -191,8 +188,13 @@ class TorchMotionStream final : public MotionStream {
         guided_(options.cfg_scale != 1.0f),
         cache_(model.transformer.NewCache(2)),
         workspace_(model.transformer.NewWorkspace(2 * model.config.transformer.block_size)),
-        denoiser_(model.head, model.sampler.timesteps(), model.config.transformer.embed_dim,
-                  guided_),
+        sampler_(
+            MakeCosineSchedule(model.config.diffusion.train_steps,
+                               options.sampling_steps > 0 ? options.sampling_steps
+                                                          : model.config.diffusion.sampling_steps,
+                               model.config.diffusion.clip_x0),
+            options.sampler),
+        denoiser_(model.head, sampler_.timesteps(), model.config.transformer.embed_dim, guided_),
         decoder_(model.tae.NewDecoderState()) {
     const int d = model.config.transformer.embed_dim;
     outputs_.resize(static_cast<size_t>(2) * model.config.transformer.block_size * d);
@@ -248,8 +250,8 @@ class TorchMotionStream final : public MotionStream {
     c10::InferenceMode inference;
     Condition();
     const auto start = std::chrono::steady_clock::now();
-    m_.sampler.Sample(denoiser_, last_output_[0].data(), guided_ ? last_output_[1].data() : nullptr,
-                      {options_.cfg_scale, options_.temperature}, *noise_, latent_.data(), Trace());
+    sampler_.Sample(denoiser_, last_output_[0].data(), guided_ ? last_output_[1].data() : nullptr,
+                    {options_.cfg_scale, options_.temperature}, *noise_, latent_.data(), Trace());
     timings_.head_ms = Milliseconds(start);
     return Finish(chunk);
   }
@@ -260,6 +262,7 @@ class TorchMotionStream final : public MotionStream {
 
   // --- the parts of Next(), for MotionStreamer::NextBatch ---
   const MotionStreamer::Impl& model() const { return m_; }
+  const DiffusionSampler& sampler() const { return sampler_; }
   bool started() const { return started_; }
   // The status when Next() has nothing to sample (failed, ended, at the limit), else empty.
   std::optional<StreamStatus> Settled() {
@@ -414,6 +417,7 @@ class TorchMotionStream final : public MotionStream {
   bool guided_;
   torch_impl::KvCache cache_;
   torch_impl::TransformerWorkspace workspace_;
+  DiffusionSampler sampler_;
   torch_impl::HeadDenoiser denoiser_;
   CausalTae::DecoderState decoder_;
 
@@ -506,6 +510,8 @@ StreamOptions MotionStreamer::DefaultStreamOptions() const {
   options.temperature = s.temperature;
   options.end_threshold = s.end_threshold;
   options.max_latents = s.max_latents;
+  options.sampler = impl_->config.diffusion.sampler;
+  options.sampling_steps = impl_->config.diffusion.sampling_steps;
   return options;
 }
 
@@ -515,6 +521,13 @@ std::unique_ptr<MotionStream> MotionStreamer::NewStream(const StreamOptions& opt
     throw std::invalid_argument(
         "stream options: need temperature >= 0, a finite cfg_scale and "
         "max_latents >= 0");
+  }
+  const int train_steps = impl_->config.diffusion.train_steps;
+  if (options.sampling_steps < 0 || options.sampling_steps > train_steps) {
+    throw std::invalid_argument("stream options: sampling_steps " +
+                                std::to_string(options.sampling_steps) + " is outside [1, " +
+                                std::to_string(train_steps) +
+                                "] (the model's diffusion.train_steps; 0: the model's default)");
   }
   c10::InferenceMode inference;
   return std::make_unique<TorchMotionStream>(*impl_, options, std::move(noise));
@@ -549,20 +562,31 @@ void MotionStreamer::NextBatch(const std::vector<MotionStream*>& streams,
     return;
   }
   c10::InferenceMode inference;
-  std::vector<BatchItem> items;
-  for (size_t i : sampling) {
-    batch[i]->Condition();  // each stream's own KV cache
-    items.push_back(batch[i]->SampleItem());
+  for (size_t i : sampling) batch[i]->Condition();  // each stream's own KV cache
+  // One denoising loop per sampler (method and steps) among the streams, in order of first use.
+  std::vector<bool> done(batch.size(), false);
+  for (size_t first : sampling) {
+    if (done[first]) continue;
+    const DiffusionSampler& sampler = batch[first]->sampler();
+    std::vector<size_t> group;
+    std::vector<BatchItem> items;
+    for (size_t i : sampling) {
+      const DiffusionSampler& other = batch[i]->sampler();
+      if (done[i] || other.method() != sampler.method() ||
+          other.timesteps() != sampler.timesteps()) {
+        continue;
+      }
+      done[i] = true;
+      group.push_back(i);
+      items.push_back(batch[i]->SampleItem());
+    }
+    DenoiserLease denoiser(*impl_, sampler.timesteps());
+    const auto start = std::chrono::steady_clock::now();
+    sampler.SampleBatch(denoiser.get(), items);
+    const double head_ms = Milliseconds(start);
+    for (size_t i : group) batch[i]->set_head_ms(head_ms);
   }
-
-  DenoiserLease denoiser(*impl_);
-  const auto start = std::chrono::steady_clock::now();
-  impl_->sampler.SampleBatch(denoiser.get(), items);
-  const double head_ms = Milliseconds(start);
-  for (size_t i : sampling) {
-    batch[i]->set_head_ms(head_ms);
-    (*statuses)[i] = batch[i]->Finish(chunks[i]);
-  }
+  for (size_t i : sampling) (*statuses)[i] = batch[i]->Finish(chunks[i]);
 }
 
 MotionStreamer::Encoding MotionStreamer::Encode(const FloatArray& frames) const {

@@ -117,11 +117,12 @@ MotionCommand MakePromptCommand(const PromptOptions& options, CommandAction acti
   command.action = action;
   if (action == CommandAction::kStop) return command;
   command.text = text;
-  command.sampling_steps = options.sampling_steps;
   command.max_duration = options.max_duration_s;
   if (action == CommandAction::kStart) {
     command.seed = options.seed;
     command.guidance_scale = options.guidance_scale;
+    command.sampling_steps = options.sampling_steps;
+    command.sampler = options.sampler;
   }
   return command;
 }

@@ -416,8 +416,11 @@ TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   guidance.guidance_scale = 50;
   expect_rejected(service.HandleCommand(guidance), "guidance_scale");
   MotionCommand steps = Start("x", kPrompts[0], 1);
-  steps.sampling_steps = 7;
-  expect_rejected(service.HandleCommand(steps), "samples with 10 steps");
+  steps.sampling_steps = 900;
+  expect_rejected(service.HandleCommand(steps), "has 10 diffusion steps");
+  MotionCommand sampler = Start("x", kPrompts[0], 1);
+  sampler.sampler = "euler";
+  expect_rejected(service.HandleCommand(sampler), "unknown sampler 'euler'");
   MotionCommand embedding = Start("x", kPrompts[0], 1);
   embedding.embedding = std::vector<float>(10, 0.1f);
   expect_rejected(service.HandleCommand(embedding), "has 768");
@@ -434,15 +437,29 @@ TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   MotionCommand with_feature = Start("second", "anything", 6);
   with_feature.embedding = std::vector<float>(768, 0.03f);
   EXPECT_TRUE(service.HandleCommand(with_feature).accepted) << "replaces 'second'";
+  // A few-step sampler is chosen per stream at start; an append may not change it.
+  MotionCommand few_steps = Start("second", kPrompts[1], 6);
+  few_steps.sampler = "dpm-solver++";
+  few_steps.sampling_steps = 4;
+  EXPECT_TRUE(service.HandleCommand(few_steps).accepted) << "replaces 'second' again";
+  MotionCommand same = Command("second", CommandAction::kAppend, kPrompts[0]);
+  same.sampler = "dpm-solver++";
+  same.sampling_steps = 4;
+  EXPECT_TRUE(service.HandleCommand(same).accepted) << "repeats the stream's sampler";
+  MotionCommand changed = Command("second", CommandAction::kAppend, kPrompts[0]);
+  changed.sampling_steps = 5;
+  expect_rejected(service.HandleCommand(changed), "set per stream, at start");
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["second"].size() >= 8; }))
+      << "the few-step stream publishes frames";
 
   // The running stream was not disturbed.
   const size_t before = c.frames["run"].size();
   ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["run"].size() >= before + 8; }));
   ExpectConsecutive(c.frames["run"], /*ended=*/false);
   const GenerationCounters counters = service.counters();
-  EXPECT_EQ(counters.commands_rejected, 11u);
+  EXPECT_EQ(counters.commands_rejected, 13u);
   EXPECT_EQ(counters.commands_malformed, 1u);
-  EXPECT_NE(service.errors().at("command").find("at capacity"), std::string::npos);
+  EXPECT_NE(service.errors().at("command").find("set per stream"), std::string::npos);
 }
 
 // The real model, with NaN injected into one stream's noise: that stream ends (its last frame

@@ -1,7 +1,7 @@
-// The batched DDPM loop (DdpmSampler::SampleBatch) against the single-latent one (Sample), with
-// a plain C++ denoiser whose arithmetic is the same whether it runs one item or several: the two
-// must agree bit for bit, item by item (mixed guidance, temperatures, traces), and a NaN in one
-// item's noise must stay in that item.
+// The batched denoising loop (DiffusionSampler::SampleBatch, every method) against the
+// single-latent one (Sample), with a plain C++ denoiser whose arithmetic is the same whether it
+// runs one item or several: the two must agree bit for bit, item by item (mixed guidance,
+// temperatures, traces), and a NaN in one item's noise must stay in that item.
 #include "model/latent_sampler.h"
 
 #include <gtest/gtest.h>
@@ -75,14 +75,18 @@ std::unique_ptr<NoiseSource> Noise(const Case& c) {
   return std::make_unique<SeededNoise>(c.seed);
 }
 
-TEST(LatentSamplerTest, SampleBatchEqualsSampleItemByItem) {
-  const DdpmSampler sampler(MakeCosineSchedule(50, 10));
+class SampleBatchTest : public ::testing::TestWithParam<SamplingMethod> {};
+
+TEST_P(SampleBatchTest, SampleBatchEqualsSampleItemByItem) {
+  const DiffusionSampler sampler(MakeCosineSchedule(50, 10), GetParam());
+  // The NaN goes into a draw the method makes: DDPM draws every step, the others only x_T.
+  const int poison = GetParam() == SamplingMethod::kDdpm ? 5 : 1;
   const std::vector<Case> cases = {
       {{0.1f, -0.2f, 0.3f, 0.0f}, {0.0f, 0.0f, 0.0f, 0.0f}, {4.0f, 1.0f}, 11},
-      {{0.5f, 0.5f, -0.5f, 0.2f}, {}, {4.0f, 1.0f}, 12},                           // no uncond
-      {{-0.3f, 0.1f, 0.0f, 0.4f}, {0.2f, 0.1f, 0.0f, -0.1f}, {1.0f, 0.7f}, 13},    // cfg 1
-      {{0.2f, 0.2f, 0.2f, 0.2f}, {0.1f, 0.3f, 0.0f, 0.0f}, {2.5f, 0.0f}, 14},      // no noise
-      {{0.0f, 0.3f, -0.1f, 0.1f}, {0.0f, 0.1f, 0.0f, 0.0f}, {4.0f, 1.0f}, 15, 5},  // NaN
+      {{0.5f, 0.5f, -0.5f, 0.2f}, {}, {4.0f, 1.0f}, 12},                                // no uncond
+      {{-0.3f, 0.1f, 0.0f, 0.4f}, {0.2f, 0.1f, 0.0f, -0.1f}, {1.0f, 0.7f}, 13},         // cfg 1
+      {{0.2f, 0.2f, 0.2f, 0.2f}, {0.1f, 0.3f, 0.0f, 0.0f}, {2.5f, 0.0f}, 14},           // no noise
+      {{0.0f, 0.3f, -0.1f, 0.1f}, {0.0f, 0.1f, 0.0f, 0.0f}, {4.0f, 1.0f}, 15, poison},  // NaN
   };
   std::vector<std::vector<float>> expected(cases.size(), std::vector<float>(kLatent));
   std::vector<SamplerTrace> expected_traces(cases.size());
@@ -132,8 +136,17 @@ TEST(LatentSamplerTest, SampleBatchEqualsSampleItemByItem) {
   }
 }
 
+INSTANTIATE_TEST_SUITE_P(EveryMethod, SampleBatchTest,
+                         ::testing::Values(SamplingMethod::kDdpm, SamplingMethod::kDdim,
+                                           SamplingMethod::kDpmSolver),
+                         [](const auto& info) {
+                           return std::string(info.param == SamplingMethod::kDdpm   ? "Ddpm"
+                                              : info.param == SamplingMethod::kDdim ? "Ddim"
+                                                                                    : "DpmSolver");
+                         });
+
 TEST(LatentSamplerTest, SampleBatchRejectsIncompleteItems) {
-  const DdpmSampler sampler(MakeCosineSchedule(50, 10));
+  const DiffusionSampler sampler(MakeCosineSchedule(50, 10));
   FakeBatchDenoiser denoiser;
   sampler.SampleBatch(denoiser, {});  // nothing to do
   EXPECT_EQ(denoiser.calls, 0);

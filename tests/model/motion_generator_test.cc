@@ -1,8 +1,9 @@
 // MotionGenerator::NextBatch on a real (tiny, random-weight) MotionStreamer: a batch of streams
 // in every situation Next() meets (just started, advanced, continuing a context, after a prompt
 // change, without guidance, other temperature, at its latent limit, ending, sliding its window,
-// failing on NaN) gives what Next() gives each of them alone, up to float rounding; a batch with
-// one sampling stream is Next() exactly; bad batches are refused before any stream changes.
+// failing on NaN, with a few-step sampler) gives what Next() gives each of them alone, up to float
+// rounding; a batch with one sampling stream is Next() exactly; bad batches are refused before any
+// stream changes.
 #include "model/motion_generator.h"
 
 #include <gtest/gtest.h>
@@ -127,6 +128,30 @@ std::vector<Spec> Specs() {
        },
        // 1 + steps draws per latent: the warm-up latent, round 1, then mid-way through round 2.
        2 * (1 + steps) + 5},
+      // Few-step samplers: each group of streams with the same sampler is one batched loop.
+      {"dpm-solver++, 5 steps, traced",
+       [](StreamOptions* o) {
+         o->sampler = SamplingMethod::kDpmSolver;
+         o->sampling_steps = 5;
+         o->record_trace = true;
+       },
+       [](MotionStream& s) {
+         s.Start(kPrompts[1]);
+         Advance(s, 1);
+       }},
+      {"ddim, 5 steps",
+       [](StreamOptions* o) {
+         o->sampler = SamplingMethod::kDdim;
+         o->sampling_steps = 5;
+       },
+       [](MotionStream& s) { s.Start(kPrompts[0]); }},
+      {"dpm-solver++, 5 steps, no guidance",
+       [](StreamOptions* o) {
+         o->sampler = SamplingMethod::kDpmSolver;
+         o->sampling_steps = 5;
+         o->cfg_scale = 1.0f;
+       },
+       [](MotionStream& s) { s.Start(kPrompts[0]); }},
   };
 }
 
@@ -216,6 +241,7 @@ TEST(MotionGeneratorTest, NextBatchGivesWhatNextGivesEachStream) {
   ExpectNear(std::vector<float>(got.eps.begin(), got.eps.begin() + n),
              std::vector<float>(want.eps.begin(), want.eps.begin() + n), "first-step eps", 1e-5f);
   EXPECT_NE(batched[9]->error().find("not finite"), std::string::npos) << batched[9]->error();
+  EXPECT_EQ(batch_chunks[10].trace.x.size(), static_cast<size_t>(5 * n)) << "5 steps traced";
 
   // Prompt changes after the limit and the end: the motion goes on, batched as before.
   batched[6]->Append(kPrompts[1]);
