@@ -57,3 +57,11 @@ target_compile_definitions(pipeline_bench PRIVATE KINEMA_SOURCE_DIR="${PROJECT_S
                                                   KINEMA_NODES_DIR="${PROJECT_BINARY_DIR}/nodes")
 add_dependencies(pipeline_bench kinema_launch kinema_generation kinema_retarget kinema_sim)
 add_dependencies(bench pipeline_bench)
+
+# --- Fast sampling (issue 12) ---
+# PackedLinear vs LibTorch/OpenBLAS at the head's 1792x1792 and the modulation GEMM; memory GB/s.
+kinema_bench(packed_linear_bench LIBS kinema::model)
+# Exact mode and every sampling preset at the published sizes: ms per latent, real-time factor,
+# GB/s of weights against the machine's bandwidth (1 and 2 threads, 1 and 4 streams).
+kinema_bench(fast_sampling_bench LIBS kinema::model CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(fast_sampling_bench PRIVATE KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

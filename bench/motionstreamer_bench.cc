@@ -33,6 +33,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/published_model.h"
 #include "model/blas_info.h"
 #include "model/motionstreamer.h"
 #include "model/npy.h"
@@ -43,96 +44,8 @@
 namespace {
 
 using namespace kinema::model;  // NOLINT: a benchmark main
+using namespace kinema::bench;  // NOLINT
 using Clock = std::chrono::steady_clock;
-
-constexpr char kPrompt[] = "a person walks forward";
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return NAN;
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-// VmHWM / VmRSS of this process, in MiB.
-double ProcStatusMiB(const std::string& field) {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind(field + ":", 0) == 0) return std::stod(line.substr(field.size() + 1)) / 1024.0;
-  }
-  return NAN;
-}
-
-std::vector<float> Normal(size_t n, uint64_t seed, float scale) {
-  std::vector<float> v(n);
-  SeededNoise(seed).Normal(v.data(), static_cast<int>(n));
-  for (float& x : v) x *= scale;
-  return v;
-}
-
-struct BenchFiles {
-  ModelFiles torch_files;  // tae.pth + trans.pth, as published
-  ModelFiles safetensors_files;
-  std::string table;
-};
-
-BenchFiles Files(const std::string& dir) {
-  BenchFiles f;
-  f.torch_files = {dir + "/tae.pth", dir + "/trans.pth", dir + "/mean.npy", dir + "/std.npy",
-                   dir + "/end_latent.npy"};
-  f.safetensors_files = f.torch_files;
-  f.safetensors_files.tae_weights = f.safetensors_files.transformer_weights =
-      dir + "/model.safetensors";
-  f.table = dir + "/table.json";
-  return f;
-}
-
-// Writes the random weights unless `dir` has them; in a child process (see the file comment).
-void EnsureWeights(const std::string& dir, const ModelConfig& config) {
-  const std::string done = dir + "/complete";
-  if (std::filesystem::exists(done)) return;
-  std::fprintf(stderr, "writing random published-size weights to %s (once) ...\n", dir.c_str());
-  const pid_t child = fork();
-  if (child < 0) throw std::runtime_error("fork failed");
-  if (child == 0) {
-    try {
-      std::filesystem::create_directories(dir);
-      const BenchFiles f = Files(dir);
-      StateDict tae = RandomWeights(MotionStreamer::ExpectedTaeWeights(config), config, 1000);
-      StateDict trans =
-          RandomWeights(MotionStreamer::ExpectedTransformerWeights(config), config, 2000);
-      WriteTorchCheckpoint(f.torch_files.tae_weights, {{"net", tae}});
-      WriteTorchCheckpoint(f.torch_files.transformer_weights, {{"trans", trans}});
-      StateDict all = std::move(tae);
-      all.insert(trans.begin(), trans.end());
-      WriteSafetensors(f.safetensors_files.tae_weights, all, {{"format", "kinema"}});
-      const int frame_dim = config.tae.frame_dim;
-      WriteNpy(f.torch_files.mean, {frame_dim}, std::vector<float>(frame_dim, 0.0f));
-      WriteNpy(f.torch_files.std, {frame_dim}, std::vector<float>(frame_dim, 1.0f));
-      WriteNpy(f.torch_files.end_latent, {1, config.tae.latent_dim},
-               Normal(config.tae.latent_dim, 7, 1.0f));
-      const size_t text = config.transformer.text_dim;
-      EmbeddingTable({{kPrompt, Normal(text, 8, 0.036f)}, {"", Normal(text, 9, 0.036f)}},
-                     static_cast<int>(text), "random")
-          .Save(f.table);
-      std::ofstream(done) << "ok\n";
-      std::_Exit(0);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "writing the weights failed: %s\n", e.what());
-      std::_Exit(1);
-    }
-  }
-  int status = 0;
-  waitpid(child, &status, 0);
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    throw std::runtime_error("writing the random weights failed");
-  }
-}
 
 struct StepSample {
   double transformer_ms, head_ms, decode_ms;

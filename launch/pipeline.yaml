@@ -18,6 +18,9 @@ variables:
   # random-weight one written by `kinema_generation --write-random-model DIR` (it moves, but not
   # as asked).
   model: ${assets}/models/default/model.yaml
+  # A sampling preset for the generation node (--set preset=ddpm15-int8; docs/fast_sampling/);
+  # empty: the model config's sampler, steps and weight precision.
+  preset: ""
   report_dir: ${run_dir}/reports  # the sim node writes report files per finished stream here
   render: "false"                 # contact sheet and video in the report files (needs EGL)
   log_level: info
@@ -28,6 +31,7 @@ nodes:
   generation:
     executable: kinema_generation
     args: [--model, "${model}", --log-level, "${log_level}",
+           --set, "node.preset='${preset}'",  # quoted: empty stays a string
            --set, "node.pub_endpoint=ipc://${run_dir}/generation.pub",
            --set, "node.command_endpoint=ipc://${run_dir}/generation.cmd"]
     restart: on-failure

@@ -11,6 +11,7 @@
 #   --out DIR            where everything goes (default ./out)
 #   --max-duration S     seconds of motion per prompt (default 5)
 #   --model FILE         the model config (default: the shipped assets/models/default/model.yaml)
+#   --preset NAME        an offered sampling preset for the model (docs/fast_sampling/)
 #   --stream ID          the stream id (default demo; letters, digits, - _ .)
 #   --seed N             sampling seed (default 1)
 #   --interactive        keep the pipeline running and read prompts from stdin
@@ -32,6 +33,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="out"
 duration=5
 model=""
+preset=""
 stream="demo"
 seed=1
 interactive=0
@@ -51,6 +53,7 @@ while [ $# -gt 0 ]; do
     --out) value "$@"; out="$2"; shift ;;
     --max-duration) value "$@"; duration="$2"; shift ;;
     --model) value "$@"; model="$2"; shift ;;
+    --preset) value "$@"; preset="$2"; shift ;;
     --stream) value "$@"; stream="$2"; shift ;;
     --seed) value "$@"; seed="$2"; shift ;;
     --interactive) interactive=1 ;;
@@ -127,6 +130,7 @@ alive() { kill -0 "$launch_pid" 2>/dev/null || { log_tail; die "kinema_launch en
 
 sets=(--set "run_dir=$run_dir" --set render=true --set "report_dir=$out/report")
 [ -z "$model" ] || sets+=(--set "model=$model")
+[ -z "$preset" ] || sets+=(--set "preset=$preset")
 say "starting the pipeline: sockets in $run_dir, log in $out/launch.log"
 # Both in their own session: Ctrl-C at the terminal reaches this script and kinema_prompt only
 # (which stops the stream); the cleanup stops these two.

@@ -132,9 +132,9 @@ cat <<EOF
 The model is ready; every prompt must be in the table. The demo (the three nodes, a recording,
 the sim report and the exports in ./out):
   $run_sh --model $model_arg "a person walks forward" "a person turns left and waves"
-At the published sizes a latent (4 frames) takes about 1 s on 2 cores, about 0.13x real time:
-the pipeline's real-time pacing runs late, and each prompt yields only about 0.13 x its
---max-duration of motion. The generation node alone, publishing as fast as it generates:
-  $(printf '%q' "$generation") --model $model_arg --pacing batch
+In exact mode (the published 50-step DDPM, the default) a latent (4 frames) takes about 0.3 s on
+2 cores, 0.47x real time; add --preset ddpm15-int8 (2.4x real time) or another offered preset
+(docs/fast_sampling/) to keep up live. The generation node alone:
+  $(printf '%q' "$generation") --model $model_arg --preset ddpm15-int8
   $(printf '%q' "$build_dir/nodes/kinema_prompt") start "a person walks forward"   # another shell
 EOF

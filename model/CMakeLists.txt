@@ -13,7 +13,7 @@ target_link_libraries(model PUBLIC Eigen3::Eigen)
 # --- MotionStreamer inference (issue 5) ---
 # Plain C++ (no torch headers): weights I/O, config, schedule, noise, text encoders.
 target_sources(model PRIVATE
-  ddpm.cc latent_sampler.cc model_config.cc motion_generator.cc noise.cc random_model.cc
+  ddpm.cc latent_sampler.cc model_config.cc sampling_presets.cc motion_generator.cc noise.cc random_model.cc
   state_dict.cc text_encoder.cc hashing_text_encoder.cc
   checkpoint/pickle.cc checkpoint/torch_zip.cc checkpoint/safetensors.cc
   checkpoint/weights_format.cc)
@@ -41,4 +41,8 @@ target_sources(model PRIVATE synthesis/actions.cc synthesis/body_plan.cc synthes
                              synthesis/upper_body.cc)
 target_link_libraries(model PRIVATE PNG::PNG nlohmann_json::nlohmann_json)
 # The evaluation of a trained model (issue 7, kinema_evaluate): probes, runner, report (no torch).
-target_sources(model PRIVATE evaluation/evaluate.cc evaluation/probes.cc evaluation/report.cc)
+target_sources(model PRIVATE evaluation/evaluate.cc evaluation/probes.cc evaluation/report.cc
+                             evaluation/quality_guard.cc)
+# Small-batch linear layers on packed float32/bfloat16/int8 weights (issue 12; no torch).
+target_sources(model PRIVATE kernels/memory_bandwidth.cc kernels/packed_linear.cc
+                             kernels/packed_linear_avx512.cc)

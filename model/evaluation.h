@@ -151,4 +151,8 @@ EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& m
 std::string EvaluationReportJson(const EvaluationReport& report);
 std::string EvaluationReportMarkdown(const EvaluationReport& report);
 
+// Writes `text` to `path` (a report file of kinema_evaluate or kinema_quality_guard), creating
+// its folder. Throws std::runtime_error naming the path when it cannot be written.
+void WriteReportFile(const std::string& path, const std::string& text);
+
 }  // namespace kinema::model

@@ -28,6 +28,9 @@ namespace kinema::model {
 struct GenerationNodeConfig {
   std::string model;  // the model config file (model/README.md); empty: the shipped default
   int threads = 0;    // LibTorch intra-op threads; 0 = all cores
+  // An offered sampling preset applied to the model (model/sampling_presets.h); empty: none
+  // (the model config's sampler, steps and precision).
+  std::string preset;
   std::string pub_endpoint = msgs::kGenerationPubEndpoint;          // bind: motion/smpl, status
   std::string command_endpoint = msgs::kGenerationCommandEndpoint;  // bind: motion/command
   bool allow_remote = false;  // permit binding non-loopback tcp addresses
@@ -36,7 +39,7 @@ struct GenerationNodeConfig {
   GenerationSettings generation;
 };
 
-// Reads the sections "node" (model, threads, pub_endpoint, command_endpoint, allow_remote,
+// Reads the sections "node" (model, preset, threads, pub_endpoint, command_endpoint, allow_remote,
 // send_hwm, heartbeat_period_s) and "generation" (pacing: realtime|batch, buffer_frames,
 // max_streams, max_batch, max_text_bytes, max_guidance_scale, max_duration_s,
 // default_duration_s, on_motion_end: idle|end, idle_prompt; each key's meaning and default:

@@ -172,9 +172,9 @@ ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& so
   ModelBundle bundle;
   ModelConfig& c = bundle.config;
   c.name = top_string("name");
-  const std::set<std::string> sections = {"format",      "version",     "name",      "tae",
-                                          "transformer", "head",        "diffusion", "sampling",
-                                          "files",       "text_encoder"};
+  const std::set<std::string> sections = {"format",      "version",      "name",      "tae",
+                                          "transformer", "head",         "diffusion", "precision",
+                                          "files",       "text_encoder", "sampling"};
   for (const auto& entry : root) {
     const std::string key = entry.first.as<std::string>();
     if (!sections.count(key)) throw ConfigError(source + ": '" + key + "' is not a known section");
@@ -223,6 +223,19 @@ ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& so
     throw ConfigError(source + ": diffusion.sampler: " + std::string(e.what()));
   }
   diffusion.Get("clip_x0", &c.diffusion.clip_x0, false);
+
+  Section precision(root, "precision", source, false, {"transformer", "head", "head_modulation"});
+  for (const auto& [key, field] :
+       {std::pair{"transformer", &c.precision.transformer}, std::pair{"head", &c.precision.head},
+        std::pair{"head_modulation", &c.precision.head_modulation}}) {
+    std::string name = kernels::WeightPrecisionName(*field);
+    precision.Get(key, &name, false);
+    try {
+      *field = kernels::ParseWeightPrecision(name);
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(source + ": precision." + key + ": " + e.what());
+    }
+  }
 
   Section sampling(root, "sampling", source, false,
                    {"cfg_scale", "temperature", "end_threshold", "max_latents"});

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "model/kernels/packed_linear.h"
 #include "model/sampling_method.h"
 
 namespace kinema::model {
@@ -81,6 +82,20 @@ struct SamplingConfig {
   int max_latents = 0;         // latents per prompt before the stream stops; 0 = no limit
 };
 
+// How the linear layers' weights are held at inference (model/kernels/packed_linear.h):
+// float32 is exact; bfloat16 and int8 read half and a quarter of the bytes per call, which is
+// what bounds the time of a call at the batch sizes of sampling. Activations, accumulation,
+// norms, the TAE and the sampler arithmetic stay float32 whatever is chosen here.
+struct PrecisionConfig {
+  kernels::WeightPrecision transformer = kernels::WeightPrecision::kFloat32;  // all its linears
+  // The head's per-step layers (input projection, the blocks' MLPs, the final linear): read at
+  // every denoising step.
+  kernels::WeightPrecision head = kernels::WeightPrecision::kFloat32;
+  // The head's condition embedding and adaLN modulation layers: once per latent, on every
+  // step's rows at once.
+  kernels::WeightPrecision head_modulation = kernels::WeightPrecision::kFloat32;
+};
+
 struct ModelConfig {
   std::string name;  // free text, for logs
   TaeConfig tae;
@@ -88,6 +103,7 @@ struct ModelConfig {
   HeadConfig head;
   DiffusionConfig diffusion;
   SamplingConfig sampling;
+  PrecisionConfig precision;
 
   // Throws ConfigError for any non-positive size, a width not divisible by the heads, an odd
   // head size (RoPE rotates pairs), an unsupported schedule or stride, and the like.

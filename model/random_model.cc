@@ -102,6 +102,13 @@ std::string ModelConfigYaml(const ModelConfig& c, const ModelFiles& files,
   y << YAML::Key << "schedule" << YAML::Value << c.diffusion.schedule;
   if (c.diffusion.clip_x0 > 0) y << YAML::Key << "clip_x0" << YAML::Value << c.diffusion.clip_x0;
   y << YAML::EndMap;
+  y << YAML::Key << "precision" << YAML::Value << YAML::BeginMap;
+  y << YAML::Key << "transformer" << YAML::Value
+    << kernels::WeightPrecisionName(c.precision.transformer);
+  y << YAML::Key << "head" << YAML::Value << kernels::WeightPrecisionName(c.precision.head);
+  y << YAML::Key << "head_modulation" << YAML::Value
+    << kernels::WeightPrecisionName(c.precision.head_modulation);
+  y << YAML::EndMap;
   y << YAML::Key << "sampling" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "cfg_scale" << YAML::Value << c.sampling.cfg_scale;
   y << YAML::Key << "temperature" << YAML::Value << c.sampling.temperature;

@@ -21,4 +21,5 @@ target_compile_definitions(kinema_retarget PRIVATE
 kinema_executable(kinema_sim SOURCES sim_main.cc DEPS kinema::sim kinema::msgs)
 kinema_executable(kinema_train SOURCES train_main.cc DEPS kinema::model CLI11::CLI11)
 kinema_executable(kinema_evaluate SOURCES evaluate_main.cc DEPS kinema::model CLI11::CLI11)
+kinema_executable(kinema_quality_guard SOURCES quality_guard_main.cc DEPS kinema::model CLI11::CLI11)
 kinema_executable(kinema_launch SOURCES launch_main.cc DEPS kinema::msgs)

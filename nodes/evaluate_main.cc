@@ -6,23 +6,11 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
-#include <filesystem>
-#include <fstream>
 #include <string>
 
 #include "model/evaluation.h"
 #include "model/model_config.h"
 #include "model/motionstreamer.h"
-
-namespace {
-
-void WriteText(const std::filesystem::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  if (!out) throw std::runtime_error(path.string() + ": cannot write");
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   using namespace kinema::model;
@@ -76,10 +64,9 @@ int main(int argc, char** argv) {
     const EvaluationReport report = EvaluateModel(
         *model, model_path, options,
         [](const std::string& line) { std::fprintf(stderr, "[evaluate] %s\n", line.c_str()); });
-    std::filesystem::create_directories(out);
-    WriteText(std::filesystem::path(out) / "evaluation.json", EvaluationReportJson(report));
+    WriteReportFile(out + "/evaluation.json", EvaluationReportJson(report));
     const std::string markdown = EvaluationReportMarkdown(report);
-    WriteText(std::filesystem::path(out) / "evaluation.md", markdown);
+    WriteReportFile(out + "/evaluation.md", markdown);
     std::fputs(markdown.c_str(), stdout);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "kinema_evaluate: error: %s\n", e.what());

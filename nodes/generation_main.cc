@@ -21,6 +21,7 @@
 #include "model/generation_node.h"
 #include "model/motionstreamer.h"
 #include "model/random_model.h"
+#include "model/sampling_presets.h"
 
 namespace {
 
@@ -40,7 +41,7 @@ kinema::model::ModelConfig SmallRandomConfig() {
 
 // The config file the node and --check-model load. Throws with a message naming the file (and
 // the key, for a bad value).
-kinema::model::ModelBundle LoadBundle(const std::string& path) {
+kinema::model::ModelBundle LoadBundle(const std::string& path, const std::string& preset) {
   if (!std::filesystem::exists(path)) {
     throw std::runtime_error(
         "no model config at " + path +
@@ -49,7 +50,17 @@ kinema::model::ModelBundle LoadBundle(const std::string& path) {
                "one with --write-random-model DIR to try the pipeline"
              : ""));
   }
-  return kinema::model::LoadModelBundle(path);
+  kinema::model::ModelBundle bundle = kinema::model::LoadModelBundle(path);
+  if (!preset.empty()) {
+    const kinema::model::SamplingPreset& p = kinema::model::FindSamplingPreset(preset);
+    if (!p.offered) {
+      throw std::runtime_error("sampling preset '" + preset +
+                               "' is not offered: it did not pass the quality guard "
+                               "(docs/fast_sampling/quality_guard.md)");
+    }
+    bundle.config = kinema::model::WithPreset(bundle.config, p);
+  }
+  return bundle;
 }
 
 int64_t ParameterCount(const std::vector<kinema::model::ExpectedTensor>& tensors) {
@@ -77,7 +88,7 @@ bool CanEncode(const kinema::model::TextEncoder& encoder, const std::string& pro
 int CheckModel(const kinema::model::GenerationNodeConfig& config) {
   using namespace kinema;  // NOLINT: a tool function of the main
   const auto start = std::chrono::steady_clock::now();
-  const model::ModelBundle bundle = LoadBundle(config.model);
+  const model::ModelBundle bundle = LoadBundle(config.model, config.preset);
   const std::unique_ptr<model::MotionStreamer> streamer =
       model::MotionStreamer::Load(bundle, {config.threads});
   const double seconds =
@@ -91,8 +102,12 @@ int CheckModel(const kinema::model::GenerationNodeConfig& config) {
   std::printf("  transformer: %d layers, %d heads, embed dim %d, mlp hidden %d, block %d\n",
               c.transformer.layers, c.transformer.heads, c.transformer.embed_dim,
               c.transformer.ResolvedMlpHidden(), c.transformer.block_size);
-  std::printf("  head: width %d, %d blocks, %d sampling steps\n", c.head.width, c.head.blocks,
-              c.diffusion.sampling_steps);
+  std::printf("  head: width %d, %d blocks; sampler %s, %d steps\n", c.head.width, c.head.blocks,
+              model::SamplingMethodName(c.diffusion.sampler), c.diffusion.sampling_steps);
+  std::printf("  weights: transformer %s, head %s, head modulation %s\n",
+              model::kernels::WeightPrecisionName(c.precision.transformer),
+              model::kernels::WeightPrecisionName(c.precision.head),
+              model::kernels::WeightPrecisionName(c.precision.head_modulation));
   std::printf("  parameters: %lld (tae %lld, transformer + head %lld)\n",
               static_cast<long long>(tae + ar), static_cast<long long>(tae),
               static_cast<long long>(ar));
@@ -120,7 +135,7 @@ int main(int argc, char** argv) {
   CLI::App app("The generation node: text prompts in, SMPL frames out, streamed at 30 fps.");
   msgs::CommonOptions common;
   msgs::AddCommonOptions(app, &common);
-  std::string model_path, pacing, random_dir;
+  std::string model_path, pacing, random_dir, preset;
   int threads = -1;
   bool print_config = false, check_model = false;
   app.add_option("--model", model_path,
@@ -129,6 +144,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"realtime", "batch"}));
   app.add_option("--threads", threads, "LibTorch intra-op threads (0 = all cores)")
       ->check(CLI::NonNegativeNumber);
+  std::string offered;
+  for (const model::SamplingPreset& p : model::SamplingPresets()) {
+    if (p.offered) offered += (offered.empty() ? "" : ", ") + p.name;
+  }
+  app.add_option("--preset", preset,
+                 "sampling preset: the streams' default sampler and steps and the weights' "
+                 "precision (" +
+                     offered + "; default: the model config's)");
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
   app.add_flag("--check-model", check_model,
                "load the model as the node would, print its sizes and text encoder, and exit");
@@ -166,6 +189,7 @@ int main(int argc, char** argv) {
     const std::string source = common.config_path.empty() ? "configuration" : common.config_path;
     config = model::ParseGenerationNodeConfig(file, source);
     if (!model_path.empty()) config.model = model_path;
+    if (!preset.empty()) config.preset = preset;
     if (!pacing.empty()) config.generation.pacing = model::ParsePacing(pacing);
     if (threads >= 0) config.threads = threads;
     if (config.model.empty()) config.model = KINEMA_DEFAULT_MODEL_CONFIG;
@@ -183,8 +207,9 @@ int main(int argc, char** argv) {
     // Before the shutdown signal: Ctrl-C should still interrupt a long check.
     if (check_model) return CheckModel(config);
     msgs::ShutdownSignal shutdown;  // first: threads created later inherit the blocked signals
-    const model::ModelBundle bundle = LoadBundle(config.model);
-    logger->info("loading {}", config.model);
+    const model::ModelBundle bundle = LoadBundle(config.model, config.preset);
+    logger->info("loading {}{}", config.model,
+                 config.preset.empty() ? "" : " with preset " + config.preset);
     const auto start = std::chrono::steady_clock::now();
     const std::unique_ptr<model::MotionStreamer> streamer =
         model::MotionStreamer::Load(bundle, {config.threads});

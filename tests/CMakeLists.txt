@@ -82,6 +82,12 @@ kinema_test(model/hashing_text_encoder_test LIBS kinema::model LABELS unit)
 kinema_test(model/tae_training_test LIBS kinema::model LABELS model)
 kinema_test(model/ar_training_test LIBS kinema::model LABELS model)
 kinema_test(model/evaluation_test LIBS kinema::model nlohmann_json::nlohmann_json LABELS model)
+# --- Fast sampling (issue 12) ---
+kinema_test(model/packed_linear_test LIBS kinema::model LABELS unit)
+kinema_test(model/sampling_presets_test LIBS kinema::model nlohmann_json::nlohmann_json LABELS unit)
+target_compile_definitions(model_sampling_presets_test PRIVATE KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+kinema_test(model/quality_guard_test LIBS kinema::model LABELS model)
+target_compile_definitions(model_quality_guard_test PRIVATE KINEMA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # --- procedural data set (issue 6) ---
 kinema_test(model/portable_random_test LIBS kinema::model LABELS unit)

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "model/evaluation.h"
+#include "model/evaluation/parts.h"
 #include "model/features.h"
 #include "model/motion_captions.h"
 #include "model/motion_codec.h"
@@ -26,23 +27,12 @@
 #include "model/training_data.h"
 
 namespace kinema::model {
+using namespace evaluation_parts;  // NOLINT: this file's own parts
 namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 constexpr double kFps = 30.0;
-
-FeatureMatrix ToFeatures(const std::vector<float>& values, int64_t frame_dim) {
-  const int64_t rows = static_cast<int64_t>(values.size()) / frame_dim;
-  FeatureMatrix features(rows, frame_dim);
-  for (int64_t i = 0; i < rows * frame_dim; ++i) features.data()[i] = values[i];
-  return features;
-}
-
-std::vector<SmplPose> Poses(const std::vector<float>& frames, int64_t frame_dim) {
-  if (frames.empty()) return {};
-  return DecodeSequence(ToFeatures(frames, frame_dim));
-}
 
 // --- TAE reconstruction ---
 
@@ -92,112 +82,6 @@ FloatArray ReadRealClip(const std::string& path, double fps) {
 
 // --- generation ---
 
-struct Generation {
-  std::vector<float> frames;  // de-normalised, [T * frame_dim]
-  int64_t latents = 0;
-  bool ended = false;
-  int switch_frame = -1;  // first frame of the appended prompt's motion
-};
-
-// Generates `prompts` in one stream: each prompt until the end latent or `max_latents`, later
-// prompts appended. One LibTorch thread: the caller parallelises across streams.
-Generation Generate(const MotionStreamer& model, const std::vector<std::string>& prompts,
-                    uint64_t seed, int max_latents) {
-  StreamOptions options = model.DefaultStreamOptions();
-  options.seed = seed;
-  options.max_latents = max_latents;
-  std::unique_ptr<MotionStream> stream = model.NewStream(options);
-  Generation generation;
-  MotionChunk chunk;
-  const int64_t frame_dim = model.config().tae.frame_dim;
-  for (size_t p = 0; p < prompts.size(); ++p) {
-    if (p == 0) {
-      stream->Start(prompts[p]);
-    } else {
-      stream->Append(prompts[p]);
-      generation.switch_frame = static_cast<int>(generation.frames.size() / frame_dim);
-    }
-    while (true) {
-      const StreamStatus status = stream->Next(&chunk);
-      if (status == StreamStatus::kLatent) {
-        generation.frames.insert(generation.frames.end(), chunk.frames.begin(), chunk.frames.end());
-        ++generation.latents;
-        continue;
-      }
-      if (status == StreamStatus::kFailed) throw std::runtime_error(stream->error());
-      generation.ended = status == StreamStatus::kEnded;
-      break;
-    }
-  }
-  return generation;
-}
-
-// Runs job(i) for i in [0, count) on `threads` workers of one LibTorch thread each; reports
-// progress every ~10 %.
-template <typename Job>
-void RunParallel(int64_t count, int threads, const std::string& what,
-                 const EvaluationProgress& progress, const Job& job) {
-  std::atomic<int64_t> next{0}, done{0};
-  std::mutex error_mutex;
-  std::string error;
-  const auto start = Clock::now();
-  const auto worker = [&] {
-    // OpenMP keeps the thread count per thread: each worker runs its streams on one thread.
-    ApplyTorchRuntime({1});
-    while (true) {
-      const int64_t i = next.fetch_add(1);
-      if (i >= count) return;
-      try {
-        job(i);
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (error.empty()) error = e.what();
-      }
-      const int64_t finished = done.fetch_add(1) + 1;
-      if (progress && (finished % std::max<int64_t>(1, count / 10) == 0 || finished == count)) {
-        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-        progress(what + ": " + std::to_string(finished) + "/" + std::to_string(count) + "  " +
-                 std::to_string(static_cast<int>(seconds)) + " s");
-      }
-    }
-  };
-  std::vector<std::thread> workers;
-  for (int t = 0; t < threads; ++t) workers.emplace_back(worker);
-  for (std::thread& t : workers) t.join();
-  if (!error.empty()) throw std::runtime_error(what + ": " + error);
-}
-
-// Up to `count` distinct captions no training caption uses, for a probed family, drawn from its
-// data-set family's parameter sampler. First the held-out pool's own phrasings (verbs and
-// constructions absent from training: "unseen words"), up to half of `count`; the rest are
-// training verb phrases under the held-out subjects ("an individual", "a human"), sentences
-// that never occur in training ("unseen sentences").
-std::vector<std::pair<std::string, std::string>> HeldOutCaptions(const ProbedFamily& probed,
-                                                                 int count, uint64_t seed) {
-  const std::vector<MotionFamily> families = MotionFamilies();
-  const MotionFamily* family = FindMotionFamily(families, probed.data_family);
-  if (!family) throw std::logic_error("no data-set family " + probed.data_family);
-  Rng rng(seed);
-  std::vector<std::pair<std::string, std::string>> captions;
-  std::set<std::string> seen;
-  SegmentBudget budget;
-  const int unseen_words = (count + 1) / 2;
-  for (int draw = 0; draw < 4000 && static_cast<int>(captions.size()) < count; ++draw) {
-    MotionParams params = family->sample(rng, budget);
-    if (!probed.accept(&params)) continue;
-    std::string caption, tier;
-    if (static_cast<int>(captions.size()) < unseen_words && draw < 2000) {
-      caption = CaptionSegment(params, rng, CaptionPool::kHeldOut), tier = "unseen words";
-    } else {
-      const std::string subject = rng.Bernoulli(0.5) ? "an individual" : "a human";
-      caption = subject + " " + DescribeSegment(params, rng, CaptionPool::kTraining);
-      tier = "unseen sentence";
-    }
-    if (seen.insert(caption).second) captions.emplace_back(std::move(caption), std::move(tier));
-  }
-  return captions;
-}
-
 double PeakJointSpeed(const std::vector<SmplPose>& poses, int from, int to) {
   double peak = 0.0;
   for (int f = std::max(1, from); f < std::min<int>(to, static_cast<int>(poses.size())); ++f) {
@@ -231,6 +115,107 @@ void MeasureDataWalks(const EvaluationOptions& options, EvaluationReport* report
   report->data_floor_samples = quality.near_floor_samples;
 }
 
+void CheckOptions(const EvaluationOptions& options) {
+  const auto require = [](bool ok, const std::string& what) {
+    if (!ok) throw std::invalid_argument("evaluation: " + what);
+  };
+  require(!options.dataset.empty(), "a data set folder is required");
+  require(options.tae_clips >= 1, "tae_clips must be >= 1");
+  require(options.captions_per_family >= 1, "captions_per_family must be >= 1");
+  require(options.seeds_per_caption >= 1, "seeds_per_caption must be >= 1");
+  require(options.continuation_streams >= 0, "continuation_streams must be >= 0");
+  require(options.speed_latents >= 1, "speed_latents must be >= 1");
+  require(options.threads >= 1, "threads must be >= 1");
+  require(std::isfinite(options.real_clip_fps) && options.real_clip_fps > 0.0,
+          "real_clip_fps must be > 0");
+  for (int t : options.speed_threads) require(t >= 1, "speed thread counts must be >= 1");
+  for (const std::string& clip : options.real_clips) {
+    if (!fs::is_regular_file(clip)) throw std::runtime_error(clip + ": no such real clip");
+  }
+}
+
+}  // namespace
+
+namespace evaluation_parts {
+
+FeatureMatrix ToFeatures(const std::vector<float>& values, int64_t frame_dim) {
+  const int64_t rows = static_cast<int64_t>(values.size()) / frame_dim;
+  FeatureMatrix features(rows, frame_dim);
+  for (int64_t i = 0; i < rows * frame_dim; ++i) features.data()[i] = values[i];
+  return features;
+}
+
+std::vector<SmplPose> Poses(const std::vector<float>& frames, int64_t frame_dim) {
+  if (frames.empty()) return {};
+  return DecodeSequence(ToFeatures(frames, frame_dim));
+}
+
+// Generates `prompts` in one stream: each prompt until the end latent or `max_latents`, later
+// prompts appended. One LibTorch thread: the caller parallelises across streams.
+Generation Generate(const MotionStreamer& model, const std::vector<std::string>& prompts,
+                    uint64_t seed, int max_latents) {
+  StreamOptions options = model.DefaultStreamOptions();
+  options.seed = seed;
+  options.max_latents = max_latents;
+  std::unique_ptr<MotionStream> stream = model.NewStream(options);
+  Generation generation;
+  MotionChunk chunk;
+  const int64_t frame_dim = model.config().tae.frame_dim;
+  for (size_t p = 0; p < prompts.size(); ++p) {
+    if (p == 0) {
+      stream->Start(prompts[p]);
+    } else {
+      stream->Append(prompts[p]);
+      generation.switch_frame = static_cast<int>(generation.frames.size() / frame_dim);
+    }
+    while (true) {
+      const StreamStatus status = stream->Next(&chunk);
+      if (status == StreamStatus::kLatent) {
+        generation.frames.insert(generation.frames.end(), chunk.frames.begin(), chunk.frames.end());
+        generation.latents_values.insert(generation.latents_values.end(), chunk.latent.begin(),
+                                         chunk.latent.end());
+        ++generation.latents;
+        continue;
+      }
+      if (status == StreamStatus::kFailed) throw std::runtime_error(stream->error());
+      generation.ended = status == StreamStatus::kEnded;
+      break;
+    }
+  }
+  return generation;
+}
+
+// Up to `count` distinct captions no training caption uses, for a probed family, drawn from its
+// data-set family's parameter sampler. First the held-out pool's own phrasings (verbs and
+// constructions absent from training: "unseen words"), up to half of `count`; the rest are
+// training verb phrases under the held-out subjects ("an individual", "a human"), sentences
+// that never occur in training ("unseen sentences").
+std::vector<std::pair<std::string, std::string>> HeldOutCaptions(const ProbedFamily& probed,
+                                                                 int count, uint64_t seed) {
+  const std::vector<MotionFamily> families = MotionFamilies();
+  const MotionFamily* family = FindMotionFamily(families, probed.data_family);
+  if (!family) throw std::logic_error("no data-set family " + probed.data_family);
+  Rng rng(seed);
+  std::vector<std::pair<std::string, std::string>> captions;
+  std::set<std::string> seen;
+  SegmentBudget budget;
+  const int unseen_words = (count + 1) / 2;
+  for (int draw = 0; draw < 4000 && static_cast<int>(captions.size()) < count; ++draw) {
+    MotionParams params = family->sample(rng, budget);
+    if (!probed.accept(&params)) continue;
+    std::string caption, tier;
+    if (static_cast<int>(captions.size()) < unseen_words && draw < 2000) {
+      caption = CaptionSegment(params, rng, CaptionPool::kHeldOut), tier = "unseen words";
+    } else {
+      const std::string subject = rng.Bernoulli(0.5) ? "an individual" : "a human";
+      caption = subject + " " + DescribeSegment(params, rng, CaptionPool::kTraining);
+      tier = "unseen sentence";
+    }
+    if (seen.insert(caption).second) captions.emplace_back(std::move(caption), std::move(tier));
+  }
+  return captions;
+}
+
 SpeedResult MeasureSpeed(const MotionStreamer& model, int threads, int latents) {
   ApplyTorchRuntime({threads});
   StreamOptions options = model.DefaultStreamOptions();
@@ -257,26 +242,7 @@ SpeedResult MeasureSpeed(const MotionStreamer& model, int threads, int latents) 
   return result;
 }
 
-void CheckOptions(const EvaluationOptions& options) {
-  const auto require = [](bool ok, const std::string& what) {
-    if (!ok) throw std::invalid_argument("evaluation: " + what);
-  };
-  require(!options.dataset.empty(), "a data set folder is required");
-  require(options.tae_clips >= 1, "tae_clips must be >= 1");
-  require(options.captions_per_family >= 1, "captions_per_family must be >= 1");
-  require(options.seeds_per_caption >= 1, "seeds_per_caption must be >= 1");
-  require(options.continuation_streams >= 0, "continuation_streams must be >= 0");
-  require(options.speed_latents >= 1, "speed_latents must be >= 1");
-  require(options.threads >= 1, "threads must be >= 1");
-  require(std::isfinite(options.real_clip_fps) && options.real_clip_fps > 0.0,
-          "real_clip_fps must be > 0");
-  for (int t : options.speed_threads) require(t >= 1, "speed thread counts must be >= 1");
-  for (const std::string& clip : options.real_clips) {
-    if (!fs::is_regular_file(clip)) throw std::runtime_error(clip + ": no such real clip");
-  }
-}
-
-}  // namespace
+}  // namespace evaluation_parts
 
 int FamilyResult::successes() const {
   return static_cast<int>(std::count_if(trials.begin(), trials.end(),

@@ -1,6 +1,8 @@
 // The evaluation report as JSON (every trial) and Markdown (tables against issue 7's targets).
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -184,6 +186,14 @@ std::string EvaluationReportMarkdown(const EvaluationReport& report) {
   }
   md += "\nA latent is 4 frames = 133 ms of motion at 30 fps.\n";
   return md;
+}
+
+void WriteReportFile(const std::string& path, const std::string& text) {
+  const std::filesystem::path file(path);
+  if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path());
+  std::ofstream out(file, std::ios::binary);
+  out << text;
+  if (!out) throw std::runtime_error(path + ": cannot write");
 }
 
 }  // namespace kinema::model

@@ -16,12 +16,13 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
                                                const std::string& source) {
   GenerationNodeConfig c;
   config.CheckKnownKeys("", {"node", "generation"});
-  config.CheckKnownKeys("node", {"model", "threads", "pub_endpoint", "command_endpoint",
+  config.CheckKnownKeys("node", {"model", "preset", "threads", "pub_endpoint", "command_endpoint",
                                  "allow_remote", "send_hwm", "heartbeat_period_s"});
   config.CheckKnownKeys("generation", {"pacing", "buffer_frames", "max_streams", "max_batch",
                                        "max_text_bytes", "max_guidance_scale", "max_duration_s",
                                        "default_duration_s", "on_motion_end", "idle_prompt"});
   c.model = config.GetString("node.model", c.model);
+  c.preset = config.GetString("node.preset", c.preset);
   c.threads = static_cast<int>(config.GetInt("node.threads", c.threads));
   c.pub_endpoint = config.GetString("node.pub_endpoint", c.pub_endpoint);
   c.command_endpoint = config.GetString("node.command_endpoint", c.command_endpoint);

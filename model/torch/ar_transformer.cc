@@ -14,13 +14,6 @@ std::string LayerKey(int i, const std::string& name) {
   return "transformer.h." + std::to_string(i) + "." + name;
 }
 
-// out[rows, n] = a[rows, k] @ b[k, n], all over raw buffers.
-void MatMul(at::Tensor& buffer_out, const at::Tensor& buffer_in, int64_t rows,
-            const at::Tensor& right) {
-  at::Tensor out = buffer_out.narrow(0, 0, rows);
-  at::mm_out(out, buffer_in.narrow(0, 0, rows), right);
-}
-
 }  // namespace
 
 std::vector<ExpectedTensor> ArTransformer::ExpectedWeights(const ModelConfig& config) {
@@ -53,25 +46,26 @@ ArTransformer::ArTransformer(const ModelConfig& config, StateDict* weights)
     : config_(config.transformer),
       latent_dim_(config.tae.latent_dim),
       mlp_hidden_(config.transformer.ResolvedMlpHidden()) {
-  wte_right_ = TakeLinearRight(weights, "transformer.wte.weight");
+  const kernels::WeightPrecision precision = config.precision.transformer;
+  wte_ = TakePackedLinear(weights, "transformer.wte.weight", precision);
   wte_bias_ = TakeParam(weights, "transformer.wte.bias");
-  cond_right_ = TakeLinearRight(weights, "transformer.cond_embed.weight");
+  cond_ = TakePackedLinear(weights, "transformer.cond_embed.weight", precision);
   cond_bias_ = TakeParam(weights, "transformer.cond_embed.bias");
   for (int i = 0; i < config_.layers; ++i) {
     Layer layer;
     layer.rms1 = TakeParam(weights, LayerKey(i, "rms_1.scale"));
     layer.rms2 = TakeParam(weights, LayerKey(i, "rms_2.scale"));
-    layer.attn_right = TakeLinearRight(weights, LayerKey(i, "attn.c_attn.weight"));
-    layer.proj_right = TakeLinearRight(weights, LayerKey(i, "attn.c_proj.weight"));
-    layer.fc1_right = TakeLinearRight(weights, LayerKey(i, "mlp.c_fc1.weight"));
-    layer.fc2_right = TakeLinearRight(weights, LayerKey(i, "mlp.c_fc2.weight"));
-    layer.mlp_proj_right = TakeLinearRight(weights, LayerKey(i, "mlp.c_proj.weight"));
+    layer.attn = TakePackedLinear(weights, LayerKey(i, "attn.c_attn.weight"), precision);
+    layer.proj = TakePackedLinear(weights, LayerKey(i, "attn.c_proj.weight"), precision);
+    layer.fc1 = TakePackedLinear(weights, LayerKey(i, "mlp.c_fc1.weight"), precision);
+    layer.fc2 = TakePackedLinear(weights, LayerKey(i, "mlp.c_fc2.weight"), precision);
+    layer.mlp_proj = TakePackedLinear(weights, LayerKey(i, "mlp.c_proj.weight"), precision);
     // A float64 parameter used through .item(): float32 tensors multiply by it in float32.
     layer.scale = static_cast<float>(Entry(*weights, LayerKey(i, "attn.scale")).ScalarValue());
     layers_.push_back(std::move(layer));
   }
   ln_f_ = TakeParam(weights, "transformer.ln_f.scale");
-  out_right_ = TakeLinearRight(weights, "out_proj.weight");
+  out_ = TakePackedLinear(weights, "out_proj.weight", precision);
   out_bias_ = TakeParam(weights, "out_proj.bias");
 
   // build_rope_cache(block_size, head_size), float32 as the reference computes it.
@@ -202,14 +196,14 @@ void ArTransformer::Forward(KvCache* cache, int row0, int rows, int start, int c
   const int text_tokens = start == 0 ? 1 : 0;
   const int latent_count = count - text_tokens;
   float* x = ws->x.data_ptr<float>();
-  const float* projected = ws->projected.data_ptr<float>();
+  float* projected = ws->projected.data_ptr<float>();
   const auto add_row = [d](float* dst, const float* a, const float* b) {
     for (int i = 0; i < d; ++i) dst[i] = a[i] + b[i];
   };
   if (text_tokens) {
     std::copy(text, text + static_cast<size_t>(rows) * config_.text_dim,
               ws->text_in.data_ptr<float>());
-    MatMul(ws->projected, ws->text_in, rows, cond_right_);
+    ApplyLinear(cond_, ws->text_in.data_ptr<float>(), rows, projected);
     for (int r = 0; r < rows; ++r) {
       add_row(x + static_cast<size_t>(r) * count * d, projected + static_cast<size_t>(r) * d,
               cond_bias_.data_ptr<float>());
@@ -218,7 +212,7 @@ void ArTransformer::Forward(KvCache* cache, int row0, int rows, int start, int c
   if (latent_count > 0) {
     std::copy(latents, latents + static_cast<size_t>(rows) * latent_count * latent_dim_,
               ws->latent_in.data_ptr<float>());
-    MatMul(ws->projected, ws->latent_in, static_cast<int64_t>(rows) * latent_count, wte_right_);
+    ApplyLinear(wte_, ws->latent_in.data_ptr<float>(), rows * latent_count, projected);
     for (int r = 0; r < rows; ++r) {
       for (int j = 0; j < latent_count; ++j) {
         add_row(x + (static_cast<size_t>(r) * count + text_tokens + j) * d,
@@ -228,32 +222,25 @@ void ArTransformer::Forward(KvCache* cache, int row0, int rows, int start, int c
     }
   }
   float* normed = ws->normed.data_ptr<float>();
-  const size_t n = static_cast<size_t>(tokens) * d;
+  float* gate = ws->gate.data_ptr<float>();
+  float* up = ws->up.data_ptr<float>();
   for (size_t l = 0; l < layers_.size(); ++l) {
     const Layer& layer = layers_[l];
     RmsNorm(x, layer.rms1.data_ptr<float>(), normed, tokens);
-    MatMul(ws->qkv, ws->normed, tokens, layer.attn_right);
+    ApplyLinear(layer.attn, normed, tokens, ws->qkv.data_ptr<float>());
     Attention(cache, static_cast<int>(l), row0, rows, start, count, ws);
-    MatMul(ws->projected, ws->attention, tokens, layer.proj_right);
-    for (size_t i = 0; i < n; ++i) x[i] += projected[i];
+    // The residual adds: the kernels accumulate into x.
+    ApplyLinear(layer.proj, ws->attention.data_ptr<float>(), tokens, x, nullptr, true);
     RmsNorm(x, layer.rms2.data_ptr<float>(), normed, tokens);
-    MatMul(ws->gate, ws->normed, tokens, layer.fc1_right);
-    MatMul(ws->up, ws->normed, tokens, layer.fc2_right);
-    float* gate = ws->gate.data_ptr<float>();
-    const float* up = ws->up.data_ptr<float>();
+    ApplyLinear(layer.fc1, normed, tokens, gate);
+    ApplyLinear(layer.fc2, normed, tokens, up);
     for (size_t i = 0; i < static_cast<size_t>(tokens) * mlp_hidden_; ++i) {
       gate[i] = gate[i] / (1.0f + std::exp(-gate[i])) * up[i];
     }
-    MatMul(ws->projected, ws->gate, tokens, layer.mlp_proj_right);
-    for (size_t i = 0; i < n; ++i) x[i] += projected[i];
+    ApplyLinear(layer.mlp_proj, gate, tokens, x, nullptr, true);
   }
   RmsNorm(x, ln_f_.data_ptr<float>(), normed, tokens);
-  at::Tensor result = View(out, tokens, d);
-  at::mm_out(result, ws->normed.narrow(0, 0, tokens), out_right_);
-  const float* bias = out_bias_.data_ptr<float>();
-  for (int t = 0; t < tokens; ++t) {
-    for (int i = 0; i < d; ++i) out[static_cast<size_t>(t) * d + i] += bias[i];
-  }
+  ApplyLinear(out_, normed, tokens, out, out_bias_.data_ptr<float>());
 }
 
 }  // namespace kinema::model::torch_impl

@@ -8,7 +8,8 @@
 // condition for latent p + 1. A full recomputation is Forward from start 0, so the cached and
 // the uncached computation are the same code.
 //
-// GEMMs run in ATen (OpenBLAS) on preallocated buffers; norms, RoPE and attention are plain
+// Linear layers run on the small-batch kernels (model/kernels/), with the weights at the
+// config's precision.transformer, on preallocated buffers; norms, RoPE and attention are plain
 // loops over those buffers (at::parallel_for over sequences and heads).
 #pragma once
 
@@ -16,6 +17,7 @@
 
 #include <vector>
 
+#include "model/kernels/packed_linear.h"
 #include "model/model_config.h"
 #include "model/state_dict.h"
 
@@ -63,11 +65,11 @@ class ArTransformer {
 
  private:
   struct Layer {
-    at::Tensor rms1, rms2;              // [D]
-    at::Tensor attn_right, proj_right;  // [D, 3D], [D, D]
-    at::Tensor fc1_right, fc2_right;    // [D, H]
-    at::Tensor mlp_proj_right;          // [H, D]
-    float scale = 0;                    // the learned attention scale
+    at::Tensor rms1, rms2;             // [D]
+    kernels::PackedLinear attn, proj;  // D -> 3D, D -> D
+    kernels::PackedLinear fc1, fc2;    // D -> H
+    kernels::PackedLinear mlp_proj;    // H -> D
+    float scale = 0;                   // the learned attention scale
   };
   void RmsNorm(const float* x, const float* scale, float* out, int tokens) const;
   void Attention(KvCache* cache, int layer, int row0, int rows, int start, int count,
@@ -76,12 +78,13 @@ class ArTransformer {
   TransformerConfig config_;
   int latent_dim_ = 0;
   int mlp_hidden_ = 0;
-  at::Tensor wte_right_, wte_bias_;    // [latent, D], [D]
-  at::Tensor cond_right_, cond_bias_;  // [text, D], [D]
+  kernels::PackedLinear wte_, cond_;  // latent -> D, text -> D
+  at::Tensor wte_bias_, cond_bias_;   // [D]
   std::vector<Layer> layers_;
-  at::Tensor ln_f_;                  // [D]
-  at::Tensor out_right_, out_bias_;  // [D, D], [D]
-  at::Tensor rope_;                  // [block, head/2, 2]
+  at::Tensor ln_f_;            // [D]
+  kernels::PackedLinear out_;  // D -> D
+  at::Tensor out_bias_;        // [D]
+  at::Tensor rope_;            // [block, head/2, 2]
 };
 
 }  // namespace kinema::model::torch_impl

@@ -55,28 +55,44 @@ std::vector<ExpectedTensor> DiffusionHead::ExpectedWeights(const ModelConfig& co
 DiffusionHead::DiffusionHead(const ModelConfig& config, StateDict* weights)
     : latent_dim_(config.tae.latent_dim),
       width_(config.head.width),
-      cond_dim_(config.transformer.embed_dim),
       frequency_dim_(config.head.frequency_dim),
       train_steps_(config.diffusion.train_steps) {
-  cond_right_ = TakeLinearRight(weights, Key("cond_embed.weight"));
+  const kernels::WeightPrecision step_precision = config.precision.head;
+  const kernels::WeightPrecision once_precision = config.precision.head_modulation;
+  cond_ = TakePackedLinear(weights, Key("cond_embed.weight"), once_precision);
   cond_bias_ = TakeParam(weights, Key("cond_embed.bias"));
-  input_right_ = TakeLinearRight(weights, Key("input_proj.weight"));
+  input_ = TakePackedLinear(weights, Key("input_proj.weight"), step_precision);
   input_bias_ = TakeParam(weights, Key("input_proj.bias"));
+  // The adaLN layers' weights [out, W] one after another: the modulation layer's rows.
+  std::vector<float> modulation_weight;
+  modulation_weight.reserve(static_cast<size_t>(modulation_width()) * width_);
+  const auto append_modulation = [&](const std::string& weight, const std::string& bias) {
+    const at::Tensor w = Param(*weights, weight).contiguous();
+    const at::Tensor b = Param(*weights, bias).contiguous();
+    modulation_weight.insert(modulation_weight.end(), w.data_ptr<float>(),
+                             w.data_ptr<float>() + w.numel());
+    modulation_bias_.insert(modulation_bias_.end(), b.data_ptr<float>(),
+                            b.data_ptr<float>() + b.numel());
+    weights->erase(weight);
+    weights->erase(bias);
+  };
   for (int i = 0; i < config.head.blocks; ++i) {
     Block b;
     b.ln_weight = TakeParam(weights, BlockKey(i, "in_ln.weight"));
     b.ln_bias = TakeParam(weights, BlockKey(i, "in_ln.bias"));
-    b.fc1_right = TakeLinearRight(weights, BlockKey(i, "mlp.0.weight"));
+    b.fc1 = TakePackedLinear(weights, BlockKey(i, "mlp.0.weight"), step_precision);
     b.fc1_bias = TakeParam(weights, BlockKey(i, "mlp.0.bias"));
-    b.fc2_right = TakeLinearRight(weights, BlockKey(i, "mlp.2.weight"));
+    b.fc2 = TakePackedLinear(weights, BlockKey(i, "mlp.2.weight"), step_precision);
     b.fc2_bias = TakeParam(weights, BlockKey(i, "mlp.2.bias"));
-    b.ada_right = TakeLinearRight(weights, BlockKey(i, "adaLN_modulation.1.weight"));
-    b.ada_bias = TakeParam(weights, BlockKey(i, "adaLN_modulation.1.bias"));
+    append_modulation(BlockKey(i, "adaLN_modulation.1.weight"),
+                      BlockKey(i, "adaLN_modulation.1.bias"));
     blocks_.push_back(std::move(b));
   }
-  final_ada_right_ = TakeLinearRight(weights, Key("final_layer.adaLN_modulation.1.weight"));
-  final_ada_bias_ = TakeParam(weights, Key("final_layer.adaLN_modulation.1.bias"));
-  final_right_ = TakeLinearRight(weights, Key("final_layer.linear.weight"));
+  append_modulation(Key("final_layer.adaLN_modulation.1.weight"),
+                    Key("final_layer.adaLN_modulation.1.bias"));
+  modulation_ = kernels::PackedLinear(modulation_weight.data(),
+                                      static_cast<int>(modulation_width()), width_, once_precision);
+  final_ = TakePackedLinear(weights, Key("final_layer.linear.weight"), step_precision);
   final_bias_ = TakeParam(weights, Key("final_layer.linear.bias"));
 
   // time_embed(t) for every timestep: Linear -> SiLU -> Linear, as nn.Sequential computes it.
@@ -92,13 +108,10 @@ DiffusionHead::DiffusionHead(const ModelConfig& config, StateDict* weights)
 HeadWorkspace DiffusionHead::NewWorkspace(int rows) const {
   HeadWorkspace ws;
   ws.rows = rows;
-  ws.x_in = at::zeros({rows, latent_dim_});
   ws.h = at::zeros({rows, width_});
   ws.normed = at::zeros({rows, width_});
   ws.hidden = at::zeros({rows, width_});
   ws.mlp_out = at::zeros({rows, width_});
-  ws.eps = at::zeros({rows, latent_dim_});
-  ws.cond_in = at::zeros({rows, cond_dim_});
   ws.y = at::zeros({rows, width_});
   return ws;
 }
@@ -118,9 +131,8 @@ void DiffusionHead::Modulations(const int64_t* t, const float* c, at::Tensor* mo
   if (mods->size(0) != rows || mods->size(1) != mw) {
     throw std::invalid_argument("diffusion head: modulation buffer of the wrong shape");
   }
-  std::copy(c, c + static_cast<size_t>(rows) * cond_dim_, ws->cond_in.data_ptr<float>());
-  at::mm_out(ws->y, ws->cond_in, cond_right_);
   float* y = ws->y.data_ptr<float>();
+  ApplyLinear(cond_, c, rows, y);
   const float* bias = cond_bias_.data_ptr<float>();
   for (int r = 0; r < rows; ++r) {
     if (t[r] < 0 || t[r] >= train_steps_) {
@@ -131,22 +143,7 @@ void DiffusionHead::Modulations(const int64_t* t, const float* c, at::Tensor* mo
     float* row = y + static_cast<size_t>(r) * width_;
     for (int i = 0; i < width_; ++i) row[i] = Silu(temb[i] + (row[i] + bias[i]));
   }
-  // Each block's adaLN Linear writes its columns of the modulation rows.
-  int64_t column = 0;
-  const auto linear_into = [&](const at::Tensor& right, const at::Tensor& b) {
-    const int64_t n = right.size(1);
-    at::Tensor out = mods->narrow(1, column, n);
-    at::mm_out(out, ws->y, right);
-    const float* bb = b.data_ptr<float>();
-    float* m = mods->data_ptr<float>();
-    for (int r = 0; r < rows; ++r) {
-      float* row = m + r * mw + column;
-      for (int64_t i = 0; i < n; ++i) row[i] += bb[i];
-    }
-    column += n;
-  };
-  for (const Block& block : blocks_) linear_into(block.ada_right, block.ada_bias);
-  linear_into(final_ada_right_, final_ada_bias_);
+  ApplyLinear(modulation_, y, rows, mods->data_ptr<float>(), modulation_bias_.data());
 }
 
 void DiffusionHead::Modulate(const float* h, const float* weight, const float* bias,
@@ -170,16 +167,11 @@ void DiffusionHead::Predict(const float* x, const float* mods, float* eps,
   const int rows = ws->rows;
   const int64_t mw = modulation_width();
   const int w = width_;
-  std::copy(x, x + static_cast<size_t>(rows) * latent_dim_, ws->x_in.data_ptr<float>());
-  at::mm_out(ws->h, ws->x_in, input_right_);
   float* h = ws->h.data_ptr<float>();
   float* normed = ws->normed.data_ptr<float>();
   float* hidden = ws->hidden.data_ptr<float>();
-  const float* mlp_out = ws->mlp_out.data_ptr<float>();
-  const float* in_bias = input_bias_.data_ptr<float>();
-  for (int r = 0; r < rows; ++r) {
-    for (int i = 0; i < w; ++i) h[r * w + i] += in_bias[i];
-  }
+  float* mlp_out = ws->mlp_out.data_ptr<float>();
+  ApplyLinear(input_, x, rows, h, input_bias_.data_ptr<float>());
   for (size_t j = 0; j < blocks_.size(); ++j) {
     const Block& b = blocks_[j];
     for (int r = 0; r < rows; ++r) {
@@ -187,16 +179,12 @@ void DiffusionHead::Predict(const float* x, const float* mods, float* eps,
       Modulate(h + r * w, b.ln_weight.data_ptr<float>(), b.ln_bias.data_ptr<float>(), m, m + w,
                normed + r * w);
     }
-    at::mm_out(ws->hidden, ws->normed, b.fc1_right);
-    const float* b1 = b.fc1_bias.data_ptr<float>();
-    for (int r = 0; r < rows; ++r) {
-      for (int i = 0; i < w; ++i) hidden[r * w + i] = Silu(hidden[r * w + i] + b1[i]);
-    }
-    at::mm_out(ws->mlp_out, ws->hidden, b.fc2_right);
-    const float* b2 = b.fc2_bias.data_ptr<float>();
+    ApplyLinear(b.fc1, normed, rows, hidden, b.fc1_bias.data_ptr<float>());
+    for (int i = 0; i < rows * w; ++i) hidden[i] = Silu(hidden[i]);
+    ApplyLinear(b.fc2, hidden, rows, mlp_out, b.fc2_bias.data_ptr<float>());
     for (int r = 0; r < rows; ++r) {
       const float* gate = mods + r * mw + static_cast<int64_t>(j) * 3 * w + 2 * w;
-      for (int i = 0; i < w; ++i) h[r * w + i] += gate[i] * (mlp_out[r * w + i] + b2[i]);
+      for (int i = 0; i < w; ++i) h[r * w + i] += gate[i] * mlp_out[r * w + i];
     }
   }
   const int64_t final_column = static_cast<int64_t>(blocks_.size()) * 3 * w;
@@ -204,12 +192,7 @@ void DiffusionHead::Predict(const float* x, const float* mods, float* eps,
     const float* m = mods + r * mw + final_column;  // shift, scale
     Modulate(h + r * w, nullptr, nullptr, m, m + w, normed + r * w);
   }
-  at::mm_out(ws->eps, ws->normed, final_right_);
-  const float* e = ws->eps.data_ptr<float>();
-  const float* fb = final_bias_.data_ptr<float>();
-  for (int r = 0; r < rows; ++r) {
-    for (int i = 0; i < latent_dim_; ++i) eps[r * latent_dim_ + i] = e[r * latent_dim_ + i] + fb[i];
-  }
+  ApplyLinear(final_, normed, rows, eps, final_bias_.data_ptr<float>());
 }
 
 HeadDenoiser::HeadDenoiser(const DiffusionHead& head, std::vector<int64_t> timesteps, int cond_dim,
@@ -260,7 +243,6 @@ void BatchHeadDenoiser::Reserve(int rows) {
   const int capacity = std::max(rows, 2 * capacity_);
   const int64_t steps = static_cast<int64_t>(timesteps_.size());
   mods_all_ = at::zeros({steps * capacity, head_.modulation_width()});
-  cond_in_all_ = at::zeros({steps * capacity, cond_dim_});
   y_all_ = at::zeros({steps * capacity, head_.width()});
   step_all_ = head_.NewWorkspace(capacity);
   capacity_ = capacity;
@@ -291,14 +273,12 @@ void BatchHeadDenoiser::SetConditions(int count, const float* const* cond,
   }
   mods_ = mods_all_.narrow(0, 0, all);
   mods_ws_.rows = static_cast<int>(all);
-  mods_ws_.cond_in = cond_in_all_.narrow(0, 0, all);
   mods_ws_.y = y_all_.narrow(0, 0, all);
   head_.Modulations(row_timesteps_.data(), row_conditions_.data(), &mods_, &mods_ws_);
 
   step_ws_.rows = rows_;
-  for (at::Tensor HeadWorkspace::*t :
-       {&HeadWorkspace::x_in, &HeadWorkspace::h, &HeadWorkspace::normed, &HeadWorkspace::hidden,
-        &HeadWorkspace::mlp_out, &HeadWorkspace::eps}) {
+  for (at::Tensor HeadWorkspace::*t : {&HeadWorkspace::h, &HeadWorkspace::normed,
+                                       &HeadWorkspace::hidden, &HeadWorkspace::mlp_out}) {
     step_ws_.*t = (step_all_.*t).narrow(0, 0, rows_);
   }
   x_rows_.resize(static_cast<size_t>(rows_) * head_.latent_dim());

@@ -7,8 +7,10 @@
 //    every timestep at load; during sampling the modulations of all steps of a latent are one
 //    batch of large GEMMs, computed once per latent.
 //  * prediction: x through input_proj, the residual blocks and the final layer, given its
-//    modulation rows. This is the per-step work: a few [2, width] GEMMs on preallocated
-//    buffers and loops, with no tensor allocation.
+//    modulation rows. This is the per-step work: a few small-batch linear layers on
+//    preallocated buffers and loops, with no tensor allocation.
+// Every linear layer runs on the small-batch kernels (model/kernels/), its weights held at the
+// config's precision.head (per-step layers) or precision.head_modulation (the rest).
 // Both parts are the same code for a plain forward (tests) and for sampling.
 #pragma once
 
@@ -16,6 +18,7 @@
 
 #include <vector>
 
+#include "model/kernels/packed_linear.h"
 #include "model/latent_sampler.h"
 #include "model/model_config.h"
 #include "model/state_dict.h"
@@ -25,13 +28,10 @@ namespace kinema::model::torch_impl {
 // Buffers for `rows` rows of the head.
 struct HeadWorkspace {
   int rows = 0;
-  at::Tensor x_in;     // [rows, latent_dim]
   at::Tensor h;        // [rows, width]: the residual stream
   at::Tensor normed;   // [rows, width]
   at::Tensor hidden;   // [rows, width]
   at::Tensor mlp_out;  // [rows, width]
-  at::Tensor eps;      // [rows, latent_dim]
-  at::Tensor cond_in;  // [rows, cond_dim]
   at::Tensor y;        // [rows, width]: SiLU(time_embed + cond_embed)
 };
 
@@ -60,9 +60,9 @@ class DiffusionHead {
 
  private:
   struct Block {
-    at::Tensor ln_weight, ln_bias;  // [W]
-    at::Tensor fc1_right, fc1_bias, fc2_right, fc2_bias;
-    at::Tensor ada_right, ada_bias;  // [W, 3W], [3W]
+    at::Tensor ln_weight, ln_bias;   // [W]
+    kernels::PackedLinear fc1, fc2;  // W -> W
+    at::Tensor fc1_bias, fc2_bias;   // [W]
   };
   // LayerNorm(eps 1e-6; affine if weight) of h, then * (1 + scale) + shift, into normed.
   void Modulate(const float* h, const float* weight, const float* bias, const float* shift,
@@ -70,15 +70,20 @@ class DiffusionHead {
 
   int latent_dim_ = 0;
   int width_ = 0;
-  int cond_dim_ = 0;
   int frequency_dim_ = 0;
   int train_steps_ = 0;
-  at::Tensor time_table_;  // [train_steps, W]: time_embed(t)
-  at::Tensor cond_right_, cond_bias_;
-  at::Tensor input_right_, input_bias_;
+  at::Tensor time_table_;        // [train_steps, W]: time_embed(t)
+  kernels::PackedLinear cond_;   // cond_dim -> W
+  at::Tensor cond_bias_;         // [W]
+  kernels::PackedLinear input_;  // latent -> W
+  at::Tensor input_bias_;        // [W]
   std::vector<Block> blocks_;
-  at::Tensor final_ada_right_, final_ada_bias_;  // [W, 2W], [2W]
-  at::Tensor final_right_, final_bias_;          // [W, latent], [latent]
+  // Every block's adaLN Linear (W -> 3W) and the final layer's (W -> 2W), as one layer whose
+  // output row is a modulation row; its bias [modulation_width()].
+  kernels::PackedLinear modulation_;
+  std::vector<float> modulation_bias_;
+  kernels::PackedLinear final_;  // W -> latent
+  at::Tensor final_bias_;        // [latent]
 };
 
 // Noise predictions for a stream: SetConditions computes the modulations of every step of
@@ -135,7 +140,7 @@ class BatchHeadDenoiser final : public BatchDenoiser {
   std::vector<int64_t> row_timesteps_;  // [steps * rows]
   std::vector<float> row_conditions_;   // [steps * rows, cond_dim]
   at::Tensor mods_all_;                 // [steps * capacity, modulation_width]
-  at::Tensor cond_in_all_, y_all_;      // [steps * capacity, cond_dim], [.., width]
+  at::Tensor y_all_;                    // [steps * capacity, width]
   HeadWorkspace step_all_;              // capacity rows
   HeadWorkspace mods_ws_, step_ws_;     // views of the first rows of the above
   at::Tensor mods_;

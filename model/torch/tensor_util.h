@@ -3,11 +3,13 @@
 #pragma once
 
 #include <ATen/ATen.h>
+#include <ATen/Parallel.h>
 
 #include <cstring>
 #include <string>
 
 #include "model/float_array.h"
+#include "model/kernels/packed_linear.h"
 #include "model/state_dict.h"
 
 namespace kinema::model::torch_impl {
@@ -61,6 +63,25 @@ inline at::Tensor TakeParam(StateDict* weights, const std::string& name) {
   at::Tensor param = Param(*weights, name);
   weights->erase(name);
   return param;
+}
+
+// A Linear layer's weight [out, in] packed for the small-batch kernels at `precision`,
+// removing the entry from `weights` (as TakeLinearRight).
+inline kernels::PackedLinear TakePackedLinear(StateDict* weights, const std::string& name,
+                                              kernels::WeightPrecision precision) {
+  const at::Tensor w = Wrap(Entry(*weights, name)).contiguous();
+  kernels::PackedLinear packed(w.data_ptr<float>(), static_cast<int>(w.size(0)),
+                               static_cast<int>(w.size(1)), precision);
+  weights->erase(name);
+  return packed;
+}
+
+// y [rows, out] = x [rows, in] . W^T (+ bias) (+ y if accumulate), contiguous rows, on the
+// LibTorch intra-op thread count (the kernels share LibTorch's OpenMP pool).
+inline void ApplyLinear(const kernels::PackedLinear& linear, const float* x, int rows, float* y,
+                        const float* bias = nullptr, bool accumulate = false) {
+  linear.Apply(x, rows, linear.in_features(), y, linear.out_features(), bias, at::get_num_threads(),
+               accumulate);
 }
 
 inline at::Tensor FromArray(const FloatArray& array) {

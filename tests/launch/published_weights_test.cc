@@ -124,15 +124,16 @@ TEST_F(LaunchPublishedWeightsTest, WritesAnAbsoluteConfigThatTheNodeLoads) {
        {std::string("model: parity fixtures A (") + out + ")",
         std::string("tae: width 64, latent 16, 4 frames per latent"),
         std::string("transformer: 2 layers, 4 heads, embed dim 64, mlp hidden 256, block 78"),
-        std::string("head: width 96, 3 blocks, 50 sampling steps"), std::string("parameters: "),
-        std::string("test embedding table (3 prompts)"),
+        std::string("head: width 96, 3 blocks; sampler ddpm, 50 steps"),
+        std::string("weights: transformer float32, head float32, head modulation float32"),
+        std::string("parameters: "), std::string("test embedding table (3 prompts)"),
         std::string("prompts: 3; empty prompt \"\": present; idle prompt \"a person stands "
                     "still\": present"),
         std::string("ok: the generation node can serve this model"),
         // The commands printed last.
         std::string(KINEMA_SOURCE_DIR "/launch/run.sh"),
         std::string("--model ") + out + " \"a person walks forward\"",
-        std::string("--model ") + out + " --pacing batch"}) {
+        std::string("--model ") + out + " --preset ddpm15-int8"}) {
     EXPECT_NE(stdout_.find(line), std::string::npos) << line << "\n" << log;
   }
 

@@ -180,10 +180,11 @@ TEST(GenerationServiceTest, StartAppendStopGivesOneContinuousStream) {
 }
 
 // Frames of the same motion: equal (tolerance 0), or close. Batched streams differ by float
-// rounding (a row's place in the head's GEMMs changes its last bits), and each sampled latent
-// feeds the next, so on this random-weight model the difference grows along the motion: about
-// 1e-6 in the first latent's frames, up to ~6e-4 by the ninth. A leak between streams would be
-// of the order of the values themselves.
+// rounding (the kernels sum a tile of 1-5 rows in 2 or 4 interleaved partial sums and a larger
+// tile in one, so a row's last bits depend on how many rows share its call), and each sampled
+// latent feeds the next, so on this random-weight model the difference grows along the motion:
+// about 1e-6 in the first latent's frames, up to ~2e-3 by the ninth. A leak between streams
+// would be of the order of the values themselves.
 void ExpectSameMotion(const std::vector<SmplFrame>& a, const std::vector<SmplFrame>& b,
                       float tolerance, const std::string& what) {
   ASSERT_EQ(a.size(), b.size()) << what;
@@ -229,7 +230,7 @@ TEST(GenerationServiceTest, ConcurrentStreamsAreIndependent) {
     const auto& a = c.frames["a"];
     ASSERT_EQ(a.size(), 36u);
     ExpectConsecutive(a);
-    ExpectSameMotion(a, c.frames["b"], max_batch == 1 ? 0.0f : 2e-3f,
+    ExpectSameMotion(a, c.frames["b"], max_batch == 1 ? 0.0f : 5e-3f,
                      "max_batch " + std::to_string(max_batch));
     EXPECT_TRUE(service.HasStream("other")) << "still going";
     EXPECT_FALSE(c.frames["other"].empty());
@@ -286,7 +287,7 @@ TEST(GenerationServiceTest, BatchedStreamsGiveTheMotionOfStreamsServedOneAtATime
       ++common;
     }
     ExpectSameMotion(std::vector<SmplFrame>(batched.begin(), batched.begin() + common),
-                     std::vector<SmplFrame>(alone.begin(), alone.begin() + common), 2e-3f, id);
+                     std::vector<SmplFrame>(alone.begin(), alone.begin() + common), 5e-3f, id);
   }
   for (const int max_batch : {1, 4}) {
     const GenerationCounters& n = counters[max_batch];

@@ -51,6 +51,7 @@ MotionCommand SampleCommand() {
   c.seed = 7;
   c.guidance_scale = 4.0f;
   c.sampling_steps = 50;
+  c.sampler = "dpm-solver++";
   c.max_duration = 6.5f;
   msgpack::sbuffer options;
   msgpack::packer<msgpack::sbuffer> p(options);
@@ -160,6 +161,7 @@ TEST(MessagesTest, MotionCommandAndReplyRoundTrip) {
   EXPECT_EQ(back.seed, c.seed);
   EXPECT_EQ(back.guidance_scale, c.guidance_scale);
   EXPECT_EQ(back.sampling_steps, c.sampling_steps);
+  EXPECT_EQ(back.sampler, c.sampler);
   EXPECT_EQ(back.max_duration, c.max_duration);
   EXPECT_EQ(back.options_msgpack, c.options_msgpack);
 
@@ -340,6 +342,9 @@ TEST(MessagesTest, OtherDecodersRejectInconsistentFields) {
       "motion_command.action", "found \"jump\"");
   ExpectDecodeError([&] { DecodeMotionCommand(WithKey(c, "steps", [](auto& p) { p.pack(0); })); },
                     "motion_command.steps", "expected 1 to 1000, found 0");
+  ExpectDecodeError(
+      [&] { DecodeMotionCommand(WithKey(c, "sampler", [](auto& p) { p.pack(""); })); },
+      "motion_command.sampler", "expected a sampler name");
   ExpectDecodeError(
       [&] {
         DecodeMotionCommand(WithKey(c, "embedding", [](auto& p) {

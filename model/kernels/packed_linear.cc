@@ -1,0 +1,346 @@
+// Packing, argument checks, threading and the portable kernel of PackedLinear (the AVX-512
+// kernel is in packed_linear_avx512.cc).
+#include "model/kernels/packed_linear.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include "model/kernels/packed_linear_kernels.h"
+
+namespace kinema::model::kernels {
+namespace {
+
+using internal::PanelJob;
+using internal::PanelRowBytes;
+
+// A call's work in "bytes": weight bytes + multiply-adds (one core streams ~100 GB/s from L3
+// and does ~110 G multiply-adds/s, so both count about the same). Below this a call takes under
+// ~30 us on one thread, which is about what waking a sleeping OpenMP worker costs
+// (OMP_WAIT_POLICY=PASSIVE on a VM): measured, 2 threads are then no faster (768x768 at 2 rows:
+// 22 us on one thread, 28 on two), while above it they are (2304x768 at 2 rows, int8: 38 -> 24).
+constexpr int64_t kMinParallelWork = int64_t{4} << 20;
+
+// Padded columns' worth of scales, 4 bytes each, after the panels (kInt8 only).
+size_t ScaleBytes(WeightPrecision precision, int panels) {
+  return precision == WeightPrecision::kInt8 ? sizeof(float) * panels * kPanelColumns : 0;
+}
+
+size_t PanelBytes(WeightPrecision precision, int in_features) {
+  return static_cast<size_t>(in_features) * PanelRowBytes(precision);
+}
+
+// Reads the weight of column `column` (of kPanelColumns) for input `k` from a panel.
+float PanelWeight(WeightPrecision precision, const uint8_t* panel, int k, int column) {
+  const uint8_t* row = panel + static_cast<size_t>(k) * PanelRowBytes(precision);
+  switch (precision) {
+    case WeightPrecision::kFloat32: {
+      float value;
+      std::memcpy(&value, row + sizeof(float) * column, sizeof(float));
+      return value;
+    }
+    case WeightPrecision::kBFloat16: {
+      uint16_t bits;
+      std::memcpy(&bits, row + sizeof(uint16_t) * internal::Bf16Slot(column), sizeof(bits));
+      return BFloat16ToFloat(bits);
+    }
+    case WeightPrecision::kInt8:
+      return static_cast<float>(static_cast<int8_t>(row[column]));
+  }
+  return 0.0f;
+}
+
+// ---- The portable kernel: the same walk over panels and row tiles as the AVX-512 one (one
+// partial sum per output, k in order), in plain C++ that the compiler vectorises for the
+// baseline instruction set. ----
+
+constexpr int kPortableTileRows = 4;
+
+// Widens one panel row to kPanelColumns floats (unscaled for kInt8).
+void WidenRow(WeightPrecision precision, const uint8_t* row, float* out) {
+  switch (precision) {
+    case WeightPrecision::kFloat32:
+      std::memcpy(out, row, sizeof(float) * kPanelColumns);
+      break;
+    case WeightPrecision::kBFloat16:
+      for (int c = 0; c < kPanelColumns; ++c) {
+        uint16_t bits;
+        std::memcpy(&bits, row + sizeof(uint16_t) * internal::Bf16Slot(c), sizeof(bits));
+        out[c] = BFloat16ToFloat(bits);
+      }
+      break;
+    case WeightPrecision::kInt8:
+      for (int c = 0; c < kPanelColumns; ++c) {
+        out[c] = static_cast<float>(static_cast<int8_t>(row[c]));
+      }
+      break;
+  }
+}
+
+void PortableTile(const PanelJob& job, WeightPrecision precision, const uint8_t* panel,
+                  int first_column, int width, int row0, int tile_rows) {
+  float acc[kPortableTileRows][kPanelColumns] = {};
+  float w[kPanelColumns];
+  const size_t row_bytes = PanelRowBytes(precision);
+  for (int k = 0; k < job.in; ++k) {
+    WidenRow(precision, panel + k * row_bytes, w);
+    for (int r = 0; r < tile_rows; ++r) {
+      const float xv = job.x[static_cast<ptrdiff_t>(row0 + r) * job.ldx + k];
+      for (int c = 0; c < kPanelColumns; ++c) acc[r][c] += xv * w[c];
+    }
+  }
+  for (int r = 0; r < tile_rows; ++r) {
+    float* y = job.y + static_cast<ptrdiff_t>(row0 + r) * job.ldy + first_column;
+    for (int c = 0; c < width; ++c) {
+      float value = acc[r][c];
+      if (precision == WeightPrecision::kInt8) value *= job.scales[first_column + c];
+      if (job.bias != nullptr) value += job.bias[first_column + c];
+      if (job.accumulate) value += y[c];
+      y[c] = value;
+    }
+  }
+}
+
+}  // namespace
+
+namespace internal {
+
+void RunPanelsPortable(const PanelJob& job, WeightPrecision precision, int first_panel,
+                       int last_panel) {
+  const size_t panel_bytes = PanelBytes(precision, job.in);
+  for (int p = first_panel; p < last_panel; ++p) {
+    const int first_column = p * kPanelColumns;
+    const int width = std::min(kPanelColumns, job.out - first_column);
+    for (int row = 0; row < job.rows; row += kPortableTileRows) {
+      PortableTile(job, precision, job.weights + p * panel_bytes, first_column, width, row,
+                   std::min(kPortableTileRows, job.rows - row));
+    }
+  }
+}
+
+}  // namespace internal
+
+const char* WeightPrecisionName(WeightPrecision precision) {
+  switch (precision) {
+    case WeightPrecision::kFloat32:
+      return "float32";
+    case WeightPrecision::kBFloat16:
+      return "bfloat16";
+    case WeightPrecision::kInt8:
+      return "int8";
+  }
+  return "unknown";
+}
+
+WeightPrecision ParseWeightPrecision(const std::string& name) {
+  for (WeightPrecision p :
+       {WeightPrecision::kFloat32, WeightPrecision::kBFloat16, WeightPrecision::kInt8}) {
+    if (name == WeightPrecisionName(p)) return p;
+  }
+  throw std::invalid_argument("unknown weight precision '" + name +
+                              "' (expected float32, bfloat16 or int8)");
+}
+
+uint16_t FloatToBFloat16(float value) {
+  uint32_t bits;
+  std::memcpy(&bits, &value, sizeof(bits));
+  if (std::isnan(value)) return static_cast<uint16_t>((bits >> 16) | 0x0040);  // quiet NaN
+  // Adding 0x7fff rounds up exactly the values above the halfway point; the low bit of the
+  // kept half makes a tie round to the even neighbour. Overflow carries into the exponent
+  // (up to infinity), as rounding should.
+  const uint32_t lsb = (bits >> 16) & 1u;
+  return static_cast<uint16_t>((bits + 0x7fffu + lsb) >> 16);
+}
+
+float BFloat16ToFloat(uint16_t bits) {
+  const uint32_t wide = static_cast<uint32_t>(bits) << 16;
+  float value;
+  std::memcpy(&value, &wide, sizeof(value));
+  return value;
+}
+
+bool HasAvx512() {
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq");
+}
+
+PackedLinear::PackedLinear(const float* weight, int out_features, int in_features,
+                           WeightPrecision precision)
+    : in_features_(in_features), out_features_(out_features), precision_(precision) {
+  if (weight == nullptr) throw std::invalid_argument("PackedLinear: weight is null");
+  if (out_features <= 0) {
+    throw std::invalid_argument("PackedLinear: out_features must be positive, got " +
+                                std::to_string(out_features));
+  }
+  if (in_features <= 0) {
+    throw std::invalid_argument("PackedLinear: in_features must be positive, got " +
+                                std::to_string(in_features));
+  }
+
+  const int n_panels = panels();
+  const size_t panel_bytes = PanelBytes(precision, in_features);
+  const size_t weights_bytes = panel_bytes * n_panels;
+  const size_t total = weights_bytes + ScaleBytes(precision, n_panels);
+  const size_t allocated = (total + 63) / 64 * 64;  // aligned_alloc wants a multiple
+  uint8_t* data = static_cast<uint8_t*>(std::aligned_alloc(64, allocated));
+  if (data == nullptr) throw std::bad_alloc();
+  packed_ = std::shared_ptr<const uint8_t>(
+      data, [](const uint8_t* p) { std::free(const_cast<uint8_t*>(p)); });
+  std::memset(data, 0, allocated);  // zero padding columns (and scales)
+
+  std::vector<float> scales;
+  if (precision == WeightPrecision::kInt8) {
+    scales.assign(static_cast<size_t>(n_panels) * kPanelColumns, 0.0f);
+    for (int o = 0; o < out_features; ++o) {
+      const float* w = weight + static_cast<size_t>(o) * in_features;
+      float max_abs = 0.0f;
+      for (int k = 0; k < in_features; ++k) {
+        if (!std::isfinite(w[k])) {
+          throw std::invalid_argument("PackedLinear: int8 needs finite weights, got " +
+                                      std::to_string(w[k]) + " at [" + std::to_string(o) + ", " +
+                                      std::to_string(k) + "]");
+        }
+        max_abs = std::max(max_abs, std::abs(w[k]));
+      }
+      scales[o] = max_abs / 127.0f;
+    }
+    std::memcpy(data + weights_bytes, scales.data(), sizeof(float) * scales.size());
+    scales_ = reinterpret_cast<const float*>(data + weights_bytes);
+  }
+
+  const size_t row_bytes = PanelRowBytes(precision);
+  for (int p = 0; p < n_panels; ++p) {
+    uint8_t* panel = data + p * panel_bytes;
+    const int width = std::min(kPanelColumns, out_features - p * kPanelColumns);
+    for (int c = 0; c < width; ++c) {
+      const int o = p * kPanelColumns + c;
+      const float* w = weight + static_cast<size_t>(o) * in_features;
+      for (int k = 0; k < in_features; ++k) {
+        uint8_t* row = panel + k * row_bytes;
+        switch (precision) {
+          case WeightPrecision::kFloat32:
+            std::memcpy(row + sizeof(float) * c, &w[k], sizeof(float));
+            break;
+          case WeightPrecision::kBFloat16: {
+            const uint16_t bits = FloatToBFloat16(w[k]);
+            std::memcpy(row + sizeof(uint16_t) * internal::Bf16Slot(c), &bits, sizeof(bits));
+            break;
+          }
+          case WeightPrecision::kInt8: {
+            const float scale = scales[o];
+            const float q =
+                scale > 0.0f ? std::clamp(std::round(w[k] / scale), -127.0f, 127.0f) : 0.0f;
+            row[c] = static_cast<uint8_t>(static_cast<int8_t>(q));
+            break;
+          }
+        }
+      }
+    }
+  }
+}
+
+size_t PackedLinear::weight_bytes() const {
+  if (in_features_ == 0) return 0;
+  return PanelBytes(precision_, in_features_) * panels() + ScaleBytes(precision_, panels());
+}
+
+void PackedLinear::Apply(const float* x, int rows, int ldx, float* y, int ldy, const float* bias,
+                         int threads, bool accumulate) const {
+  Run(/*allow_avx512=*/true, x, rows, ldx, y, ldy, bias, threads, accumulate);
+}
+
+void PackedLinear::Run(bool allow_avx512, const float* x, int rows, int ldx, float* y, int ldy,
+                       const float* bias, int threads, bool accumulate) const {
+  if (in_features_ == 0) {
+    throw std::logic_error("PackedLinear::Apply: the layer is empty (default-constructed)");
+  }
+  // (Messages are built only on failure: a call allocates nothing.)
+  if (x == nullptr) throw std::invalid_argument("PackedLinear::Apply: x is null");
+  if (y == nullptr) throw std::invalid_argument("PackedLinear::Apply: y is null");
+  if (rows <= 0) {
+    throw std::invalid_argument("PackedLinear::Apply: rows must be positive, got " +
+                                std::to_string(rows));
+  }
+  if (ldx < in_features_) {
+    throw std::invalid_argument("PackedLinear::Apply: ldx must be >= in_features (" +
+                                std::to_string(in_features_) + "), got " + std::to_string(ldx));
+  }
+  if (ldy < out_features_) {
+    throw std::invalid_argument("PackedLinear::Apply: ldy must be >= out_features (" +
+                                std::to_string(out_features_) + "), got " + std::to_string(ldy));
+  }
+
+  PanelJob job;
+  job.weights = packed_.get();
+  job.scales = scales_;
+  job.in = in_features_;
+  job.out = out_features_;
+  job.x = x;
+  job.rows = rows;
+  job.ldx = ldx;
+  job.y = y;
+  job.ldy = ldy;
+  job.bias = bias;
+  job.accumulate = accumulate;
+
+  const bool avx512 = allow_avx512 && HasAvx512();
+  const WeightPrecision precision = precision_;
+  const auto run = [&job, avx512, precision](int first, int last) {
+    if (avx512) {
+      internal::RunPanelsAvx512(job, precision, first, last);
+    } else {
+      internal::RunPanelsPortable(job, precision, first, last);
+    }
+  };
+
+  const int n_panels = panels();
+  const int64_t work = static_cast<int64_t>(weight_bytes()) +
+                       static_cast<int64_t>(rows) * in_features_ * out_features_;
+  const int team = work < kMinParallelWork ? 1 : std::min(threads, n_panels);
+  if (team <= 1) {
+    run(0, n_panels);
+    return;
+  }
+  // Panels handed out by OpenMP's guided schedule: each thread first takes a large contiguous
+  // block (so that it streams memory sequentially), then smaller ones. Measured against a static
+  // split (and a dynamic one with small chunks): as fast when all threads start at once, and
+  // 10-25% faster at 1792x1792 in bfloat16 / int8, where a sleeping worker waking late (tens of
+  // microseconds with OMP_WAIT_POLICY=PASSIVE on a VM; such a call lasts 40..70) would otherwise
+  // hold up the end: the threads already running take over its share. Each panel's columns are
+  // computed by one thread with the same code, so the result does not depend on the thread count.
+#pragma omp parallel for num_threads(team) schedule(guided)
+  for (int p = 0; p < n_panels; ++p) run(p, p + 1);
+}
+
+std::vector<float> PackedLinear::Dequantized() const {
+  std::vector<float> weight(static_cast<size_t>(out_features_) * in_features_);
+  const size_t panel_bytes = PanelBytes(precision_, in_features_);
+  for (int o = 0; o < out_features_; ++o) {
+    const uint8_t* panel = packed_.get() + (o / kPanelColumns) * panel_bytes;
+    const float scale = precision_ == WeightPrecision::kInt8 ? scales_[o] : 1.0f;
+    for (int k = 0; k < in_features_; ++k) {
+      weight[static_cast<size_t>(o) * in_features_ + k] =
+          PanelWeight(precision_, panel, k, o % kPanelColumns) * scale;
+    }
+  }
+  return weight;
+}
+
+std::vector<float> PackedLinear::Scales() const {
+  if (precision_ != WeightPrecision::kInt8 || scales_ == nullptr) return {};
+  return std::vector<float>(scales_, scales_ + out_features_);
+}
+
+namespace detail {
+
+void ApplyPortable(const PackedLinear& linear, const float* x, int rows, int ldx, float* y, int ldy,
+                   const float* bias, int threads, bool accumulate) {
+  linear.Run(/*allow_avx512=*/false, x, rows, ldx, y, ldy, bias, threads, accumulate);
+}
+
+}  // namespace detail
+
+}  // namespace kinema::model::kernels
