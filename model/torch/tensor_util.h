@@ -34,31 +34,12 @@ inline const TensorData& Entry(const StateDict& weights, const std::string& name
   return it->second;
 }
 
-// A Linear layer's weight [out, in] as the right operand of `x @ w`: contiguous [in, out].
-// (At the batch sizes of sampling, OpenBLAS is faster on this layout than on the transposed
-// view nn.Linear uses.)
-inline at::Tensor LinearRight(const StateDict& weights, const std::string& name) {
-  const at::Tensor w = Wrap(Entry(weights, name));
-  std::shared_ptr<uint8_t> bytes =
-      AllocateTensorBytes(static_cast<size_t>(w.numel()) * sizeof(float));
-  uint8_t* data = bytes.get();
-  at::Tensor right = at::from_blob(
-      data, {w.size(1), w.size(0)}, [bytes](void*) mutable { bytes.reset(); },
-      at::TensorOptions().dtype(at::kFloat));
-  right.copy_(w.t());
-  return right;
-}
 inline at::Tensor Param(const StateDict& weights, const std::string& name) {
   return Wrap(Entry(weights, name));
 }
 
-// As LinearRight / Param, removing the entry from `weights`: the stored copy is released as
-// soon as nothing else holds it, so loading needs little more memory than the model itself.
-inline at::Tensor TakeLinearRight(StateDict* weights, const std::string& name) {
-  at::Tensor right = LinearRight(*weights, name);
-  weights->erase(name);
-  return right;
-}
+// As Param, removing the entry from `weights`: the stored copy is released as soon as nothing
+// else holds it, so loading needs little more memory than the model itself.
 inline at::Tensor TakeParam(StateDict* weights, const std::string& name) {
   at::Tensor param = Param(*weights, name);
   weights->erase(name);
@@ -66,7 +47,7 @@ inline at::Tensor TakeParam(StateDict* weights, const std::string& name) {
 }
 
 // A Linear layer's weight [out, in] packed for the small-batch kernels at `precision`,
-// removing the entry from `weights` (as TakeLinearRight).
+// removing the entry from `weights` (as TakeParam).
 inline kernels::PackedLinear TakePackedLinear(StateDict* weights, const std::string& name,
                                               kernels::WeightPrecision precision) {
   const at::Tensor w = Wrap(Entry(*weights, name)).contiguous();
@@ -94,11 +75,6 @@ inline FloatArray ToArray(const at::Tensor& tensor) {
   if (!values.empty())
     std::memcpy(values.data(), t.data_ptr<float>(), values.size() * sizeof(float));
   return FloatArray(t.sizes().vec(), std::move(values));
-}
-
-// A [rows, cols] tensor over `data` (no copy, no ownership).
-inline at::Tensor View(float* data, int64_t rows, int64_t cols) {
-  return at::from_blob(data, {rows, cols}, at::TensorOptions().dtype(at::kFloat));
 }
 
 }  // namespace kinema::model::torch_impl
