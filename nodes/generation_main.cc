@@ -11,6 +11,7 @@
 // Exit status: 0 after SIGINT/SIGTERM (or a passed --check-model), 1 when the model or an
 // endpoint cannot be set up, 2 on a bad command line or configuration.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -39,6 +40,15 @@ kinema::model::ModelConfig SmallRandomConfig() {
   return c;
 }
 
+// The offered sampling presets' names, comma-separated.
+std::string OfferedPresets() {
+  std::string names;
+  for (const kinema::model::SamplingPreset& p : kinema::model::SamplingPresets()) {
+    if (p.offered) names += (names.empty() ? "" : ", ") + p.name;
+  }
+  return names;
+}
+
 // The config file the node and --check-model load. Throws with a message naming the file (and
 // the key, for a bad value).
 kinema::model::ModelBundle LoadBundle(const std::string& path, const std::string& preset) {
@@ -52,13 +62,18 @@ kinema::model::ModelBundle LoadBundle(const std::string& path, const std::string
   }
   kinema::model::ModelBundle bundle = kinema::model::LoadModelBundle(path);
   if (!preset.empty()) {
-    const kinema::model::SamplingPreset& p = kinema::model::FindSamplingPreset(preset);
-    if (!p.offered) {
-      throw std::runtime_error("sampling preset '" + preset +
-                               "' is not offered: it did not pass the quality guard "
-                               "(docs/fast_sampling/quality_guard.md)");
+    const auto& presets = kinema::model::SamplingPresets();
+    const auto p = std::find_if(presets.begin(), presets.end(),
+                                [&](const auto& candidate) { return candidate.name == preset; });
+    if (p == presets.end() || !p->offered) {
+      throw std::runtime_error("sampling preset '" + preset + "' is " +
+                               (p == presets.end()
+                                    ? "unknown"
+                                    : "not offered: it did not pass the quality guard "
+                                      "(docs/fast_sampling/quality_guard.md)") +
+                               "; offered: " + OfferedPresets());
     }
-    bundle.config = kinema::model::WithPreset(bundle.config, p);
+    bundle.config = kinema::model::WithPreset(bundle.config, *p);
   }
   return bundle;
 }
@@ -144,14 +159,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"realtime", "batch"}));
   app.add_option("--threads", threads, "LibTorch intra-op threads (0 = all cores)")
       ->check(CLI::NonNegativeNumber);
-  std::string offered;
-  for (const model::SamplingPreset& p : model::SamplingPresets()) {
-    if (p.offered) offered += (offered.empty() ? "" : ", ") + p.name;
-  }
   app.add_option("--preset", preset,
                  "sampling preset: the streams' default sampler and steps and the weights' "
                  "precision (" +
-                     offered + "; default: the model config's)");
+                     OfferedPresets() + "; default: node.preset, else the model config's)");
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
   app.add_flag("--check-model", check_model,
                "load the model as the node would, print its sizes and text encoder, and exit");
