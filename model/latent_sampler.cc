@@ -136,6 +136,9 @@ void DiffusionSampler::SampleBatch(BatchDenoiser& denoiser,
   for (int s = 0; s < steps; ++s) {
     const int step = steps - 1 - s;
     denoiser.PredictNoise(step, x, eps_c, eps_u);
+    const DdpmStepCoefficients ddpm = method_ == SamplingMethod::kDdpm
+                                          ? StepCoefficients(schedule_, step)
+                                          : DdpmStepCoefficients{};
     for (int b = 0; b < count; ++b) {  // each item on its own, as Sample() computes it
       const BatchItem& item = items[b];
       const size_t row = static_cast<size_t>(b) * n;
@@ -154,10 +157,9 @@ void DiffusionSampler::SampleBatch(BatchDenoiser& denoiser,
         std::copy(eb, eb + n, item.trace->eps.begin() + static_cast<size_t>(s) * n);
       }
       if (method_ == SamplingMethod::kDdpm) {
-        const DdpmStepCoefficients c = StepCoefficients(schedule_, step);
-        DdpmMean(c, xb, eb, n, xb, nullptr);  // x <- mean (each element reads its own x first)
+        DdpmMean(ddpm, xb, eb, n, xb, nullptr);  // x <- mean (each element reads its own x first)
         item.noise->Normal(draw, n);
-        DdpmAddNoise(c, xb, draw, item.settings.temperature, n, xb);
+        DdpmAddNoise(ddpm, xb, draw, item.settings.temperature, n, xb);
       } else {
         const OdeStep& c = ode_steps_[step];
         float* previous = x0_previous + row;
