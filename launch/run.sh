@@ -216,7 +216,8 @@ verdict=FAIL
 counts="$("$bin/kinema_bag" info "$out/recording.kbag")"
 count() { sed -n "s|^  $1  (.*)  \([0-9]*\) messages\$|\1|p" <<<"$counts"; }
 echo
-jq -r --arg v "$verdict" '"Kinema: \($v), \([.checks[] | select(.passed)] | length) of \(.checks | length) checks passed (stream \"\(.stream)\", robot \(.robot))"' "$json"
+jq -r --arg v "$verdict" '[.checks[] | select(.advisory | not)] as $judged |
+  "Kinema: \($v), \([$judged[] | select(.passed)] | length) of \($judged | length) checks passed (stream \"\(.stream)\", robot \(.robot))"' "$json"
 if [ ${#prompts[@]} -gt 0 ]; then
   echo "prompts (${duration} s of motion each):"
   for p in "${prompts[@]}"; do echo "  \"$p\""; done
@@ -225,12 +226,15 @@ echo "frames: $(count motion/smpl) generated, $(count robot/frame) retargeted, $
   "\(.frames) validated (\((.duration_s * 100 | round) / 100) s); lost \(.input_frames_missing) missing + \(.input_frames_late) late, \(.input_frames_rejected) rejected"' "$json")"
 echo "key metrics:"
 jq -r '.checks[] | select(.name | IN("penetration", "foot_sliding", "joint_limits", "joint_speed",
-    "self_collision", "no_fall", "tracking", "assistance"))
-  | [.name, .metric, .value, .op, .threshold, (if .passed then "pass" else "FAIL" end)] | @tsv' \
+    "self_collision", "support_force", "zmp", "tracking", "no_fall", "assistance"))
+  | [.name, .metric, (.value // "nan"), .op, (.threshold // "inf"),
+     (if .advisory then (if .passed then "pass (advisory)" else "fail (advisory)" end)
+      elif .passed then "pass" else "FAIL" end)] | @tsv' \
   "$json" | while IFS=$'\t' read -r name metric value op threshold result; do
-  printf '  %-15s %-35s %9.4g  (%s %g)  %s\n' "$name" "$metric" "$value" "$op" "$threshold" "$result"
+  printf '  %-14s %-38s %9.4g  (%s %g)  %s\n' "$name" "$metric" "$value" "$op" "$threshold" "$result"
 done
-failed="$(jq -r '[.checks[] | select(.passed | not) | .name] | join(", ")' "$json")"
+failed="$(jq -r '[.checks[] | select((.passed | not) and (.advisory | not)) | .name] | join(", ")' \
+  "$json")"
 [ -z "$failed" ] || echo "failed checks: $failed (all in $report/report.md)"
 echo "files:"
 sed 's/^/  /' <<<"$convert_log"

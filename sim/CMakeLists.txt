@@ -3,6 +3,7 @@
 kinema_library(sim
   SOURCES
     dependency_check.cc
+    checks/dynamics_checker.cc
     checks/kinematic_checker.cc
     config/sim_settings.cc
     image/font.cc

@@ -14,12 +14,15 @@
 //   joint_accel     max_joint_accel_radps2 <= max_joint_accel_radps2
 //   self_collision  max_self_penetration_m <= max_self_penetration_m
 //   foot_sliding    foot_slide_mean_mps <= max_foot_slide_mps
+//   support_force   dynamics_unsupported_force_mean_ratio <= max_unsupported_force_ratio
+//   zmp             dynamics_zmp_outside_fraction <= max_zmp_outside_fraction   (dynamics)
 //   no_fall         physics_falls <= max_falls                              (free physics)
 //   tracking        physics_joint_rms_mean_rad <= max_tracking_rms_rad       (free physics)
 //   torque          physics_torque_saturation_fraction <= max_torque_saturation_fraction
 //   physics_stable  physics_instabilities + assisted_instabilities <= 0
 //   assistance      assisted_force_mean_ratio <= max_assist_force_ratio      (assisted)
-// With no accepted frame only the first three are judged. A NaN value fails its check.
+// With no accepted frame only the first three are judged. A NaN value fails its check. The
+// checks named in checks.advisory are reported with their result but left out of the verdict.
 #pragma once
 
 #include <map>
@@ -39,11 +42,12 @@ struct CheckResult {
   double threshold = 0.0;
   bool at_most = true;  // passes when value <= threshold (false: value >= threshold)
   bool passed = false;
+  bool advisory = false;    // reported, not part of the verdict (checks.advisory)
   std::string description;  // one line for people
 };
 
 struct Verdict {
-  bool passed = false;  // every check passed
+  bool passed = false;  // every check not advisory passed
   std::vector<CheckResult> checks;
   std::map<std::string, double> metrics;  // every metric, units in the names
 };

@@ -29,6 +29,7 @@ ReportFiles WriteReport(const ValidationResult& result, const Verdict& verdict,
 // The pieces, for tests and tools.
 Image DrawKinematicsPlot(const ValidationResult& result, const SimSettings& settings);
 Image DrawPhysicsPlot(const ValidationResult& result, const SimSettings& settings);
+Image DrawDynamicsPlot(const ValidationResult& result, const SimSettings& settings);
 // Up to columns x rows tiles at evenly spaced stored frames, each labelled with its time.
 Image DrawContactSheet(Renderer& renderer, const SimRobot& robot, const ValidationResult& result);
 // Renders every stored frame into `path` (.mp4 through ffmpeg, otherwise .gif); returns the

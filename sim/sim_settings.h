@@ -40,6 +40,22 @@ struct KinematicSettings {
   std::vector<std::pair<std::string, std::string>> self_collision_exclude;
 };
 
+// The dynamic feasibility check (dynamics_checker.h).
+struct DynamicsSettings {
+  bool enabled = true;
+  // Frames the required ground wrench is averaged over (odd): finite-difference accelerations
+  // of 30 fps frames are noisy, and a human's ground reaction is smooth over ~0.15 s.
+  int smoothing_frames = 5;
+  // Contacts of this many frames either side of a frame count as its support too (<= half the
+  // smoothing window): a contact's onset is a threshold crossing between 30 fps frames.
+  int contact_tolerance_frames = 1;
+  double friction_coefficient = 0.7;  // foot on floor (rubber on concrete: 0.6-0.9)
+  // How far outside the support polygon the zero-moment point may be before a frame counts:
+  // contact points are sampled geom points, a real sole rolls over its edges, and the robot's
+  // mass distribution is not the human's whose motion it replays.
+  double zmp_margin_m = 0.05;
+};
+
 struct PhysicsSettings {
   bool free = true;      // simulate with a free floating base (does the robot stay up?)
   bool assisted = true;  // simulate with the root held on the reference by a spring-damper
@@ -80,6 +96,18 @@ struct CheckThresholds {
   double max_falls = 0;                         // falls in free physics
   double max_assist_force_ratio = 0.25;         // mean assistance force / robot weight (assisted)
   double max_input_loss_fraction = 0.05;        // (missing + late) / expected frames
+  // Dynamic feasibility (dynamics): mean ground force the contacts cannot supply, fraction of
+  // the weight, and the fraction of supported frames with the zero-moment point outside the
+  // support polygon (beyond dynamics.zmp_margin_m). Calibrated on real motion capture (the
+  // hopping and jumping clip of ../shared/data, retargeted): 0.05-0.08 and 0.11-0.14 on
+  // kinema_humanoid and the G1; a floating motion needs 1.
+  double max_unsupported_force_ratio = 0.15;
+  double max_zmp_outside_fraction = 0.2;
+  // Checks reported but not part of the verdict. By default the open-loop physics checks: a
+  // position-servo robot with no balance controller falls replaying even real motion capture,
+  // so falls, torque saturation and the assisting force measure the missing controller rather
+  // than the motion (the dynamics checks judge the motion).
+  std::vector<std::string> advisory = {"no_fall", "torque", "assistance"};
 };
 
 struct RenderSettings {
@@ -124,6 +152,7 @@ struct NetworkSettings {
 struct SimSettings {
   RobotSettings robot;
   KinematicSettings kinematic;
+  DynamicsSettings dynamics;
   PhysicsSettings physics;
   CheckThresholds checks;
   RenderSettings render;
@@ -137,6 +166,9 @@ struct SimSettings {
 // msgs::ConfigError for an unknown key (naming the valid ones), a wrong type, or a value out
 // of range (e.g. a negative distance, fps <= 0, an unknown video format).
 SimSettings LoadSimSettings(const msgs::Config& config);
+
+// The name of every check the verdict can make (report.h), in report order.
+std::vector<std::string> CheckNames();
 
 // Whether `name` matches the glob `pattern` ('*', '?', '[...]' as in fnmatch).
 bool MatchesPattern(const std::string& pattern, const std::string& name);

@@ -1,6 +1,7 @@
 // One stream's validation: frames in, checked and converted (FrameConverter), put in order
 // (frame index or time), and fed to the stages: the kinematic checker and, as configured, the
-// free and the assisted physics trackers. The same class serves both ways of running:
+// dynamic feasibility check and the free and the assisted physics trackers. The same class serves
+// both ways of running:
 //  * immediate (streaming): every accepted frame goes through every stage at once;
 //  * deferred (batch): frames are collected, and Run() then feeds each stage the whole motion
 //    on its own thread (stages are independent), as fast as the machine allows.
@@ -16,6 +17,7 @@
 #include <vector>
 
 #include "msgs/robot_description.h"
+#include "sim/dynamics_checker.h"
 #include "sim/frame_input.h"
 #include "sim/kinematic_checker.h"
 #include "sim/physics_tracker.h"
@@ -32,9 +34,11 @@ struct ValidationResult {
   double fps = 0.0;        // nominal frame rate used for frame times
   InputCounters input;
   KinematicSummary kinematic;
+  std::optional<DynamicsSummary> dynamics;  // when dynamics.enabled
   std::optional<TrackingSummary> free;      // when physics.free
   std::optional<TrackingSummary> assisted;  // when physics.assisted
   std::optional<MetricSeries> kinematic_series;
+  std::optional<MetricSeries> dynamics_series;
   std::optional<MetricSeries> free_series;
   std::optional<MetricSeries> assisted_series;
   std::optional<FrameStore> reference_frames;  // reference states for pictures
@@ -93,6 +97,7 @@ class Validation {
   std::vector<uint64_t> motion_index_;
   std::vector<double> motion_residual_;
   std::unique_ptr<KinematicChecker> kinematic_;
+  std::unique_ptr<DynamicsChecker> dynamics_;
   std::unique_ptr<PhysicsTracker> free_;
   std::unique_ptr<PhysicsTracker> assisted_;
 };

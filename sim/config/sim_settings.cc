@@ -3,6 +3,7 @@
 #include <fnmatch.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "msgs/topics.h"
@@ -103,16 +104,39 @@ int IntIn(const Config& config, const std::string& key, int fallback, int lo, in
 
 }  // namespace
 
+std::vector<std::string> CheckNames() {
+  return {"has_frames",
+          "input_valid",
+          "input_complete",
+          "penetration",
+          "above_floor",
+          "body_speed",
+          "joint_limits",
+          "joint_speed",
+          "joint_accel",
+          "self_collision",
+          "foot_sliding",
+          "support_force",
+          "zmp",
+          "no_fall",
+          "tracking",
+          "torque",
+          "physics_stable",
+          "assistance"};
+}
+
 bool MatchesPattern(const std::string& pattern, const std::string& name) {
   return fnmatch(pattern.c_str(), name.c_str(), 0) == 0;
 }
 
 SimSettings LoadSimSettings(const Config& config) {
-  config.CheckKnownKeys("", {"robot", "kinematic", "physics", "checks", "render", "stream",
-                             "network", "output_dir", "threads"});
+  config.CheckKnownKeys("", {"robot", "kinematic", "dynamics", "physics", "checks", "render",
+                             "stream", "network", "output_dir", "threads"});
   config.CheckKnownKeys("robot", {"mjcf", "scene", "feet", "fps"});
   config.CheckKnownKeys("kinematic", {"foot_contact_distance_m", "self_collision_min_tree_distance",
                                       "self_collision_exclude"});
+  config.CheckKnownKeys("dynamics", {"enabled", "smoothing_frames", "contact_tolerance_frames",
+                                     "friction_coefficient", "zmp_margin_m"});
   config.CheckKnownKeys("physics",
                         {"free", "assisted", "fall_min_root_height_m", "fall_max_tilt_rad",
                          "reset_after_fall", "saturation_ratio", "assist_frequency_hz",
@@ -122,7 +146,8 @@ SimSettings LoadSimSettings(const Config& config) {
                  "max_joint_speed_radps", "joint_speed_limits", "max_joint_accel_radps2",
                  "joint_limit_tolerance_rad", "max_self_penetration_m", "max_foot_slide_mps",
                  "max_tracking_rms_rad", "max_torque_saturation_fraction", "max_falls",
-                 "max_assist_force_ratio", "max_input_loss_fraction"});
+                 "max_assist_force_ratio", "max_input_loss_fraction", "max_unsupported_force_ratio",
+                 "max_zmp_outside_fraction", "advisory"});
   // In two parts: clang-format puts a braced list of more than 20 strings one per line.
   std::vector<std::string> render_keys = {
       "enabled", "width",  "height",    "shadows",          "reflections",  "msaa_samples",
@@ -153,6 +178,23 @@ SimSettings LoadSimSettings(const Config& config) {
   k.self_collision_min_tree_distance = IntIn(config, "kinematic.self_collision_min_tree_distance",
                                              k.self_collision_min_tree_distance, 1, 1000);
   k.self_collision_exclude = PairList(root, "kinematic.self_collision_exclude");
+
+  DynamicsSettings& dy = s.dynamics;
+  dy.enabled = config.GetBool("dynamics.enabled", dy.enabled);
+  dy.smoothing_frames = IntIn(config, "dynamics.smoothing_frames", dy.smoothing_frames, 1, 61);
+  if (dy.smoothing_frames % 2 == 0) {
+    throw ConfigError(
+        "dynamics.smoothing_frames: expected an odd number (a centred window), "
+        "found " +
+        std::to_string(dy.smoothing_frames));
+  }
+  dy.contact_tolerance_frames = IntIn(config, "dynamics.contact_tolerance_frames",
+                                      dy.contact_tolerance_frames, 0, dy.smoothing_frames / 2);
+  dy.friction_coefficient =
+      config.GetDouble("dynamics.friction_coefficient", dy.friction_coefficient);
+  RequirePositive(dy.friction_coefficient, "dynamics.friction_coefficient");
+  dy.zmp_margin_m = config.GetDouble("dynamics.zmp_margin_m", dy.zmp_margin_m);
+  RequireNonNegative(dy.zmp_margin_m, "dynamics.zmp_margin_m");
 
   PhysicsSettings& p = s.physics;
   p.free = config.GetBool("physics.free", p.free);
@@ -200,6 +242,17 @@ SimSettings LoadSimSettings(const Config& config) {
   threshold("max_falls", &c.max_falls);
   threshold("max_assist_force_ratio", &c.max_assist_force_ratio);
   threshold("max_input_loss_fraction", &c.max_input_loss_fraction);
+  threshold("max_unsupported_force_ratio", &c.max_unsupported_force_ratio);
+  threshold("max_zmp_outside_fraction", &c.max_zmp_outside_fraction);
+  c.advisory = config.GetStringList("checks.advisory", c.advisory);
+  const std::vector<std::string> names = CheckNames();
+  for (const std::string& name : c.advisory) {
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      std::string valid;
+      for (const std::string& n : names) valid += (valid.empty() ? "" : ", ") + n;
+      throw ConfigError("checks.advisory: unknown check \"" + name + "\" (checks: " + valid + ")");
+    }
+  }
   c.joint_speed_limits = NumberMap(root, "checks.joint_speed_limits");
   RequirePositive(c.max_joint_speed_radps, "checks.max_joint_speed_radps");
   for (const auto& [name, limit] : c.joint_speed_limits) {

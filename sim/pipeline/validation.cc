@@ -23,6 +23,7 @@ Validation::Validation(const SimRobot& robot, std::string stream, Mode mode)
   const size_t capacity = static_cast<size_t>(s.render.max_video_frames);
   qpos_.resize(robot.nq());
   kinematic_ = std::make_unique<KinematicChecker>(robot, stride, capacity);
+  if (s.dynamics.enabled) dynamics_ = std::make_unique<DynamicsChecker>(robot);
   if (s.physics.free) {
     free_ = std::make_unique<PhysicsTracker>(robot, TrackingMode::kFree, stride, capacity);
   }
@@ -99,6 +100,7 @@ std::optional<Rejection> Validation::Accept(uint64_t index, double time_s, doubl
 
 void Validation::Feed(const FrameSample& sample) {
   kinematic_->Process(sample, nullptr);
+  if (dynamics_) dynamics_->Process(sample, nullptr);
   if (free_) free_->Process(sample, nullptr);
   if (assisted_) assisted_->Process(sample, nullptr);
 }
@@ -116,7 +118,8 @@ void Validation::Run(int threads) {
     return s;
   };
   // The costly stages first, so that with two threads the two physics runs go in parallel and
-  // the kinematic checks follow on whichever finishes first.
+  // the kinematic and dynamics checks (cheap, one pass each) follow on whichever finishes
+  // first.
   std::vector<std::function<void()>> jobs;
   if (free_) {
     jobs.emplace_back([&] {
@@ -130,6 +133,9 @@ void Validation::Run(int threads) {
   }
   jobs.emplace_back([&] {
     for (size_t i = 0; i < n; ++i) kinematic_->Process(sample(i), nullptr);
+    if (dynamics_) {
+      for (size_t i = 0; i < n; ++i) dynamics_->Process(sample(i), nullptr);
+    }
   });
   std::atomic<size_t> next{0};
   const auto worker = [&] {
@@ -158,6 +164,10 @@ ValidationResult Validation::Result() const {
   r.kinematic = kinematic_->summary();
   r.kinematic_series = kinematic_->series();
   r.reference_frames = kinematic_->reference_frames();
+  if (dynamics_) {
+    r.dynamics = dynamics_->summary();
+    r.dynamics_series = dynamics_->series();
+  }
   if (free_) {
     r.free = free_->summary();
     r.free_series = free_->series();

@@ -1,5 +1,6 @@
 #include "sim/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -129,6 +130,36 @@ Verdict Judge(const ValidationResult& r, const CheckThresholds& t) {
     AddCheck(&v, "foot_sliding", "foot_slide_mean_mps", true, t.max_foot_slide_mps,
              "mean horizontal foot speed while in contact");
 
+    if (r.dynamics) {
+      const DynamicsSummary& d = *r.dynamics;
+      m["dynamics_frames"] = static_cast<double>(d.frames);
+      m["dynamics_supported_frames"] = static_cast<double>(d.supported_frames);
+      m["dynamics_flight_frames"] = static_cast<double>(d.flight_frames);
+      m["dynamics_force_mean_ratio"] = d.force_mean_ratio;
+      m["dynamics_force_max_ratio"] = d.force_max_ratio;
+      m["dynamics_unsupported_force_mean_ratio"] = d.unsupported_mean_ratio;
+      m["dynamics_unsupported_force_max_ratio"] = d.unsupported_max_ratio;
+      m["dynamics_unsupported_force_max_time_s"] = d.unsupported_max_time_s;
+      m["dynamics_zmp_outside_frames"] = static_cast<double>(d.zmp_outside_frames);
+      m["dynamics_zmp_outside_fraction"] = d.zmp_outside_fraction;
+      m["dynamics_zmp_outside_mean_m"] = d.zmp_outside_mean_m;
+      m["dynamics_zmp_outside_max_m"] = d.zmp_outside_max_m;
+      m["dynamics_zmp_outside_max_time_s"] = d.zmp_outside_max_time_s;
+      // Too short a stream to judge a frame (fewer than smoothing_frames + 2): the checks'
+      // values are NaN and they fail, as every check without data does.
+      if (d.frames == 0) {
+        m["dynamics_unsupported_force_mean_ratio"] = kNaN;
+        m["dynamics_zmp_outside_fraction"] = kNaN;
+      }
+      AddCheck(&v, "support_force", "dynamics_unsupported_force_mean_ratio", true,
+               t.max_unsupported_force_ratio,
+               "mean ground force the motion needs that its contacts cannot give (outside the "
+               "friction cone, or any force in flight), fraction of the robot's weight");
+      AddCheck(&v, "zmp", "dynamics_zmp_outside_fraction", true, t.max_zmp_outside_fraction,
+               "fraction of supported frames whose zero-moment point lies outside the support "
+               "polygon");
+    }
+
     double instabilities = 0;
     if (r.free) {
       AddTracking(m, "physics_", *r.free);
@@ -163,7 +194,10 @@ Verdict Judge(const ValidationResult& r, const CheckThresholds& t) {
     }
   }
   v.passed = true;
-  for (const CheckResult& c : v.checks) v.passed = v.passed && c.passed;
+  for (CheckResult& c : v.checks) {
+    c.advisory = std::find(t.advisory.begin(), t.advisory.end(), c.name) != t.advisory.end();
+    if (!c.advisory) v.passed = v.passed && c.passed;
+  }
   return v;
 }
 
@@ -200,6 +234,7 @@ std::string ReportJson(const ValidationResult& r, const Verdict& v, const SimSet
                       {"threshold", JsonNumber(c.threshold)},
                       {"op", c.at_most ? "<=" : ">="},
                       {"passed", c.passed},
+                      {"advisory", c.advisory},
                       {"description", c.description}});
   }
   j["checks"] = checks;
@@ -264,18 +299,35 @@ std::string ReportMarkdown(const ValidationResult& r, const Verdict& v, const Si
   md << "Robot `" << r.robot << "` (model hash `" << r.model_hash << "`), " << r.input.accepted
      << " frames at " << Number(r.fps) << " fps, " << metric("duration_s") << " s.\n\n";
   md << "**Verdict: " << (v.passed ? "PASS" : "FAIL") << "**";
-  int failed = 0;
-  for (const CheckResult& c : v.checks) failed += c.passed ? 0 : 1;
-  md << " (" << v.checks.size() - failed << " of " << v.checks.size() << " checks passed)\n\n";
+  size_t judged = 0, passed = 0, advisory_failed = 0;
+  for (const CheckResult& c : v.checks) {
+    judged += c.advisory ? 0 : 1;
+    passed += !c.advisory && c.passed ? 1 : 0;
+    advisory_failed += c.advisory && !c.passed ? 1 : 0;
+  }
+  md << " (" << passed << " of " << judged << " checks passed";
+  if (judged < v.checks.size()) {
+    md << "; " << v.checks.size() - judged - advisory_failed << " of " << v.checks.size() - judged
+       << " advisory checks passed";
+  }
+  md << ")\n\n";
 
   md << "| check | metric | value | threshold | result |\n|---|---|---|---|---|\n";
   for (const CheckResult& c : v.checks) {
     md << "| " << c.name << " | `" << c.metric << "` | " << Number(c.value) << " | "
        << (c.at_most ? "≤ " : "≥ ") << Number(c.threshold) << " | "
-       << (c.passed ? "pass" : "**FAIL**") << " |\n";
+       << (c.advisory ? (c.passed ? "pass (advisory)" : "fail (advisory)")
+                      : (c.passed ? "pass" : "**FAIL**"))
+       << " |\n";
   }
   md << "\nWhat each check means:\n\n";
   for (const CheckResult& c : v.checks) md << "- `" << c.name << "`: " << c.description << "\n";
+  if (judged < v.checks.size()) {
+    md << "\nAdvisory checks are reported but not part of the verdict (`checks.advisory`). The "
+          "open-loop physics replay drives position servos with no balance controller, which "
+          "falls even on real motion capture; whether the motion's forces are physically "
+          "possible is judged by `support_force` and `zmp`.\n";
+  }
 
   const KinematicSummary& k = r.kinematic;
   md << "\n## Input\n\n";
@@ -307,6 +359,28 @@ std::string ReportMarkdown(const ValidationResult& r, const Verdict& v, const Si
     md << "- feet: in contact " << metric("foot_contact_time_s") << " s (summed over feet), slid "
        << metric("foot_slide_distance_m") << " m, mean " << metric("foot_slide_mean_mps")
        << " m/s, max " << metric("foot_slide_max_mps") << " m/s\n";
+    if (r.dynamics) {
+      const DynamicsSettings& ds = settings.dynamics;
+      md << "\n## Dynamic feasibility (the ground reaction the motion needs)\n\n";
+      md << "- judged frames: " << metric("dynamics_frames") << " ("
+         << metric("dynamics_supported_frames") << " supported, "
+         << metric("dynamics_flight_frames") << " in flight); the required wrench is averaged "
+         << "over " << ds.smoothing_frames << " frames\n";
+      md << "- required ground force: mean " << metric("dynamics_force_mean_ratio") << ", max "
+         << metric("dynamics_force_max_ratio") << " of the robot's weight\n";
+      md << "- unsupported force (outside the friction cone, mu = "
+         << Number(ds.friction_coefficient) << ", or in flight): mean "
+         << metric("dynamics_unsupported_force_mean_ratio") << ", max "
+         << metric("dynamics_unsupported_force_max_ratio")
+         << " of the weight (t = " << metric("dynamics_unsupported_force_max_time_s") << " s)\n";
+      md << "- zero-moment point outside the support polygon by more than "
+         << Number(ds.zmp_margin_m) << " m: " << metric("dynamics_zmp_outside_frames")
+         << " frames (" << metric("dynamics_zmp_outside_fraction")
+         << " of the supported ones); distance outside mean "
+         << metric("dynamics_zmp_outside_mean_m") << " m, max "
+         << metric("dynamics_zmp_outside_max_m")
+         << " m (t = " << metric("dynamics_zmp_outside_max_time_s") << " s)\n";
+    }
     const PhysicsSettings& p = settings.physics;
     if (r.free) {
       md << "\n## Physics, free floating base\n\n";

@@ -156,6 +156,26 @@ Image DrawPhysicsPlot(const ValidationResult& r, const SimSettings& settings) {
   return DrawPlot(panels, options);
 }
 
+Image DrawDynamicsPlot(const ValidationResult& r, const SimSettings& settings) {
+  const CheckThresholds& t = settings.checks;
+  std::vector<PlotPanel> panels(3);
+  panels[0].title = "required ground force / robot weight";
+  panels[0].series = {Series(r.dynamics_series, "required_force_ratio", "", kBlue)};
+  panels[0].threshold = 1.0;
+  panels[0].threshold_label = "weight";
+  panels[1].title = "unsupported force / robot weight (outside the friction cone, or in flight)";
+  panels[1].series = {Series(r.dynamics_series, "unsupported_force_ratio", "", kBlue)};
+  panels[1].threshold = t.max_unsupported_force_ratio;
+  panels[1].threshold_label = "limit (on the mean)";
+  panels[2].title = "zero-moment point outside the support polygon (m)";
+  panels[2].series = {Series(r.dynamics_series, "zmp_outside_m", "", kBlue)};
+  panels[2].threshold = settings.dynamics.zmp_margin_m;
+  panels[2].threshold_label = "margin";
+  PlotOptions options;
+  options.title = "Dynamic feasibility: " + r.robot;
+  return DrawPlot(panels, options);
+}
+
 Image DrawContactSheet(Renderer& renderer, const SimRobot& robot, const ValidationResult& r) {
   const RenderSettings& s = robot.settings().render;
   if (!r.reference_frames || r.reference_frames->size() == 0) {
@@ -211,6 +231,10 @@ ReportFiles WriteReport(const ValidationResult& result, const Verdict& verdict,
   if (result.input.accepted > 0) {
     WritePng(DrawKinematicsPlot(result, settings), base + "plot_kinematics.png");
     files.plots.push_back("plot_kinematics.png");
+    if (result.dynamics) {
+      WritePng(DrawDynamicsPlot(result, settings), base + "plot_dynamics.png");
+      files.plots.push_back("plot_dynamics.png");
+    }
     if (result.free || result.assisted) {
       WritePng(DrawPhysicsPlot(result, settings), base + "plot_physics.png");
       files.plots.push_back("plot_physics.png");

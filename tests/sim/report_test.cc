@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -85,6 +86,63 @@ TEST_F(ReportTest, MarkdownHasTheVerdictAndATableOfChecks) {
   EXPECT_NE(md.find("| penetration | `max_penetration_m` |"), std::string::npos);
   EXPECT_NE(md.find("**FAIL**"), std::string::npos);
   EXPECT_NE(md.find("![contact sheet](contact_sheet.png)"), std::string::npos);
+}
+
+TEST_F(ReportTest, EveryCheckJudgeMakesIsNamedInCheckNamesInTheSameOrder) {
+  const std::vector<std::string> names = CheckNames();
+  size_t next = 0;
+  for (const CheckResult& c : verdict_.checks) {
+    const auto it = std::find(names.begin() + next, names.end(), c.name);
+    ASSERT_NE(it, names.end()) << c.name << " missing from CheckNames(), or out of order";
+    next = static_cast<size_t>(it - names.begin()) + 1;
+  }
+  EXPECT_EQ(verdict_.checks.size(), names.size()) << "the G1 config enables every stage";
+}
+
+// A floating motion fails the open-loop physics checks and support_force. With the defaults
+// the physics ones are advisory: reported, failing, yet not what fails the verdict.
+TEST_F(ReportTest, AdvisoryChecksAreReportedButLeftOutOfTheVerdict) {
+  const ValidationResult floating =
+      testing::ValidateFrames(robot_, testing::FloatingMotion(robot_));
+  CheckThresholds t = robot_.settings().checks;
+  const auto find = [](const Verdict& v, const std::string& name) {
+    for (const CheckResult& c : v.checks) {
+      if (c.name == name) return c;
+    }
+    return CheckResult{};
+  };
+  const auto md_failed = [](const Verdict& v) {
+    std::string names;
+    for (const CheckResult& c : v.checks) {
+      if (!c.passed && !c.advisory) names += c.name + " ";
+    }
+    return names;
+  };
+  const Verdict v = Judge(floating, t);
+  EXPECT_TRUE(find(v, "no_fall").advisory);
+  EXPECT_FALSE(find(v, "no_fall").passed);
+  EXPECT_FALSE(find(v, "support_force").advisory);
+  EXPECT_FALSE(v.passed);
+
+  // Without the failures of support_force, zmp and foot_sliding (the folding feet slide) the
+  // advisory ones alone do not fail it...
+  t.max_foot_slide_mps = INFINITY;
+  t.max_unsupported_force_ratio = INFINITY;
+  t.max_zmp_outside_fraction = INFINITY;
+  const Verdict advisory_only = Judge(floating, t);
+  EXPECT_FALSE(find(advisory_only, "no_fall").passed);
+  EXPECT_TRUE(advisory_only.passed) << md_failed(advisory_only);
+  const std::string md = ReportMarkdown(floating, advisory_only, robot_.settings(), {});
+  EXPECT_NE(md.find("**Verdict: PASS**"), std::string::npos);
+  EXPECT_NE(md.find("fail (advisory)"), std::string::npos);
+  const nlohmann::json j =
+      nlohmann::json::parse(ReportJson(floating, advisory_only, robot_.settings(), {}));
+  bool advisory_in_json = false;
+  for (const auto& c : j["checks"]) advisory_in_json |= c["name"] == "no_fall" && c["advisory"];
+  EXPECT_TRUE(advisory_in_json);
+  // ...and with none advisory they do.
+  t.advisory.clear();
+  EXPECT_FALSE(Judge(floating, t).passed);
 }
 
 }  // namespace

@@ -40,7 +40,8 @@ TEST(ReportWriterTest, WritesEveryFileOfAReport) {
   const ReportFiles files = WriteReport(result, verdict, robot, dir, nullptr);
   EXPECT_EQ(files.contact_sheet, "contact_sheet.png");
   EXPECT_EQ(files.video, "motion.mp4");
-  EXPECT_EQ(files.plots, (std::vector<std::string>{"plot_kinematics.png", "plot_physics.png"}));
+  EXPECT_EQ(files.plots, (std::vector<std::string>{"plot_kinematics.png", "plot_dynamics.png",
+                                                   "plot_physics.png"}));
   for (const char* name : {"report.json", "report.md", "contact_sheet.png", "motion.mp4",
                            "plot_kinematics.png", "plot_physics.png"}) {
     EXPECT_TRUE(Exists(dir + "/" + name)) << name;

@@ -24,6 +24,47 @@ TEST(SimSettingsTest, DefaultsAreThoseDocumented) {
   EXPECT_EQ(s.network.retarget_endpoint, "ipc:///tmp/kinema/retarget.pub");
   EXPECT_EQ(s.network.pub_endpoint, "ipc:///tmp/kinema/sim.pub");
   EXPECT_EQ(s.render.video, "mp4");
+  EXPECT_TRUE(s.dynamics.enabled);
+  EXPECT_EQ(s.dynamics.smoothing_frames, 5);
+  EXPECT_EQ(s.dynamics.contact_tolerance_frames, 1);
+  EXPECT_EQ(s.dynamics.friction_coefficient, 0.7);
+  EXPECT_EQ(s.dynamics.zmp_margin_m, 0.05);
+  EXPECT_EQ(s.checks.max_unsupported_force_ratio, 0.15);
+  EXPECT_EQ(s.checks.max_zmp_outside_fraction, 0.2);
+  EXPECT_EQ(s.checks.advisory, (std::vector<std::string>{"no_fall", "torque", "assistance"}));
+}
+
+TEST(SimSettingsTest, TheCommittedRobotConfigsSayWhatTheDefaultsAre) {
+  const SimSettings defaults = FromYaml("");
+  for (const std::string robot : {"unitree_g1", "kinema_humanoid"}) {
+    const SimSettings s = LoadSimSettings(msgs::Config::Load(
+        std::string(KINEMA_SOURCE_DIR) + "/assets/robots/" + robot + "/sim.yaml", {}));
+    EXPECT_EQ(s.dynamics.smoothing_frames, defaults.dynamics.smoothing_frames) << robot;
+    EXPECT_EQ(s.dynamics.contact_tolerance_frames, defaults.dynamics.contact_tolerance_frames);
+    EXPECT_EQ(s.dynamics.friction_coefficient, defaults.dynamics.friction_coefficient);
+    EXPECT_EQ(s.dynamics.zmp_margin_m, defaults.dynamics.zmp_margin_m);
+    EXPECT_EQ(s.checks.max_unsupported_force_ratio, defaults.checks.max_unsupported_force_ratio);
+    EXPECT_EQ(s.checks.max_zmp_outside_fraction, defaults.checks.max_zmp_outside_fraction);
+    EXPECT_EQ(s.checks.advisory, defaults.checks.advisory) << robot;
+  }
+}
+
+TEST(SimSettingsTest, AnAdvisoryCheckMustExistAndTheDynamicsWindowMustBeCentred) {
+  EXPECT_EQ(FromYaml("checks: {advisory: []}").checks.advisory.size(), 0u);
+  try {
+    FromYaml("checks: {advisory: [no_fal]}");
+    FAIL();
+  } catch (const msgs::ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("\"no_fal\""), std::string::npos) << what;
+    EXPECT_NE(what.find("no_fall"), std::string::npos) << what;
+  }
+  EXPECT_THROW(FromYaml("dynamics: {smoothing_frames: 4}"), msgs::ConfigError);
+  EXPECT_THROW(FromYaml("dynamics: {smoothing_frames: 3, contact_tolerance_frames: 2}"),
+               msgs::ConfigError);
+  EXPECT_THROW(FromYaml("dynamics: {friction_coefficient: 0}"), msgs::ConfigError);
+  EXPECT_THROW(FromYaml("dynamics: {zmp_margin_m: -0.01}"), msgs::ConfigError);
+  EXPECT_THROW(FromYaml("dynamics: {smoothing_frame: 5}"), msgs::ConfigError);
 }
 
 TEST(SimSettingsTest, TheCommittedG1ConfigLoadsAndNamesNoRobotFile) {

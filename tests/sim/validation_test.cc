@@ -50,7 +50,7 @@ class ValidationTest : public ::testing::Test {
 TEST_F(ValidationTest, AStandingPoseValidatesClean) {
   const Verdict v = JudgeFrames(testing::StandMotion(robot_, 2.0));
   EXPECT_TRUE(v.passed) << ::testing::PrintToString(Failed(v));
-  EXPECT_EQ(v.checks.size(), 16u);
+  EXPECT_EQ(v.checks.size(), 18u);
   EXPECT_EQ(v.metrics.at("frames"), 61);
 }
 

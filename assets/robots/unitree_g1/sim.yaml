@@ -22,6 +22,13 @@ kinematic:
   self_collision_min_tree_distance: 2  # bodies this close in the tree may touch (1 = parent)
   self_collision_exclude: []     # more body pairs that may touch: [[body_a, body_b], ...]
 
+dynamics:                        # could the ground give the forces the motion needs?
+  enabled: true
+  smoothing_frames: 5            # odd: the required ground wrench is averaged over these
+  contact_tolerance_frames: 1    # contacts this many frames either side support a frame too
+  friction_coefficient: 0.7      # foot on floor
+  zmp_margin_m: 0.05             # how far outside the support polygon the ZMP may be
+
 physics:
   free: true                     # simulate with a free floating base
   assisted: true                 # simulate with the root held on the reference
@@ -55,6 +62,12 @@ checks:                          # pass/fail thresholds (.inf disables an "at mo
   max_falls: 0                   # falls, free physics
   max_assist_force_ratio: 0.25   # mean root support force / weight, assisted physics
   max_input_loss_fraction: 0.05  # (missing + late frames) / expected frames
+  # Dynamic feasibility; real motion capture (the hopping clip) gives 0.05-0.08 and 0.11-0.14.
+  max_unsupported_force_ratio: 0.15  # mean force the contacts cannot give / weight
+  max_zmp_outside_fraction: 0.2  # supported frames with the ZMP outside the support polygon
+  # Reported but not judged: open-loop servo replay with no balance controller falls on real
+  # motion capture too, so these measure the missing controller (sim/README.md). [] judges all.
+  advisory: [no_fall, torque, assistance]
 
 render:
   enabled: true                  # contact sheet and video (plots never need OpenGL)
