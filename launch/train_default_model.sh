@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Re-trains the project's default MotionStreamer from scratch on this machine (about an hour on 2
 # idle cores: TAE ~18 min, AR ~35 min, evaluation ~5 min): data set -> TAE -> latents -> AR ->
-# evaluation report. The shipped model in assets/models/default/ was trained with these step
-# counts (its run was cut and resumed at checkpoints, so a re-run is comparable, not identical).
+# the text encoder's WordNet synonym lexicon (seconds) -> evaluation report. The shipped model
+# in assets/models/default/ was trained with these step counts (its run was cut and resumed at
+# checkpoints, so a re-run is comparable, not identical).
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
@@ -40,6 +41,8 @@ say "latents"
 say "AR: $ar_iterations iterations"
 "$bin/kinema_train" ar "${common[@]}" --iterations "$ar_iterations" --batch 64 \
   --max-latents 40 --head-repeat 2 --lr 2e-4 --checkpoint-every 250
+say "text encoder: WordNet synonym lexicon of the training captions"
+"$bin/kinema_dataset" lexicon "$work/dataset" --encoder "$work/model/text_encoder.json"
 say "evaluation"
 real_clips=()
 for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done

@@ -14,10 +14,10 @@ target_link_libraries(model PUBLIC Eigen3::Eigen)
 # Plain C++ (no torch headers): weights I/O, config, schedule, noise, text encoders.
 target_sources(model PRIVATE
   ddpm.cc latent_sampler.cc model_config.cc sampling_presets.cc motion_generator.cc noise.cc random_model.cc
-  state_dict.cc text_encoder.cc hashing_text_encoder.cc
+  state_dict.cc text_encoder.cc hashing_text_encoder.cc synonym_lexicon.cc
   checkpoint/pickle.cc checkpoint/torch_zip.cc checkpoint/safetensors.cc
   checkpoint/weights_format.cc)
-target_link_libraries(model PRIVATE nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(model PRIVATE nlohmann_json::nlohmann_json yaml-cpp kinema_wordnet)
 # The generation service and node (issue 8): streams, pacing, commands, sockets.
 target_sources(model PRIVATE
   motion_input.cc smpl_frame_conversion.cc generation/generation_loop.cc generation/generation_service.cc

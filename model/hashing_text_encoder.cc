@@ -9,7 +9,7 @@ namespace kinema::model {
 namespace {
 
 constexpr char kFormat[] = "kinema-hashing-text-encoder";
-constexpr int kVersion = 1;
+constexpr int kVersion = 2;  // 2 added the optional lexicon ("synonyms", "forms")
 
 // 64-bit FNV-1a of `seed` (as 8 bytes) followed by `text`, then one more mixing step for the
 // low bits (FNV's low bits alone are weak for short strings).
@@ -41,6 +41,12 @@ void HashingTextEncoderConfig::Validate() const {
   if (ngram_min < 1 || ngram_max < ngram_min)
     fail("n-gram lengths must satisfy 1 <= ngram_min <= ngram_max, got " +
          std::to_string(ngram_min) + ", " + std::to_string(ngram_max));
+  for (const auto& [from, to] : synonyms) {
+    const auto it = forms.find(to);
+    if (it == forms.end() || it->second.count("*") == 0) {
+      fail("synonym \"" + from + "\" -> \"" + to + "\": no \"*\" form of \"" + to + "\" in forms");
+    }
+  }
 }
 
 HashingTextEncoderConfig DefaultHashingTextEncoderConfig() {
@@ -69,9 +75,10 @@ std::shared_ptr<const HashingTextEncoder> HashingTextEncoder::Load(const std::st
       throw TextEncoderError(path + ": not a hashing text encoder file (\"format\" must be \"" +
                              kFormat + "\")");
     }
-    if (json.value("version", 0) != kVersion) {
+    const int version = json.value("version", 0);
+    if (version != 1 && version != kVersion) {
       throw TextEncoderError(path + ": version " + json.value("version", nlohmann::json()).dump() +
-                             " is not supported; this build reads version " +
+                             " is not supported; this build reads versions 1 and " +
                              std::to_string(kVersion));
     }
     config.dim = json.at("dim").get<int>();
@@ -85,6 +92,11 @@ std::shared_ptr<const HashingTextEncoder> HashingTextEncoder::Load(const std::st
     config.ngram_max = json.at("ngram_max").get<int>();
     for (const auto& word : json.at("stop_words"))
       config.stop_words.insert(word.get<std::string>());
+    if (json.contains("synonyms")) {
+      config.synonyms = json.at("synonyms").get<std::map<std::string, std::string>>();
+      config.forms =
+          json.at("forms").get<std::map<std::string, std::map<std::string, std::string>>>();
+    }
   } catch (const nlohmann::json::exception& e) {
     throw TextEncoderError(path + ": not a valid hashing text encoder file: " + e.what());
   }
@@ -109,7 +121,9 @@ void HashingTextEncoder::Save(const std::string& path) const {
                                {"ngram_weight", config_.ngram_weight},
                                {"ngram_min", config_.ngram_min},
                                {"ngram_max", config_.ngram_max},
-                               {"stop_words", config_.stop_words}};
+                               {"stop_words", config_.stop_words},
+                               {"synonyms", config_.synonyms},
+                               {"forms", config_.forms}};
   std::ofstream out(path, std::ios::trunc);
   out << json.dump(2) << "\n";
   if (!out.flush()) throw TextEncoderError(path + ": cannot write the hashing text encoder file");
@@ -124,7 +138,7 @@ std::vector<std::string> HashingTextEncoder::ContentWords(const std::string& tex
   std::vector<std::string> words;
   std::string word;
   const auto flush = [&] {
-    if (!word.empty() && config_.stop_words.count(word) == 0) words.push_back(word);
+    if (!word.empty() && config_.stop_words.count(word) == 0) words.push_back(Substitute(word));
     word.clear();
   };
   for (char c : text) {
@@ -146,6 +160,27 @@ void HashingTextEncoder::AddHashed(const std::string& item, float weight,
     const size_t index = static_cast<size_t>(h % static_cast<uint64_t>(config_.dim));
     (*feature)[index] += (h >> 63) ? -weight : weight;
   }
+}
+
+std::string HashingTextEncoder::Substitute(const std::string& word) const {
+  if (config_.synonyms.empty()) return word;
+  const auto synonym = config_.synonyms.find(Stem(word));
+  if (synonym == config_.synonyms.end()) return word;
+  const std::map<std::string, std::string>& forms = config_.forms.at(synonym->second);
+  const auto same_ending = forms.find(Ending(word));
+  return same_ending != forms.end() ? same_ending->second : forms.at("*");
+}
+
+std::string HashingTextEncoder::Ending(const std::string& word) {
+  const std::string stem = Stem(word);
+  for (const char* ending : {"ing", "ed"}) {
+    const size_t n = std::char_traits<char>::length(ending);
+    if (word.size() > n && word.compare(word.size() - n, n, ending) == 0 &&
+        stem.size() < word.size())
+      return ending;
+  }
+  if (stem.size() < word.size() && word.back() == 's') return "s";
+  return "";
 }
 
 std::string HashingTextEncoder::Stem(const std::string& word) {

@@ -21,11 +21,19 @@
 // The empty text (and any text with no content word) gives the zero vector: the unconditional
 // feature of classifier-free guidance.
 //
-// Its parameters are a small JSON file (format "kinema-hashing-text-encoder", version 1); the
-// default is assets/text_encoder/hashing.json. Immutable, thread-safe.
+// Synonyms: a word whose stem no training caption uses means nothing to a model trained on
+// hashed training words ("leaps" shares no feature with "jumps"). An optional lexicon maps such
+// stems to training stems ("leap" -> "jump", built from WordNet by model/synonym_lexicon.h);
+// before hashing, a mapped word is replaced by the training word of that stem with the same
+// ending ("leaps" -> "jumps", "leaping" -> "jumping"). Training captions are unaffected (their
+// stems are never keys), so a lexicon can be added to a trained model.
+//
+// Its parameters are a small JSON file (format "kinema-hashing-text-encoder", version 2; version
+// 1 files, without a lexicon, still load). Immutable, thread-safe.
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -46,8 +54,13 @@ struct HashingTextEncoderConfig {
   int ngram_min = 3;           // character n-gram lengths, of the word wrapped in '<' '>'
   int ngram_max = 4;
   std::set<std::string> stop_words;  // dropped before hashing
+  // The lexicon: stem of an unknown word -> training stem, and per training stem its training
+  // words by ending ("", "s", "ed", "ing"; "*": the most frequent one).
+  std::map<std::string, std::string> synonyms;
+  std::map<std::string, std::map<std::string, std::string>> forms;
 
-  // Throws TextEncoderError for a non-positive dim or hashes, negative weights or bad n-grams.
+  // Throws TextEncoderError for a non-positive dim or hashes, negative weights, bad n-grams, or
+  // a synonym whose target stem has no "*" form.
   void Validate() const;
 };
 
@@ -68,14 +81,19 @@ class HashingTextEncoder final : public TextEncoder {
   // Never throws for any input bytes (non-ASCII bytes separate words).
   std::vector<float> Encode(const std::string& text) const override;
 
-  // The content words of `text` as Encode sees them (lowercased, stop words removed).
+  // The content words of `text` as Encode sees them (lowercased, stop words removed, lexicon
+  // synonyms replaced).
   std::vector<std::string> ContentWords(const std::string& text) const;
   // `word` without an English inflection: -ing, -ed, -es, -s, then a final e or a doubled final
   // consonant ("waving" -> "wav", "waves" -> "wav", "spinning" -> "spin").
   static std::string Stem(const std::string& word);
+  // The inflection Stem removes: "ing", "ed", "s" (also for -es) or "".
+  static std::string Ending(const std::string& word);
   const HashingTextEncoderConfig& config() const { return config_; }
 
  private:
+  // `word`, or its lexicon replacement.
+  std::string Substitute(const std::string& word) const;
   // Adds weight * h(item) to `feature`.
   void AddHashed(const std::string& item, float weight, std::vector<float>* feature) const;
 

@@ -4,16 +4,20 @@
 //   kinema_dataset report [--real F]  realism: generated jumps vs a real clip, gait vs literature
 //   kinema_dataset render DIR         one stick-figure PNG per family (docs/dataset/)
 //   kinema_dataset families           the registry
+//   kinema_dataset lexicon DIR --encoder F   add the WordNet synonym lexicon to a text encoder
 // Exit status 0 on success, 1 on failure, 2 on a bad command line.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <fstream>
 #include <string>
 #include <vector>
 
 #include "model/dataset_writer.h"
 #include "model/realism_report.h"
 #include "model/stick_figure.h"
+#include "model/synonym_lexicon.h"
+#include "model/training_data.h"
 
 int main(int argc, char** argv) {
   using namespace kinema::model;
@@ -68,6 +72,22 @@ int main(int argc, char** argv) {
   render->add_option("--panels", panels, "frames per picture (default 8)")
       ->check(CLI::Range(1, 32));
   app.add_subcommand("families", "list the motion families");
+  std::string encoder_path, encoder_out, wordnet_dir;
+  CLI::App* lexicon = app.add_subcommand(
+      "lexicon", "add the WordNet synonym lexicon of the training captions to a text encoder");
+  lexicon->add_option("dataset", out, "data set folder (its train split's captions)")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  lexicon->add_option("--encoder", encoder_path, "hashing text encoder JSON (text_encoder.json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  lexicon->add_option("--out", encoder_out, "where to write it (default: --encoder, in place)");
+  lexicon->add_option("--wordnet", wordnet_dir, "WordNet dict folder (default /usr/share/wordnet)")
+      ->check(CLI::ExistingDirectory);
+  lexicon->footer(
+      "Maps words no training caption uses to training words by WordNet synonyms and hyponyms\n"
+      "(model/synonym_lexicon.h); training captions encode exactly as before, so a trained\n"
+      "model keeps working. Prints how many of the data set's held-out caption words it maps.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -88,6 +108,33 @@ int main(int argc, char** argv) {
       for (const std::string& path :
            RenderFamilyPictures(out, config.seed, config.clips.families, panels)) {
         std::printf("%s\n", path.c_str());
+      }
+    } else if (lexicon->parsed()) {
+      std::vector<std::string> captions;
+      for (const std::string& id : ReadSplit(out, "train")) {
+        for (const ClipCaption& c : ReadCaptions(out, id)) captions.push_back(c.text);
+      }
+      const auto encoder = HashingTextEncoder::Load(encoder_path);
+      const SynonymLexicon words = BuildSynonymLexicon(captions, *encoder, wordnet_dir);
+      HashingTextEncoderConfig config = encoder->config();
+      config.synonyms = words.synonyms;
+      config.forms = words.forms;
+      HashingTextEncoder(config).Save(encoder_out.empty() ? encoder_path : encoder_out);
+      std::printf(
+          "%s: %zu synonyms for the %zu training stems (%zu of %zu training words in "
+          "WordNet)\n",
+          (encoder_out.empty() ? encoder_path : encoder_out).c_str(), words.synonyms.size(),
+          words.training_stems, words.found_in_wordnet, words.training_words);
+      std::ifstream held_out(out + "/heldout_captions.txt");
+      std::vector<std::string> texts;
+      for (std::string line; std::getline(held_out, line);) {
+        texts.push_back(
+            line.substr(line.find('\t') == std::string::npos ? 0 : line.find('\t') + 1));
+      }
+      if (!texts.empty()) {
+        const LexiconCoverage c = Coverage(texts, captions, *encoder, words);
+        std::printf("held-out captions: %zu of their %zu words unknown to training are mapped\n",
+                    c.mapped, c.unknown_words);
       }
     } else {
       for (const MotionFamily& f : MotionFamilies()) {

@@ -78,6 +78,7 @@ kinema_test(model/few_step_sampler_test LIBS kinema::model LABELS unit)
 kinema_test(model/allocation_test LIBS kinema::model nlohmann_json::nlohmann_json LABELS model)
 kinema_test(model/text_encoder_test LIBS kinema::model LABELS unit)
 kinema_test(model/hashing_text_encoder_test LIBS kinema::model LABELS unit)
+kinema_test(model/synonym_lexicon_test LIBS kinema::model LABELS unit)
 # Training (issue 7): real LibTorch steps on a small generated data set.
 kinema_test(model/tae_training_test LIBS kinema::model LABELS model)
 kinema_test(model/ar_training_test LIBS kinema::model LABELS model)

@@ -42,7 +42,10 @@ diffusion:
 sampling:
   cfg_scale: 4.0
   temperature: 1.0
-  end_threshold: 0.1
+  end_threshold: 0.5         # distance to the end latent that ends a motion. No training latent
+                             # comes closer than 1.38; on the default model 0.1 ended 27 % of the
+                             # evaluation's generations, 0.5 about 55 %, with the same prompt
+                             # following (1.0: 63 %, spins cut short)
   max_latents: 0
 
 text_encoder:

@@ -150,10 +150,72 @@ TEST(HashingTextEncoderTest, FileRoundTripAndRegistry) {
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("dim"), std::string::npos) << e.what();
   }
-  std::ofstream(path) << R"({"format": "kinema-hashing-text-encoder", "version": 2})";
+  std::ofstream(path) << R"({"format": "kinema-hashing-text-encoder", "version": 3})";
   EXPECT_THROW(MakeTextEncoder({"hashing", path}), TextEncoderError);
+  // Version 1 files (before the lexicon) still load, with no synonyms.
+  std::ofstream(path) << R"({"format": "kinema-hashing-text-encoder", "version": 1, "dim": 768,
+    "seed": 1, "hashes": 2, "word_weight": 1, "stem_weight": 0.8, "bigram_weight": 0.6,
+    "ngram_weight": 0.5, "ngram_min": 3, "ngram_max": 4, "stop_words": ["a"]})";
+  EXPECT_TRUE(HashingTextEncoder::Load(path)->config().synonyms.empty());
   std::remove(path.c_str());
   EXPECT_THROW(MakeTextEncoder({"hashing", path}), TextEncoderError);  // missing file
+}
+
+HashingTextEncoderConfig WithLexicon() {
+  HashingTextEncoderConfig config = DefaultHashingTextEncoderConfig();
+  config.synonyms = {{"leap", "jump"}, {"twirl", "spin"}};
+  config.forms = {{"jump", {{"*", "jumps"}, {"s", "jumps"}, {"ing", "jumping"}, {"", "jump"}}},
+                  {"spin", {{"*", "spins"}}}};
+  return config;
+}
+
+TEST(HashingTextEncoderTest, ALexiconWordEncodesAsItsTrainingWordWithTheSameEnding) {
+  const HashingTextEncoder encoder(WithLexicon());
+  EXPECT_EQ(encoder.Encode("someone leaps forward"), encoder.Encode("someone jumps forward"));
+  EXPECT_EQ(encoder.Encode("leaping"), encoder.Encode("jumping"));
+  EXPECT_EQ(encoder.Encode("a leap"), encoder.Encode("a jump"));
+  EXPECT_EQ(encoder.Encode("she twirled"), encoder.Encode("she spins")) << "no -ed form: the *";
+  EXPECT_EQ(encoder.ContentWords("an individual leaps"), (std::vector<std::string>{"jumps"}));
+  EXPECT_NE(encoder.Encode("someone leapt"), encoder.Encode("someone jumps"))
+      << "an irregular form has another stem: not in this lexicon";
+}
+
+TEST(HashingTextEncoderTest, ALexiconLeavesTrainingWordsAsTheyWere) {
+  const HashingTextEncoder plain(DefaultHashingTextEncoderConfig());
+  const HashingTextEncoder with(WithLexicon());
+  for (const auto& [family, captions] : Families()) {
+    for (const std::string& caption : captions) {
+      EXPECT_EQ(with.Encode(caption), plain.Encode(caption)) << caption;
+    }
+  }
+}
+
+TEST(HashingTextEncoderTest, TheLexiconSurvivesTheFileAndABrokenOneIsRefused) {
+  const std::string path = "/tmp/kinema-hashing-lexicon-" + std::to_string(::getpid()) + ".json";
+  HashingTextEncoder(WithLexicon()).Save(path);
+  const auto loaded = HashingTextEncoder::Load(path);
+  EXPECT_EQ(loaded->config().synonyms, WithLexicon().synonyms);
+  EXPECT_EQ(loaded->Encode("leaps"), HashingTextEncoder(WithLexicon()).Encode("jumps"));
+  std::remove(path.c_str());
+
+  HashingTextEncoderConfig broken = WithLexicon();
+  broken.forms.erase("spin");
+  try {
+    HashingTextEncoder encoder(broken);
+    ADD_FAILURE() << "a synonym without forms was accepted";
+  } catch (const TextEncoderError& e) {
+    EXPECT_NE(std::string(e.what()).find("twirl"), std::string::npos) << e.what();
+  }
+}
+
+TEST(HashingTextEncoderTest, EndingIsWhatStemRemoves) {
+  EXPECT_EQ(HashingTextEncoder::Ending("walks"), "s");
+  EXPECT_EQ(HashingTextEncoder::Ending("waves"), "s");
+  EXPECT_EQ(HashingTextEncoder::Ending("spinning"), "ing");
+  EXPECT_EQ(HashingTextEncoder::Ending("jumped"), "ed");
+  EXPECT_EQ(HashingTextEncoder::Ending("wave"), "");
+  EXPECT_EQ(HashingTextEncoder::Ending("roll"), "");
+  EXPECT_EQ(HashingTextEncoder::Ending("is"), "") << "too short to carry an ending";
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 # The default model: trained by launch/train_default_model.sh (kinema_train, model/training.h) on
-# the procedural data set (kinema_dataset generate --count 10000 --seed 1). Evaluation:
-# evaluation.md beside this file.
+# the procedural data set (kinema_dataset generate --count 10000 --seed 1); its text encoder
+# carries the WordNet synonym lexicon of the training captions (kinema_dataset lexicon), and the
+# motion ends at a distance of 0.5 from the end latent. Evaluation: evaluation.md beside this
+# file.
 format: kinema-model-config
 version: 1
 name: kinema-default
@@ -34,7 +36,7 @@ diffusion:
 sampling:
   cfg_scale: 4
   temperature: 1
-  end_threshold: 0.100000001
+  end_threshold: 0.5
   max_latents: 0
 files:
   tae_weights: model.safetensors
