@@ -210,8 +210,9 @@ kinema_sim_test(sim/report_writer_test LABELS integration)
 # The node: in-process playout logic, and kinema_sim as a process over real sockets.
 kinema_sim_test(sim/stream_player_test LABELS unit)
 kinema_sim_test(sim/sim_node_test LABELS integration)
-target_compile_definitions(sim_sim_node_test PRIVATE KINEMA_SIM_BIN="$<TARGET_FILE:kinema_sim>")
-add_dependencies(sim_sim_node_test kinema_sim)
+target_compile_definitions(sim_sim_node_test PRIVATE KINEMA_SIM_BIN="$<TARGET_FILE:kinema_sim>"
+                                                 KINEMA_RETARGET_BIN="$<TARGET_FILE:kinema_retarget>")
+add_dependencies(sim_sim_node_test kinema_sim kinema_retarget)
 # --- launcher (issue 11): launch files in-process; kinema_launch as a process on real programs ---
 kinema_test(msgs/launcher_test LIBS kinema::msgs LABELS integration)
 target_compile_definitions(msgs_launcher_test PRIVATE KINEMA_LAUNCH_BIN="$<TARGET_FILE:kinema_launch>"

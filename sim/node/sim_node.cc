@@ -52,7 +52,8 @@ std::string FailedChecks(const Verdict& verdict) {
     char value[64];
     std::snprintf(value, sizeof(value), "%.4g %s %.4g", c.value, c.at_most ? ">" : "<",
                   c.threshold);
-    text += "  FAIL " + c.name + ": " + c.metric + " = " + value + " (" + c.description + ")\n";
+    text += std::string(c.advisory ? "  fail (advisory) " : "  FAIL ") + c.name + ": " + c.metric +
+            " = " + value + " (" + c.description + ")\n";
   }
   return text;
 }

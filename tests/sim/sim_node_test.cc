@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -70,7 +71,9 @@ TEST_F(SimNodeTest, ValidateReportsThePassingMotionAndExitsWithZero) {
 TEST_F(SimNodeTest, ValidateExitsWithThreeWhenTheVerdictIsFail) {
   ChildProcess run(Command({"validate", Csv("fall.csv", testing::FloatingMotion(robot_))}));
   ASSERT_EQ(run.Wait(seconds(120)), kExitVerdictFailed) << run.stderr_text();
-  EXPECT_NE(run.stdout_text().find("FAIL no_fall"), std::string::npos) << run.stdout_text();
+  EXPECT_NE(run.stdout_text().find("FAIL support_force"), std::string::npos) << run.stdout_text();
+  EXPECT_NE(run.stdout_text().find("fail (advisory) no_fall"), std::string::npos)
+      << run.stdout_text();
 }
 
 TEST_F(SimNodeTest, ValidateRefusesAFileForAnotherRobotWithAClearMessage) {
@@ -195,6 +198,34 @@ TEST_F(SimNodeTest, StreamsReportsPerStreamAndCountsWhatItCannotUse) {
 
   node.Signal(SIGTERM);
   EXPECT_EQ(node.Wait(seconds(30)), 0) << node.stderr_text();
+}
+
+// Real motion capture (the shared hopping clip), retargeted onto the project's humanoid by
+// kinema_retarget, passes the whole verdict: the dynamic feasibility checks are calibrated so
+// that real motion does, while the open-loop physics checks it fails are advisory.
+TEST(SimRealClipTest, TheRetargetedRealClipPassesOnKinemaHumanoid) {
+  const std::string dir = "/tmp/kinema-sim-real-clip-" + std::to_string(getpid());
+  mkdir(dir.c_str(), 0755);
+  const std::string robot = std::string(KINEMA_SOURCE_DIR) + "/assets/robots/kinema_humanoid/";
+  ChildProcess retarget({KINEMA_RETARGET_BIN, "--config", robot + "retarget.yaml", "batch",
+                         std::string(KINEMA_SHARED_DIR) + "/data/clip_000000_272.npy",
+                         dir + "/clip.csv"});
+  ASSERT_EQ(retarget.Wait(seconds(120)), 0) << retarget.stderr_text();
+  ChildProcess sim({KINEMA_SIM_BIN, "--config", robot + "sim.yaml", "--robot",
+                    robot + "kinema_humanoid.xml", "--scene", robot + "scene.xml", "--set",
+                    "render.enabled=false", "validate", dir + "/clip.csv", "--out", dir + "/r"});
+  const int status = sim.Wait(seconds(120));
+  std::ifstream in(dir + "/r/report.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  std::system(("rm -rf " + dir).c_str());
+  ASSERT_EQ(status, 0) << sim.stdout_text() << sim.stderr_text();
+  std::map<std::string, nlohmann::json> checks;
+  for (const auto& c : j["checks"]) checks[c["name"]] = c;
+  EXPECT_TRUE(checks.at("support_force")["passed"].get<bool>());
+  EXPECT_TRUE(checks.at("zmp")["passed"].get<bool>());
+  EXPECT_GT(j["metrics"]["dynamics_flight_frames"].get<double>(), 50) << "it hops: real flight";
+  EXPECT_FALSE(checks.at("no_fall")["passed"].get<bool>()) << "open loop, it falls";
+  EXPECT_TRUE(checks.at("no_fall")["advisory"].get<bool>());
 }
 
 }  // namespace
