@@ -99,6 +99,10 @@ struct ArTrainingOptions {
   int warmup = 0;                // iterations of warm-up; 0: iterations / 10
   double text_dropout = 0.1;     // share of captions replaced by the empty text
   double two_forward_max = 0.5;  // replaced share of input latents at the end of training
+  // Share of the windows on a caption that starts after another (the second segment of a
+  // two-segment clip) that begin inside the earlier segment: those latents are context only
+  // (no loss), as in a stream where a prompt is appended after other motion.
+  double context_share = 0.5;
   uint64_t seed = 1;
   int threads = 2;
   int64_t checkpoint_every = 500;

@@ -55,6 +55,9 @@ int main(int argc, char** argv) {
   ar_cmd->add_option("--lr", ar.learning_rate, "peak learning rate (default 1e-4)");
   ar_cmd->add_option("--warmup", ar.warmup, "warm-up iterations (0: a tenth of the run)");
   ar_cmd->add_option("--two-forward", ar.two_forward_max, "final Two-Forward share (default 0.5)");
+  ar_cmd->add_option("--context-share", ar.context_share,
+                     "share of second-segment windows that start in the motion before, as "
+                     "context (default 0.5)");
   ar_cmd->add_option("--text-encoder", ar.text_encoder_file, "hashing encoder parameters file");
   bool float32_export = false;
   ar_cmd->add_flag("--float32", float32_export, "write the model's matrices in float32, not 16");

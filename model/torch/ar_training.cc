@@ -123,6 +123,7 @@ void CheckOptions(const ArTrainingOptions& o) {
   if (!(o.text_dropout >= 0 && o.text_dropout <= 1)) fail("text dropout must lie in [0, 1]");
   if (!(o.two_forward_max >= 0 && o.two_forward_max <= 1))
     fail("the Two-Forward share must lie in [0, 1]");
+  if (!(o.context_share >= 0 && o.context_share <= 1)) fail("the context share must lie in [0, 1]");
   if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
     fail("warmup must be >= 0, checkpoint and log intervals >= 1");
   if (o.model.transformer.text_dim != 768 && o.text_encoder_file.empty())
@@ -152,6 +153,7 @@ nlohmann::json ArIdentity(const ArTrainingOptions& o, int64_t warmup) {
           {"warmup", warmup},
           {"text_dropout", o.text_dropout},
           {"two_forward_max", o.two_forward_max},
+          {"context_share", o.context_share},
           {"seed", o.seed},
           {"max_clips", o.max_clips}};
 }
@@ -169,7 +171,7 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
   const int latent_dim = o.model.tae.latent_dim;
   struct Pick {
     const CaptionedSpan* span;
-    int64_t start, count;
+    int64_t start, count;  // the window: latents [start, start + count) of the clip
     bool empty_text;
   };
   std::vector<Pick> picks;
@@ -177,11 +179,10 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int b = 0; b < o.batch; ++b) {
     const CaptionedSpan& span = data.spans[rng() % data.spans.size()];
-    const int64_t length = span.end - span.begin;
-    const int64_t count = std::min<int64_t>(length, max_latents);
-    const int64_t start = span.begin + static_cast<int64_t>(rng() % (length - count + 1));
-    picks.push_back({&span, start, count, unit(rng) < o.text_dropout});
-    longest = std::max(longest, count);
+    const TrainingWindow w =
+        ChooseTrainingWindow(span.begin, span.end, max_latents, o.context_share, rng);
+    picks.push_back({&span, w.start, w.count, unit(rng) < o.text_dropout});
+    longest = std::max(longest, w.count);
   }
   ArBatch batch;
   batch.inputs = at::zeros({o.batch, longest, latent_dim});
@@ -200,10 +201,11 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
                   inputs + (b * longest + i) * latent_dim);
     }
     // Output i (after the text and i latents) predicts latent start + i; after the span's last
-    // latent comes the end latent.
+    // latent comes the end latent. Latents before the span are context: no target.
     for (int64_t i = 0; i <= p.count; ++i) {
       const int64_t source = p.start + i;
       if (source > p.span->end) break;
+      if (source < p.span->begin) continue;
       const float* target =
           source < p.span->end ? z.values.data() + source * latent_dim : data.end_latent.data();
       std::copy_n(target, latent_dim, targets + (b * (longest + 1) + i) * latent_dim);
@@ -340,7 +342,8 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
       at::NoGradGuard no_grad;
       const at::Generator generator = torch_impl::IterationGenerator(options.seed, it, 1);
       const at::Tensor c = model.Transformer(batch.text, batch.inputs).narrow(1, 0, length);
-      const at::Tensor x0 = batch.targets.narrow(1, 0, length);  // == the inputs where valid
+      // The inputs themselves (not the targets, which context latents do not have).
+      const at::Tensor x0 = batch.inputs;
       const int64_t n = batch.inputs.size(0) * length;
       const at::Tensor t = at::randint(0, sqrt_abar.size(0), {n}, generator, at::kLong);
       const at::Tensor noise = at::randn({n, x0.size(2)}, generator);

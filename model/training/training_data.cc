@@ -1,5 +1,6 @@
 #include "model/training_data.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -125,6 +126,23 @@ TrainingSet ReadTrainingSet(const std::string& dataset, const TrainingSetOptions
     set.clips.push_back(std::move(clip));
   }
   return set;
+}
+
+TrainingWindow ChooseTrainingWindow(int64_t begin, int64_t end, int64_t max_latents,
+                                    double context_share, std::mt19937_64& rng) {
+  TrainingWindow w;
+  const int64_t length = end - begin;
+  w.count = std::min<int64_t>(length, max_latents);
+  w.start = begin + static_cast<int64_t>(rng() % static_cast<uint64_t>(length - w.count + 1));
+  w.first_target = begin;
+  if (begin > 0 && context_share > 0 &&
+      std::uniform_real_distribution<double>(0, 1)(rng) < context_share) {
+    const int64_t most = std::max<int64_t>(1, std::min<int64_t>(begin, max_latents / 2));
+    const int64_t context = 1 + static_cast<int64_t>(rng() % static_cast<uint64_t>(most));
+    w.start = begin - context;
+    w.count = std::min<int64_t>(end - w.start, max_latents);
+  }
+  return w;
 }
 
 }  // namespace kinema::model
