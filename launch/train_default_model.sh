@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Re-trains the project's default MotionStreamer from scratch on this machine (about an hour on 2
-# idle cores: TAE ~18 min, AR ~35 min, evaluation ~5 min): data set -> TAE -> latents -> AR ->
+# Re-trains the project's default MotionStreamer from scratch on this machine (about an hour and
+# a half on 2 idle cores: TAE ~18 min, AR ~60 min, evaluation ~5 min): data set -> TAE -> latents -> AR ->
 # the text encoder's WordNet synonym lexicon (seconds) -> evaluation report. The shipped model
-# in assets/models/default/ was trained with these step counts (its run was cut and resumed at
-# checkpoints, so a re-run is comparable, not identical).
+# in assets/models/default/ was trained with these step counts (its TAE run was cut and resumed
+# at a checkpoint, and its AR stage was re-run on the same latents, so a re-run is comparable,
+# not identical).
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
@@ -16,7 +17,7 @@ threads="${THREADS:-2}"
 seed="${SEED:-1}"
 clips="${CLIPS:-10000}"
 tae_iterations="${TAE_ITERATIONS:-3000}"
-ar_iterations="${AR_ITERATIONS:-1750}"
+ar_iterations="${AR_ITERATIONS:-3000}"
 # OpenMP workers sleep instead of spinning at barriers: on a shared 2-core machine spinning
 # made training 5x slower whenever anything else ran (measured: 0.3 vs 1.5 TAE it/s).
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"

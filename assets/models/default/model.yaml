@@ -31,8 +31,13 @@ head:
 diffusion:
   train_steps: 50
   sampling_steps: 25
+  sampler: ddpm
   schedule: cosine
   clip_x0: 5
+precision:
+  transformer: float32
+  head: float32
+  head_modulation: float32
 sampling:
   cfg_scale: 4
   temperature: 1
