@@ -54,6 +54,14 @@ int SenseRank(const std::string& word, int pos, long offset, int fallback) {
   return rank;
 }
 
+// `encoder` without its lexicon: what a model trained on the plain captions sees.
+HashingTextEncoder WithoutLexicon(const HashingTextEncoder& encoder) {
+  HashingTextEncoderConfig config = encoder.config();
+  config.synonyms.clear();
+  config.forms.clear();
+  return HashingTextEncoder(config);
+}
+
 struct Candidate {
   double score = 0.0;
   std::string target;  // training stem
@@ -72,10 +80,8 @@ SynonymLexicon BuildSynonymLexicon(const std::vector<std::string>& training_capt
         (wordnet_dir.empty() ? std::string(" (install wordnet-base)") : " in " + wordnet_dir) +
         ": its data files (data.verb, index.verb, ...) were not found");
   }
-  HashingTextEncoderConfig plain = encoder.config();
-  plain.synonyms.clear();
-  plain.forms.clear();
-  const HashingTextEncoder base(plain);
+  const HashingTextEncoder base = WithoutLexicon(encoder);
+  const std::set<std::string>& stop_words = base.config().stop_words;
 
   // The training vocabulary: word and stem frequencies, and each stem's most frequent word per
   // ending.
@@ -104,7 +110,7 @@ SynonymLexicon BuildSynonymLexicon(const std::vector<std::string>& training_capt
   // "move" only in a later sense), then to the training word (`target_rank`).
   const auto offer = [&](std::string word, int pos, long offset, double relation, int target_rank,
                          const std::string& target) {
-    if (!PlainWord(&word) || plain.stop_words.count(word) > 0) return;
+    if (!PlainWord(&word) || stop_words.count(word) > 0) return;
     const std::string key = HashingTextEncoder::Stem(word);
     if (stem_count.count(key) > 0) return;  // a training stem keeps its own meaning
     const int rank = SenseRank(word, pos, offset, 20);
@@ -161,10 +167,7 @@ SynonymLexicon BuildSynonymLexicon(const std::vector<std::string>& training_capt
 LexiconCoverage Coverage(const std::vector<std::string>& texts,
                          const std::vector<std::string>& training_captions,
                          const HashingTextEncoder& base_encoder, const SynonymLexicon& lexicon) {
-  HashingTextEncoderConfig plain_config = base_encoder.config();
-  plain_config.synonyms.clear();
-  plain_config.forms.clear();
-  const HashingTextEncoder base(plain_config);
+  const HashingTextEncoder base = WithoutLexicon(base_encoder);
   std::set<std::string> training_stems;
   for (const std::string& caption : training_captions) {
     for (const std::string& w : base.ContentWords(caption)) {

@@ -128,8 +128,8 @@ int main(int argc, char** argv) {
       std::ifstream held_out(out + "/heldout_captions.txt");
       std::vector<std::string> texts;
       for (std::string line; std::getline(held_out, line);) {
-        texts.push_back(
-            line.substr(line.find('\t') == std::string::npos ? 0 : line.find('\t') + 1));
+        const size_t tab = line.find('\t');  // "id<TAB>caption"
+        texts.push_back(tab == std::string::npos ? line : line.substr(tab + 1));
       }
       if (!texts.empty()) {
         const LexiconCoverage c = Coverage(texts, captions, *encoder, words);

@@ -99,7 +99,6 @@ class DynamicsChecker {
   const mjModel& contact_model_;  // robot_.contact_model(): ground contacts
   retarget::UniqueMjData data_;   // Newton-Euler; never runs collision (no contact forces)
   retarget::UniqueMjData contact_data_;
-  int window_ = 5;  // frames averaged, odd
   double friction_ = 0.7;
   int contact_tolerance_ = 1;  // frames either side whose contacts support the judged one
   double zmp_margin_m_ = 0.02;
@@ -107,7 +106,7 @@ class DynamicsChecker {
   std::vector<double> qpos_;  // [3 * nq], ring
   std::array<double, 3> time_{};
   uint64_t given_ = 0;
-  // Terms of the last `window_` frames with derivatives, ring.
+  // Terms of the last dynamics.smoothing_frames frames with derivatives, ring.
   std::vector<FrameTerms> terms_;
   uint64_t computed_ = 0;
   std::vector<double> qvel_, qacc_, vel_a_, vel_b_;  // [nv] workspace

@@ -47,14 +47,13 @@ DynamicsChecker::DynamicsChecker(const SimRobot& robot)
       contact_model_(robot.contact_model()),
       data_(retarget::MakeData(robot.model())),
       contact_data_(retarget::MakeData(robot.contact_model())),
-      window_(robot.settings().dynamics.smoothing_frames),
       friction_(robot.settings().dynamics.friction_coefficient),
       contact_tolerance_(robot.settings().dynamics.contact_tolerance_frames),
       zmp_margin_m_(robot.settings().dynamics.zmp_margin_m),
       series_(Channels()) {
   const size_t nq = static_cast<size_t>(model_.nq), nv = static_cast<size_t>(model_.nv);
   qpos_.resize(3 * nq);
-  terms_.resize(static_cast<size_t>(window_));
+  terms_.resize(static_cast<size_t>(robot.settings().dynamics.smoothing_frames));
   qvel_.resize(nv);
   qacc_.resize(nv);
   vel_a_.resize(nv);
