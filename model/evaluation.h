@@ -107,6 +107,9 @@ struct ContinuationTrial {
   int switch_frame = 0;
   bool first_ok = false;           // walk probe on the frames before the switch
   bool second_ok = false;          // turn probe (heading change >= 45 deg left) on the frames after
+  double yaw_after_deg = 0.0;      // heading change after the switch (left positive)
+  int latents_after = 0;           // latents generated for the second prompt
+  bool second_ended = false;       // the second prompt ended via the end latent
   double switch_peak_speed = 0.0;  // m/s, max joint speed within +-4 frames of the switch
   double other_peak_speed = 0.0;   // m/s, max joint speed elsewhere in the stream
   bool smooth() const { return switch_peak_speed <= other_peak_speed; }

@@ -123,6 +123,14 @@ void ModelConfig::Validate() const {
   Require(t.mlp_hidden >= 0, "transformer.mlp_hidden", "must be >= 0 (0 = derived)", t.mlp_hidden);
   Require(t.rope_base > 1, "transformer.rope_base", "must be > 1", t.rope_base);
   Require(t.norm_eps > 0, "transformer.norm_eps", "must be positive", t.norm_eps);
+  Require(t.window_latents >= 0 && t.window_latents <= t.block_size - 1,
+          "transformer.window_latents",
+          "must be in [0, block_size - 1 = " + std::to_string(t.block_size - 1) + "] (0: all)",
+          t.window_latents);
+  Require(t.append_context_latents >= 0 && t.append_context_latents <= t.ResolvedWindowLatents(),
+          "transformer.append_context_latents",
+          "must be in [0, the window = " + std::to_string(t.ResolvedWindowLatents()) + "] (0: all)",
+          t.append_context_latents);
   Require(head.width > 0, "head.width", "must be positive", head.width);
   Require(head.blocks > 0, "head.blocks", "must be positive", head.blocks);
   Require(head.frequency_dim > 0 && head.frequency_dim % 2 == 0, "head.frequency_dim",
@@ -194,7 +202,7 @@ ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& so
 
   Section t(root, "transformer", source, true,
             {"block_size", "layers", "heads", "embed_dim", "text_dim", "mlp_hidden", "rope_base",
-             "norm_eps"});
+             "norm_eps", "window_latents", "append_context_latents"});
   t.Get("block_size", &c.transformer.block_size, true);
   t.Get("layers", &c.transformer.layers, true);
   t.Get("heads", &c.transformer.heads, true);
@@ -203,6 +211,8 @@ ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& so
   t.Get("mlp_hidden", &c.transformer.mlp_hidden, false);
   t.Get("rope_base", &c.transformer.rope_base, false);
   t.Get("norm_eps", &c.transformer.norm_eps, false);
+  t.Get("window_latents", &c.transformer.window_latents, false);
+  t.Get("append_context_latents", &c.transformer.append_context_latents, false);
 
   Section head(root, "head", source, true, {"width", "blocks", "frequency_dim"});
   head.Get("width", &c.head.width, true);

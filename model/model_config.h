@@ -47,8 +47,17 @@ struct TransformerConfig {
   int mlp_hidden = 0;        // SwiGLU hidden size; 0 = the published rule from embed_dim
   double rope_base = 10000;  // RoPE frequency base
   float norm_eps = 1e-5f;    // RMSNorm epsilon
+  // Latents a stream's transformer attends to: the sequence length the model was trained on
+  // (kinema_train ar --max-latents). Past it the window slides, so that no position is one the
+  // model never saw. 0 = block_size - 1 (the published model, trained on whole motions).
+  int window_latents = 0;
+  // Latents of motion kept as context when a prompt is appended: as many as the trainer's
+  // context windows held (max_latents / 2), so the new caption starts where it was trained to.
+  // 0 = the whole window.
+  int append_context_latents = 0;
 
   int head_size() const { return embed_dim / heads; }
+  int ResolvedWindowLatents() const { return window_latents > 0 ? window_latents : block_size - 1; }
   // mlp_hidden, or int(8 * D / 3) rounded up to a multiple of 256 (2048 for D = 768).
   int ResolvedMlpHidden() const;
 };

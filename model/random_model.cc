@@ -89,6 +89,12 @@ std::string ModelConfigYaml(const ModelConfig& c, const ModelFiles& files,
   y << YAML::Key << "mlp_hidden" << YAML::Value << c.transformer.mlp_hidden;
   y << YAML::Key << "rope_base" << YAML::Value << c.transformer.rope_base;
   y << YAML::Key << "norm_eps" << YAML::Value << c.transformer.norm_eps;
+  if (c.transformer.window_latents > 0)
+    y << YAML::Key << "window_latents" << YAML::Value << c.transformer.window_latents;
+  if (c.transformer.append_context_latents > 0) {
+    y << YAML::Key << "append_context_latents" << YAML::Value
+      << c.transformer.append_context_latents;
+  }
   y << YAML::EndMap;
   y << YAML::Key << "head" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "width" << YAML::Value << c.head.width;

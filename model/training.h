@@ -103,6 +103,13 @@ struct ArTrainingOptions {
   // two-segment clip) that begin inside the earlier segment: those latents are context only
   // (no loss), as in a stream where a prompt is appended after other motion.
   double context_share = 0.5;
+  // Share of the windows on a caption longer than max_latents that end where it ends, with the
+  // end latent: without them the model hardly learns to stop long motions.
+  double end_share = 0.5;
+  // Share of the sequences drawn from captions that follow other motion (the second segments of
+  // two-segment clips, about a tenth of the captions); the others are drawn uniformly from all
+  // captions. What a stream does after an appended prompt is learnt from these alone.
+  double later_span_share = 0.3;
   uint64_t seed = 1;
   int threads = 2;
   int64_t checkpoint_every = 500;

@@ -54,13 +54,16 @@ TrainingSet ReadTrainingSet(const std::string& dataset, const TrainingSetOptions
 // Where one AR training sequence lies on a caption's span [begin, end) of a clip's latents: the
 // latents [start, start + count), of which those from `first_target` on are trained (their
 // targets; the end latent follows the span's last). Usually a random window of at most
-// `max_latents` inside the span. For a span after other motion (begin > 0), with probability
-// `context_share` the window instead starts 1 .. min(begin, max_latents / 2) latents before it:
-// that motion is context only, as in a stream where this caption was appended.
+// `max_latents` inside the span; for a span longer than that, with probability `end_share` the
+// window that ends at the span's end, so that the end latent is trained on long motions too (a
+// uniform window reaches it once in length - max_latents + 1). For a span after other motion
+// (begin > 0), with probability `context_share` the window instead starts
+// 1 .. min(begin, max_latents / 2) latents before it: that motion is context only, as in a
+// stream where this caption was appended.
 struct TrainingWindow {
   int64_t start = 0, count = 0, first_target = 0;
 };
 TrainingWindow ChooseTrainingWindow(int64_t begin, int64_t end, int64_t max_latents,
-                                    double context_share, std::mt19937_64& rng);
+                                    double context_share, double end_share, std::mt19937_64& rng);
 
 }  // namespace kinema::model

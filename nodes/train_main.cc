@@ -58,6 +58,12 @@ int main(int argc, char** argv) {
   ar_cmd->add_option("--context-share", ar.context_share,
                      "share of second-segment windows that start in the motion before, as "
                      "context (default 0.5)");
+  ar_cmd->add_option("--end-share", ar.end_share,
+                     "share of windows on captions longer than --max-latents that end with "
+                     "them, with the end latent (default 0.5)");
+  ar_cmd->add_option("--later-share", ar.later_span_share,
+                     "share of sequences drawn from captions that follow other motion (default "
+                     "0.3; 0: uniform over all captions)");
   ar_cmd->add_option("--text-encoder", ar.text_encoder_file, "hashing encoder parameters file");
   bool float32_export = false;
   ar_cmd->add_flag("--float32", float32_export, "write the model's matrices in float32, not 16");

@@ -404,7 +404,10 @@ EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& m
         const int total = static_cast<int>(poses.size());
         trial.first_ok = ProbedFamilies()[0].probe(Slice(poses, 0, cut), kFps).success;
         const std::vector<double> yaw = UnwrappedYaw(Slice(poses, cut, total));
-        trial.second_ok = !yaw.empty() && (yaw.back() - yaw.front()) * 180.0 / M_PI >= 45.0;
+        trial.yaw_after_deg = yaw.empty() ? 0.0 : (yaw.back() - yaw.front()) * 180.0 / M_PI;
+        trial.second_ok = trial.yaw_after_deg >= 45.0;
+        trial.latents_after = (total - cut) / model.config().tae.frames_per_latent();
+        trial.second_ended = generation.ended;
         trial.switch_peak_speed = PeakJointSpeed(poses, cut - 4, cut + 5);
         trial.other_peak_speed =
             std::max(PeakJointSpeed(poses, 1, cut - 4), PeakJointSpeed(poses, cut + 5, total));

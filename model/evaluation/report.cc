@@ -93,6 +93,9 @@ std::string EvaluationReportJson(const EvaluationReport& report) {
                                             {"switch_frame", t.switch_frame},
                                             {"walked_first", t.first_ok},
                                             {"turned_left_after", t.second_ok},
+                                            {"yaw_after_deg", t.yaw_after_deg},
+                                            {"latents_after", t.latents_after},
+                                            {"second_ended", t.second_ended},
                                             {"switch_peak_joint_speed", t.switch_peak_speed},
                                             {"other_peak_joint_speed", t.other_peak_speed}});
   }
@@ -161,6 +164,17 @@ std::string EvaluationReportMarkdown(const EvaluationReport& report) {
         "the peak elsewhere in the stream): " +
         std::to_string(SmoothCount(report)) + " / " + std::to_string(report.continuation.size()) +
         ".\n\n";
+  if (!report.continuation.empty()) {
+    md +=
+        "| seed | walked first | heading change after the switch (deg, left +) | latents after "
+        "| ended | smooth |\n| ---: | --- | ---: | ---: | --- | --- |\n";
+    for (const ContinuationTrial& t : report.continuation) {
+      md += "| " + std::to_string(t.seed) + " | " + (t.first_ok ? "yes" : "no") + " | " +
+            Fixed(t.yaw_after_deg, 1) + " | " + std::to_string(t.latents_after) + " | " +
+            (t.second_ended ? "yes" : "no") + " | " + (t.smooth() ? "yes" : "no") + " |\n";
+    }
+    md += "\n";
+  }
 
   md += "## Stop\n\n" + std::to_string(report.stop_ended) + " of " +
         std::to_string(report.stop_trials) +

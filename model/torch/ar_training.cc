@@ -46,6 +46,7 @@ struct CaptionedSpan {
 struct ArData {
   std::vector<FloatArray> latents;  // per clip [n, latent_dim]
   std::vector<CaptionedSpan> spans;
+  std::vector<int> later_spans;   // indices of the spans that follow other motion (begin > 0)
   at::Tensor features;            // [captions, text_dim]
   at::Tensor empty_feature;       // [text_dim]
   std::vector<float> end_latent;  // [latent_dim]
@@ -98,6 +99,7 @@ ArData LoadArData(const ArTrainingOptions& o, const TextEncoder& encoder) {
         features.insert(features.end(), f.begin(), f.end());
       }
       span.caption = it->second;
+      if (span.begin > 0) data.later_spans.push_back(static_cast<int>(data.spans.size()));
       data.spans.push_back(span);
     }
   }
@@ -124,6 +126,9 @@ void CheckOptions(const ArTrainingOptions& o) {
   if (!(o.two_forward_max >= 0 && o.two_forward_max <= 1))
     fail("the Two-Forward share must lie in [0, 1]");
   if (!(o.context_share >= 0 && o.context_share <= 1)) fail("the context share must lie in [0, 1]");
+  if (!(o.end_share >= 0 && o.end_share <= 1)) fail("the end share must lie in [0, 1]");
+  if (!(o.later_span_share >= 0 && o.later_span_share <= 1))
+    fail("the later-caption share must lie in [0, 1]");
   if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
     fail("warmup must be >= 0, checkpoint and log intervals >= 1");
   if (o.model.transformer.text_dim != 768 && o.text_encoder_file.empty())
@@ -154,6 +159,8 @@ nlohmann::json ArIdentity(const ArTrainingOptions& o, int64_t warmup) {
           {"text_dropout", o.text_dropout},
           {"two_forward_max", o.two_forward_max},
           {"context_share", o.context_share},
+          {"end_share", o.end_share},
+          {"later_span_share", o.later_span_share},
           {"seed", o.seed},
           {"max_clips", o.max_clips}};
 }
@@ -178,9 +185,13 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
   int64_t longest = 0;
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   for (int b = 0; b < o.batch; ++b) {
-    const CaptionedSpan& span = data.spans[rng() % data.spans.size()];
+    const bool later =
+        !data.later_spans.empty() && o.later_span_share > 0 && unit(rng) < o.later_span_share;
+    const CaptionedSpan& span = later
+                                    ? data.spans[data.later_spans[rng() % data.later_spans.size()]]
+                                    : data.spans[rng() % data.spans.size()];
     const TrainingWindow w =
-        ChooseTrainingWindow(span.begin, span.end, max_latents, o.context_share, rng);
+        ChooseTrainingWindow(span.begin, span.end, max_latents, o.context_share, o.end_share, rng);
     picks.push_back({&span, w.start, w.count, unit(rng) < o.text_dropout});
     longest = std::max(longest, w.count);
   }
@@ -235,6 +246,17 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// The config the trained model ships with: its streams attend to no more latents than the
+// training windows held, and an appended prompt keeps as much context as they gave it.
+ModelConfig TrainedConfig(const ArTrainingOptions& o) {
+  ModelConfig c = o.model;
+  const int block_latents = c.transformer.block_size - 1;
+  const int trained = o.max_latents > 0 ? static_cast<int>(o.max_latents) : block_latents;
+  c.transformer.window_latents = trained < block_latents ? trained : 0;
+  c.transformer.append_context_latents = o.context_share > 0 ? std::max(1, trained / 2) : 0;
+  return c;
+}
+
 std::string WriteModelFolder(const ArTrainingOptions& o, const TensorMap& parameters,
                              const HashingTextEncoder& encoder) {
   const fs::path latents = fs::path(o.work) / "latents";
@@ -262,7 +284,7 @@ std::string WriteModelFolder(const ArTrainingOptions& o, const TensorMap& parame
   const std::string path = (out / "model.yaml").string();
   std::ofstream yaml(path);
   yaml << "# Trained by kinema_train (model/training.h) from " << o.dataset << "\n"
-       << ModelConfigYaml(o.model, files, {"hashing", "text_encoder.json"});
+       << ModelConfigYaml(TrainedConfig(o), files, {"hashing", "text_encoder.json"});
   if (!yaml) throw std::runtime_error(path + ": cannot write the model config");
   return path;
 }

@@ -240,6 +240,12 @@ class TorchMotionStream final : public MotionStream {
     CheckFeature(feature);
     text_ = feature;
     cached_[0] = 0;  // the text token is position 0: the conditional cache is recomputed
+    const size_t context = static_cast<size_t>(m_.config.transformer.append_context_latents) *
+                           m_.config.tae.latent_dim;
+    if (context > 0 && window_.size() > context) {  // every position moves
+      window_.erase(window_.begin(), window_.end() - context);
+      cached_[1] = 0;
+    }
     ended_ = limited_ = false;
     prompt_latents_ = 0;
   }
@@ -349,7 +355,7 @@ class TorchMotionStream final : public MotionStream {
   SamplerTrace* Trace() { return options_.record_trace ? &trace_ : nullptr; }
 
   size_t WindowCapacity() const {
-    return static_cast<size_t>(m_.config.transformer.block_size - 1);
+    return static_cast<size_t>(m_.config.transformer.ResolvedWindowLatents());
   }
 
   void CheckFeature(const std::vector<float>& feature) const {

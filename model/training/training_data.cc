@@ -129,12 +129,16 @@ TrainingSet ReadTrainingSet(const std::string& dataset, const TrainingSetOptions
 }
 
 TrainingWindow ChooseTrainingWindow(int64_t begin, int64_t end, int64_t max_latents,
-                                    double context_share, std::mt19937_64& rng) {
+                                    double context_share, double end_share, std::mt19937_64& rng) {
   TrainingWindow w;
   const int64_t length = end - begin;
   w.count = std::min<int64_t>(length, max_latents);
   w.start = begin + static_cast<int64_t>(rng() % static_cast<uint64_t>(length - w.count + 1));
   w.first_target = begin;
+  if (length > max_latents && end_share > 0 &&
+      std::uniform_real_distribution<double>(0, 1)(rng) < end_share) {
+    w.start = end - w.count;
+  }
   if (begin > 0 && context_share > 0 &&
       std::uniform_real_distribution<double>(0, 1)(rng) < context_share) {
     const int64_t most = std::max<int64_t>(1, std::min<int64_t>(begin, max_latents / 2));

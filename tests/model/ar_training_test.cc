@@ -143,6 +143,10 @@ TEST_F(ArTrainerTest, AFewDozenStepsLowerTheLossAndTheModelLoadsAndGenerates) {
   EXPECT_EQ(shipped.at("out_proj.weight").dtype(), DType::kFloat16);
   EXPECT_EQ(shipped.at("out_proj.bias").dtype(), DType::kFloat32);
   const auto model = MotionStreamer::Load(LoadModelBundle(r.output), {/*threads=*/1});
+  // Its streams attend to the 12 latents it was trained on, and an appended prompt keeps the
+  // 6 its context windows gave it.
+  EXPECT_EQ(model->config().transformer.window_latents, 12);
+  EXPECT_EQ(model->config().transformer.append_context_latents, 6);
   auto stream = model->NewStream(model->DefaultStreamOptions());
   stream->Start("a person walks forward");
   MotionChunk chunk;

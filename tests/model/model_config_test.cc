@@ -69,6 +69,16 @@ TEST(ModelConfigTest, OptionalValuesGetTheirDefaults) {
                        "test.yaml")
           .config;
   EXPECT_EQ(clipped.diffusion.clip_x0, 4.5f);
+  // The whole block is the window, and an append keeps all of it, unless the config says less.
+  EXPECT_EQ(c.transformer.ResolvedWindowLatents(), 77);
+  EXPECT_EQ(c.transformer.append_context_latents, 0);
+  const ModelConfig windowed = ParseModelBundle(Replace(kMinimal, "text_dim: 768",
+                                                        "text_dim: 768, window_latents: 40, "
+                                                        "append_context_latents: 20"),
+                                                "test.yaml")
+                                   .config;
+  EXPECT_EQ(windowed.transformer.ResolvedWindowLatents(), 40);
+  EXPECT_EQ(windowed.transformer.append_context_latents, 20);
 }
 
 TEST(ModelConfigTest, BadConfigsAreClearErrors) {
@@ -89,6 +99,11 @@ TEST(ModelConfigTest, BadConfigsAreClearErrors) {
                     "'linear' is not supported");
   ExpectConfigError(Replace(ok, "train_steps: 50", "train_steps: 50, clip_x0: -1"),
                     "diffusion.clip_x0 must be >= 0");
+  ExpectConfigError(Replace(ok, "text_dim: 768", "text_dim: 768, window_latents: 78"),
+                    "transformer.window_latents must be in [0, block_size - 1 = 77]");
+  ExpectConfigError(
+      Replace(ok, "text_dim: 768", "text_dim: 768, window_latents: 10, append_context_latents: 11"),
+      "transformer.append_context_latents must be in [0, the window = 10]");
   ExpectConfigError(ok + "extras: 1\n", "'extras' is not a known section");
   ExpectConfigError(Replace(ok, "head: {width: 96, blocks: 3}", ""), "head the section is missing");
 }

@@ -24,6 +24,8 @@ transformer:
   mlp_hidden: 0
   rope_base: 10000
   norm_eps: 9.99999975e-06
+  window_latents: 40
+  append_context_latents: 20
 head:
   width: 384
   blocks: 3
