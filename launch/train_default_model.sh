@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Re-trains the project's default MotionStreamer from scratch on this machine (about an hour and
-# a half on 2 idle cores: TAE ~18 min, AR ~60 min, evaluation ~5 min): data set -> TAE -> latents -> AR ->
-# the text encoder's WordNet synonym lexicon (seconds) -> evaluation report. The shipped model
+# a half on 2 idle cores: TAE ~18 min, AR ~60 min, decoder ~10 min, evaluation ~5 min): data set
+# -> TAE -> latents -> AR -> the decoder tuned on the data set and the first 60 % of the real
+# clips in ../shared/data (encoder frozen; skipped without them) -> the text encoder's WordNet
+# synonym lexicon (seconds) -> evaluation report (the real clips' TAE error on their last 40 %). The shipped model
 # in assets/models/default/ was trained with these step counts (its TAE run was cut and resumed
 # at a checkpoint, and its AR stage was re-run on the same latents, so a re-run is comparable,
 # not identical).
@@ -9,7 +11,8 @@
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
 # run continues where it stopped. Environment: THREADS (default 2), SEED (default 1),
-# TAE_ITERATIONS, AR_ITERATIONS, CLIPS (data set size) override the defaults below.
+# TAE_ITERATIONS, AR_ITERATIONS, DECODER_ITERATIONS, CLIPS (data set size) override the defaults
+# below.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 work="${1:-/tmp/kinema_train_default}"
@@ -18,6 +21,8 @@ seed="${SEED:-1}"
 clips="${CLIPS:-10000}"
 tae_iterations="${TAE_ITERATIONS:-3000}"
 ar_iterations="${AR_ITERATIONS:-3000}"
+decoder_iterations="${DECODER_ITERATIONS:-1500}"
+real_train_fraction=0.6
 # OpenMP workers sleep instead of spinning at barriers: on a shared 2-core machine spinning
 # made training 5x slower whenever anything else ran (measured: 0.3 vs 1.5 TAE it/s).
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"
@@ -42,12 +47,21 @@ say "latents"
 say "AR: $ar_iterations iterations"
 "$bin/kinema_train" ar "${common[@]}" --iterations "$ar_iterations" --batch 64 \
   --max-latents 40 --head-repeat 2 --lr 2e-4 --checkpoint-every 250
+real_clips=()
+for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done
+if [ ${#real_clips[@]} -gt 0 ]; then
+  say "decoder: $decoder_iterations iterations on the data set and the first ${real_train_fraction} of the real clips"
+  "$bin/kinema_train" decoder "${common[@]}" --iterations "$decoder_iterations" --lr 2e-4 \
+    --real-share 0.3 --real-train-fraction "$real_train_fraction" "${real_clips[@]}"
+else
+  say "decoder: no real clips in ../shared/data; the decoder stays as the TAE trained it"
+  real_train_fraction=0
+fi
 say "text encoder: WordNet synonym lexicon of the training captions"
 "$bin/kinema_dataset" lexicon "$work/dataset" --encoder "$work/model/text_encoder.json"
 say "evaluation"
-real_clips=()
-for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done
 "$bin/kinema_evaluate" --model "$work/model/model.yaml" --dataset "$work/dataset" \
-  --out "$work/evaluation" --threads "$threads" --seed "$seed" "${real_clips[@]}" >/dev/null
+  --out "$work/evaluation" --threads "$threads" --seed "$seed" "${real_clips[@]}" \
+  --real-clip-from "$real_train_fraction" >/dev/null
 say "the trained model: $work/model/model.yaml; its evaluation: $work/evaluation/evaluation.md"
 say "to ship it: rm -rf '$root/assets/models/default' && cp -r '$work/model' '$root/assets/models/default'"

@@ -63,7 +63,10 @@ struct EvaluationOptions {
   std::string dataset;                  // kinema_dataset folder: test split, training statistics
   std::vector<std::string> real_clips;  // .npy [T, 272] de-normalised features
   double real_clip_fps = 60.0;  // their frame rate (../shared/data's clips: 60); resampled to 30
-  int tae_clips = 200;          // held-out clips for the TAE (the first N of test.txt)
+  // The TAE is measured on each real clip from this fraction of it on: the part a decoder tuned
+  // with kinema_train decoder --real-train-fraction did not see (0: the whole clip).
+  double real_clip_from = 0.0;
+  int tae_clips = 200;  // held-out clips for the TAE (the first N of test.txt)
   int captions_per_family = 20;
   int seeds_per_caption = 5;
   int continuation_streams = 10;
@@ -125,6 +128,7 @@ struct SpeedResult {
 struct EvaluationReport {
   std::string model;  // the model config file
   std::vector<MpjpeResult> reconstruction;
+  double real_clip_from = 0.0;  // EvaluationOptions::real_clip_from
   std::vector<FamilyResult> families;
   std::vector<ContinuationTrial> continuation;
   int64_t stop_trials = 0, stop_ended = 0;   // single-prompt generations, those that ended

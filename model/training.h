@@ -121,6 +121,37 @@ struct ArTrainingOptions {
                         // the end of training
 };
 
+// Fine-tuning the decoder of a trained model with its encoder frozen, on the training clips
+// plus the first part of real clips: the procedural data set lacks real poses (crouches, hops),
+// which the decoder then learns, while every latent the encoder gives — those the AR model was
+// trained on, and the end latent — stays what it was, so the AR stage needs no re-training.
+// Reads WORK/model/model.safetensors (written by TrainAr), checkpoints in WORK/decoder, and at
+// the end writes the tuned tae.decoder.* and tae.decode_proj.* entries back into it, each in
+// the precision it was stored in. Loss: the TAE's (without its KL term, which the frozen
+// encoder fixes).
+struct DecoderTuningOptions {
+  std::string dataset;                  // the training clips (train split) and statistics
+  std::string work;                     // WORK/model, WORK/decoder
+  TaeConfig tae;                        // sizes
+  std::vector<std::string> real_clips;  // .npy [T, 272] de-normalised features
+  double real_clip_fps = 60.0;          // their frame rate (resampled to 30)
+  // The first this much of each real clip trains; the rest is held out (kinema_evaluate
+  // --real-clip-from measures the TAE there).
+  double real_train_fraction = 0.6;
+  double real_share = 0.25;  // share of the windows drawn from the real clips
+  int64_t iterations = 1000;
+  int batch = 64;
+  int window = 64;
+  double learning_rate = 1e-4;
+  int warmup = 100;
+  double root_weight = 7.0;
+  uint64_t seed = 1;
+  int threads = 2;
+  int64_t checkpoint_every = 250;
+  int64_t log_every = 50;
+  int64_t max_clips = 0;
+};
+
 struct TrainingResult {
   int64_t iterations = 0;                // iterations done in total (this run and before)
   int64_t resumed_from = 0;              // iteration the run resumed from (0: fresh)
@@ -136,6 +167,9 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
 int64_t ExtractLatents(const ExtractLatentsOptions& options);
 // Trains (or resumes) the AR model and writes the model folder WORK/model.
 TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback& progress = {});
+// Tunes (or resumes tuning) the decoder of WORK/model (DecoderTuningOptions).
+TrainingResult TuneDecoder(const DecoderTuningOptions& options,
+                           const ProgressCallback& progress = {});
 
 // The TAE loss terms of one batch, as TrainTae computes them: `target` and `prediction`
 // [B, T, frame_dim] (normalised), `mu` and `logvar` [B, T', latent_dim].

@@ -51,6 +51,12 @@ struct TrainingSetOptions {
 TrainingSet ReadTrainingSet(const std::string& dataset, const TrainingSetOptions& options,
                             int frame_dim = 272);
 
+// A real clip (.npy [T, frame_dim] de-normalised features, e.g. ../shared/data's) at the
+// model's 30 fps: decoded, resampled (rotations slerped) and encoded again when it was recorded
+// at another rate `fps` (the features hold per-frame velocities). Throws std::runtime_error
+// naming the file if it cannot be read or is not [T, 272].
+FloatArray ReadClipAt30Fps(const std::string& path, double fps);
+
 // Where one AR training sequence lies on a caption's span [begin, end) of a clip's latents: the
 // latents [start, start + count), of which those from `first_target` on are trained (their
 // targets; the end latent follows the span's last). Usually a random window of at most

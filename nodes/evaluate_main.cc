@@ -32,6 +32,10 @@ int main(int argc, char** argv) {
   app.add_option("--real-clip-fps", options.real_clip_fps,
                  "frame rate of the real clips (default 60, as ../shared/data's)")
       ->check(CLI::PositiveNumber);
+  app.add_option("--real-clip-from", options.real_clip_from,
+                 "measure the TAE on each real clip from this fraction on (the part a tuned "
+                 "decoder did not see; default 0: all of it)")
+      ->check(CLI::Range(0.0, 0.99));
   app.add_option("--max-latents", options.max_latents,
                  "cut each generation after N latents (default: the block size - 1)")
       ->check(CLI::NonNegativeNumber);

@@ -3,6 +3,8 @@
 //   one) kinema_train latents --dataset D --config C --work W   encodes the data set, the end
 //   latent kinema_train ar      --dataset D --config C --work W   the AR model; writes
 //   W/model/model.yaml
+//   kinema_train decoder --dataset D --config C --work W [--real-clip F]...   tunes the decoder
+//   of W/model with the encoder frozen, on the data set plus the first part of real clips
 // Sizes come from the model config C (e.g. assets/configs/kinema_default.yaml). Exit status 0 on
 // success, 1 on failure (message on stderr), 2 on a bad command line.
 #include <CLI/CLI.hpp>
@@ -23,6 +25,7 @@ int main(int argc, char** argv) {
   int64_t max_clips = 0, stop_at = 0;
   TaeTrainingOptions tae;
   ArTrainingOptions ar;
+  DecoderTuningOptions decoder;
   const auto common = [&](CLI::App* sub) {
     sub->add_option("--dataset", dataset, "data set folder (kinema_dataset generate)")->required();
     sub->add_option("--config", config_path, "model config with the sizes")
@@ -69,6 +72,27 @@ int main(int argc, char** argv) {
   ar_cmd->add_flag("--float32", float32_export, "write the model's matrices in float32, not 16");
   ar_cmd->add_option("--checkpoint-every", ar.checkpoint_every, "iterations (default 500)");
   ar_cmd->add_option("--log-every", ar.log_every, "iterations (default 10)");
+  CLI::App* decoder_cmd = app.add_subcommand(
+      "decoder",
+      "tune the trained model's decoder (encoder frozen) on the data set and real clips");
+  common(decoder_cmd);
+  decoder_cmd->add_option("--real-clip", decoder.real_clips, "real .npy [T, 272] clip (repeat)")
+      ->check(CLI::ExistingFile);
+  decoder_cmd->add_option("--real-clip-fps", decoder.real_clip_fps,
+                          "frame rate of the real clips (default 60, as ../shared/data's)");
+  decoder_cmd->add_option("--real-train-fraction", decoder.real_train_fraction,
+                          "the first this much of each real clip trains; the rest is held out "
+                          "(default 0.6)");
+  decoder_cmd->add_option("--real-share", decoder.real_share,
+                          "share of windows from the real clips (default 0.25)");
+  decoder_cmd->add_option("--iterations", decoder.iterations, "AdamW steps (default 1000)");
+  decoder_cmd->add_option("--batch", decoder.batch, "windows per step (default 64)");
+  decoder_cmd->add_option("--window", decoder.window, "frames per window (default 64)");
+  decoder_cmd->add_option("--lr", decoder.learning_rate, "peak learning rate (default 1e-4)");
+  decoder_cmd->add_option("--warmup", decoder.warmup, "warm-up iterations (default 100)");
+  decoder_cmd->add_option("--checkpoint-every", decoder.checkpoint_every,
+                          "iterations (default 250)");
+  decoder_cmd->add_option("--log-every", decoder.log_every, "iterations (default 50)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -88,6 +112,12 @@ int main(int argc, char** argv) {
       o.threads = threads, o.max_clips = max_clips;
       std::printf("latents: %lld clips encoded into %s/latents\n",
                   static_cast<long long>(ExtractLatents(o)), work.c_str());
+    } else if (decoder_cmd->parsed()) {
+      decoder.dataset = dataset, decoder.work = work, decoder.tae = config.tae;
+      decoder.seed = seed, decoder.threads = threads, decoder.max_clips = max_clips;
+      const TrainingResult r = TuneDecoder(decoder, PrintProgress());
+      std::printf("decoder: %lld iterations; written into %s\n",
+                  static_cast<long long>(r.iterations), r.output.c_str());
     } else {
       ar.dataset = dataset, ar.work = work, ar.model = config, ar.seed = seed;
       ar.threads = threads, ar.max_clips = max_clips, ar.stop_at = stop_at;

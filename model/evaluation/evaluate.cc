@@ -68,18 +68,6 @@ void FinishReconstruction(double global_sum, double aligned_sum, MpjpeResult* re
   result->root_aligned_mm = 1000.0 * aligned_sum / samples;
 }
 
-// A real clip at the model's 30 fps: decoded, resampled (rotations slerped) and encoded again
-// when it was recorded at another rate (velocities in the features are per frame).
-FloatArray ReadRealClip(const std::string& path, double fps) {
-  FeatureMatrix features = ReadFeatures(path);
-  if (std::abs(fps - kFps) > 1e-9) {
-    features = EncodeSequence(ResampleMotion(DecodeSequence(features), fps, kFps));
-  }
-  std::vector<float> values(features.size());
-  for (int64_t i = 0; i < features.size(); ++i) values[i] = static_cast<float>(features.data()[i]);
-  return FloatArray({features.rows(), features.cols()}, std::move(values));
-}
-
 // --- generation ---
 
 double PeakJointSpeed(const std::vector<SmplPose>& poses, int from, int to) {
@@ -128,6 +116,8 @@ void CheckOptions(const EvaluationOptions& options) {
   require(options.threads >= 1, "threads must be >= 1");
   require(std::isfinite(options.real_clip_fps) && options.real_clip_fps > 0.0,
           "real_clip_fps must be > 0");
+  require(options.real_clip_from >= 0.0 && options.real_clip_from < 1.0,
+          "real_clip_from must lie in [0, 1)");
   for (int t : options.speed_threads) require(t >= 1, "speed thread counts must be >= 1");
   for (const std::string& clip : options.real_clips) {
     if (!fs::is_regular_file(clip)) throw std::runtime_error(clip + ": no such real clip");
@@ -311,6 +301,7 @@ EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& m
     say("TAE on " + std::to_string(result.clips) +
         " held-out clips: " + std::to_string(result.mpjpe_mm) + " mm");
   }
+  report.real_clip_from = options.real_clip_from;
   for (const std::string& path : options.real_clips) {
     MpjpeResult result;
     result.source = fs::path(path).filename().string();
@@ -319,8 +310,19 @@ EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& m
       std::snprintf(rate, sizeof(rate), " (%g fps, resampled to 30)", options.real_clip_fps);
       result.source += rate;
     }
+    FloatArray clip = ReadClipAt30Fps(path, options.real_clip_fps);
+    if (options.real_clip_from > 0.0) {  // the held-out part only
+      const int64_t from = static_cast<int64_t>(std::floor(clip.dim(0) * options.real_clip_from));
+      const int64_t dim = clip.dim(1);
+      clip = FloatArray({clip.dim(0) - from, dim},
+                        std::vector<float>(clip.values.begin() + from * dim, clip.values.end()));
+      char part[64];
+      std::snprintf(part, sizeof(part), ", frames from %.0f %% on (held out)",
+                    100.0 * options.real_clip_from);
+      result.source += part;
+    }
     double global = 0.0, aligned = 0.0;
-    AddReconstruction(model, ReadRealClip(path, options.real_clip_fps), &result, &global, &aligned);
+    AddReconstruction(model, clip, &result, &global, &aligned);
     FinishReconstruction(global, aligned, &result);
     report.reconstruction.push_back(result);
     say("TAE on " + result.source + ": " + std::to_string(result.mpjpe_mm) + " mm");

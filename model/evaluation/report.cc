@@ -60,6 +60,7 @@ std::string EvaluationReportJson(const EvaluationReport& report) {
   json["model"] = report.model;
   json["seconds"] = report.seconds;
   for (const MpjpeResult& r : report.reconstruction) {
+    json["real_clip_from"] = report.real_clip_from;
     json["reconstruction"].push_back({{"source", r.source},
                                       {"clips", r.clips},
                                       {"frames", r.frames},
@@ -130,8 +131,15 @@ std::string EvaluationReportMarkdown(const EvaluationReport& report) {
     md += "| " + r.source + " | " + std::to_string(r.clips) + " | " + std::to_string(r.frames) +
           " | " + Fixed(r.mpjpe_mm, 1) + " | " + Fixed(r.root_aligned_mm, 1) + " |\n";
   }
-  md += "\nMPJPE over the 22 joints' global positions. Target on the real clips: <= " +
-        Fixed(kRealClipMpjpeTargetMm, 0) + " mm; the real clips are never used in training.\n\n";
+  md +=
+      "\nMPJPE over the 22 joints' global positions; root-aligned: after subtracting each "
+      "frame's pelvis. Target on the real clips: <= " +
+      Fixed(kRealClipMpjpeTargetMm, 0) + " mm (the published TAE: 22.9 mm on HumanML3D). " +
+      (report.real_clip_from > 0.0
+           ? "The decoder was tuned on the first " + Fixed(100.0 * report.real_clip_from, 0) +
+                 " % of each real clip (kinema_train decoder, the encoder frozen); the figures "
+                 "are on the rest, which no training step saw.\n\n"
+           : std::string("The real clips are not used in training.\n\n"));
 
   md += "## Prompt following (held-out phrasings)\n\n";
   md +=

@@ -263,3 +263,211 @@ int64_t ExtractLatents(const ExtractLatentsOptions& options) {
 }
 
 }  // namespace kinema::model
+
+namespace kinema::model {
+namespace {
+
+bool IsDecoderWeight(const std::string& name) {
+  return name.rfind("tae.decoder.", 0) == 0 || name.rfind("tae.decode_proj.", 0) == 0;
+}
+
+void CheckOptions(const DecoderTuningOptions& o) {
+  const auto fail = [](const std::string& what) {
+    throw std::invalid_argument("kinema_train decoder: " + what);
+  };
+  if (o.dataset.empty()) fail("no data set folder given");
+  if (o.work.empty()) fail("no work folder given");
+  if (o.iterations < 1 || o.batch < 1) fail("iterations and batch must be >= 1");
+  if (o.window < o.tae.frames_per_latent() || o.window % o.tae.frames_per_latent() != 0)
+    fail("window must be a positive multiple of " + std::to_string(o.tae.frames_per_latent()));
+  if (!(o.learning_rate > 0)) fail("learning rate must be > 0");
+  if (!(o.real_train_fraction > 0 && o.real_train_fraction <= 1))
+    fail("the real clips' training fraction must lie in (0, 1]");
+  if (!(o.real_share >= 0 && o.real_share <= 1)) fail("the real share must lie in [0, 1]");
+  if (o.real_share > 0 && o.real_clips.empty()) fail("a real share without --real-clip files");
+  if (!(o.real_clip_fps > 0)) fail("the real clips' frame rate must be > 0");
+  if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
+    fail("warmup must be >= 0, checkpoint and log intervals >= 1");
+}
+
+nlohmann::json DecoderIdentity(const DecoderTuningOptions& o) {
+  std::vector<std::string> real;
+  for (const std::string& path : o.real_clips) real.push_back(fs::path(path).filename().string());
+  return {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
+          {"real_clips", real},
+          {"real_clip_fps", o.real_clip_fps},
+          {"real_train_fraction", o.real_train_fraction},
+          {"real_share", o.real_share},
+          {"iterations", o.iterations},
+          {"batch", o.batch},
+          {"window", o.window},
+          {"learning_rate", o.learning_rate},
+          {"warmup", o.warmup},
+          {"root_weight", o.root_weight},
+          {"seed", o.seed},
+          {"max_clips", o.max_clips}};
+}
+
+}  // namespace
+
+TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCallback& progress) {
+  CheckOptions(options);
+  ApplyTorchRuntime({options.threads});
+  const fs::path model_file = fs::path(options.work) / "model" / "model.safetensors";
+  if (!fs::exists(model_file)) {
+    throw std::runtime_error(model_file.string() +
+                             ": no trained model (run kinema_train ar first)");
+  }
+  TrainingSetOptions read;
+  read.max_clips = options.max_clips;
+  const TrainingSet data = ReadTrainingSet(options.dataset, read, options.tae.frame_dim);
+  const int64_t window = options.window, frame_dim = options.tae.frame_dim;
+  std::vector<const FloatArray*> clips;
+  for (const TrainingClip& clip : data.clips) {
+    if (clip.frames.dim(0) >= window) clips.push_back(&clip.frames);
+  }
+  // The real clips' training parts, normalised with the data set's statistics.
+  std::vector<FloatArray> real;
+  for (const std::string& path : options.real_clips) {
+    const FloatArray clip = ReadClipAt30Fps(path, options.real_clip_fps);
+    const int64_t frames =
+        static_cast<int64_t>(std::floor(clip.dim(0) * options.real_train_fraction));
+    if (frames < window) {
+      throw std::runtime_error(path + ": its training part has " + std::to_string(frames) +
+                               " frames at 30 fps, fewer than a window of " +
+                               std::to_string(window));
+    }
+    std::vector<float> values(clip.values.begin(), clip.values.begin() + frames * frame_dim);
+    for (size_t i = 0; i < values.size(); ++i) {
+      const size_t j = i % static_cast<size_t>(frame_dim);
+      values[i] = (values[i] - data.mean[j]) / data.std[j];
+    }
+    real.emplace_back(std::vector<int64_t>{frames, frame_dim}, std::move(values));
+  }
+  if (clips.empty()) throw std::runtime_error(options.dataset + ": no clip fills a window");
+
+  StateDict stored = ReadSafetensors(model_file.string());
+  StateDict tae_weights;
+  for (const auto& [name, tensor] : stored) {
+    if (name.rfind("tae.", 0) == 0) tae_weights.emplace(name, tensor);
+  }
+  CheckWeights(tae_weights, CausalTae::ExpectedWeights(options.tae), model_file.string());
+
+  const std::string dir = (fs::path(options.work) / "decoder").string();
+  const nlohmann::json identity = DecoderIdentity(options);
+  training::Checkpoint checkpoint;
+  const bool resumed = training::ReadCheckpoint(dir, &checkpoint);
+  if (resumed) {
+    training::CheckSameRun(nlohmann::json::parse(checkpoint.state_json).at("options"), identity,
+                           dir);
+    for (const auto& [name, tensor] : checkpoint.weights) tae_weights.at(name) = tensor;
+  }
+  TensorMap all = torch_impl::ToParameters(tae_weights);
+  TensorMap decoder;
+  for (auto& [name, tensor] : all) {
+    if (IsDecoderWeight(name)) {
+      decoder.emplace(name, tensor);
+    } else {
+      tensor.requires_grad_(false);  // the encoder is frozen
+    }
+  }
+  AdamW optimizer(decoder, {0.9, 0.99, 1e-8, 0.0});
+  if (resumed) optimizer.Load(checkpoint.optimizer, checkpoint.iteration);
+  const CausalTae tae(options.tae, all);
+
+  TrainingResult result;
+  result.resumed_from = checkpoint.iteration;
+  std::map<std::string, double> sums;
+  int64_t interval = 0;
+  auto interval_start = std::chrono::steady_clock::now();
+  for (int64_t it = checkpoint.iteration; it < options.iterations; ++it) {
+    std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    at::Tensor batch = at::empty({options.batch, window, frame_dim});
+    float* out = batch.data_ptr<float>();
+    int real_windows = 0;
+    for (int b = 0; b < options.batch; ++b) {
+      const bool from_real = !real.empty() && unit(rng) < options.real_share;
+      const FloatArray& clip = from_real ? real[rng() % real.size()] : *clips[rng() % clips.size()];
+      real_windows += from_real ? 1 : 0;
+      const int64_t start = static_cast<int64_t>(rng() % (clip.dim(0) - window + 1));
+      std::copy_n(clip.values.data() + start * frame_dim, window * frame_dim,
+                  out + b * window * frame_dim);
+    }
+    at::Tensor mu, logvar;
+    {
+      at::NoGradGuard frozen;
+      tae.Encode(batch, &mu, &logvar);
+    }
+    const at::Tensor noise =
+        at::randn(mu.sizes(), torch_impl::IterationGenerator(options.seed, it, 1));
+    const at::Tensor z = mu + noise * at::exp(0.5 * logvar);
+    const TaeLoss loss = ComputeLoss(batch, tae.Decode(z), mu, logvar, options.root_weight);
+    const at::Tensor trained = loss.reconstruction + options.root_weight * loss.root;
+    const double total = trained.item<double>();
+    if (!std::isfinite(total)) {
+      throw std::runtime_error("kinema_train decoder: the loss is not finite at iteration " +
+                               std::to_string(it + 1) + "; the last checkpoint in " + dir +
+                               " is intact (try a lower learning rate)");
+    }
+    trained.backward();
+    const double lr = torch_impl::ScheduledLearningRate(options.learning_rate, it, options.warmup,
+                                                        options.iterations);
+    optimizer.Step(lr);
+    result.losses = {{"total", total},
+                     {"reconstruction", loss.reconstruction.item<double>()},
+                     {"root", loss.root.item<double>()},
+                     {"real_windows", real_windows}};
+    result.loss_history.push_back(total);
+    for (const auto& [name, value] : result.losses) sums[name] += value;
+    ++interval;
+    const int64_t done = it + 1;
+    if (done % options.checkpoint_every == 0 || done == options.iterations) {
+      training::Checkpoint save;
+      save.iteration = done;
+      save.weights = torch_impl::ToStateDict(decoder);
+      save.optimizer = torch_impl::ToStateDict(optimizer.State());
+      save.state_json = nlohmann::json({{"stage", "decoder"},
+                                        {"iteration", done},
+                                        {"options", identity},
+                                        {"losses", result.losses}})
+                            .dump(2);
+      training::WriteCheckpoint(dir, save);
+    }
+    if (progress && (done % options.log_every == 0 || done == options.iterations)) {
+      TrainingProgress p;
+      p.stage = "decoder";
+      p.iteration = done;
+      p.iterations = options.iterations;
+      for (const auto& [name, sum] : sums) p.losses[name] = sum / interval;
+      p.learning_rate = lr;
+      p.iterations_per_second = interval / std::max(1e-9, Seconds(interval_start));
+      p.eta_seconds = (options.iterations - done) / p.iterations_per_second;
+      progress(p);
+      sums.clear();
+      interval = 0;
+      interval_start = std::chrono::steady_clock::now();
+    }
+  }
+
+  // Back into the model, each tuned entry in the precision it was stored in.
+  for (const auto& [name, tensor] : torch_impl::ToStateDict(decoder)) {
+    TensorData& target = stored.at(name);
+    if (target.dtype() == DType::kFloat16) {
+      const at::Tensor half = torch_impl::Wrap(tensor).to(at::kHalf).contiguous();
+      const uint8_t* bytes = static_cast<const uint8_t*>(half.data_ptr());
+      target = TensorData(DType::kFloat16, tensor.shape(),
+                          std::vector<uint8_t>(bytes, bytes + half.numel() * 2));
+    } else {
+      target = tensor;
+    }
+  }
+  WriteSafetensors(
+      model_file.string(), stored,
+      {{"format", "kinema-trained"}, {"decoder_tuned", std::to_string(options.iterations)}});
+  result.iterations = std::max(options.iterations, checkpoint.iteration);
+  result.output = model_file.string();
+  return result;
+}
+
+}  // namespace kinema::model

@@ -7,7 +7,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "model/features.h"
+#include "model/motion_codec.h"
 #include "model/npy.h"
+#include "model/resample.h"
 
 namespace kinema::model {
 namespace {
@@ -126,6 +129,17 @@ TrainingSet ReadTrainingSet(const std::string& dataset, const TrainingSetOptions
     set.clips.push_back(std::move(clip));
   }
   return set;
+}
+
+FloatArray ReadClipAt30Fps(const std::string& path, double fps) {
+  constexpr double kModelFps = 30.0;
+  FeatureMatrix features = ReadFeatures(path);
+  if (std::abs(fps - kModelFps) > 1e-9) {
+    features = EncodeSequence(ResampleMotion(DecodeSequence(features), fps, kModelFps));
+  }
+  std::vector<float> values(features.size());
+  for (int64_t i = 0; i < features.size(); ++i) values[i] = static_cast<float>(features.data()[i]);
+  return FloatArray({features.rows(), features.cols()}, std::move(values));
 }
 
 TrainingWindow ChooseTrainingWindow(int64_t begin, int64_t end, int64_t max_latents,

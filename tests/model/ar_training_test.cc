@@ -185,6 +185,66 @@ TEST_F(ArTrainerTest, ResumingGivesTheSameLossesAndWeightsAsOneRun) {
   fs::remove_all(parts);
 }
 
+TEST_F(ArTrainerTest, TuningTheDecoderLeavesTheEncoderAndItsLatentsAlone) {
+  const std::string work = FreshWork("ar-decoder");
+  ArTrainingOptions o = Options(work);
+  o.iterations = 3;
+  TrainAr(o);
+  const std::string file = work + "/model/model.safetensors";
+  const StateDict before = ReadSafetensors(file);
+  DecoderTuningOptions d;
+  d.dataset = *dataset_;
+  d.work = work;
+  d.tae = TinyConfig().tae;
+  d.real_clips = {std::string(KINEMA_SHARED_DIR) + "/data/clip_000000_272.npy"};
+  d.real_share = 0.5;
+  d.iterations = 30;
+  d.batch = 8;
+  d.learning_rate = 3e-3;
+  d.warmup = 2;
+  d.threads = 1;
+  const TrainingResult r = TuneDecoder(d);
+  ASSERT_EQ(r.loss_history.size(), 30u);
+  EXPECT_LT(Mean(r.loss_history, 20, 30), Mean(r.loss_history, 0, 10));
+  EXPECT_EQ(r.output, file);
+  const StateDict after = ReadSafetensors(file);
+  ASSERT_EQ(after.size(), before.size());
+  int decoder_changed = 0;
+  for (const auto& [name, tensor] : before) {
+    const TensorData& now = after.at(name);
+    EXPECT_EQ(now.dtype(), tensor.dtype()) << name;  // float16 matrices stay float16
+    const bool decoder =
+        name.rfind("tae.decoder.", 0) == 0 || name.rfind("tae.decode_proj.", 0) == 0;
+    if (!decoder) {
+      EXPECT_EQ(now.ToFloats(), tensor.ToFloats()) << name << " changed";
+    } else if (now.ToFloats() != tensor.ToFloats()) {
+      ++decoder_changed;
+    }
+  }
+  EXPECT_GT(decoder_changed, 0);
+  // The tuned model loads and streams.
+  const auto model = MotionStreamer::Load(LoadModelBundle(work + "/model/model.yaml"), {1});
+  auto stream = model->NewStream(model->DefaultStreamOptions());
+  stream->Start("a person walks forward");
+  MotionChunk chunk;
+  EXPECT_NE(stream->Next(&chunk), StreamStatus::kFailed) << stream->error();
+
+  // Bad input: no model to tune, a real share without real clips.
+  DecoderTuningOptions bad = d;
+  bad.work = TempFolder("ar-decoder-none");
+  try {
+    TuneDecoder(bad);
+    ADD_FAILURE() << "tuned a model that does not exist";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("run kinema_train ar first"), std::string::npos)
+        << e.what();
+  }
+  bad.real_clips.clear();
+  EXPECT_THROW(TuneDecoder(bad), std::invalid_argument);
+  fs::remove_all(bad.work);
+  fs::remove_all(work);
+}
+
 TEST_F(ArTrainerTest, BadInputIsAClearError) {
   const std::string work = TempFolder("ar-bad");
   ArTrainingOptions o = Options(work);

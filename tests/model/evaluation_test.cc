@@ -188,6 +188,37 @@ TEST(EvaluationTest, EvaluatesASmallRandomModelIntoACompleteReport) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(EvaluationTest, ARealClipCanBeMeasuredOnItsHeldOutPartOnly) {
+  const std::string dir = testing::TempFolder("evaluation-held-out");
+  const std::string dataset = testing::MakeSmallDataset(dir + "/dataset", 60);
+  ModelBundle bundle = LoadModelBundle(WriteRandomModel(testing::TinyConfig(), dir + "/model", {}));
+  bundle.text_encoder = {"hashing", ""};
+  const std::unique_ptr<MotionStreamer> model = MotionStreamer::Load(bundle);
+  EvaluationOptions options;
+  options.dataset = dataset;
+  options.real_clips = {std::string(KINEMA_SHARED_DIR) + "/data/clip_000000_272.npy"};
+  options.real_clip_from = 0.6;
+  options.tae_clips = 1;
+  options.captions_per_family = 1;
+  options.seeds_per_caption = 1;
+  options.continuation_streams = 0;
+  options.sliding_reference_clips = 1;
+  options.speed_latents = 1;
+  options.speed_threads = {1};
+  const EvaluationReport report = EvaluateModel(*model, "tiny", options);
+  ASSERT_EQ(report.reconstruction.size(), 2u);
+  // 644 frames at 30 fps; the last 644 - 386 = 258 are held out, whole latents of them: 256.
+  EXPECT_EQ(report.reconstruction[1].frames, 256);
+  EXPECT_NE(report.reconstruction[1].source.find("frames from 60 % on (held out)"),
+            std::string::npos)
+      << report.reconstruction[1].source;
+  EXPECT_NE(EvaluationReportMarkdown(report).find("the figures are on the rest"),
+            std::string::npos);
+  options.real_clip_from = 1.0;
+  EXPECT_THROW(EvaluateModel(*model, "tiny", options), std::invalid_argument);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(EvaluationTest, RejectsOptionsAndFilesThatCannotWork) {
   const std::string dir = testing::TempFolder("evaluation-bad");
   ModelBundle bundle = LoadModelBundle(WriteRandomModel(testing::TinyConfig(), dir + "/model", {}));
