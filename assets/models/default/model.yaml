@@ -1,8 +1,10 @@
 # The default model: trained by launch/train_default_model.sh (kinema_train, model/training.h) on
 # the procedural data set (kinema_dataset generate --count 10000 --seed 1); its text encoder
 # carries the WordNet synonym lexicon of the training captions (kinema_dataset lexicon), and the
-# motion ends at a distance of 0.5 from the end latent. Evaluation: evaluation.md beside this
-# file.
+# motion ends at a distance of 0.5 from the end latent. Its decoder was then tuned (kinema_train
+# decoder, the encoder frozen) on the data set and the first 60 % of the real clips in
+# ../shared/data. Its streams attend to the 40 latents it was trained on (window_latents) and an
+# appended prompt keeps 20 of context. Evaluation: evaluation.md beside this file.
 format: kinema-model-config
 version: 1
 name: kinema-default
