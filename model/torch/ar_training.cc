@@ -268,10 +268,7 @@ std::string WriteModelFolder(const ArTrainingOptions& o, const TensorMap& parame
   if (o.float16_export) {
     for (auto& [name, tensor] : all) {
       if (tensor.shape().size() < 2) continue;  // biases, norm scales, the attention scale
-      const at::Tensor half = torch_impl::Wrap(tensor).to(at::kHalf).contiguous();
-      const uint8_t* bytes = static_cast<const uint8_t*>(half.data_ptr());
-      tensor = TensorData(DType::kFloat16, tensor.shape(),
-                          std::vector<uint8_t>(bytes, bytes + half.numel() * 2));
+      tensor = torch_impl::ToFloat16(tensor);
     }
   }
   WriteSafetensors((out / "model.safetensors").string(), all, {{"format", "kinema-trained"}});

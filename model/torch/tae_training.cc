@@ -96,6 +96,35 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// The losses of the iterations since the last progress report, averaged into the next one.
+class ProgressInterval {
+ public:
+  void Add(const std::map<std::string, double>& losses) {
+    for (const auto& [name, value] : losses) sums_[name] += value;
+    ++count_;
+  }
+  void Report(const ProgressCallback& progress, const char* stage, int64_t done, int64_t iterations,
+              double learning_rate) {
+    TrainingProgress p;
+    p.stage = stage;
+    p.iteration = done;
+    p.iterations = iterations;
+    for (const auto& [name, sum] : sums_) p.losses[name] = sum / count_;
+    p.learning_rate = learning_rate;
+    p.iterations_per_second = count_ / std::max(1e-9, Seconds(start_));
+    p.eta_seconds = (iterations - done) / p.iterations_per_second;
+    progress(p);
+    sums_.clear();
+    count_ = 0;
+    start_ = std::chrono::steady_clock::now();
+  }
+
+ private:
+  std::map<std::string, double> sums_;
+  int64_t count_ = 0;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
 }  // namespace
 
 TaeLossTerms ComputeTaeLoss(const FloatArray& target, const FloatArray& prediction,
@@ -142,9 +171,7 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
   TrainingResult result;
   result.resumed_from = checkpoint.iteration;
   const int64_t window = options.window, frame_dim = options.tae.frame_dim;
-  std::map<std::string, double> sums;
-  int64_t interval = 0;
-  auto interval_start = std::chrono::steady_clock::now();
+  ProgressInterval reports;
   const auto save = [&](int64_t iteration, const std::map<std::string, double>& losses) {
     training::Checkpoint out;
     out.iteration = iteration;
@@ -193,23 +220,11 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
                      {"root", loss.root.item<double>()},
                      {"kl", loss.kl.item<double>()}};
     result.loss_history.push_back(total);
-    for (const auto& [name, value] : result.losses) sums[name] += value;
-    ++interval;
+    reports.Add(result.losses);
     const int64_t done = it + 1;
     if (done % options.checkpoint_every == 0 || done == stop) save(done, result.losses);
     if (progress && (done % options.log_every == 0 || done == stop)) {
-      TrainingProgress p;
-      p.stage = "tae";
-      p.iteration = done;
-      p.iterations = options.iterations;
-      for (const auto& [name, sum] : sums) p.losses[name] = sum / interval;
-      p.learning_rate = lr;
-      p.iterations_per_second = interval / std::max(1e-9, Seconds(interval_start));
-      p.eta_seconds = (options.iterations - done) / p.iterations_per_second;
-      progress(p);
-      sums.clear();
-      interval = 0;
-      interval_start = std::chrono::steady_clock::now();
+      reports.Report(progress, "tae", done, options.iterations, lr);
     }
   }
   result.iterations = std::max(stop, checkpoint.iteration);
@@ -377,9 +392,7 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
 
   TrainingResult result;
   result.resumed_from = checkpoint.iteration;
-  std::map<std::string, double> sums;
-  int64_t interval = 0;
-  auto interval_start = std::chrono::steady_clock::now();
+  ProgressInterval reports;
   for (int64_t it = checkpoint.iteration; it < options.iterations; ++it) {
     std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
     std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -419,8 +432,7 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
                      {"root", loss.root.item<double>()},
                      {"real_windows", real_windows}};
     result.loss_history.push_back(total);
-    for (const auto& [name, value] : result.losses) sums[name] += value;
-    ++interval;
+    reports.Add(result.losses);
     const int64_t done = it + 1;
     if (done % options.checkpoint_every == 0 || done == options.iterations) {
       training::Checkpoint save;
@@ -435,32 +447,14 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
       training::WriteCheckpoint(dir, save);
     }
     if (progress && (done % options.log_every == 0 || done == options.iterations)) {
-      TrainingProgress p;
-      p.stage = "decoder";
-      p.iteration = done;
-      p.iterations = options.iterations;
-      for (const auto& [name, sum] : sums) p.losses[name] = sum / interval;
-      p.learning_rate = lr;
-      p.iterations_per_second = interval / std::max(1e-9, Seconds(interval_start));
-      p.eta_seconds = (options.iterations - done) / p.iterations_per_second;
-      progress(p);
-      sums.clear();
-      interval = 0;
-      interval_start = std::chrono::steady_clock::now();
+      reports.Report(progress, "decoder", done, options.iterations, lr);
     }
   }
 
   // Back into the model, each tuned entry in the precision it was stored in.
   for (const auto& [name, tensor] : torch_impl::ToStateDict(decoder)) {
     TensorData& target = stored.at(name);
-    if (target.dtype() == DType::kFloat16) {
-      const at::Tensor half = torch_impl::Wrap(tensor).to(at::kHalf).contiguous();
-      const uint8_t* bytes = static_cast<const uint8_t*>(half.data_ptr());
-      target = TensorData(DType::kFloat16, tensor.shape(),
-                          std::vector<uint8_t>(bytes, bytes + half.numel() * 2));
-    } else {
-      target = tensor;
-    }
+    target = target.dtype() == DType::kFloat16 ? torch_impl::ToFloat16(tensor) : tensor;
   }
   WriteSafetensors(
       model_file.string(), stored,

@@ -42,6 +42,14 @@ inline StateDict ToStateDict(const TensorMap& tensors) {
   return out;
 }
 
+// `data` rounded to float16 (how trained matrices are shipped: half the size).
+inline TensorData ToFloat16(const TensorData& data) {
+  const at::Tensor half = Wrap(data).to(at::kHalf).contiguous();
+  const uint8_t* bytes = static_cast<const uint8_t*>(half.data_ptr());
+  return TensorData(DType::kFloat16, data.shape(),
+                    std::vector<uint8_t>(bytes, bytes + half.numel() * 2));
+}
+
 // A 64-bit seed for random stream `stream` of iteration `iteration` (splitmix64 of the three):
 // every random draw of an iteration comes from these, so resuming at any iteration reproduces it.
 inline uint64_t IterationSeed(uint64_t seed, int64_t iteration, uint64_t stream) {
