@@ -309,10 +309,8 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
   const std::string dir = (fs::path(options.work) / "ar").string();
   const nlohmann::json identity = ArIdentity(options, warmup);
   training::Checkpoint checkpoint;
-  const bool resumed = training::ReadCheckpoint(dir, &checkpoint);
+  const bool resumed = training::ResumeRun(dir, identity, &checkpoint);
   if (resumed) {
-    training::CheckSameRun(nlohmann::json::parse(checkpoint.state_json).at("options"), identity,
-                           dir);
     CheckWeights(checkpoint.weights, MotionStreamer::ExpectedTransformerWeights(options.model),
                  dir);
   } else {
@@ -339,11 +337,7 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
     out.iteration = iteration;
     out.weights = torch_impl::ToStateDict(parameters);
     out.optimizer = torch_impl::ToStateDict(optimizer.State());
-    out.state_json = nlohmann::json({{"stage", "ar"},
-                                     {"iteration", iteration},
-                                     {"options", identity},
-                                     {"losses", {{"diffusion", loss}}}})
-                         .dump(2);
+    out.state_json = training::RunState("ar", iteration, identity, {{"diffusion", loss}});
     training::WriteCheckpoint(dir, out);
   };
 

@@ -155,10 +155,8 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
   const std::string dir = (fs::path(options.work) / "tae").string();
   const nlohmann::json identity = TaeIdentity(options);
   training::Checkpoint checkpoint;
-  const bool resumed = training::ReadCheckpoint(dir, &checkpoint);
+  const bool resumed = training::ResumeRun(dir, identity, &checkpoint);
   if (resumed) {
-    training::CheckSameRun(nlohmann::json::parse(checkpoint.state_json).at("options"), identity,
-                           dir);
     CheckWeights(checkpoint.weights, CausalTae::ExpectedWeights(options.tae), dir);
   } else {
     checkpoint.weights = training::InitialTaeWeights(TaeOnly(options.tae), options.seed);
@@ -177,10 +175,7 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
     out.iteration = iteration;
     out.weights = torch_impl::ToStateDict(parameters);
     out.optimizer = torch_impl::ToStateDict(optimizer.State());
-    out.state_json =
-        nlohmann::json(
-            {{"stage", "tae"}, {"iteration", iteration}, {"options", identity}, {"losses", losses}})
-            .dump(2);
+    out.state_json = training::RunState("tae", iteration, identity, losses);
     training::WriteCheckpoint(dir, out);
   };
 
@@ -371,10 +366,8 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
   const std::string dir = (fs::path(options.work) / "decoder").string();
   const nlohmann::json identity = DecoderIdentity(options);
   training::Checkpoint checkpoint;
-  const bool resumed = training::ReadCheckpoint(dir, &checkpoint);
+  const bool resumed = training::ResumeRun(dir, identity, &checkpoint);
   if (resumed) {
-    training::CheckSameRun(nlohmann::json::parse(checkpoint.state_json).at("options"), identity,
-                           dir);
     for (const auto& [name, tensor] : checkpoint.weights) tae_weights.at(name) = tensor;
   }
   TensorMap all = torch_impl::ToParameters(tae_weights);
@@ -439,11 +432,7 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
       save.iteration = done;
       save.weights = torch_impl::ToStateDict(decoder);
       save.optimizer = torch_impl::ToStateDict(optimizer.State());
-      save.state_json = nlohmann::json({{"stage", "decoder"},
-                                        {"iteration", done},
-                                        {"options", identity},
-                                        {"losses", result.losses}})
-                            .dump(2);
+      save.state_json = training::RunState("decoder", done, identity, result.losses);
       training::WriteCheckpoint(dir, save);
     }
     if (progress && (done % options.log_every == 0 || done == options.iterations)) {

@@ -82,4 +82,17 @@ void CheckSameRun(const nlohmann::json& stored, const nlohmann::json& now, const
   }
 }
 
+bool ResumeRun(const std::string& dir, const nlohmann::json& options, Checkpoint* checkpoint) {
+  if (!ReadCheckpoint(dir, checkpoint)) return false;
+  CheckSameRun(nlohmann::json::parse(checkpoint->state_json).at("options"), options, dir);
+  return true;
+}
+
+std::string RunState(const std::string& stage, int64_t iteration, const nlohmann::json& options,
+                     const nlohmann::json& losses) {
+  return nlohmann::json(
+             {{"stage", stage}, {"iteration", iteration}, {"options", options}, {"losses", losses}})
+      .dump(2);
+}
+
 }  // namespace kinema::model::training

@@ -32,4 +32,13 @@ bool ReadCheckpoint(const std::string& dir, Checkpoint* checkpoint);
 // with the options it started with.
 void CheckSameRun(const nlohmann::json& stored, const nlohmann::json& now, const std::string& dir);
 
+// A trainer's start: ReadCheckpoint, and if there is one, CheckSameRun of the options it was made
+// with against `options`. True if the run resumes.
+bool ResumeRun(const std::string& dir, const nlohmann::json& options, Checkpoint* checkpoint);
+
+// The state.json of a trainer's checkpoint: its stage ("tae", "ar", "decoder"), the iterations
+// done, the run's options (what ResumeRun compares) and the last losses.
+std::string RunState(const std::string& stage, int64_t iteration, const nlohmann::json& options,
+                     const nlohmann::json& losses);
+
 }  // namespace kinema::model::training
