@@ -33,7 +33,10 @@ nodes:
     args: [--model, "${model}", --log-level, "${log_level}",
            --set, "node.preset='${preset}'",  # quoted: empty stays a string
            --set, "node.pub_endpoint=ipc://${run_dir}/generation.pub",
-           --set, "node.command_endpoint=ipc://${run_dir}/generation.cmd"]
+           --set, "node.command_endpoint=ipc://${run_dir}/generation.cmd",
+           # frames go out this far ahead of time: the retargeter's balance filter holds
+           # balance.preview_frames (6 in the robots' retarget.yaml) before a frame is ready
+           --set, "generation.publish_lead_frames=6"]
     restart: on-failure
     max_restarts: 3
     restart_delay_s: 0.5

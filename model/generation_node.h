@@ -41,7 +41,7 @@ struct GenerationNodeConfig {
 
 // Reads the sections "node" (model, preset, threads, pub_endpoint, command_endpoint, allow_remote,
 // send_hwm, heartbeat_period_s) and "generation" (pacing: realtime|batch, buffer_frames,
-// max_streams, max_batch, max_text_bytes, max_guidance_scale, max_duration_s,
+// publish_lead_frames, max_streams, max_batch, max_text_bytes, max_guidance_scale, max_duration_s,
 // default_duration_s, on_motion_end: idle|end, idle_prompt; each key's meaning and default:
 // GenerationSettings in model/generation_service.h). Throws msgs::ConfigError for unknown keys,
 // wrong types and out-of-range values, naming them.

@@ -31,8 +31,9 @@
 //  * NaN or Inf from the model, or a frame the codec rejects, ends that stream: its last good
 //    frame carries end_of_stream and the error is kept (errors()); other streams go on.
 //
-// Pacing: kRealTime publishes frame k of a stream at anchor + (k - anchor_frame) / fps, the
-// anchor being its first frame's publication; generation runs ahead by at most buffer_frames.
+// Pacing: kRealTime publishes frame k of a stream at anchor + (k - anchor_frame) / fps (less
+// publish_lead_frames periods), the anchor being its first frame's publication; generation runs
+// ahead by at most buffer_frames.
 // If a frame is not ready when due, that is an underrun: it is counted, published as soon as it
 // is ready, and the schedule re-anchors on it (no frame is skipped, duplicated or bunched up).
 // A frame that was ready but went out late because PumpFrames itself ran late is counted apart
@@ -73,8 +74,13 @@ enum class OnMotionEnd { kIdle, kEnd };
 
 struct GenerationSettings {
   Pacing pacing = Pacing::kRealTime;
-  int buffer_frames = 12;          // frames generated ahead per stream (0.4 s at 30 fps): also how
-                                   // long an append takes to show, so kept short
+  int buffer_frames = 12;  // frames generated ahead per stream (0.4 s at 30 fps): also how
+                           // long an append takes to show, so kept short
+  // Real time: frames go out up to this many frame periods before they are due (t_wall_ns stays
+  // the due time; underruns are still judged against it), so that a consumer that looks ahead
+  // (the retargeter's balance filter holds balance.preview_frames) adds no delay. An append
+  // shows this much later.
+  int publish_lead_frames = 0;
   int max_streams = 8;             // concurrent streams; a start beyond is rejected
   int max_batch = 8;               // streams sampled together in one batched model step
                                    // (MotionGenerator::NextBatch); 1: one stream at a time

@@ -6,29 +6,33 @@
 #include <memory>
 #include <stdexcept>
 
+#include "retarget/stream_retargeter.h"
+
 namespace kinema::retarget {
 
 BatchResult RetargetMotion(const RetargetModel& model, const std::vector<msgs::SmplFrame>& frames,
                            double fps, bool with_metrics) {
   BatchResult result;
-  RetargetData data(model);
+  StreamRetargeter retargeter(model);
   std::unique_ptr<MetricsRecorder> recorder;
   if (with_metrics) recorder = std::make_unique<MetricsRecorder>(model, fps);
   result.frames.reserve(frames.size());
-  msgs::RobotFrame out;
+  const StreamRetargeter::Sink keep = [&](const RetargetedFrame& ready) {
+    if (recorder) recorder->Add(ready.result, retargeter.data(), ready.frame);
+    result.frames.push_back(ready.frame);
+    result.frames.back().seq = result.frames.size() - 1;
+  };
   for (size_t i = 0; i < frames.size(); ++i) {
     const auto start = std::chrono::steady_clock::now();
-    const RetargetResult r = Retarget(model, data, frames[i], &out);
+    const RetargetResult r = retargeter.Push(frames[i], keep);
     result.solve_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (recorder) recorder->Add(r, data, out);
     if (r.status == RetargetStatus::kInvalidInput) {
       ++result.rejected;
-      continue;
+      if (recorder) recorder->Add(r, retargeter.data(), msgs::RobotFrame{});
     }
-    out.seq = result.frames.size();
-    result.frames.push_back(out);
   }
+  retargeter.Flush(keep);
   if (recorder) result.metrics = recorder->Result();
   return result;
 }

@@ -120,7 +120,7 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
   m.source = source_name;
   config.CheckKnownKeys("", {"robot", "targets", "feet", "rest_pose", "initial_pose", "scale",
                              "human_ankle_height", "bone_correction", "height_offset",
-                             "align_heading", "recenter", "contact", "solver", "node"});
+                             "align_heading", "recenter", "contact", "solver", "balance", "node"});
   const std::string& source = m.source;
 
   config.CheckKnownKeys("robot", {"mjcf", "root_body"});
@@ -191,9 +191,10 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
 
   ContactConfig& c = m.contact;
   config.CheckKnownKeys(
-      "contact", {"enabled", "human_floor", "heel_height_on", "heel_height_off", "toe_height_on",
-                  "toe_height_off", "speed_on", "speed_off", "ground_height", "plant_weight",
-                  "ground_weight", "swing_clearance", "swing_ramp_s", "pivot_after"});
+      "contact",
+      {"enabled", "human_floor", "heel_height_on", "heel_height_off", "toe_height_on",
+       "toe_height_off", "speed_on", "speed_off", "ground_height", "plant_weight", "ground_weight",
+       "swing_clearance", "swing_ramp_s", "pivot_after", "foot_separation"});
   c.enabled = config.GetBool("contact.enabled", c.enabled);
   c.human_floor = config.GetDouble("contact.human_floor", c.human_floor);
   c.heel_height_on = NonNegative(config, source, "contact.heel_height_on", c.heel_height_on);
@@ -208,6 +209,7 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
   c.swing_clearance = NonNegative(config, source, "contact.swing_clearance", c.swing_clearance);
   c.swing_ramp_s = NonNegative(config, source, "contact.swing_ramp_s", c.swing_ramp_s);
   c.pivot_after = NonNegative(config, source, "contact.pivot_after", c.pivot_after);
+  c.foot_separation = NonNegative(config, source, "contact.foot_separation", c.foot_separation);
   CheckOrder(source, "heel_height_on", c.heel_height_on, "heel_height_off", c.heel_height_off);
   CheckOrder(source, "toe_height_on", c.toe_height_on, "toe_height_off", c.toe_height_off);
   CheckOrder(source, "speed_on", c.speed_on, "speed_off", c.speed_off);
@@ -243,6 +245,24 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
   s.root_acceleration_weight =
       NonNegative(config, source, "solver.root_acceleration_weight", s.root_acceleration_weight);
   s.posture_weight = NonNegative(config, source, "solver.posture_weight", s.posture_weight);
+
+  BalanceConfig& b = m.balance;
+  config.CheckKnownKeys("balance", {"enabled", "preview_frames", "history_frames",
+                                    "acceleration_frames", "gain", "contact_height", "max_shift"});
+  b.enabled = config.GetBool("balance.enabled", b.enabled);
+  b.preview_frames = static_cast<int>(config.GetInt("balance.preview_frames", b.preview_frames));
+  b.history_frames = static_cast<int>(config.GetInt("balance.history_frames", b.history_frames));
+  b.acceleration_frames =
+      static_cast<int>(config.GetInt("balance.acceleration_frames", b.acceleration_frames));
+  if (b.preview_frames < 0 || b.preview_frames > 120 || b.history_frames < 0 ||
+      b.history_frames > 600 || b.acceleration_frames < 0 || b.acceleration_frames > 10) {
+    throw ConfigError(source +
+                      ": balance.preview_frames must be in [0, 120], history_frames in [0, 600] "
+                      "and acceleration_frames in [0, 10]");
+  }
+  b.gain = NonNegative(config, source, "balance.gain", b.gain);
+  b.contact_height = NonNegative(config, source, "balance.contact_height", b.contact_height);
+  b.max_shift = NonNegative(config, source, "balance.max_shift", b.max_shift);
   return m;
 }
 

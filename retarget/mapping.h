@@ -91,6 +91,10 @@ struct ContactConfig {
   // leg round at lift-off). Below it the foot holds still (no creep from heading jitter).
   double pivot_after = 0.35;
   double swing_ramp_s = 0.1;  // s
+  // m: the least distance between the two feet's body origins across their mean heading while a
+  // foot is in swing (0: not enforced), held like the ground (ground_weight). The scaled human's
+  // swing foot can pass closer to the standing one than the robot's wider soles allow.
+  double foot_separation = 0.0;
 };
 
 struct SolverConfig {
@@ -106,6 +110,25 @@ struct SolverConfig {
   double root_acceleration_weight = 0.0;
   double posture_weight = 0.01;  // 1/rad: pull towards the initial pose (redundancy)
   int qp_iterations = 30;        // projected Newton iterations of the box QP
+};
+
+// The balance filter (StreamRetargeter, retarget/stream_retargeter.h). A robot's mass is not
+// distributed like a human's (its legs are heavier), so the human's motion retargeted as it is
+// asks for a zero-moment point (ZMP) outside the feet at every step. The filter retargets each
+// frame as it arrives, estimates from the robot's centre of mass how far the ZMP it needs lies
+// outside the support polygon, and retargets the frame again preview_frames later with the
+// pelvis and upper body shifted by the centre-of-mass correction that brings it back (the
+// linear inverted pendulum's solution, which needs the future as well as the past: the reason
+// for the preview). Output is delayed by preview_frames (the generation node can publish that
+// far ahead, generation.publish_lead_frames, so that no delay shows).
+struct BalanceConfig {
+  bool enabled = false;
+  int preview_frames = 6;         // frames a frame waits for (its correction looks this far ahead)
+  int history_frames = 40;        // past frames whose ZMP excess still shapes a correction
+  int acceleration_frames = 2;    // the centre of mass acceleration is averaged over ±this
+  double gain = 1.0;              // correction applied per metre of centre-of-mass correction
+  double contact_height = 0.005;  // m: a sole corner this close to the ground supports
+  double max_shift = 0.12;        // m: the largest shift of the body
 };
 
 // The robot pose the solver starts a stream from (and the posture term pulls towards). The
@@ -144,6 +167,7 @@ struct MappingConfig {
   bool recenter = true;  // move each stream so its first frame's pelvis is above x = y = 0
   ContactConfig contact;
   SolverConfig solver;
+  BalanceConfig balance;
 };
 
 // Reads a mapping from a parsed config (msgs::Config: a YAML file plus --set overrides). Throws

@@ -209,6 +209,10 @@ class RetargetData {
   Eigen::VectorXd q_prev, q_prev2;  // [nq] the last two solutions
   Eigen::VectorXd v_prev;           // [nv] q_prev ⊖ q_prev2, per frame
   Eigen::Vector3d pelvis_target_prev = Eigen::Vector3d::Zero();  // world, m (warm start)
+  // Set by the caller before a frame (the balance filter, retarget/stream_retargeter.h): moves
+  // the targets of the pelvis and the upper body (every target but the knees', ankles' and
+  // feet') horizontally, world x y, m. Zero: the targets are the human's.
+  Eigen::Vector2d body_shift = Eigen::Vector2d::Zero();
 
   // The human of the last frame, robot axes, m: positions (heading removed, recentred, not
   // scaled), global rotations and the scaled positions the targets come from.
@@ -238,6 +242,11 @@ class RetargetData {
   Eigen::Matrix<double, 8, 1> corner_height;
   Eigen::Matrix<double, 8, Eigen::Dynamic, Eigen::RowMajor> corner_jacobian;
   std::array<bool, 8> corner_free{};  // not pinned and without a ground row yet
+  // The feet's separation beyond contact.foot_separation (m), its Jacobian ([nv]), and whether
+  // it is watched (a foot in swing, no row yet).
+  double separation_margin = 0.0;
+  Eigen::RowVectorXd separation_jacobian;
+  bool separation_free = false;
   Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> point_jacobian;  // [3, nv]
   BoxQp qp;
 };

@@ -6,8 +6,10 @@
 //                                                 periodically with a new seq)
 //                                            └──▶ retarget/status (NodeStatus, 1 Hz)
 //
-// Streams: a workspace (RetargetData) is created on a stream's first frame and dropped after its
-// end-of-stream frame or when it has been idle for stream_timeout_s; a stream seen first at a
+// Streams: a workspace (StreamRetargeter) is created on a stream's first frame and dropped after
+// its end-of-stream frame or when it has been idle for stream_timeout_s (the frames its balance
+// filter held are published first: with balance on, frame k goes out when frame
+// k + balance.preview_frames has come); a stream seen first at a
 // frame other than 0 is accepted (it starts there) and noted. At most max_streams streams are
 // served at once; frames of further streams are dropped and counted.
 //
@@ -37,6 +39,7 @@
 #include "msgs/node_runtime.h"
 #include "msgs/topics.h"
 #include "retarget/retarget.h"
+#include "retarget/stream_retargeter.h"
 
 namespace kinema::retarget {
 
@@ -71,8 +74,9 @@ class RetargetNode {
   void Handle(const msgs::ReceivedMessage& message, msgs::Publisher& publisher);
   // "latest" mode: retargets the newest queued frame of each stream. A no-op in reliable mode.
   void Flush(msgs::Publisher& publisher);
-  // Drops the streams idle for longer than stream_timeout_s at `now`.
-  void ExpireStreams(std::chrono::steady_clock::time_point now);
+  // Drops the streams idle for longer than stream_timeout_s at `now`, publishing the frames
+  // their balance filter still held.
+  void ExpireStreams(std::chrono::steady_clock::time_point now, msgs::Publisher& publisher);
 
   const msgs::NodeHealth& health() const { return health_; }
   size_t active_streams() const { return streams_.size(); }
@@ -82,12 +86,13 @@ class RetargetNode {
 
  private:
   struct Stream {
-    std::unique_ptr<RetargetData> data;
+    std::unique_ptr<StreamRetargeter> retargeter;
     std::chrono::steady_clock::time_point last_seen;
     uint64_t next_frame = 0;
     uint64_t lost_at_last_frame = 0;  // seq losses counted when its last frame came
   };
   void Process(const msgs::SmplFrame& frame, msgs::Publisher& publisher);
+  void PublishFrame(const RetargetedFrame& ready, msgs::Publisher& publisher);
   void CountGap(const std::string& what, uint64_t lost);
 
   const RetargetModel& model_;

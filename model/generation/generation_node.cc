@@ -18,9 +18,10 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   config.CheckKnownKeys("", {"node", "generation"});
   config.CheckKnownKeys("node", {"model", "preset", "threads", "pub_endpoint", "command_endpoint",
                                  "allow_remote", "send_hwm", "heartbeat_period_s"});
-  config.CheckKnownKeys("generation", {"pacing", "buffer_frames", "max_streams", "max_batch",
-                                       "max_text_bytes", "max_guidance_scale", "max_duration_s",
-                                       "default_duration_s", "on_motion_end", "idle_prompt"});
+  config.CheckKnownKeys(
+      "generation", {"pacing", "buffer_frames", "publish_lead_frames", "max_streams", "max_batch",
+                     "max_text_bytes", "max_guidance_scale", "max_duration_s", "default_duration_s",
+                     "on_motion_end", "idle_prompt"});
   c.model = config.GetString("node.model", c.model);
   c.preset = config.GetString("node.preset", c.preset);
   c.threads = static_cast<int>(config.GetInt("node.threads", c.threads));
@@ -43,6 +44,13 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
     throw msgs::ConfigError(source + ": generation." + e.what());
   }
   g.buffer_frames = static_cast<int>(config.GetInt("generation.buffer_frames", g.buffer_frames));
+  g.publish_lead_frames =
+      static_cast<int>(config.GetInt("generation.publish_lead_frames", g.publish_lead_frames));
+  if (g.publish_lead_frames < 0 || g.publish_lead_frames > 300) {
+    throw msgs::ConfigError(source +
+                            ": generation.publish_lead_frames must be in [0, 300], found " +
+                            std::to_string(g.publish_lead_frames));
+  }
   g.max_streams = static_cast<int>(config.GetInt("generation.max_streams", g.max_streams));
   g.max_batch = static_cast<int>(config.GetInt("generation.max_batch", g.max_batch));
   const int64_t max_text =

@@ -32,6 +32,7 @@ void CheckSettings(const GenerationSettings& s) {
     if (!ok) throw std::invalid_argument("generation settings: " + what);
   };
   require(s.buffer_frames >= 1, "buffer_frames must be >= 1");
+  require(s.publish_lead_frames >= 0, "publish_lead_frames must be >= 0");
   require(s.max_streams >= 1, "max_streams must be >= 1");
   require(s.max_batch >= 1, "max_batch must be >= 1 (1: no batching)");
   require(s.max_text_bytes >= 1, "max_text_bytes must be >= 1");
@@ -309,7 +310,8 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
             break;
           }
           if (settings_.pacing == Pacing::kRealTime && slot.published_any) {
-            const Clock::time_point due = due_of(slot, k);
+            const Clock::time_point due =
+                due_of(slot, k) - settings_.publish_lead_frames * frame_period;
             if (due > now) {
               next_due = std::min(next_due, due);
               break;

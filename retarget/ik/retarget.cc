@@ -235,6 +235,16 @@ bool FootTargetPose(const RetargetModel& model, const RetargetData& data, int bo
   return false;
 }
 
+// RetargetData::body_shift applied to the targets above the knees.
+void ShiftBody(const RetargetModel& model, RetargetData& data) {
+  for (size_t i = 0; i < model.targets().size(); ++i) {
+    const int j = model.targets()[i].smpl_joint;
+    const bool below_hips =
+        LimbOf(j) == Limb::kLegs && j != SmplJoint::kLeftHip && j != SmplJoint::kRightHip;
+    if (!below_hips) data.target_positions[i].head<2>() += data.body_shift;
+  }
+}
+
 // Where a planted sole corner is held: on the ground, at the foot's anchor.
 Eigen::Vector3d PlantedCorner(const FootSpec& spec, const FootState& foot, int k, double ground) {
   const Eigen::Vector3d r =
@@ -364,6 +374,40 @@ void AlignInitialPose(const RetargetModel& model, RetargetData& data) {
   quat = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()).normalized();
 }
 
+// The feet's separation across their mean heading while a foot is in swing (two planted feet
+// stay where they landed), against contact.foot_separation: below it, a row at `row`; above it,
+// watched like a free sole corner (Solve adds the row if a step would take it below). Returns
+// the rows added (0 or 1).
+int FootSeparationRow(const RetargetModel& model, RetargetData& data, int row) {
+  data.separation_free = false;
+  if (data.feet[0].anchored && data.feet[1].anchored) return 0;
+  const mjModel& m = model.mj();
+  const mjData* d = data.mj.get();
+  const FootSpec& left_foot = model.feet()[0];
+  const FootSpec& right_foot = model.feet()[1];
+  const auto heading = [&](const FootSpec& foot) {
+    return ik::YawOf(ik::FromMj(d->xmat + 9 * foot.body_id) * foot.rest_rotation.transpose());
+  };
+  const double a = heading(left_foot), b = heading(right_foot);
+  const double yaw = std::atan2(std::sin(a) + std::sin(b), std::cos(a) + std::cos(b));
+  const Eigen::Vector3d left(-std::sin(yaw), std::cos(yaw), 0.0);
+  const Eigen::Vector3d left_origin(d->xpos + 3 * left_foot.body_id);
+  const Eigen::Vector3d right_origin(d->xpos + 3 * right_foot.body_id);
+  const ContactConfig& c = model.mapping().contact;
+  data.separation_margin = left.dot(left_origin - right_origin) - c.foot_separation;
+  mj_jac(&m, d, data.point_jacobian.data(), nullptr, left_origin.data(), left_foot.body_id);
+  data.separation_jacobian.noalias() = left.transpose() * data.point_jacobian;
+  mj_jac(&m, d, data.point_jacobian.data(), nullptr, right_origin.data(), right_foot.body_id);
+  data.separation_jacobian.noalias() -= left.transpose() * data.point_jacobian;
+  if (data.separation_margin >= 0.0) {
+    data.separation_free = true;
+    return 0;
+  }
+  data.jacobian.row(row) = c.ground_weight * data.separation_jacobian;
+  data.residual[row] = -c.ground_weight * data.separation_margin;
+  return 1;
+}
+
 // One stacked residual: weighted errors of the targets and sole corners at the current pose,
 // with their Jacobians. Returns the row count.
 int BuildResidual(const RetargetModel& model, RetargetData& data) {
@@ -420,6 +464,7 @@ int BuildResidual(const RetargetModel& model, RetargetData& data) {
       }
     }
   }
+  if (c.foot_separation > 0.0) rows += FootSeparationRow(model, data, rows);
   return rows;
 }
 
@@ -493,6 +538,15 @@ int Solve(const RetargetModel& model, RetargetData& data, int max_iterations,
         data.gradient.noalias() -=
             w2 * data.corner_height[k] * data.corner_jacobian.row(k).transpose();
         data.corner_free[k] = false;
+        added = true;
+      }
+      if (data.separation_free &&
+          data.separation_margin + data.separation_jacobian.dot(data.step) < 0.0) {
+        data.hessian.noalias() +=
+            w2 * data.separation_jacobian.transpose() * data.separation_jacobian;
+        data.gradient.noalias() -=
+            w2 * data.separation_margin * data.separation_jacobian.transpose();
+        data.separation_free = false;
         added = true;
       }
       if (!added) break;
@@ -607,6 +661,7 @@ RetargetData::RetargetData(const RetargetModel& model)
   qpos_scratch = model.initial_qpos();
   corner_height.setZero();
   corner_jacobian.setZero(8, nv);
+  separation_jacobian.setZero(nv);
   point_jacobian.setZero(3, nv);
   Eigen::Map<Eigen::VectorXd>(mj->qpos, nq) = model.initial_qpos();
   Reset();
@@ -620,6 +675,7 @@ void RetargetData::Reset() {
   scale_legs = scale_arms = scale_spine = 1.0;
   height_offset = 0.0;
   pelvis_target_prev.setZero();
+  body_shift.setZero();
   for (FootState& f : feet) f = FootState{};
   last = RetargetResult{};
 }
@@ -654,6 +710,7 @@ RetargetResult Retarget(const RetargetModel& model, RetargetData& data,
 
   ConvertHuman(model, data, frame, first);
   BuildTargets(model, data);
+  if (!data.body_shift.isZero()) ShiftBody(model, data);
   const int pelvis = model.TargetOf(SmplJoint::kPelvis);
   Temporal temporal;
   int iterations;

@@ -126,7 +126,7 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
         return;
       }
       Stream stream;
-      stream.data = std::make_unique<RetargetData>(model_);
+      stream.retargeter = std::make_unique<StreamRetargeter>(model_);
       stream.next_frame = frame.frame;
       it = streams_.emplace(frame.stream, std::move(stream)).first;
       if (frame.frame != 0) {
@@ -151,23 +151,14 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
     }
     stream.next_frame = std::max(stream.next_frame, frame.frame + 1);
     stream.lost_at_last_frame = seq_lost_counted_;
-    const RetargetResult result = Retarget(model_, *stream.data, frame, &out_);
+    const RetargetResult result = stream.retargeter->Push(
+        frame, [&](const RetargetedFrame& ready) { PublishFrame(ready, publisher); });
     if (result.status == RetargetStatus::kInvalidInput) {
       ++health_.counters.dropped;
       health_.RecordError("invalid", "stream \"" + frame.stream + "\" frame " +
                                          std::to_string(frame.frame) + ": " + result.reason);
       logger_->warn("stream \"{}\" frame {} rejected: {}", frame.stream, frame.frame,
                     result.reason);
-    } else {
-      if (result.status == RetargetStatus::kRecovered) health_.RecordError("solver", result.reason);
-      out_.seq = published_frames_;
-      out_.t_mono_ns = Nanoseconds(Clock::now());
-      if (publisher.Publish(msgs::kRobotFrameTopic, msgs::Encode(out_))) {
-        ++published_frames_;
-        ++health_.counters.published;
-      } else {
-        ++health_.counters.dropped;
-      }
     }
     if (frame.end_of_stream) {
       logger_->info("stream \"{}\" ended at frame {}", frame.stream, frame.frame);
@@ -180,10 +171,29 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
   }
 }
 
-void RetargetNode::ExpireStreams(Clock::time_point now) {
+void RetargetNode::PublishFrame(const RetargetedFrame& ready, msgs::Publisher& publisher) {
+  if (ready.result.status == RetargetStatus::kRecovered) {
+    health_.RecordError("solver", ready.result.reason);
+  }
+  out_ = ready.frame;
+  out_.seq = published_frames_;
+  out_.t_mono_ns = Nanoseconds(Clock::now());
+  if (publisher.Publish(msgs::kRobotFrameTopic, msgs::Encode(out_))) {
+    ++published_frames_;
+    ++health_.counters.published;
+  } else {
+    ++health_.counters.dropped;
+  }
+}
+
+void RetargetNode::ExpireStreams(Clock::time_point now, msgs::Publisher& publisher) {
   for (auto it = streams_.begin(); it != streams_.end();) {
     if (now - it->second.last_seen > Milliseconds(config_.stream_timeout_s)) {
-      logger_->info("stream \"{}\" timed out", it->first);
+      const size_t held = it->second.retargeter->held();
+      logger_->info("stream \"{}\" timed out{}", it->first,
+                    held > 0 ? " (its " + std::to_string(held) + " held frames published)" : "");
+      it->second.retargeter->Flush(
+          [&](const RetargetedFrame& ready) { PublishFrame(ready, publisher); });
       it = streams_.erase(it);
     } else {
       ++it;
@@ -236,7 +246,7 @@ int RunRetargetNode(zmq::context_t& context, const RetargetModel& model,
     }
     node.Flush(publisher);
     const Clock::time_point now = Clock::now();
-    node.ExpireStreams(now);
+    node.ExpireStreams(now, publisher);
     if (now - last_description >= Milliseconds(config.description_period_s)) {
       publish_description();
       last_description = now;

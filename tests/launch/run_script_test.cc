@@ -84,6 +84,23 @@ TEST(LaunchRunScriptTest, OnePromptEndToEndGivesEveryFileAndAVerdict) {
   fs::remove_all(dir);
 }
 
+// The README's main command as a new user runs it: the shipped model, the default prompts
+// ("a person walks forward", then "a person turns left and waves"), the default robot. Its
+// report must pass.
+TEST(LaunchRunScriptTest, TheDefaultModelAndPromptsGiveAPassingReport) {
+  std::string pattern = (fs::temp_directory_path() / "kinema_run_default_XXXXXX").string();
+  const std::string dir = mkdtemp(pattern.data());
+  testing::ChildProcess run({"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--no-setup",
+                             "--build-dir", KINEMA_BUILD_DIR, "--out", dir + "/out"});
+  const int status = run.Wait(180s);
+  const std::string log = run.stdout_text() + run.stderr_text();
+  EXPECT_EQ(status, 0) << log;
+  EXPECT_NE(run.stdout_text().find("Kinema: PASS"), std::string::npos) << log;
+  EXPECT_NE(run.stdout_text().find("\"a person turns left and waves\""), std::string::npos) << log;
+  EXPECT_TRUE(fs::exists(dir + "/out/report/demo/motion.mp4")) << log;
+  fs::remove_all(dir);
+}
+
 TEST(LaunchRunScriptTest, InteractivePromptsFromStdinThenTheSameExportAndSummary) {
   std::string pattern = (fs::temp_directory_path() / "kinema_run_test_XXXXXX").string();
   const std::string dir = mkdtemp(pattern.data());

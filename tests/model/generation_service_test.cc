@@ -378,6 +378,42 @@ TEST(GenerationServiceTest, RealTimePacingSpacesFramesAtTheirTimestamps) {
     EXPECT_GE(frames[i].t_mono_ns, frames[i - 1].t_mono_ns);
 }
 
+TEST(GenerationServiceTest, ALeadPublishesFramesThatFarAheadOfTheirTimestamps) {
+  GenerationSettings settings;
+  settings.on_motion_end = OnMotionEnd::kEnd;
+  settings.publish_lead_frames = 6;
+  GenerationService service(Model(), Model().text_encoder(), settings);
+  Collector c;
+  MotionCommand start = Start("lead", kPrompts[0], 4);
+  start.max_duration = 0.8f;  // 24 frames
+  ASSERT_TRUE(service.HandleCommand(start).accepted);
+  std::vector<Clock::time_point> arrival;
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while ((c.frames["lead"].empty() || !c.frames["lead"].back().end_of_stream) &&
+         Clock::now() < deadline) {
+    const Clock::time_point next = service.PumpFrames(Clock::now(), c.Sink());
+    while (arrival.size() < c.frames["lead"].size()) arrival.push_back(Clock::now());
+    std::this_thread::sleep_until(std::min(next, Clock::now() + std::chrono::milliseconds(2)));
+  }
+  const auto& frames = c.frames["lead"];
+  ASSERT_EQ(frames.size(), 24u);
+  ExpectConsecutive(frames);
+  ASSERT_EQ(service.counters().underruns, 0u);
+  // Frames 1..6 go out as soon as they are made (the test model makes a latent in
+  // milliseconds), frame 7 one period after the first; the stream is still paced, 6 frames
+  // early: the last comes 17 periods after the first, not 23.
+  EXPECT_LT(arrival[6] - arrival[0], std::chrono::milliseconds(1000 / 30));
+  EXPECT_GE(arrival[7] - arrival[0], std::chrono::milliseconds(1000 / 30 - 2));
+  EXPECT_GE(arrival.back() - arrival.front(), std::chrono::milliseconds(17 * 1000 / 30 - 2));
+  EXPECT_LT(arrival.back() - arrival.front(), std::chrono::milliseconds(23 * 1000 / 30));
+  // The timestamps stay the nominal ones, 1/30 s apart from the first frame's.
+  if (service.counters().late_publishes == 0) {
+    for (size_t i = 1; i < frames.size(); ++i) {
+      EXPECT_NEAR(frames[i].t_wall_ns - frames[i - 1].t_wall_ns, 1e9 / 30, 2) << i;
+    }
+  }
+}
+
 TEST(GenerationServiceTest, AFrameReadyInTimeButPublishedLateIsALatePublishNotAnUnderrun) {
   GenerationService service(Model(), Model().text_encoder(), GenerationSettings{});
   Collector c;
@@ -512,6 +548,9 @@ TEST(GenerationServiceTest, SettingsAndIdlePromptAreChecked) {
   EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
   bad = BatchSettings();
   bad.max_batch = 0;
+  EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
+  bad = BatchSettings();
+  bad.publish_lead_frames = -1;
   EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
   GenerationSettings idle;
   idle.idle_prompt = "not in the table";

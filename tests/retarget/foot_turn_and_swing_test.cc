@@ -7,32 +7,12 @@
 #include <string>
 #include <vector>
 
-#include "model/motion_synthesis.h"
-#include "model/portable_random.h"
-#include "model/smpl_frame_conversion.h"
 #include "retarget/batch.h"
 #include "tests/retarget/fixtures.h"
+#include "tests/support/synthesized_frames.h"
 
 namespace kinema::retarget {
 namespace {
-
-// A one-segment procedural clip of `family` at 30 fps, as SmplFrames.
-std::vector<msgs::SmplFrame> Synthesized(const std::string& family, uint64_t seed) {
-  model::Rng rng = model::Rng::ForStream(seed, 0);
-  model::ClipSamplerConfig config;
-  config.families = {family};
-  config.two_segment_fraction = 0.0;
-  config.min_seconds = 5.0;
-  config.max_seconds = 6.0;
-  const model::SynthesizedClip clip = model::SynthesizeClip(model::SampleClipSpec(rng, config));
-  std::vector<msgs::SmplFrame> frames(clip.poses.size());
-  for (size_t i = 0; i < frames.size(); ++i) {
-    model::PoseToSmplFrame(clip.poses[i], &frames[i]);
-    frames[i].stream = family;
-    frames[i].frame = i;
-  }
-  return frames;
-}
 
 // The largest change of a joint between consecutive frames, rad, over joints named *hip_yaw*.
 double MaxHipYawStep(const RetargetModel& model, const std::vector<msgs::RobotFrame>& frames) {
@@ -49,7 +29,7 @@ double MaxHipYawStep(const RetargetModel& model, const std::vector<msgs::RobotFr
 }
 
 TEST(FootTurnAndSwingTest, APlantedFootPivotsInATurnInsteadOfWindingTheHipUp) {
-  const std::vector<msgs::SmplFrame> turn = Synthesized("turn_in_place", 3);
+  const std::vector<msgs::SmplFrame> turn = kinema::testing::SynthesizedFrames("turn_in_place", 3);
   const RetargetModel pivoting = testing::LoadRobot("kinema");
   const RetargetModel holding = testing::LoadRobot("kinema", {"contact.pivot_after=100"});
   const BatchResult with_pivot = RetargetMotion(pivoting, turn, 30.0, true);
@@ -70,7 +50,7 @@ TEST(FootTurnAndSwingTest, APlantedFootPivotsInATurnInsteadOfWindingTheHipUp) {
 }
 
 TEST(FootTurnAndSwingTest, AFootInSwingStaysAboveTheSwingClearance) {
-  const std::vector<msgs::SmplFrame> walk = Synthesized("walk_forward", 5);
+  const std::vector<msgs::SmplFrame> walk = kinema::testing::SynthesizedFrames("walk_forward", 5);
   const RetargetModel model = testing::LoadRobot("kinema", {"contact.swing_clearance=0.04"});
   RetargetData data(model);
   msgs::RobotFrame out;

@@ -57,7 +57,9 @@ void ExpectWithinLimits(const RetargetModel& model, const double* qpos) {
 TEST(IkTest, ReachesTargetsMadeByForwardKinematicsOfAKnownPose) {
   for (const std::string robot : {"kinema", "g1", "tpose"}) {
     SCOPED_TRACE(robot);
-    const RetargetModel model = LoadRobot(robot, {"solver.posture_weight=0"});
+    // Random poses may cross the feet: no foot-separation bound for an exact solve.
+    const RetargetModel model =
+        LoadRobot(robot, {"solver.posture_weight=0", "contact.foot_separation=0"});
     RetargetData data(model);
     std::mt19937 rng(3);
     for (int trial = 0; trial < 5; ++trial) {
@@ -88,7 +90,8 @@ TEST(IkTest, ReachesTargetsMadeByForwardKinematicsOfAKnownPose) {
 }
 
 TEST(IkTest, WithoutThePostureTermTheSolutionIsExact) {
-  const RetargetModel model = LoadRobot("kinema", {"solver.posture_weight=0"});
+  const RetargetModel model =
+      LoadRobot("kinema", {"solver.posture_weight=0", "contact.foot_separation=0"});
   RetargetData data(model);
   std::mt19937 rng(11);
   const Eigen::VectorXd truth = RandomPose(model, rng);

@@ -123,6 +123,14 @@ TEST(MappingTest, MistakesInTheFileAreErrorsNamingTheKey) {
                     {"position_offset", "3 numbers"});
   ExpectConfigError(std::string(kMinimal) + "scale: {legs: big}\n", {"scale.legs", "auto"});
   ExpectConfigError(std::string(kMinimal) + "scale: {arms: -1}\n", {"scale.arms", "> 0"});
+  ExpectConfigError(std::string(kMinimal) + "balance: {preview_frame: 3}\n",
+                    {"balance.preview_frame", "preview_frames"});
+  ExpectConfigError(std::string(kMinimal) + "balance: {preview_frames: -1}\n",
+                    {"balance.preview_frames", "[0, 120]"});
+  ExpectConfigError(std::string(kMinimal) + "balance: {max_shift: -0.1}\n",
+                    {"balance.max_shift", ">= 0"});
+  ExpectConfigError(std::string(kMinimal) + "contact: {foot_separation: -1}\n",
+                    {"contact.foot_separation", ">= 0"});
   ExpectConfigError(std::string(kMinimal) + "contact: {speed_on: 1, speed_off: 0.5}\n",
                     {"contact.speed_off", "contact.speed_on"});
   ExpectConfigError(

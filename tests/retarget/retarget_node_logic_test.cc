@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <msgpack.hpp>
 #include <thread>
 
@@ -44,7 +45,9 @@ std::string WithPositions(const std::string& bytes, const std::vector<float>& po
 class NodeLogicTest : public ::testing::Test {
  protected:
   NodeLogicTest()
-      : model_(testing::LoadRobot("kinema")),
+      // The node's stream semantics frame by frame: the balance filter, which holds frames, has
+      // its own test below.
+      : model_(testing::LoadRobot("kinema", {"balance.enabled=false"})),
         publisher_(context_, {"inproc://node_logic"}),
         subscriber_(context_, {{"inproc://node_logic"}, {std::string(msgs::kRobotFrameTopic)}}) {
     publisher_.WaitForSubscribers(msgs::kRobotFrameTopic, 1, std::chrono::seconds(5));
@@ -89,6 +92,38 @@ TEST_F(NodeLogicTest, ReliableModeRetargetsEveryFrameOfEveryStream) {
   EXPECT_EQ(frames[1].source_seq, 1u);
   EXPECT_EQ(node.health().counters.dropped, 0u);
   EXPECT_EQ(node.gaps(), 0u);
+}
+
+TEST_F(NodeLogicTest, WithBalanceHeldFramesGoOutAtTheEndOfTheStreamAndWhenItTimesOut) {
+  const RetargetModel balanced = testing::LoadRobot("kinema");
+  const uint64_t preview = static_cast<uint64_t>(balanced.mapping().balance.preview_frames);
+  ASSERT_TRUE(balanced.mapping().balance.enabled);
+  RetargetNodeConfig config;
+  config.stream_timeout_s = 0.05;
+  RetargetNode node(balanced, config, QuietLogger());
+  uint64_t seq = 0;
+  for (uint64_t i = 0; i < 10; ++i) node.Handle(Message("ends", i, seq++, i == 9), publisher_);
+  for (uint64_t i = 0; i < 10; ++i) node.Handle(Message("idles", i, seq++), publisher_);
+  std::vector<msgs::RobotFrame> frames = Published();
+  // "ends": all 10 (its end flushed the held ones); "idles": all but the held ones.
+  ASSERT_EQ(frames.size(), 10u + 10u - preview);
+  std::this_thread::sleep_for(milliseconds(80));
+  node.ExpireStreams(std::chrono::steady_clock::now(), publisher_);
+  EXPECT_EQ(node.active_streams(), 0u);
+  const std::vector<msgs::RobotFrame> late = Published();
+  ASSERT_EQ(late.size(), preview);
+  frames.insert(frames.end(), late.begin(), late.end());
+  std::map<std::string, std::vector<uint64_t>> order;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    EXPECT_EQ(frames[k].seq, k);
+    order[frames[k].stream].push_back(frames[k].frame);
+  }
+  for (const auto& [stream, indices] : order) {
+    ASSERT_EQ(indices.size(), 10u) << stream;
+    for (uint64_t i = 0; i < 10; ++i) EXPECT_EQ(indices[i], i) << stream;
+  }
+  EXPECT_TRUE(frames[9].end_of_stream);
+  EXPECT_EQ(node.health().counters.dropped, 0u);
 }
 
 TEST_F(NodeLogicTest, LatestModeKeepsTheNewestFrameOfEachStreamAndEveryEnd) {
@@ -138,7 +173,7 @@ TEST_F(NodeLogicTest, CapacityTimeoutsRejectionsAndJoinsAreCountedNotFatal) {
   EXPECT_EQ(node.health().counters.received, 6u);
   // Idle streams time out, freeing capacity.
   std::this_thread::sleep_for(milliseconds(80));
-  node.ExpireStreams(std::chrono::steady_clock::now());
+  node.ExpireStreams(std::chrono::steady_clock::now(), publisher_);
   EXPECT_EQ(node.active_streams(), 0u);
   node.Handle(Message("c", 0, seq++), publisher_);
   EXPECT_EQ(node.active_streams(), 1u);

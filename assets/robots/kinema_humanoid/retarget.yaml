@@ -107,6 +107,8 @@ contact:
                          # the scaled human swing skims the floor (a data-set walk slid 0.75 m/s
                          # "in contact" at 0; 0.04 m/s at 0.04)
   swing_ramp_s: 0.1      # s
+  foot_separation: 0.12  # m, least distance between the feet's origins across the heading
+                         # (the soles are 0.09 wide: the demo's first step brushed them 1.4 cm)
 
 solver:
   iterations: 6               # Gauss-Newton iterations per frame (warm-started)
@@ -120,6 +122,22 @@ solver:
   root_acceleration_weight: 0.0
   posture_weight: 0.01        # 1/rad, towards the initial pose (resolves redundancy)
   qp_iterations: 30           # projected-Newton iterations of the box QP
+
+# balance: keeps the zero-moment point the motion needs inside the feet. This robot's legs are
+# 42 % of its mass (a human's: ~32 %), so a generated walk retargeted as it is needs a ZMP up to
+# 0.3 m outside the stance foot at each step (the sim's zmp check: 49 % of the demo's frames).
+# Each frame is retargeted at once, and again preview_frames later with the pelvis and upper body
+# shifted by the linear inverted pendulum's correction (the demo: 49 % -> 14 %). The output is
+# preview_frames late; the launch files have the generation node publish that far ahead
+# (generation.publish_lead_frames) so that no delay shows.
+balance:
+  enabled: true
+  preview_frames: 6        # frames a frame waits for (its correction looks 6 frames ahead)
+  history_frames: 40       # past frames that still shape a correction
+  acceleration_frames: 2   # centre-of-mass acceleration averaged over +-2 frames
+  gain: 1.0                # correction applied, per metre the pendulum asks for
+  contact_height: 0.005    # m: a sole corner this close to the ground supports
+  max_shift: 0.12          # m: the largest shift of the body
 
 # node: the streaming node (kinema_retarget run); ignored by batch and metrics. The defaults.
 node:
