@@ -74,6 +74,9 @@ class RetargetNode {
   void Handle(const msgs::ReceivedMessage& message, msgs::Publisher& publisher);
   // "latest" mode: retargets the newest queued frame of each stream. A no-op in reliable mode.
   void Flush(msgs::Publisher& publisher);
+  // Publishes every frame the streams' balance filters hold (the node is stopping); the streams
+  // stay.
+  void FlushStreams(msgs::Publisher& publisher);
   // Drops the streams idle for longer than stream_timeout_s at `now`, publishing the frames
   // their balance filter still held.
   void ExpireStreams(std::chrono::steady_clock::time_point now, msgs::Publisher& publisher);

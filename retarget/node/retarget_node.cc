@@ -186,6 +186,12 @@ void RetargetNode::PublishFrame(const RetargetedFrame& ready, msgs::Publisher& p
   }
 }
 
+void RetargetNode::FlushStreams(msgs::Publisher& publisher) {
+  for (auto& [id, stream] : streams_) {
+    stream.retargeter->Flush([&](const RetargetedFrame& ready) { PublishFrame(ready, publisher); });
+  }
+}
+
 void RetargetNode::ExpireStreams(Clock::time_point now, msgs::Publisher& publisher) {
   for (auto it = streams_.begin(); it != streams_.end();) {
     if (now - it->second.last_seen > Milliseconds(config_.stream_timeout_s)) {
@@ -256,6 +262,7 @@ int RunRetargetNode(zmq::context_t& context, const RetargetModel& model,
     health.counters.decode_errors += subscriber.malformed();
     heartbeat.MaybePublish(publisher, msgs::NodeState::kRunning, health);
   }
+  node.FlushStreams(publisher);  // frames the balance filter still held are not lost
   heartbeat.PublishNow(publisher, msgs::NodeState::kStopping, node.health());
   logger->info("stopping: {} frames published, {} input gaps", node.frames_published(),
                node.gaps());

@@ -124,6 +124,11 @@ TEST_F(NodeLogicTest, WithBalanceHeldFramesGoOutAtTheEndOfTheStreamAndWhenItTime
   }
   EXPECT_TRUE(frames[9].end_of_stream);
   EXPECT_EQ(node.health().counters.dropped, 0u);
+  // A node that stops publishes what it holds.
+  for (uint64_t i = 0; i < 10; ++i) node.Handle(Message("stops", i, seq++), publisher_);
+  EXPECT_EQ(Published().size(), 10u - preview);
+  node.FlushStreams(publisher_);
+  EXPECT_EQ(Published().size(), preview);
 }
 
 TEST_F(NodeLogicTest, LatestModeKeepsTheNewestFrameOfEachStreamAndEveryEnd) {
