@@ -1,13 +1,16 @@
 // Retargeting speed: frames per second on one thread, streaming the real clip (644 frames at
 // 30 fps, decoded once) through one workspace, for each robot. The stream restarts when the clip
 // ends (the first-frame solve, 60 iterations from the initial pose, is in the average once per
-// 644 frames). Writes JSON with --benchmark_format=json; "frames_per_second" is the number.
+// 644 frames). BM_StreamRetarget is what the node runs (StreamRetargeter): kinema_humanoid with
+// its balance filter (each frame solved twice) and without. Writes JSON with
+// --benchmark_format=json; "frames_per_second" is the number.
 #include <benchmark/benchmark.h>
 
 #include <string>
 
 #include "model/motion_input.h"
 #include "retarget/retarget.h"
+#include "retarget/stream_retargeter.h"
 
 namespace {
 
@@ -22,14 +25,14 @@ const std::vector<kinema::msgs::SmplFrame>& Clip() {
   return frames;
 }
 
-RetargetModel Robot(const std::string& name) {
+RetargetModel Robot(const std::string& name, const std::vector<std::string>& overrides = {}) {
   if (name == "g1") {
     return RetargetModel::Load(kSource + "/assets/robots/unitree_g1/retarget.yaml", {},
                                kShared + "/robots/unitree_g1/g1_mj222.xml");
   }
   if (name == "tpose")
     return RetargetModel::Load(kSource + "/tests/testdata/tpose_bot.retarget.yaml");
-  return RetargetModel::Load(kSource + "/assets/robots/kinema_humanoid/retarget.yaml");
+  return RetargetModel::Load(kSource + "/assets/robots/kinema_humanoid/retarget.yaml", overrides);
 }
 
 void BM_Retarget(benchmark::State& state, const std::string& robot) {
@@ -57,6 +60,35 @@ void BM_Retarget(benchmark::State& state, const std::string& robot) {
   state.counters["targets"] = static_cast<double>(model.targets().size());
 }
 
+void BM_StreamRetarget(benchmark::State& state, bool balance) {
+  const RetargetModel model =
+      Robot("kinema", {std::string("balance.enabled=") + (balance ? "true" : "false")});
+  const std::vector<kinema::msgs::SmplFrame>& clip = Clip();
+  kinema::retarget::StreamRetargeter stream(model);
+  int64_t ready = 0;
+  const kinema::retarget::StreamRetargeter::Sink count =
+      [&](const kinema::retarget::RetargetedFrame& f) {
+        ++ready;
+        benchmark::DoNotOptimize(f.frame.joint_positions.data());
+      };
+  size_t i = 0;
+  for (auto _ : state) {
+    if (i == clip.size()) {
+      i = 0;
+      stream.Flush(count);
+      stream.Reset();
+    }
+    stream.Push(clip[i++], count);
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["frames_per_second"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["frames_ready"] = static_cast<double>(ready);
+}
+
+BENCHMARK_CAPTURE(BM_StreamRetarget, kinema_humanoid_balanced, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_StreamRetarget, kinema_humanoid_unbalanced, false)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Retarget, kinema_humanoid, std::string("kinema"))
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Retarget, unitree_g1, std::string("g1"))->Unit(benchmark::kMicrosecond);
