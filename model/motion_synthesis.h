@@ -106,6 +106,12 @@ struct ClipSamplerConfig {
   double two_segment_fraction = 0.35;  // share of clips with two segments
   double transition_seconds = 0.4;     // s
   std::vector<std::string> families;   // registry names to draw from; empty = all
+  // Follow-ups: this share of the two-segment clips is a locomotion segment (walking, running,
+  // any gait that travels) followed by one of follow_locomotion_families. Drawn uniformly,
+  // such a pair is rare (~1 in 60 for a walk then a turn), yet it is what a stream does when a
+  // prompt is appended to a walk. 0 draws exactly as before.
+  double follow_locomotion_share = 0.0;
+  std::vector<std::string> follow_locomotion_families = {"turn_in_place"};
 };
 
 // A clip specification drawn from `rng`: a body style, one or two segments of uniformly drawn

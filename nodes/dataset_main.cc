@@ -53,6 +53,15 @@ int main(int argc, char** argv) {
       ->add_option("--two-segment", config.clips.two_segment_fraction,
                    "share of two-segment clips (default 0.35)")
       ->check(CLI::Range(0.0, 1.0));
+  generate
+      ->add_option("--follow-locomotion", config.clips.follow_locomotion_share,
+                   "share of the two-segment clips that are locomotion followed by one of "
+                   "--follow-families (default 0: families drawn independently)")
+      ->check(CLI::Range(0.0, 1.0));
+  generate
+      ->add_option("--follow-families", config.clips.follow_locomotion_families,
+                   "what follows the locomotion (comma list; default turn_in_place)")
+      ->delimiter(',');
   CLI::App* stats = app.add_subcommand("stats", "summarise a written data set");
   stats->add_option("out", out, "data set folder")->required()->check(CLI::ExistingDirectory);
   stats->add_option("--max-clips", max_clips, "motions to decode for the checks (default 500)")

@@ -332,10 +332,29 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
   }
   const MotionFamily* a = draw_family();
   const MotionFamily* b = draw_family();
-  // Locomotion followed by locomotion keeps moving through the switch; any other pair meets
-  // standing still, so the first segment must end at rest. (A sampler always returns the same
-  // kind of parameters; a throw-away generator tells which without touching `rng`.)
+  // (A sampler always returns the same kind of parameters; a throw-away generator tells which
+  // without touching `rng`.)
   Rng probe(0);
+  if (config.follow_locomotion_share > 0.0 && rng.Bernoulli(config.follow_locomotion_share)) {
+    std::vector<const MotionFamily*> walks, follow;
+    for (const MotionFamily* family : pool) {
+      if (IsLocomotion(family->sample(probe, {2.0, 4.0, false, false}))) walks.push_back(family);
+    }
+    for (const std::string& name : config.follow_locomotion_families) {
+      const MotionFamily* family = FindMotionFamily(all, name);
+      if (family == nullptr) {
+        throw std::invalid_argument("follow_locomotion_families: unknown motion family '" + name +
+                                    "'");
+      }
+      follow.push_back(family);
+    }
+    if (!walks.empty() && !follow.empty()) {
+      a = walks[static_cast<size_t>(rng.Uniform() * walks.size()) % walks.size()];
+      b = follow[static_cast<size_t>(rng.Uniform() * follow.size()) % follow.size()];
+    }
+  }
+  // Locomotion followed by locomotion keeps moving through the switch; any other pair meets
+  // standing still, so the first segment must end at rest.
   const bool keep_moving = IsLocomotion(a->sample(probe, {2.0, 4.0, false, false})) &&
                            IsLocomotion(b->sample(probe, {2.0, 4.0, false, false}));
   const SegmentBudget budget_a{1.5, config.max_seconds - 2.0, !keep_moving, true};

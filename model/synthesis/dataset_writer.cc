@@ -488,6 +488,8 @@ DatasetSummary WriteDataset(const std::string& directory, const DatasetConfig& c
   meta["settings"] = {{"min_seconds", config.clips.min_seconds},
                       {"max_seconds", config.clips.max_seconds},
                       {"two_segment_fraction", config.clips.two_segment_fraction},
+                      {"follow_locomotion_share", config.clips.follow_locomotion_share},
+                      {"follow_locomotion_families", config.clips.follow_locomotion_families},
                       {"transition_seconds", config.clips.transition_seconds},
                       {"families", config.clips.families},
                       {"val_fraction", config.val_fraction},

@@ -392,6 +392,40 @@ TEST(MotionSynthesisTest, CodecRoundTripIsExact) {
   }
 }
 
+TEST(MotionSynthesisTest, FollowUpsPutTheNamedFamiliesAfterLocomotionAndZeroChangesNothing) {
+  ClipSamplerConfig plain;
+  plain.two_segment_fraction = 1.0;
+  ClipSamplerConfig follow = plain;
+  follow.follow_locomotion_share = 1.0;
+  follow.follow_locomotion_families = {"turn_in_place", "wave"};
+  ClipSamplerConfig zero = plain;
+  zero.follow_locomotion_share = 0.0;
+  zero.follow_locomotion_families = {"wave"};
+  int pairs = 0;
+  for (int i = 0; i < 200; ++i) {
+    Rng a = Rng::ForStream(9, static_cast<uint64_t>(i));
+    Rng b = Rng::ForStream(9, static_cast<uint64_t>(i));
+    const ClipSpec before = SampleClipSpec(a, plain);
+    const ClipSpec same = SampleClipSpec(b, zero);
+    ASSERT_EQ(before.segments.size(), same.segments.size());
+    for (size_t k = 0; k < before.segments.size(); ++k) {
+      EXPECT_EQ(before.segments[k].family, same.segments[k].family) << i;
+    }
+    Rng c = Rng::ForStream(9, static_cast<uint64_t>(i));
+    const ClipSpec spec = SampleClipSpec(c, follow);
+    if (spec.segments.size() != 2) continue;  // a pair too long for 10 s keeps its first
+    ++pairs;
+    EXPECT_TRUE(std::holds_alternative<LocomotionParams>(spec.segments[0].params))
+        << spec.segments[0].family;
+    EXPECT_TRUE(spec.segments[1].family == "turn_in_place" || spec.segments[1].family == "wave")
+        << spec.segments[1].family;
+  }
+  EXPECT_GT(pairs, 150);
+  follow.follow_locomotion_families = {"moonwalk"};
+  Rng d = Rng::ForStream(9, 0);
+  EXPECT_THROW(SampleClipSpec(d, follow), std::invalid_argument);
+}
+
 TEST(MotionSynthesisTest, TwoSegmentClipsAreContinuousAtTheSwitch) {
   ClipSamplerConfig config;
   config.two_segment_fraction = 1.0;
