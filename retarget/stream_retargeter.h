@@ -54,6 +54,7 @@ class StreamRetargeter {
   struct Sample {
     msgs::SmplFrame frame;
     double t = 0.0;                                 // s
+    double period = 0.0;                            // s, 1 / the frame's fps
     Eigen::Vector3d com = Eigen::Vector3d::Zero();  // world, m, as retargeted ahead
     std::array<Eigen::Vector2d, 8> support;         // sole corners on the ground, x y
     int support_count = 0;

@@ -89,6 +89,7 @@ RetargetResult StreamRetargeter::Push(const msgs::SmplFrame& frame, const Sink& 
   Sample sample;
   sample.frame = frame;
   const double fps = std::isfinite(frame.fps) && frame.fps > 0.0f ? frame.fps : 30.0;
+  sample.period = 1.0 / fps;
   sample.t = static_cast<double>(frame.frame) / fps;
   if (!samples_.empty() && !(sample.t > samples_.back().t)) {
     sample.t = samples_.back().t + 1.0 / fps;  // a repeated or older index: keep time moving
@@ -162,11 +163,8 @@ void StreamRetargeter::Emit(const Sink& sink) {
   Point correction = Point::Zero();
   for (const Sample& other : samples_) {
     if (!other.judged || other.omega <= 0.0) continue;
-    const double dt = 1.0 / (std::isfinite(other.frame.fps) && other.frame.fps > 0.0f
-                                 ? static_cast<double>(other.frame.fps)
-                                 : 30.0);
-    correction +=
-        0.5 * other.omega * dt * std::exp(-other.omega * std::abs(s.t - other.t)) * other.excess;
+    correction += 0.5 * other.omega * other.period *
+                  std::exp(-other.omega * std::abs(s.t - other.t)) * other.excess;
   }
   Point shift = -b.gain * correction;
   if (shift.norm() > b.max_shift) shift *= b.max_shift / shift.norm();
