@@ -62,6 +62,11 @@ int main(int argc, char** argv) {
       ->add_option("--follow-families", config.clips.follow_locomotion_families,
                    "what follows the locomotion (comma list; default turn_in_place)")
       ->delimiter(',');
+  generate
+      ->add_option("--follow-moving", config.clips.follow_moving_share,
+                   "share of the follow-up turns that begin mid-stride: the locomotion does not "
+                   "stop first (default 0: it stops, then turns)")
+      ->check(CLI::Range(0.0, 1.0));
   CLI::App* stats = app.add_subcommand("stats", "summarise a written data set");
   stats->add_option("out", out, "data set folder")->required()->check(CLI::ExistingDirectory);
   stats->add_option("--max-clips", max_clips, "motions to decode for the checks (default 500)")

@@ -86,13 +86,18 @@ BodyPlan GaitSegments(const BodyGeometry& geometry, const BodyStyle& style, cons
   std::vector<GaitCommand> commands;
   const MotionParams& first = *params[0];
   const bool two = params.size() == 2;
-  const bool blend = two && IsLocomotion(first) && IsLocomotion(*params[1]);
+  // Locomotion blends into locomotion, and into a turn when it does not stop first (a
+  // follow-up drawn moving); anything else meets standing still.
+  const bool blend = two && IsLocomotion(first) &&
+                     (IsLocomotion(*params[1]) ||
+                      (IsTurn(*params[1]) && !std::get<LocomotionParams>(first).stop_at_end));
   // Half-width of the command cross-fade: the transition, longer for a large change of speed
   // (at most ~1.5 m/s^2), within the shorter segment.
   int overlap = 0;
   if (blend) {
-    const double dv = std::abs(std::get<LocomotionParams>(first).speed -
-                               std::get<LocomotionParams>(*params[1]).speed);
+    const auto* next_loco = std::get_if<LocomotionParams>(params[1]);
+    const double dv =
+        std::abs(std::get<LocomotionParams>(first).speed - (next_loco ? next_loco->speed : 0.0));
     const double half = std::max(0.5 * transition, 0.5 * dv / 1.5);
     overlap = static_cast<int>(std::lround(half * fps));
     overlap = std::max(1, std::min({overlap, frames[0] / 2, frames[1] / 2}));
@@ -335,6 +340,7 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
   // (A sampler always returns the same kind of parameters; a throw-away generator tells which
   // without touching `rng`.)
   Rng probe(0);
+  bool follow_moving = false;
   if (config.follow_locomotion_share > 0.0 && rng.Bernoulli(config.follow_locomotion_share)) {
     std::vector<const MotionFamily*> walks, follow;
     for (const MotionFamily* family : pool) {
@@ -351,12 +357,17 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
     if (!walks.empty() && !follow.empty()) {
       a = walks[static_cast<size_t>(rng.Uniform() * walks.size()) % walks.size()];
       b = follow[static_cast<size_t>(rng.Uniform() * follow.size()) % follow.size()];
+      follow_moving = config.follow_moving_share > 0.0 &&
+                      IsTurn(b->sample(probe, {2.0, 4.0, false, false})) &&
+                      rng.Bernoulli(config.follow_moving_share);
     }
   }
-  // Locomotion followed by locomotion keeps moving through the switch; any other pair meets
-  // standing still, so the first segment must end at rest.
-  const bool keep_moving = IsLocomotion(a->sample(probe, {2.0, 4.0, false, false})) &&
-                           IsLocomotion(b->sample(probe, {2.0, 4.0, false, false}));
+  // Locomotion followed by locomotion keeps moving through the switch, and so does a follow-up
+  // turn drawn moving; any other pair meets standing still, so the first segment must end at
+  // rest.
+  const bool a_moves = IsLocomotion(a->sample(probe, {2.0, 4.0, false, false}));
+  const MotionParams b_kind = b->sample(probe, {2.0, 4.0, false, false});
+  const bool keep_moving = a_moves && (IsLocomotion(b_kind) || follow_moving);
   const SegmentBudget budget_a{1.5, config.max_seconds - 2.0, !keep_moving, true};
   MotionParams pa = a->sample(rng, budget_a);
   if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = !keep_moving;

@@ -490,6 +490,7 @@ DatasetSummary WriteDataset(const std::string& directory, const DatasetConfig& c
                       {"two_segment_fraction", config.clips.two_segment_fraction},
                       {"follow_locomotion_share", config.clips.follow_locomotion_share},
                       {"follow_locomotion_families", config.clips.follow_locomotion_families},
+                      {"follow_moving_share", config.clips.follow_moving_share},
                       {"transition_seconds", config.clips.transition_seconds},
                       {"families", config.clips.families},
                       {"val_fraction", config.val_fraction},

@@ -426,6 +426,52 @@ TEST(MotionSynthesisTest, FollowUpsPutTheNamedFamiliesAfterLocomotionAndZeroChan
   EXPECT_THROW(SampleClipSpec(d, follow), std::invalid_argument);
 }
 
+// Horizontal pelvis speed around frame f (central difference over +-2 frames), m/s.
+double PelvisSpeedAt(const SynthesizedClip& clip, int f) {
+  const int a = std::max(0, f - 2), b = std::min<int>(clip.poses.size() - 1, f + 2);
+  const Eigen::Vector3d d = clip.poses[b].positions[0] - clip.poses[a].positions[0];
+  return std::hypot(d.x(), d.z()) * clip.fps / std::max(1, b - a);
+}
+
+TEST(MotionSynthesisTest, AFollowUpTurnDrawnMovingBeginsMidStride) {
+  ClipSamplerConfig stopping;
+  stopping.two_segment_fraction = 1.0;
+  stopping.follow_locomotion_share = 1.0;
+  stopping.follow_locomotion_families = {"turn_in_place"};
+  ClipSamplerConfig moving = stopping;
+  moving.follow_moving_share = 1.0;
+  int pairs = 0, mid_stride = 0;
+  std::vector<KinematicQuality> quality;
+  for (int i = 0; i < 40; ++i) {
+    Rng a = Rng::ForStream(11, static_cast<uint64_t>(i));
+    Rng b = Rng::ForStream(11, static_cast<uint64_t>(i));
+    const ClipSpec stop_spec = SampleClipSpec(a, stopping);
+    const ClipSpec move_spec = SampleClipSpec(b, moving);
+    if (move_spec.segments.size() != 2 || stop_spec.segments.size() != 2) continue;
+    ++pairs;
+    const auto& walk = std::get<LocomotionParams>(move_spec.segments[0].params);
+    EXPECT_FALSE(walk.stop_at_end) << i;
+    EXPECT_TRUE(std::get<LocomotionParams>(stop_spec.segments[0].params).stop_at_end) << i;
+    const SynthesizedClip move = SynthesizeClip(move_spec);
+    const SynthesizedClip stop = SynthesizeClip(stop_spec);
+    quality.push_back(MeasureKinematics(move.poses, move.contacts, move.skeleton, move.fps));
+    // Still moving at the switch (half-way through the cross-fade: about half the speed), where
+    // the stopping clip stands.
+    EXPECT_LT(PelvisSpeedAt(stop, stop.switch_frame), 0.05) << i;
+    if (PelvisSpeedAt(move, move.switch_frame) > 0.35 * walk.speed) ++mid_stride;
+    // And the turn still turns by its angle over its own segment.
+    SynthesizedClip turn = move;
+    turn.poses.erase(turn.poses.begin(), turn.poses.begin() + move.switch_frame);
+    const double angle = std::get<TurnParams>(move_spec.segments[1].params).angle;
+    EXPECT_NEAR(TotalTurn(turn), angle, 0.35) << i << ": " << move_spec.segments[1].family;
+  }
+  EXPECT_GT(pairs, 25);
+  EXPECT_GT(mid_stride, pairs * 9 / 10) << "follow-up turns drawn moving begin mid-stride";
+  KinematicQuality total;
+  for (const KinematicQuality& q : quality) total.Merge(q);
+  ExpectQuality(total);
+}
+
 TEST(MotionSynthesisTest, TwoSegmentClipsAreContinuousAtTheSwitch) {
   ClipSamplerConfig config;
   config.two_segment_fraction = 1.0;
