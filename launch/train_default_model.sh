@@ -4,9 +4,12 @@
 # -> TAE -> latents -> AR -> the decoder tuned on the data set and the first 60 % of the real
 # clips in ../shared/data (encoder frozen; skipped without them) -> the text encoder's WordNet
 # synonym lexicon (seconds) -> evaluation report (the real clips' TAE error on their last 40 %). The shipped model
-# in assets/models/default/ was trained with these step counts (its TAE run was cut and resumed
-# at a checkpoint, and its AR stage was re-run on the same latents, so a re-run is comparable,
-# not identical).
+# in assets/models/default/ was trained with these step counts, but in stages run at different
+# times, so a re-run is comparable, not identical: its TAE run was cut and resumed at a
+# checkpoint, on the data set drawn without follow-ups (its single-segment clips are the same;
+# its two-segment clips were drawn independently, where here 30 % of them are locomotion followed
+# by a turn, a wave or standing); its AR stage was trained on that TAE's latents of the data set
+# with follow-ups, as here.
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
@@ -35,7 +38,7 @@ mkdir -p "$work"
 if [ ! -f "$work/dataset/dataset.json" ]; then
   say "data set: $clips clips"
   "$bin/kinema_dataset" generate "$work/dataset" --count "$clips" --seed "$seed" \
-    --threads "$threads"
+    --follow-locomotion 0.3 --follow-families turn_in_place,wave,stand_idle --threads "$threads"
 fi
 common=(--dataset "$work/dataset" --config "$config" --work "$work" --threads "$threads"
         --seed "$seed")

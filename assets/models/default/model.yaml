@@ -1,10 +1,13 @@
-# The default model: trained by launch/train_default_model.sh (kinema_train, model/training.h) on
-# the procedural data set (kinema_dataset generate --count 10000 --seed 1); its text encoder
-# carries the WordNet synonym lexicon of the training captions (kinema_dataset lexicon), and the
-# motion ends at a distance of 0.5 from the end latent. Its decoder was then tuned (kinema_train
-# decoder, the encoder frozen) on the data set and the first 60 % of the real clips in
-# ../shared/data. Its streams attend to the 40 latents it was trained on (window_latents) and an
-# appended prompt keeps 20 of context. Evaluation: evaluation.md beside this file.
+# The default model: trained by launch/train_default_model.sh (kinema_train, model/training.h).
+# Its TAE was trained on the procedural data set (kinema_dataset generate --count 10000 --seed 1)
+# and its AR model on the latents of the same draw with follow-ups (--follow-locomotion 0.3
+# --follow-families turn_in_place,wave,stand_idle: its two-segment clips redrawn, 30 % of them
+# locomotion, then a turn, a wave or standing). Its text encoder carries the WordNet synonym lexicon of the
+# training captions (kinema_dataset lexicon), and the motion ends at a distance of 0.5 from the
+# end latent. Its decoder was then tuned (kinema_train decoder, the encoder frozen) on the data
+# set and the first 60 % of the real clips in ../shared/data. Its streams attend to the 40
+# latents it was trained on (window_latents) and an appended prompt keeps 20 of context.
+# Evaluation: evaluation.md beside this file.
 format: kinema-model-config
 version: 1
 name: kinema-default
