@@ -68,7 +68,7 @@ const std::vector<SamplingPreset>& SamplingPresets() {
                "DDPM respaced to 15 steps, int8 + bf16 modulation", true),
         preset("ddpm10-bf16", M::kDdpm, 10, bfloat16, "DDPM respaced to 10 steps, bfloat16", true),
         preset("ddpm10-int8", M::kDdpm, 10, int8,
-               "DDPM respaced to 10 steps, int8 + bf16 modulation", false),
+               "DDPM respaced to 10 steps, int8 + bf16 modulation", true),
         preset("dpm10", M::kDpmSolver, 10, float32, "DPM-Solver++(2M), 10 steps, float32", false),
         preset("dpm10-bf16", M::kDpmSolver, 10, bfloat16, "DPM-Solver++(2M), 10 steps, bfloat16",
                false),
