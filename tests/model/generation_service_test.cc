@@ -401,11 +401,14 @@ TEST(GenerationServiceTest, ALeadPublishesFramesThatFarAheadOfTheirTimestamps) {
   ASSERT_EQ(service.counters().underruns, 0u);
   // Frames 1..6 go out as soon as they are made (the test model makes a latent in
   // milliseconds), frame 7 one period after the first; the stream is still paced, 6 frames
-  // early: the last comes 17 periods after the first, not 23.
-  EXPECT_LT(arrival[6] - arrival[0], std::chrono::milliseconds(1000 / 30));
-  EXPECT_GE(arrival[7] - arrival[0], std::chrono::milliseconds(1000 / 30 - 2));
-  EXPECT_GE(arrival.back() - arrival.front(), std::chrono::milliseconds(17 * 1000 / 30 - 2));
-  EXPECT_LT(arrival.back() - arrival.front(), std::chrono::milliseconds(23 * 1000 / 30));
+  // early: the last comes 17 periods after the first, not 23. The bounds allow half a period:
+  // frame 0's arrival is taken after the pump that made it, a few ms late on a loaded machine,
+  // and half a period still tells a lead of 6 from one of 5 or 7.
+  const auto half_period = std::chrono::microseconds(1'000'000 / 60);
+  EXPECT_LT(arrival[6] - arrival[0], 2 * half_period);
+  EXPECT_GE(arrival[7] - arrival[0], half_period);
+  EXPECT_GE(arrival.back() - arrival.front(), 33 * half_period);
+  EXPECT_LT(arrival.back() - arrival.front(), 45 * half_period);
   // The timestamps stay the nominal ones, 1/30 s apart from the first frame's.
   if (service.counters().late_publishes == 0) {
     for (size_t i = 1; i < frames.size(); ++i) {
