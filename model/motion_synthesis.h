@@ -114,7 +114,7 @@ struct ClipSamplerConfig {
   std::vector<std::string> follow_locomotion_families = {"turn_in_place"};
   // Of the follow-ups that are a turn (turn_in_place, spin), this share does not stop first: the
   // locomotion's commands cross-fade into the turn's, so the turn begins mid-stride, as when a
-  // turn is asked for while walking. 0 (the others) stop, then turn; it draws exactly as before.
+  // turn is asked for while walking. The others stop, then turn. 0 draws exactly as before.
   double follow_moving_share = 0.0;
 };
 
