@@ -340,7 +340,7 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
   // (A sampler always returns the same kind of parameters; a throw-away generator tells which
   // without touching `rng`.)
   Rng probe(0);
-  bool follow_moving = false;
+  bool followed = false;  // a follow-up: locomotion, then one of follow_locomotion_families
   if (config.follow_locomotion_share > 0.0 && rng.Bernoulli(config.follow_locomotion_share)) {
     std::vector<const MotionFamily*> walks, follow;
     for (const MotionFamily* family : pool) {
@@ -357,9 +357,7 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
     if (!walks.empty() && !follow.empty()) {
       a = walks[static_cast<size_t>(rng.Uniform() * walks.size()) % walks.size()];
       b = follow[static_cast<size_t>(rng.Uniform() * follow.size()) % follow.size()];
-      follow_moving = config.follow_moving_share > 0.0 &&
-                      IsTurn(b->sample(probe, {2.0, 4.0, false, false})) &&
-                      rng.Bernoulli(config.follow_moving_share);
+      followed = true;
     }
   }
   // Locomotion followed by locomotion keeps moving through the switch, and so does a follow-up
@@ -367,6 +365,8 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
   // rest.
   const bool a_moves = IsLocomotion(a->sample(probe, {2.0, 4.0, false, false}));
   const MotionParams b_kind = b->sample(probe, {2.0, 4.0, false, false});
+  const bool follow_moving = followed && config.follow_moving_share > 0.0 && IsTurn(b_kind) &&
+                             rng.Bernoulli(config.follow_moving_share);
   const bool keep_moving = a_moves && (IsLocomotion(b_kind) || follow_moving);
   const SegmentBudget budget_a{1.5, config.max_seconds - 2.0, !keep_moving, true};
   MotionParams pa = a->sample(rng, budget_a);

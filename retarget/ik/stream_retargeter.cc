@@ -92,7 +92,7 @@ RetargetResult StreamRetargeter::Push(const msgs::SmplFrame& frame, const Sink& 
   sample.period = 1.0 / fps;
   sample.t = static_cast<double>(frame.frame) / fps;
   if (!samples_.empty() && !(sample.t > samples_.back().t)) {
-    sample.t = samples_.back().t + 1.0 / fps;  // a repeated or older index: keep time moving
+    sample.t = samples_.back().t + sample.period;  // a repeated or older index: keep time moving
   }
   mj_comPos(&model_.mj(), ahead_.mj.get());  // the solve left its kinematics current
   sample.com = Eigen::Vector3d(ahead_.mj->subtree_com + 3 * model_.robot().root_body_id());
