@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # Re-trains the project's default MotionStreamer from scratch on this machine (about an hour and
-# a half on 2 idle cores: TAE ~18 min, AR ~60 min, decoder ~10 min, evaluation ~5 min): data set
+# a half on 2 idle cores: TAE ~18 min, AR ~50 min, decoder ~10 min, evaluation ~5 min): data set
 # -> TAE -> latents -> AR -> the decoder tuned on the data set and the first 60 % of the real
 # clips in ../shared/data (encoder frozen; skipped without them) -> the text encoder's WordNet
-# synonym lexicon (seconds) -> evaluation report (the real clips' TAE error on their last 40 %). The shipped model
-# in assets/models/default/ was trained with these step counts, but in stages run at different
-# times, so a re-run is comparable, not identical: its TAE run was cut and resumed at a
-# checkpoint, on the data set drawn without follow-ups (its single-segment clips are the same;
-# its two-segment clips were drawn independently, where here 30 % of them are locomotion followed
-# by a turn, a wave or standing); its AR stage was trained on that TAE's latents of the data set
-# with follow-ups, as here.
+# synonym lexicon (seconds) -> evaluation report (the real clips' TAE error on their last 40 %).
+# The data set's clips last at most 8 s, so that a motion's sampled length stays well inside the
+# model's 77-latent block; 30 % of its two-segment clips are locomotion followed by a turn, a
+# spin, a wave or standing, half of the turns and spins beginning mid-stride. The AR stage sees
+# each caption's clip whole (76-latent windows). The shipped model in assets/models/default/ was
+# trained with these step counts, but in stages run at different times, so a re-run is
+# comparable, not identical: its TAE run was cut and resumed at a checkpoint, on the data set
+# drawn with the defaults (clips up to 10 s, no follow-ups); its AR stage was trained on that
+# TAE's latents of this script's draw.
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
@@ -37,8 +39,9 @@ say() { printf '[train] %s\n' "$*" >&2; }
 mkdir -p "$work"
 if [ ! -f "$work/dataset/dataset.json" ]; then
   say "data set: $clips clips"
-  "$bin/kinema_dataset" generate "$work/dataset" --count "$clips" --seed "$seed" \
-    --follow-locomotion 0.3 --follow-families turn_in_place,wave,stand_idle --threads "$threads"
+  "$bin/kinema_dataset" generate "$work/dataset" --count "$clips" --seed "$seed" --max-seconds 8 \
+    --follow-locomotion 0.3 --follow-families turn_in_place,spin,wave,stand_idle \
+    --follow-moving 0.5 --threads "$threads"
 fi
 common=(--dataset "$work/dataset" --config "$config" --work "$work" --threads "$threads"
         --seed "$seed")
@@ -48,8 +51,9 @@ say "TAE: $tae_iterations iterations"
 say "latents"
 "$bin/kinema_train" latents "${common[@]}"
 say "AR: $ar_iterations iterations"
-"$bin/kinema_train" ar "${common[@]}" --iterations "$ar_iterations" --batch 64 \
-  --max-latents 40 --head-repeat 2 --lr 2e-4 --checkpoint-every 250
+"$bin/kinema_train" ar "${common[@]}" --iterations "$ar_iterations" --batch 40 \
+  --max-latents 76 --head-repeat 2 --lr 2e-4 --checkpoint-every 250 --later-share 0.4 \
+  --context-share 0.8
 real_clips=()
 for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done
 if [ ${#real_clips[@]} -gt 0 ]; then

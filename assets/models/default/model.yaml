@@ -1,13 +1,15 @@
 # The default model: trained by launch/train_default_model.sh (kinema_train, model/training.h).
-# Its TAE was trained on the procedural data set (kinema_dataset generate --count 10000 --seed 1)
-# and its AR model on the latents of the same draw with follow-ups (--follow-locomotion 0.3
-# --follow-families turn_in_place,wave,stand_idle: its two-segment clips redrawn, 30 % of them
-# locomotion, then a turn, a wave or standing). Its text encoder carries the WordNet synonym lexicon of the
-# training captions (kinema_dataset lexicon), and the motion ends at a distance of 0.5 from the
-# end latent. Its decoder was then tuned (kinema_train decoder, the encoder frozen) on the data
-# set and the first 60 % of the real clips in ../shared/data. Its streams attend to the 40
-# latents it was trained on (window_latents) and an appended prompt keeps 20 of context.
-# Evaluation: evaluation.md beside this file.
+# Its TAE was trained on the procedural data set (kinema_dataset generate --count 10000 --seed 1).
+# Its AR model was trained on that TAE's latents of another draw: clips of at most 8 s
+# (--max-seconds 8, so that a motion's sampled length stays well inside the 77-latent block) and
+# follow-ups (--follow-locomotion 0.3 --follow-families turn_in_place,spin,wave,stand_idle
+# --follow-moving 0.5: 30 % of the two-segment clips are locomotion, then a turn, a spin, a wave or
+# standing, and half of the turns and spins begin mid-stride). Its text encoder carries the
+# WordNet synonym lexicon of the training captions (kinema_dataset lexicon), and the motion ends
+# at a distance of 0.5 from the end latent. Its decoder was tuned (kinema_train decoder, the
+# encoder frozen) on the data set and the first 60 % of the real clips in ../shared/data. Its
+# streams attend to the 76 latents it was trained on (window_latents: whole clips) and an
+# appended prompt keeps 38 of context. Evaluation: evaluation.md beside this file.
 format: kinema-model-config
 version: 1
 name: kinema-default
@@ -29,8 +31,8 @@ transformer:
   mlp_hidden: 0
   rope_base: 10000
   norm_eps: 9.99999975e-06
-  window_latents: 40
-  append_context_latents: 20
+  window_latents: 76
+  append_context_latents: 38
 head:
   width: 384
   blocks: 3
