@@ -45,17 +45,23 @@ if [ ! -f "$work/dataset/dataset.json" ]; then
 fi
 common=(--dataset "$work/dataset" --config "$config" --work "$work" --threads "$threads"
         --seed "$seed")
-say "TAE: $tae_iterations iterations"
+real_clips=()
+for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done
+tae_real=()
+if [ ${#real_clips[@]} -gt 0 ]; then
+  tae_real=("${real_clips[@]}" --real-share 0.2 --real-train-fraction "$real_train_fraction")
+  say "TAE: $tae_iterations iterations, a fifth of the windows from the first ${real_train_fraction} of the real clips"
+else
+  say "TAE: $tae_iterations iterations (no real clips in ../shared/data)"
+fi
 "$bin/kinema_train" tae "${common[@]}" --iterations "$tae_iterations" --batch 64 --window 64 \
-  --lr 3e-4 --warmup 500 --checkpoint-every 500
+  --lr 3e-4 --warmup 500 --checkpoint-every 500 "${tae_real[@]}"
 say "latents"
 "$bin/kinema_train" latents "${common[@]}"
 say "AR: $ar_iterations iterations"
 "$bin/kinema_train" ar "${common[@]}" --iterations "$ar_iterations" --batch 40 \
   --max-latents 76 --head-repeat 2 --lr 2e-4 --checkpoint-every 250 --later-share 0.4 \
   --context-share 0.8
-real_clips=()
-for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done
 if [ ${#real_clips[@]} -gt 0 ]; then
   say "decoder: $decoder_iterations iterations on the data set and the first ${real_train_fraction} of the real clips"
   "$bin/kinema_train" decoder "${common[@]}" --iterations "$decoder_iterations" --lr 2e-4 \

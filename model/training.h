@@ -55,6 +55,16 @@ using ProgressCallback = std::function<void(const TrainingProgress&)>;
 // A progress callback printing one line per report to stderr.
 ProgressCallback PrintProgress();
 
+// Real clips mixed into the training windows of the TAE or of the decoder tuning: the procedural
+// data set lacks real poses (crouches, hops). The first train_fraction of each clip trains; the
+// rest is held out (kinema_evaluate --real-clip-from measures the TAE there).
+struct RealClipMix {
+  std::vector<std::string> clips;  // .npy [T, 272] de-normalised features
+  double fps = 60.0;               // their frame rate (resampled to 30)
+  double train_fraction = 0.6;
+  double share = 0.0;  // share of the windows drawn from the real clips
+};
+
 struct TaeTrainingOptions {
   std::string dataset;  // data set folder (model/dataset_writer.h layout)
   std::string work;     // work folder (see the file comment)
@@ -73,6 +83,9 @@ struct TaeTrainingOptions {
   int64_t max_clips = 0;  // use at most this many training clips (0: all), for tests
   int64_t stop_at = 0;    // stop this run after this iteration (checkpointed; 0: at iterations):
                           // a long run in parts, or a test of resuming
+  // Real clips among the windows (none by default). Their poses then shape the encoder too, and
+  // so the latents the AR model learns, which the decoder tuning alone cannot change.
+  RealClipMix real;
 };
 
 struct ExtractLatentsOptions {
@@ -130,15 +143,10 @@ struct ArTrainingOptions {
 // the precision it was stored in. Loss: the TAE's (without its KL term, which the frozen
 // encoder fixes).
 struct DecoderTuningOptions {
-  std::string dataset;                  // the training clips (train split) and statistics
-  std::string work;                     // WORK/model, WORK/decoder
-  TaeConfig tae;                        // sizes
-  std::vector<std::string> real_clips;  // .npy [T, 272] de-normalised features
-  double real_clip_fps = 60.0;          // their frame rate (resampled to 30)
-  // The first this much of each real clip trains; the rest is held out (kinema_evaluate
-  // --real-clip-from measures the TAE there).
-  double real_train_fraction = 0.6;
-  double real_share = 0.25;  // share of the windows drawn from the real clips
+  std::string dataset;                    // the training clips (train split) and statistics
+  std::string work;                       // WORK/model, WORK/decoder
+  TaeConfig tae;                          // sizes
+  RealClipMix real{{}, 60.0, 0.6, 0.25};  // the real clips and their share of the windows
   int64_t iterations = 1000;
   int batch = 64;
   int window = 64;

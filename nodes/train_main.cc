@@ -1,8 +1,8 @@
 // kinema_train: trains the project's own MotionStreamer on CPU (model/training.h).
-//   kinema_train tae     --dataset D --config C --work W   the Causal TAE (resumes if W/tae has
-//   one) kinema_train latents --dataset D --config C --work W   encodes the data set, the end
-//   latent kinema_train ar      --dataset D --config C --work W   the AR model; writes
-//   W/model/model.yaml
+//   kinema_train tae     --dataset D --config C --work W [--real-clip F --real-share S]...
+//                        the Causal TAE (resumes if W/tae has one), optionally with real clips
+//   kinema_train latents --dataset D --config C --work W   encodes the data set, the end latent
+//   kinema_train ar      --dataset D --config C --work W   the AR model; writes W/model/model.yaml
 //   kinema_train decoder --dataset D --config C --work W [--real-clip F]...   tunes the decoder
 //   of W/model with the encoder frozen, on the data set plus the first part of real clips
 // Sizes come from the model config C (e.g. assets/configs/kinema_default.yaml). Exit status 0 on
@@ -38,8 +38,20 @@ int main(int argc, char** argv) {
     sub->add_option("--max-clips", max_clips, "use only the first N clips of each split (0: all)");
     sub->add_option("--stop-at", stop_at, "stop (checkpointed) after this iteration; resume later");
   };
+  const auto real_clip_options = [](CLI::App* sub, RealClipMix* real, const char* share) {
+    sub->add_option("--real-clip", real->clips, "real .npy [T, 272] clip (repeat)")
+        ->check(CLI::ExistingFile);
+    sub->add_option("--real-clip-fps", real->fps,
+                    "frame rate of the real clips (default 60, as ../shared/data's)");
+    sub->add_option("--real-train-fraction", real->train_fraction,
+                    "the first this much of each real clip trains; the rest is held out "
+                    "(default 0.6)");
+    sub->add_option("--real-share", real->share,
+                    std::string("share of windows from the real clips (default ") + share + ")");
+  };
   CLI::App* tae_cmd = app.add_subcommand("tae", "train the Causal TAE");
   common(tae_cmd);
+  real_clip_options(tae_cmd, &tae.real, "0: give it with --real-clip");
   tae_cmd->add_option("--iterations", tae.iterations, "AdamW steps (default 20000)");
   tae_cmd->add_option("--batch", tae.batch, "windows per step (default 64)");
   tae_cmd->add_option("--window", tae.window, "frames per window (default 64)");
@@ -76,15 +88,7 @@ int main(int argc, char** argv) {
       "decoder",
       "tune the trained model's decoder (encoder frozen) on the data set and real clips");
   common(decoder_cmd);
-  decoder_cmd->add_option("--real-clip", decoder.real_clips, "real .npy [T, 272] clip (repeat)")
-      ->check(CLI::ExistingFile);
-  decoder_cmd->add_option("--real-clip-fps", decoder.real_clip_fps,
-                          "frame rate of the real clips (default 60, as ../shared/data's)");
-  decoder_cmd->add_option("--real-train-fraction", decoder.real_train_fraction,
-                          "the first this much of each real clip trains; the rest is held out "
-                          "(default 0.6)");
-  decoder_cmd->add_option("--real-share", decoder.real_share,
-                          "share of windows from the real clips (default 0.25)");
+  real_clip_options(decoder_cmd, &decoder.real, "0.25");
   decoder_cmd->add_option("--iterations", decoder.iterations, "AdamW steps (default 1000)");
   decoder_cmd->add_option("--batch", decoder.batch, "windows per step (default 64)");
   decoder_cmd->add_option("--window", decoder.window, "frames per window (default 64)");

@@ -52,6 +52,69 @@ TaeLoss ComputeLoss(const at::Tensor& target, const at::Tensor& prediction, cons
   return loss;
 }
 
+// Why a real-clip mix is unusable, or "" when it is fine.
+std::string RealClipMixProblem(const RealClipMix& m) {
+  if (!(m.train_fraction > 0 && m.train_fraction <= 1))
+    return "the real clips' training fraction must lie in (0, 1]";
+  if (!(m.share >= 0 && m.share <= 1)) return "the real share must lie in [0, 1]";
+  if (m.share > 0 && m.clips.empty()) return "a real share without --real-clip files";
+  if (!m.clips.empty() && !(m.share > 0)) return "--real-clip files with a real share of 0";
+  if (!(m.fps > 0)) return "the real clips' frame rate must be > 0";
+  return "";
+}
+
+// What a resumed run must share with the checkpoint about the real clips.
+nlohmann::json RealClipIdentity(const RealClipMix& m) {
+  std::vector<std::string> names;
+  for (const std::string& path : m.clips) names.push_back(fs::path(path).filename().string());
+  return {{"real_clips", names},
+          {"real_clip_fps", m.fps},
+          {"real_train_fraction", m.train_fraction},
+          {"real_share", m.share}};
+}
+
+// The training parts of the real clips at 30 fps, normalised with the data set's statistics.
+std::vector<FloatArray> ReadRealTrainingParts(const RealClipMix& m, const TrainingSet& data,
+                                              int64_t window, int64_t frame_dim) {
+  std::vector<FloatArray> parts;
+  for (const std::string& path : m.clips) {
+    const FloatArray clip = ReadClipAt30Fps(path, m.fps);
+    const int64_t frames = static_cast<int64_t>(std::floor(clip.dim(0) * m.train_fraction));
+    if (frames < window) {
+      throw std::runtime_error(path + ": its training part has " + std::to_string(frames) +
+                               " frames at 30 fps, fewer than a window of " +
+                               std::to_string(window));
+    }
+    std::vector<float> values(clip.values.begin(), clip.values.begin() + frames * frame_dim);
+    for (size_t i = 0; i < values.size(); ++i) {
+      const size_t j = i % static_cast<size_t>(frame_dim);
+      values[i] = (values[i] - data.mean[j]) / data.std[j];
+    }
+    parts.emplace_back(std::vector<int64_t>{frames, frame_dim}, std::move(values));
+  }
+  return parts;
+}
+
+// One step's windows [batch, window, frame_dim]: each from a random clip at a random start,
+// from the real parts with probability `real_share`. Without real parts the draws are those of
+// a run that never had any. Returns how many windows are real.
+int DrawWindows(const std::vector<const FloatArray*>& clips, const std::vector<FloatArray>& real,
+                double real_share, std::mt19937_64& rng, at::Tensor* batch) {
+  const int64_t count = batch->size(0), window = batch->size(1), frame_dim = batch->size(2);
+  float* out = batch->data_ptr<float>();
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int real_windows = 0;
+  for (int64_t b = 0; b < count; ++b) {
+    const bool from_real = !real.empty() && unit(rng) < real_share;
+    const FloatArray& clip = from_real ? real[rng() % real.size()] : *clips[rng() % clips.size()];
+    real_windows += from_real ? 1 : 0;
+    const int64_t start = static_cast<int64_t>(rng() % (clip.dim(0) - window + 1));
+    std::copy_n(clip.values.data() + start * frame_dim, window * frame_dim,
+                out + b * window * frame_dim);
+  }
+  return real_windows;
+}
+
 void CheckOptions(const TaeTrainingOptions& o) {
   const auto fail = [](const std::string& what) {
     throw std::invalid_argument("kinema_train tae: " + what);
@@ -65,25 +128,29 @@ void CheckOptions(const TaeTrainingOptions& o) {
   if (!(o.learning_rate > 0)) fail("learning rate must be > 0");
   if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
     fail("warmup must be >= 0, checkpoint and log intervals >= 1");
+  if (const std::string problem = RealClipMixProblem(o.real); !problem.empty()) fail(problem);
 }
 
 // What a resumed run must share with the checkpoint to continue the same computation.
 nlohmann::json TaeIdentity(const TaeTrainingOptions& o) {
-  return {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
-          {"width", o.tae.width},
-          {"down_t", o.tae.down_t},
-          {"depth", o.tae.depth},
-          {"dilation_growth_rate", o.tae.dilation_growth_rate},
-          {"latent_dim", o.tae.latent_dim},
-          {"iterations", o.iterations},
-          {"batch", o.batch},
-          {"window", o.window},
-          {"learning_rate", o.learning_rate},
-          {"weight_decay", o.weight_decay},
-          {"warmup", o.warmup},
-          {"root_weight", o.root_weight},
-          {"seed", o.seed},
-          {"max_clips", o.max_clips}};
+  nlohmann::json identity = {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
+                             {"width", o.tae.width},
+                             {"down_t", o.tae.down_t},
+                             {"depth", o.tae.depth},
+                             {"dilation_growth_rate", o.tae.dilation_growth_rate},
+                             {"latent_dim", o.tae.latent_dim},
+                             {"iterations", o.iterations},
+                             {"batch", o.batch},
+                             {"window", o.window},
+                             {"learning_rate", o.learning_rate},
+                             {"weight_decay", o.weight_decay},
+                             {"warmup", o.warmup},
+                             {"root_weight", o.root_weight},
+                             {"seed", o.seed},
+                             {"max_clips", o.max_clips}};
+  // Only with real clips: a run without them keeps the identity it always had.
+  if (!o.real.clips.empty()) identity.update(RealClipIdentity(o.real));
+  return identity;
 }
 
 ModelConfig TaeOnly(const TaeConfig& tae) {
@@ -151,6 +218,8 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
     throw std::runtime_error(options.dataset + ": no training clip has " +
                              std::to_string(options.window) + " frames or more");
   }
+  const std::vector<FloatArray> real =
+      ReadRealTrainingParts(options.real, data, options.window, options.tae.frame_dim);
 
   const std::string dir = (fs::path(options.work) / "tae").string();
   const nlohmann::json identity = TaeIdentity(options);
@@ -185,13 +254,7 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
     // The batch: random windows of random clips, from this iteration's seed alone.
     std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
     at::Tensor batch = at::empty({options.batch, window, frame_dim});
-    float* out = batch.data_ptr<float>();
-    for (int b = 0; b < options.batch; ++b) {
-      const FloatArray& clip = *clips[rng() % clips.size()];
-      const int64_t start = static_cast<int64_t>(rng() % (clip.dim(0) - window + 1));
-      std::copy_n(clip.values.data() + start * frame_dim, window * frame_dim,
-                  out + b * window * frame_dim);
-    }
+    const int real_windows = DrawWindows(clips, real, options.real.share, rng, &batch);
     at::Tensor mu, logvar;
     tae.Encode(batch, &mu, &logvar);
     const at::Tensor noise =
@@ -214,6 +277,7 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
                      {"reconstruction", loss.reconstruction.item<double>()},
                      {"root", loss.root.item<double>()},
                      {"kl", loss.kl.item<double>()}};
+    if (!real.empty()) result.losses["real_windows"] = real_windows;
     result.loss_history.push_back(total);
     reports.Add(result.losses);
     const int64_t done = it + 1;
@@ -291,31 +355,23 @@ void CheckOptions(const DecoderTuningOptions& o) {
   if (o.window < o.tae.frames_per_latent() || o.window % o.tae.frames_per_latent() != 0)
     fail("window must be a positive multiple of " + std::to_string(o.tae.frames_per_latent()));
   if (!(o.learning_rate > 0)) fail("learning rate must be > 0");
-  if (!(o.real_train_fraction > 0 && o.real_train_fraction <= 1))
-    fail("the real clips' training fraction must lie in (0, 1]");
-  if (!(o.real_share >= 0 && o.real_share <= 1)) fail("the real share must lie in [0, 1]");
-  if (o.real_share > 0 && o.real_clips.empty()) fail("a real share without --real-clip files");
-  if (!(o.real_clip_fps > 0)) fail("the real clips' frame rate must be > 0");
+  if (const std::string problem = RealClipMixProblem(o.real); !problem.empty()) fail(problem);
   if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
     fail("warmup must be >= 0, checkpoint and log intervals >= 1");
 }
 
 nlohmann::json DecoderIdentity(const DecoderTuningOptions& o) {
-  std::vector<std::string> real;
-  for (const std::string& path : o.real_clips) real.push_back(fs::path(path).filename().string());
-  return {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
-          {"real_clips", real},
-          {"real_clip_fps", o.real_clip_fps},
-          {"real_train_fraction", o.real_train_fraction},
-          {"real_share", o.real_share},
-          {"iterations", o.iterations},
-          {"batch", o.batch},
-          {"window", o.window},
-          {"learning_rate", o.learning_rate},
-          {"warmup", o.warmup},
-          {"root_weight", o.root_weight},
-          {"seed", o.seed},
-          {"max_clips", o.max_clips}};
+  nlohmann::json identity = {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
+                             {"iterations", o.iterations},
+                             {"batch", o.batch},
+                             {"window", o.window},
+                             {"learning_rate", o.learning_rate},
+                             {"warmup", o.warmup},
+                             {"root_weight", o.root_weight},
+                             {"seed", o.seed},
+                             {"max_clips", o.max_clips}};
+  identity.update(RealClipIdentity(o.real));
+  return identity;
 }
 
 }  // namespace
@@ -336,25 +392,8 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
   for (const TrainingClip& clip : data.clips) {
     if (clip.frames.dim(0) >= window) clips.push_back(&clip.frames);
   }
-  // The real clips' training parts, normalised with the data set's statistics.
-  std::vector<FloatArray> real;
-  for (const std::string& path : options.real_clips) {
-    const FloatArray clip = ReadClipAt30Fps(path, options.real_clip_fps);
-    const int64_t frames =
-        static_cast<int64_t>(std::floor(clip.dim(0) * options.real_train_fraction));
-    if (frames < window) {
-      throw std::runtime_error(path + ": its training part has " + std::to_string(frames) +
-                               " frames at 30 fps, fewer than a window of " +
-                               std::to_string(window));
-    }
-    std::vector<float> values(clip.values.begin(), clip.values.begin() + frames * frame_dim);
-    for (size_t i = 0; i < values.size(); ++i) {
-      const size_t j = i % static_cast<size_t>(frame_dim);
-      values[i] = (values[i] - data.mean[j]) / data.std[j];
-    }
-    real.emplace_back(std::vector<int64_t>{frames, frame_dim}, std::move(values));
-  }
   if (clips.empty()) throw std::runtime_error(options.dataset + ": no clip fills a window");
+  const std::vector<FloatArray> real = ReadRealTrainingParts(options.real, data, window, frame_dim);
 
   StateDict stored = ReadSafetensors(model_file.string());
   StateDict tae_weights;
@@ -388,18 +427,8 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
   ProgressInterval reports;
   for (int64_t it = checkpoint.iteration; it < options.iterations; ++it) {
     std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
-    std::uniform_real_distribution<double> unit(0.0, 1.0);
     at::Tensor batch = at::empty({options.batch, window, frame_dim});
-    float* out = batch.data_ptr<float>();
-    int real_windows = 0;
-    for (int b = 0; b < options.batch; ++b) {
-      const bool from_real = !real.empty() && unit(rng) < options.real_share;
-      const FloatArray& clip = from_real ? real[rng() % real.size()] : *clips[rng() % clips.size()];
-      real_windows += from_real ? 1 : 0;
-      const int64_t start = static_cast<int64_t>(rng() % (clip.dim(0) - window + 1));
-      std::copy_n(clip.values.data() + start * frame_dim, window * frame_dim,
-                  out + b * window * frame_dim);
-    }
+    const int real_windows = DrawWindows(clips, real, options.real.share, rng, &batch);
     at::Tensor mu, logvar;
     {
       at::NoGradGuard frozen;

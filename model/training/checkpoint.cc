@@ -80,6 +80,15 @@ void CheckSameRun(const nlohmann::json& stored, const nlohmann::json& now, const
                                   "; use the same options to resume, or another work folder");
     }
   }
+  // An option only some runs record (the TAE's real clips) must not be dropped on resuming.
+  for (const auto& [key, value] : stored.items()) {
+    if (!now.contains(key)) {
+      throw std::invalid_argument(dir + ": the checkpoint was made with " + key + " = " +
+                                  value.dump() +
+                                  ", this run has it unset; use the same options to resume, or "
+                                  "another work folder");
+    }
+  }
 }
 
 bool ResumeRun(const std::string& dir, const nlohmann::json& options, Checkpoint* checkpoint) {

@@ -196,8 +196,8 @@ TEST_F(ArTrainerTest, TuningTheDecoderLeavesTheEncoderAndItsLatentsAlone) {
   d.dataset = *dataset_;
   d.work = work;
   d.tae = TinyConfig().tae;
-  d.real_clips = {std::string(KINEMA_SHARED_DIR) + "/data/clip_000000_272.npy"};
-  d.real_share = 0.5;
+  d.real.clips = {std::string(KINEMA_SHARED_DIR) + "/data/clip_000000_272.npy"};
+  d.real.share = 0.5;
   d.iterations = 30;
   d.batch = 8;
   d.learning_rate = 3e-3;
@@ -239,7 +239,7 @@ TEST_F(ArTrainerTest, TuningTheDecoderLeavesTheEncoderAndItsLatentsAlone) {
     EXPECT_NE(std::string(e.what()).find("run kinema_train ar first"), std::string::npos)
         << e.what();
   }
-  bad.real_clips.clear();
+  bad.real.clips.clear();
   EXPECT_THROW(TuneDecoder(bad), std::invalid_argument);
   fs::remove_all(bad.work);
   fs::remove_all(work);

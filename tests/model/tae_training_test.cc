@@ -1,6 +1,6 @@
 // The TAE trainer on real LibTorch and a small generated data set: the loss against a hand
 // computation, a few dozen steps lowering it, bit-identical resuming, the latent extraction
-// and its end latent, and clear errors for bad input.
+// and its end latent, real clips among the windows, and clear errors for bad input.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -146,6 +146,15 @@ TEST_F(TaeTrainerTest, AFewDozenStepsLowerTheLossAndTheLatentsLoad) {
   fs::remove_all(work);
 }
 
+void ExpectError(const std::function<void()>& run, const std::string& needle) {
+  try {
+    run();
+    ADD_FAILURE() << "no error; expected one mentioning '" << needle << "'";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(TaeTrainerTest, ResumingGivesTheSameLossesAndWeightsAsOneRun) {
   const std::string straight = TempFolder("tae-straight"), parts = TempFolder("tae-parts");
   TaeTrainingOptions o = Options(straight);
@@ -177,13 +186,44 @@ TEST_F(TaeTrainerTest, ResumingGivesTheSameLossesAndWeightsAsOneRun) {
   fs::remove_all(parts);
 }
 
-void ExpectError(const std::function<void()>& run, const std::string& needle) {
-  try {
-    run();
-    ADD_FAILURE() << "no error; expected one mentioning '" << needle << "'";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
+// Real clips join the windows at their share, their training part only; they belong to the
+// run's identity, and a share without clips (or clips without a share) is refused.
+TEST_F(TaeTrainerTest, RealClipsJoinTheWindowsAtTheirShare) {
+  const std::string plain = TempFolder("tae-plain"), mixed = TempFolder("tae-real");
+  TaeTrainingOptions o = Options(plain);
+  o.iterations = 6;
+  const TrainingResult without = TrainTae(o);
+  EXPECT_EQ(without.losses.count("real_windows"), 0u);
+  o.work = mixed;
+  o.real.clips = {std::string(KINEMA_SHARED_DIR) + "/data/clip_000000_272.npy"};
+  o.real.share = 0.5;
+  o.stop_at = 3;
+  TrainTae(o);
+  o.stop_at = 0;
+  const TrainingResult with = TrainTae(o);
+  EXPECT_EQ(with.resumed_from, 3);
+  ASSERT_EQ(with.losses.count("real_windows"), 1u);
+  EXPECT_GT(with.losses.at("real_windows"), 0);  // of 8 windows at a share of 0.5
+  EXPECT_LT(with.losses.at("real_windows"), 8);
+  EXPECT_NE(with.loss_history.back(), without.loss_history.back());
+
+  TaeTrainingOptions other = o;
+  other.real.share = 0.25;
+  ExpectError([&] { TrainTae(other); }, "real_share");  // resuming with another share
+  other.real = RealClipMix{};
+  ExpectError([&] { TrainTae(other); }, "this run has it unset");  // resuming without the clips
+  other = Options(TempFolder("tae-real-bad"));
+  other.real.clips = o.real.clips;
+  ExpectError([&] { TrainTae(other); }, "--real-clip files with a real share of 0");
+  other.real.clips.clear();
+  other.real.share = 0.3;
+  ExpectError([&] { TrainTae(other); }, "a real share without --real-clip files");
+  other.real.clips = o.real.clips;
+  other.real.train_fraction = 0.05;  // 32 frames at 30 fps: less than the 64-frame window
+  ExpectError([&] { TrainTae(other); }, "fewer than a window of 64");
+  fs::remove_all(other.work);
+  fs::remove_all(plain);
+  fs::remove_all(mixed);
 }
 
 TEST_F(TaeTrainerTest, BadInputIsAClearError) {
