@@ -12,6 +12,9 @@
 # comparable, not identical: its TAE run was cut and resumed at a checkpoint, on the data set
 # drawn with the defaults (clips up to 10 s, no follow-ups); its AR stage was trained on that
 # TAE's latents of this script's draw.
+# The TAE trains on the data set alone. With a fifth of its windows from the real clips
+# (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
+# decoder tuning, while its heading reconstruction and the AR stage's turns got worse.
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
@@ -45,23 +48,17 @@ if [ ! -f "$work/dataset/dataset.json" ]; then
 fi
 common=(--dataset "$work/dataset" --config "$config" --work "$work" --threads "$threads"
         --seed "$seed")
-real_clips=()
-for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done
-tae_real=()
-if [ ${#real_clips[@]} -gt 0 ]; then
-  tae_real=("${real_clips[@]}" --real-share 0.2 --real-train-fraction "$real_train_fraction")
-  say "TAE: $tae_iterations iterations, a fifth of the windows from the first ${real_train_fraction} of the real clips"
-else
-  say "TAE: $tae_iterations iterations (no real clips in ../shared/data)"
-fi
+say "TAE: $tae_iterations iterations"
 "$bin/kinema_train" tae "${common[@]}" --iterations "$tae_iterations" --batch 64 --window 64 \
-  --lr 3e-4 --warmup 500 --checkpoint-every 500 "${tae_real[@]}"
+  --lr 3e-4 --warmup 500 --checkpoint-every 500
 say "latents"
 "$bin/kinema_train" latents "${common[@]}"
 say "AR: $ar_iterations iterations"
 "$bin/kinema_train" ar "${common[@]}" --iterations "$ar_iterations" --batch 40 \
   --max-latents 76 --head-repeat 2 --lr 2e-4 --checkpoint-every 250 --later-share 0.4 \
   --context-share 0.8
+real_clips=()
+for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done
 if [ ${#real_clips[@]} -gt 0 ]; then
   say "decoder: $decoder_iterations iterations on the data set and the first ${real_train_fraction} of the real clips"
   "$bin/kinema_train" decoder "${common[@]}" --iterations "$decoder_iterations" --lr 2e-4 \

@@ -123,6 +123,10 @@ struct ArTrainingOptions {
   // two-segment clips, about a tenth of the captions); the others are drawn uniformly from all
   // captions. What a stream does after an appended prompt is learnt from these alone.
   double later_span_share = 0.3;
+  // Weight of the loss on the end latent against a motion latent's (1: the published loss). A
+  // model that rarely samples the end latent runs motions on past where they end; a weight w
+  // multiplies the odds it learns for the end where it cannot tell whether the motion ends.
+  double end_weight = 1.0;
   uint64_t seed = 1;
   int threads = 2;
   int64_t checkpoint_every = 500;

@@ -79,6 +79,9 @@ int main(int argc, char** argv) {
   ar_cmd->add_option("--later-share", ar.later_span_share,
                      "share of sequences drawn from captions that follow other motion (default "
                      "0.3; 0: uniform over all captions)");
+  ar_cmd->add_option("--end-weight", ar.end_weight,
+                     "weight of the loss on the end latent against a motion latent's (default 1, "
+                     "the published loss)");
   ar_cmd->add_option("--text-encoder", ar.text_encoder_file, "hashing encoder parameters file");
   bool float32_export = false;
   ar_cmd->add_flag("--float32", float32_export, "write the model's matrices in float32, not 16");

@@ -129,6 +129,7 @@ void CheckOptions(const ArTrainingOptions& o) {
   if (!(o.end_share >= 0 && o.end_share <= 1)) fail("the end share must lie in [0, 1]");
   if (!(o.later_span_share >= 0 && o.later_span_share <= 1))
     fail("the later-caption share must lie in [0, 1]");
+  if (!(o.end_weight > 0 && o.end_weight <= 100)) fail("the end weight must lie in (0, 100]");
   if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
     fail("warmup must be >= 0, checkpoint and log intervals >= 1");
   if (o.model.transformer.text_dim != 768 && o.text_encoder_file.empty())
@@ -138,31 +139,34 @@ void CheckOptions(const ArTrainingOptions& o) {
 
 nlohmann::json ArIdentity(const ArTrainingOptions& o, int64_t warmup) {
   const ModelConfig& c = o.model;
-  return {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
-          {"latent_dim", c.tae.latent_dim},
-          {"block_size", c.transformer.block_size},
-          {"layers", c.transformer.layers},
-          {"heads", c.transformer.heads},
-          {"embed_dim", c.transformer.embed_dim},
-          {"text_dim", c.transformer.text_dim},
-          {"mlp_hidden", c.transformer.ResolvedMlpHidden()},
-          {"head_width", c.head.width},
-          {"head_blocks", c.head.blocks},
-          {"train_steps", c.diffusion.train_steps},
-          {"iterations", o.iterations},
-          {"batch", o.batch},
-          {"max_latents", o.max_latents},
-          {"head_repeat", o.head_repeat},
-          {"learning_rate", o.learning_rate},
-          {"weight_decay", o.weight_decay},
-          {"warmup", warmup},
-          {"text_dropout", o.text_dropout},
-          {"two_forward_max", o.two_forward_max},
-          {"context_share", o.context_share},
-          {"end_share", o.end_share},
-          {"later_span_share", o.later_span_share},
-          {"seed", o.seed},
-          {"max_clips", o.max_clips}};
+  nlohmann::json identity = {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
+                             {"latent_dim", c.tae.latent_dim},
+                             {"block_size", c.transformer.block_size},
+                             {"layers", c.transformer.layers},
+                             {"heads", c.transformer.heads},
+                             {"embed_dim", c.transformer.embed_dim},
+                             {"text_dim", c.transformer.text_dim},
+                             {"mlp_hidden", c.transformer.ResolvedMlpHidden()},
+                             {"head_width", c.head.width},
+                             {"head_blocks", c.head.blocks},
+                             {"train_steps", c.diffusion.train_steps},
+                             {"iterations", o.iterations},
+                             {"batch", o.batch},
+                             {"max_latents", o.max_latents},
+                             {"head_repeat", o.head_repeat},
+                             {"learning_rate", o.learning_rate},
+                             {"weight_decay", o.weight_decay},
+                             {"warmup", warmup},
+                             {"text_dropout", o.text_dropout},
+                             {"two_forward_max", o.two_forward_max},
+                             {"context_share", o.context_share},
+                             {"end_share", o.end_share},
+                             {"later_span_share", o.later_span_share},
+                             {"seed", o.seed},
+                             {"max_clips", o.max_clips}};
+  // Only when weighted: a run with the published loss keeps the identity it always had.
+  if (o.end_weight != 1.0) identity["end_weight"] = o.end_weight;
+  return identity;
 }
 
 // One step's batch: inputs, targets and which positions count.
@@ -171,6 +175,7 @@ struct ArBatch {
   at::Tensor inputs;   // [B, L, latent_dim] (zero padded)
   at::Tensor targets;  // [B, L + 1, latent_dim]: position i's target latent
   at::Tensor valid;    // [B, L + 1] bool
+  at::Tensor is_end;   // [B, L + 1] bool: the target is the end latent
 };
 
 ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latents,
@@ -199,10 +204,12 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
   batch.inputs = at::zeros({o.batch, longest, latent_dim});
   batch.targets = at::zeros({o.batch, longest + 1, latent_dim});
   batch.valid = at::zeros({o.batch, longest + 1}, at::kBool);
+  batch.is_end = at::zeros({o.batch, longest + 1}, at::kBool);
   std::vector<at::Tensor> texts;
   float* inputs = batch.inputs.data_ptr<float>();
   float* targets = batch.targets.data_ptr<float>();
   bool* valid = batch.valid.data_ptr<bool>();
+  bool* is_end = batch.is_end.data_ptr<bool>();
   for (int b = 0; b < o.batch; ++b) {
     const Pick& p = picks[b];
     const FloatArray& z = data.latents[p.span->clip];
@@ -221,6 +228,7 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
           source < p.span->end ? z.values.data() + source * latent_dim : data.end_latent.data();
       std::copy_n(target, latent_dim, targets + (b * (longest + 1) + i) * latent_dim);
       valid[b * (longest + 1) + i] = true;
+      is_end[b * (longest + 1) + i] = source == p.span->end;
     }
   }
   batch.text = at::stack(texts);
@@ -228,10 +236,11 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
 }
 
 // The diffusion loss of the head on conditions c [N, D] and targets x0 [N, latent], each row
-// repeated `repeat` times with its own step and noise.
+// repeated `repeat` times with its own step and noise; with row weights [N] (undefined: all 1)
+// the weighted mean over the rows.
 at::Tensor DiffusionLoss(const TrainableAr& model, const at::Tensor& c, const at::Tensor& x0,
-                         int repeat, const at::Tensor& sqrt_abar, const at::Tensor& sqrt_1m_abar,
-                         const at::Generator& generator) {
+                         const at::Tensor& weights, int repeat, const at::Tensor& sqrt_abar,
+                         const at::Tensor& sqrt_1m_abar, const at::Generator& generator) {
   const at::Tensor cr = c.repeat({repeat, 1});
   const at::Tensor xr = x0.repeat({repeat, 1});
   const int64_t n = xr.size(0);
@@ -239,7 +248,10 @@ at::Tensor DiffusionLoss(const TrainableAr& model, const at::Tensor& c, const at
   const at::Tensor noise = at::randn(xr.sizes(), generator);
   const at::Tensor xt = sqrt_abar.index_select(0, t).unsqueeze(1) * xr +
                         sqrt_1m_abar.index_select(0, t).unsqueeze(1) * noise;
-  return (model.Head(xt, t, cr) - noise).pow(2).mean();
+  const at::Tensor squares = (model.Head(xt, t, cr) - noise).pow(2);
+  if (!weights.defined()) return squares.mean();
+  const at::Tensor w = weights.repeat({repeat});
+  return (squares.mean(1) * w).sum() / w.sum();
 }
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -371,10 +383,15 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
     const at::Tensor c = model.Transformer(batch.text, batch.inputs);
     const at::Tensor mask = batch.valid.reshape({-1});
     const at::Tensor rows = mask.nonzero().squeeze(1);
+    at::Tensor weights;  // undefined: the published, unweighted loss
+    if (options.end_weight != 1.0) {
+      const at::Tensor end = batch.is_end.reshape({-1}).index_select(0, rows);
+      weights = at::where(end, at::full({}, options.end_weight), at::full({}, 1.0)).to(at::kFloat);
+    }
     const at::Tensor loss =
         DiffusionLoss(model, c.reshape({-1, c.size(2)}).index_select(0, rows),
                       batch.targets.reshape({-1, batch.targets.size(2)}).index_select(0, rows),
-                      options.head_repeat, sqrt_abar, sqrt_1m_abar,
+                      weights, options.head_repeat, sqrt_abar, sqrt_1m_abar,
                       torch_impl::IterationGenerator(options.seed, it, 2));
     const double value = loss.item<double>();
     if (!std::isfinite(value)) {

@@ -185,6 +185,36 @@ TEST_F(ArTrainerTest, ResumingGivesTheSameLossesAndWeightsAsOneRun) {
   fs::remove_all(parts);
 }
 
+// The end weight scales the loss of the end-latent targets alone: on the same batches and noise
+// the first step's loss moves monotonically with it (a weighted mean of the same rows). It
+// belongs to the run: resuming its checkpoint without it is refused, naming it.
+TEST_F(ArTrainerTest, TheEndWeightWeighsTheEndLatentsLoss) {
+  std::vector<double> first_losses;
+  std::vector<std::string> works;
+  for (double weight : {1.0, 4.0, 100.0}) {
+    works.push_back(FreshWork("ar-end-weight-" + std::to_string(works.size())));
+    ArTrainingOptions o = Options(works.back());
+    o.iterations = 3;
+    o.stop_at = 1;
+    o.end_weight = weight;
+    first_losses.push_back(TrainAr(o).loss_history.at(0));
+  }
+  EXPECT_NE(first_losses[0], first_losses[1]);
+  EXPECT_GT((first_losses[1] - first_losses[0]) * (first_losses[2] - first_losses[1]), 0.0)
+      << first_losses[0] << " " << first_losses[1] << " " << first_losses[2];
+  ArTrainingOptions resume = Options(works[1]);
+  resume.iterations = 3;  // end_weight left at 1
+  try {
+    TrainAr(resume);
+    ADD_FAILURE() << "resumed a weighted run without its end weight";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("end_weight = 4.0"), std::string::npos) << e.what();
+  }
+  resume.end_weight = 0.0;
+  EXPECT_THROW(TrainAr(resume), std::invalid_argument);
+  for (const std::string& work : works) fs::remove_all(work);
+}
+
 TEST_F(ArTrainerTest, TuningTheDecoderLeavesTheEncoderAndItsLatentsAlone) {
   const std::string work = FreshWork("ar-decoder");
   ArTrainingOptions o = Options(work);
