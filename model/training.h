@@ -16,7 +16,8 @@
 //    KL(q || N(0, I)) summed over latent dims and time and averaged over the batch.
 //  * AR: MSE between the diffusion head's predicted noise and the true noise at a uniformly
 //    random step, for each target latent (the clip's next latent, then the end latent), the head
-//    batch repeated head_repeat times with fresh steps and noise.
+//    batch repeated head_repeat times with fresh steps and noise; with end_weight != 1 the
+//    weighted mean over the targets, the end latent's weighing end_weight.
 //
 // Resuming: a checkpoint holds the weights, the AdamW moments and the iteration. All randomness
 // of iteration i is derived from (seed, i), so a resumed run computes exactly the losses and

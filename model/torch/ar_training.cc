@@ -385,8 +385,8 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
     const at::Tensor rows = mask.nonzero().squeeze(1);
     at::Tensor weights;  // undefined: the published, unweighted loss
     if (options.end_weight != 1.0) {
-      const at::Tensor end = batch.is_end.reshape({-1}).index_select(0, rows);
-      weights = at::where(end, at::full({}, options.end_weight), at::full({}, 1.0)).to(at::kFloat);
+      const at::Tensor end = batch.is_end.reshape({-1}).index_select(0, rows).to(at::kFloat);
+      weights = 1.0 + (options.end_weight - 1.0) * end;
     }
     const at::Tensor loss =
         DiffusionLoss(model, c.reshape({-1, c.size(2)}).index_select(0, rows),

@@ -387,8 +387,15 @@ TEST(GenerationServiceTest, ALeadPublishesFramesThatFarAheadOfTheirTimestamps) {
   MotionCommand start = Start("lead", kPrompts[0], 4);
   start.max_duration = 0.8f;  // 24 frames
   ASSERT_TRUE(service.HandleCommand(start).accepted);
-  std::vector<Clock::time_point> arrival;
+  // Frames 0..7 (two latents) are made before the first pump: the schedule starts at the first
+  // publish, so the burst below measures the lead alone, not how fast a loaded machine makes
+  // the second latent.
   const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (service.counters().latents < 2 && Clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_GE(service.counters().latents, 2u);
+  std::vector<Clock::time_point> arrival;
   while ((c.frames["lead"].empty() || !c.frames["lead"].back().end_of_stream) &&
          Clock::now() < deadline) {
     const Clock::time_point next = service.PumpFrames(Clock::now(), c.Sink());
@@ -399,11 +406,11 @@ TEST(GenerationServiceTest, ALeadPublishesFramesThatFarAheadOfTheirTimestamps) {
   ASSERT_EQ(frames.size(), 24u);
   ExpectConsecutive(frames);
   ASSERT_EQ(service.counters().underruns, 0u);
-  // Frames 1..6 go out as soon as they are made (the test model makes a latent in
-  // milliseconds), frame 7 one period after the first; the stream is still paced, 6 frames
-  // early: the last comes 17 periods after the first, not 23. The bounds allow half a period:
-  // frame 0's arrival is taken after the pump that made it, a few ms late on a loaded machine,
-  // and half a period still tells a lead of 6 from one of 5 or 7.
+  // Frames 1..6 go out with frame 0 (all made already), frame 7 one period after it; the
+  // stream is still paced, 6 frames early: the last comes 17 periods after the first, not 23.
+  // The bounds allow half a period: frame 0's arrival is taken after the pump that published
+  // it, a few ms late on a loaded machine, and half a period still tells a lead of 6 from one
+  // of 5 or 7.
   const auto half_period = std::chrono::microseconds(1'000'000 / 60);
   EXPECT_LT(arrival[6] - arrival[0], 2 * half_period);
   EXPECT_GE(arrival[7] - arrival[0], half_period);
