@@ -85,7 +85,9 @@ struct TaeTrainingOptions {
   int64_t stop_at = 0;    // stop this run after this iteration (checkpointed; 0: at iterations):
                           // a long run in parts, or a test of resuming
   // Real clips among the windows (none by default). Their poses then shape the encoder too, and
-  // so the latents the AR model learns, which the decoder tuning alone cannot change.
+  // so the latents the AR model learns, which the decoder tuning alone cannot change. Measured
+  // on the default model's data (a fifth of the windows from one real clip and its mirror): no
+  // gain on the clips' held-out part and a worse root, so the train script leaves it off.
   RealClipMix real;
 };
 
