@@ -72,22 +72,17 @@ bool ReadCheckpoint(const std::string& dir, Checkpoint* checkpoint) {
 }
 
 void CheckSameRun(const nlohmann::json& stored, const nlohmann::json& now, const std::string& dir) {
-  for (const auto& [key, value] : now.items()) {
-    if (!stored.contains(key) || stored[key] != value) {
-      throw std::invalid_argument(dir + ": the checkpoint was made with " + key + " = " +
-                                  (stored.contains(key) ? stored[key].dump() : "(unset)") +
-                                  ", this run has " + value.dump() +
-                                  "; use the same options to resume, or another work folder");
-    }
-  }
-  // An option only some runs record (the TAE's real clips) must not be dropped on resuming.
-  for (const auto& [key, value] : stored.items()) {
-    if (!now.contains(key)) {
-      throw std::invalid_argument(dir + ": the checkpoint was made with " + key + " = " +
-                                  value.dump() +
-                                  ", this run has it unset; use the same options to resume, or "
-                                  "another work folder");
-    }
+  // Every key either side records: an option only some runs record (the TAE's real clips) must
+  // not be dropped on resuming either.
+  nlohmann::json keys = stored;
+  keys.update(now);
+  for (const auto& [key, ignored] : keys.items()) {
+    if (stored.contains(key) && now.contains(key) && stored[key] == now[key]) continue;
+    throw std::invalid_argument(dir + ": the checkpoint was made with " + key + " = " +
+                                (stored.contains(key) ? stored[key].dump() : "(unset)") +
+                                ", this run has " +
+                                (now.contains(key) ? now[key].dump() : "it unset") +
+                                "; use the same options to resume, or another work folder");
   }
 }
 
