@@ -1,26 +1,34 @@
 #!/usr/bin/env bash
 # Re-trains the project's default MotionStreamer from scratch on this machine (about an hour and
-# a half on 2 idle cores: TAE ~18 min, AR ~50 min, decoder ~10 min, evaluation ~5 min): data set
-# -> TAE -> latents -> AR -> the decoder tuned on the data set and the first 60 % of the real
-# clips in ../shared/data (encoder frozen; skipped without them) -> the text encoder's WordNet
-# synonym lexicon (seconds) -> evaluation report (the real clips' TAE error on their last 40 %).
-# The data set's clips last at most 8 s, so that a motion's sampled length stays well inside the
-# model's 77-latent block; 30 % of its two-segment clips are locomotion followed by a turn, a
-# spin, a wave or standing, half of the turns and spins beginning mid-stride. The AR stage sees
-# each caption's clip whole (76-latent windows). The shipped model in assets/models/default/ was
-# trained with these step counts, but in stages run at different times, so a re-run is
-# comparable, not identical: its TAE run was cut and resumed at a checkpoint, on the data set
-# drawn with the defaults (clips up to 10 s, no follow-ups); its AR stage was trained on that
-# TAE's latents of this script's draw.
-# The TAE trains on the data set alone. With a fifth of its windows from the real clips
+# a half on 2 idle cores: data sets ~1 min, TAE ~20 min, latents ~2 min, AR ~50 min, decoder
+# ~8 min, evaluation ~5 min): two data sets -> TAE -> latents -> AR -> the decoder tuned on the
+# TAE's data set and the first 60 % of the real clips in ../shared/data (encoder frozen; skipped
+# without them) -> the text encoder's WordNet synonym lexicon (seconds) -> evaluation report
+# (the real clips' TAE error on their last 40 %, the procedural clips' on the TAE draw's test
+# split, as in the shipped model's report).
+# Two draws of the procedural data set, as the shipped model in assets/models/default/ was
+# trained: the TAE learns the default draw (clips up to 10 s); the AR stage learns the TAE's
+# latents of a second draw, normalised with the first's statistics, whose clips last at most
+# 8 s, so that a motion's sampled length stays well inside the model's 77-latent block, and 30 %
+# of whose two-segment clips are locomotion followed by a turn, a spin, a wave or standing, half
+# of the turns and spins beginning mid-stride. The AR stage sees each caption's clip whole
+# (76-latent windows). With the TAE trained on the second draw instead (measured on 2026-12-13,
+# AR --end-weight 3, 3600 iterations), prompt following fell from 79 to 73 % (turns 84 -> 52 %,
+# their heading changes spread wider) while stop rose from 89 to 94 %. Checked against the
+# shipped model: this script's two draws are byte-identical to those it was trained on, its TAE's
+# encoder equals the shipped one once rounded to float16 as the model folder stores it, and the
+# AR stage's first 50 iterations log the same losses. The shipped AR stage learned latents of the
+# float16 encoder (3.5e-4 rms from these, against values of 1.3 rms), so a re-run is comparable,
+# not bit-identical.
+# The TAE trains on its data set alone. With a fifth of its windows from the real clips
 # (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
 # decoder tuning, while its heading reconstruction and the AR stage's turns got worse.
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
 # run continues where it stopped. Environment: THREADS (default 2), SEED (default 1),
-# TAE_ITERATIONS, AR_ITERATIONS, DECODER_ITERATIONS, CLIPS (data set size) override the defaults
-# below.
+# TAE_ITERATIONS, AR_ITERATIONS, END_WEIGHT (kinema_train ar --end-weight), DECODER_ITERATIONS,
+# CLIPS (each draw's size) override the defaults below.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 work="${1:-/tmp/kinema_train_default}"
@@ -29,6 +37,7 @@ seed="${SEED:-1}"
 clips="${CLIPS:-10000}"
 tae_iterations="${TAE_ITERATIONS:-3000}"
 ar_iterations="${AR_ITERATIONS:-3000}"
+end_weight="${END_WEIGHT:-1}"
 decoder_iterations="${DECODER_ITERATIONS:-1500}"
 real_train_fraction=0.6
 # OpenMP workers sleep instead of spinning at barriers: on a shared 2-core machine spinning
@@ -40,29 +49,37 @@ say() { printf '[train] %s\n' "$*" >&2; }
 
 [ -x "$bin/kinema_train" ] || "$root/launch/setup.sh" >&2
 mkdir -p "$work"
+if [ ! -f "$work/tae_dataset/dataset.json" ]; then
+  say "TAE data set: $clips clips"
+  "$bin/kinema_dataset" generate "$work/tae_dataset" --count "$clips" --seed "$seed" \
+    --threads "$threads"
+fi
 if [ ! -f "$work/dataset/dataset.json" ]; then
-  say "data set: $clips clips"
+  say "AR data set: $clips clips of at most 8 s with follow-ups"
   "$bin/kinema_dataset" generate "$work/dataset" --count "$clips" --seed "$seed" --max-seconds 8 \
     --follow-locomotion 0.3 --follow-families turn_in_place,spin,wave,stand_idle \
     --follow-moving 0.5 --threads "$threads"
+  # Every later stage normalises with the TAE's statistics, which the model ships with.
+  cp "$work/tae_dataset/mean.npy" "$work/tae_dataset/std.npy" "$work/dataset/"
 fi
-common=(--dataset "$work/dataset" --config "$config" --work "$work" --threads "$threads"
-        --seed "$seed")
+common=(--config "$config" --work "$work" --threads "$threads" --seed "$seed")
 say "TAE: $tae_iterations iterations"
-"$bin/kinema_train" tae "${common[@]}" --iterations "$tae_iterations" --batch 64 --window 64 \
-  --lr 3e-4 --warmup 500 --checkpoint-every 500
+"$bin/kinema_train" tae --dataset "$work/tae_dataset" "${common[@]}" --iterations "$tae_iterations" \
+  --batch 64 --window 64 --lr 3e-4 --warmup 500 --checkpoint-every 500
 say "latents"
-"$bin/kinema_train" latents "${common[@]}"
+"$bin/kinema_train" latents --dataset "$work/dataset" "${common[@]}"
 say "AR: $ar_iterations iterations"
-"$bin/kinema_train" ar "${common[@]}" --iterations "$ar_iterations" --batch 40 \
-  --max-latents 76 --head-repeat 2 --lr 2e-4 --checkpoint-every 250 --later-share 0.4 \
-  --context-share 0.8
+"$bin/kinema_train" ar --dataset "$work/dataset" "${common[@]}" --iterations "$ar_iterations" \
+  --batch 40 --max-latents 76 --head-repeat 2 --lr 2e-4 --checkpoint-every 250 --later-share 0.4 \
+  --context-share 0.8 --end-weight "$end_weight"
 real_clips=()
 for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(--real-clip "$clip"); done
 if [ ${#real_clips[@]} -gt 0 ]; then
-  say "decoder: $decoder_iterations iterations on the data set and the first ${real_train_fraction} of the real clips"
-  "$bin/kinema_train" decoder "${common[@]}" --iterations "$decoder_iterations" --lr 2e-4 \
-    --real-share 0.3 --real-train-fraction "$real_train_fraction" "${real_clips[@]}"
+  say "decoder: $decoder_iterations iterations on the TAE's data set and the first" \
+    "${real_train_fraction} of the real clips"
+  "$bin/kinema_train" decoder --dataset "$work/tae_dataset" "${common[@]}" \
+    --iterations "$decoder_iterations" --lr 2e-4 --real-share 0.3 \
+    --real-train-fraction "$real_train_fraction" "${real_clips[@]}"
 else
   say "decoder: no real clips in ../shared/data; the decoder stays as the TAE trained it"
   real_train_fraction=0
@@ -70,7 +87,7 @@ fi
 say "text encoder: WordNet synonym lexicon of the training captions"
 "$bin/kinema_dataset" lexicon "$work/dataset" --encoder "$work/model/text_encoder.json"
 say "evaluation"
-"$bin/kinema_evaluate" --model "$work/model/model.yaml" --dataset "$work/dataset" \
+"$bin/kinema_evaluate" --model "$work/model/model.yaml" --dataset "$work/tae_dataset" \
   --out "$work/evaluation" --threads "$threads" --seed "$seed" "${real_clips[@]}" \
   --real-clip-from "$real_train_fraction" >/dev/null
 say "the trained model: $work/model/model.yaml; its evaluation: $work/evaluation/evaluation.md"
