@@ -15,11 +15,10 @@
 # (76-latent windows). With the TAE trained on the second draw instead (measured on 2026-12-13,
 # AR --end-weight 3, 3600 iterations), prompt following fell from 79 to 73 % (turns 84 -> 52 %,
 # their heading changes spread wider) while stop rose from 89 to 94 %. Checked against the
-# shipped model: this script's two draws are byte-identical to those it was trained on, its TAE's
-# encoder equals the shipped one once rounded to float16 as the model folder stores it, and the
-# AR stage's first 50 iterations log the same losses. The shipped AR stage learned latents of the
-# float16 encoder (3.5e-4 rms from these, against values of 1.3 rms), so a re-run is comparable,
-# not bit-identical.
+# shipped model: this script's two draws are byte-identical to those it was trained on, its TAE
+# and tuned decoder equal the shipped ones once rounded to float16 as the model folder stores
+# them, its latents of the AR draw are byte-identical to those the shipped AR stage learned, and
+# the AR stage's first iterations log the same losses.
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
 # (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
 # decoder tuning, while its heading reconstruction and the AR stage's turns got worse.

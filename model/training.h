@@ -98,6 +98,10 @@ struct ExtractLatentsOptions {
   uint64_t seed = 1;  // of the sampled z
   int threads = 2;
   int64_t max_clips = 0;
+  // Encode with the TAE's matrices rounded to float16, as kinema_train ar's default export ships
+  // them, so that the AR model learns the latents the shipped encoder gives (and the end latent
+  // it computes). false: the float32 checkpoint's, for a model exported in float32.
+  bool float16_encoder = true;
 };
 
 struct ArTrainingOptions {

@@ -61,6 +61,10 @@ int main(int argc, char** argv) {
   tae_cmd->add_option("--log-every", tae.log_every, "iterations (default 50)");
   CLI::App* latents_cmd = app.add_subcommand("latents", "encode the data set with the trained TAE");
   common(latents_cmd);
+  bool float32_encoder = false;
+  latents_cmd->add_flag("--float32", float32_encoder,
+                        "encode with the float32 TAE, for a model exported with ar --float32 "
+                        "(default: its matrices rounded to float16, as the model ships them)");
   CLI::App* ar_cmd = app.add_subcommand("ar", "train the AR model and write WORK/model");
   common(ar_cmd);
   ar_cmd->add_option("--iterations", ar.iterations, "AdamW steps (default 20000)");
@@ -116,7 +120,7 @@ int main(int argc, char** argv) {
     } else if (latents_cmd->parsed()) {
       ExtractLatentsOptions o;
       o.dataset = dataset, o.work = work, o.tae = config.tae, o.seed = seed;
-      o.threads = threads, o.max_clips = max_clips;
+      o.threads = threads, o.max_clips = max_clips, o.float16_encoder = !float32_encoder;
       std::printf("latents: %lld clips encoded into %s/latents\n",
                   static_cast<long long>(ExtractLatents(o)), work.c_str());
     } else if (decoder_cmd->parsed()) {

@@ -302,7 +302,13 @@ int64_t ExtractLatents(const ExtractLatentsOptions& options) {
   const fs::path out = fs::path(options.work) / "latents";
   fs::create_directories(out);
   c10::InferenceMode inference;
-  const CausalTae tae(options.tae, checkpoint.weights);
+  StateDict encoder_weights = checkpoint.weights;
+  if (options.float16_encoder) {
+    for (auto& [name, tensor] : encoder_weights) {
+      if (tensor.shape().size() >= 2) tensor = torch_impl::ToFloat16(tensor);  // as exported
+    }
+  }
+  const CausalTae tae(options.tae, encoder_weights);
 
   int64_t count = 0;
   for (const char* split : {"train", "val", "test"}) {

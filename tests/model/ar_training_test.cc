@@ -143,6 +143,17 @@ TEST_F(ArTrainerTest, AFewDozenStepsLowerTheLossAndTheModelLoadsAndGenerates) {
   EXPECT_EQ(shipped.at("out_proj.weight").dtype(), DType::kFloat16);
   EXPECT_EQ(shipped.at("out_proj.bias").dtype(), DType::kFloat32);
   const auto model = MotionStreamer::Load(LoadModelBundle(r.output), {/*threads=*/1});
+  // The latents were encoded as the shipped float16 encoder encodes: the folder's end latent is
+  // exactly the one that encoder computes (mu of 4 zero frames); the float32 checkpoint's
+  // differs in the last digits.
+  ModelBundle computed = LoadModelBundle(r.output);
+  computed.files.end_latent.clear();
+  const auto recomputed = MotionStreamer::Load(computed, {/*threads=*/1});
+  const std::vector<float> stored = ReadNpy(work + "/model/end_latent.npy").ToFloats();
+  ASSERT_EQ(recomputed->end_latent().size(), stored.size());
+  for (size_t i = 0; i < stored.size(); ++i) {
+    EXPECT_EQ(recomputed->end_latent()[i], stored[i]) << i;
+  }
   // Its streams attend to the 12 latents it was trained on, and an appended prompt keeps the
   // 6 its context windows gave it.
   EXPECT_EQ(model->config().transformer.window_latents, 12);

@@ -128,6 +128,7 @@ TEST_F(TaeTrainerTest, AFewDozenStepsLowerTheLossAndTheLatentsLoad) {
   extract.work = work;
   extract.tae = TinyConfig().tae;
   extract.threads = 1;
+  extract.float16_encoder = false;  // compared below with the float32 checkpoint's model
   const int64_t encoded = ExtractLatents(extract);
   EXPECT_EQ(encoded, 40);
   const NpyArray end = ReadNpy(work + "/latents/end_latent.npy");
