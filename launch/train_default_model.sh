@@ -14,7 +14,11 @@
 # of the turns and spins beginning mid-stride. The AR stage sees each caption's clip whole
 # (76-latent windows). With the TAE trained on the second draw instead (measured on 2026-12-13,
 # AR --end-weight 3, 3600 iterations), prompt following fell from 79 to 73 % (turns 84 -> 52 %,
-# their heading changes spread wider) while stop rose from 89 to 94 %. Checked against the
+# their heading changes spread wider) while stop rose from 89 to 94 %. With this script's TAE
+# but 60 % follow-ups, half of them turns (`--follow-locomotion 0.6 --follow-families
+# turn_in_place,turn_in_place,turn_in_place,spin,wave,stand_idle`) and END_WEIGHT=3, stop rose
+# to 99 % but spins fell to 11 % (they stopped after 137 deg, median), prompt following to 70 %,
+# and the walk-then-turn streams stayed at 1 in 10 (measured 2026-12-13). Checked against the
 # shipped model: this script's two draws are byte-identical to those it was trained on, its TAE
 # and tuned decoder equal the shipped ones once rounded to float16 as the model folder stores
 # them, its latents of the AR draw are byte-identical to those the shipped AR stage learned, and
