@@ -279,8 +279,7 @@ std::string WriteModelFolder(const ArTrainingOptions& o, const TensorMap& parame
   all.insert(ar.begin(), ar.end());
   if (o.float16_export) {
     for (auto& [name, tensor] : all) {
-      if (tensor.shape().size() < 2) continue;  // biases, norm scales, the attention scale
-      tensor = torch_impl::ToFloat16(tensor);
+      if (torch_impl::ShippedInFloat16(tensor)) tensor = torch_impl::ToFloat16(tensor);
     }
   }
   WriteSafetensors((out / "model.safetensors").string(), all, {{"format", "kinema-trained"}});

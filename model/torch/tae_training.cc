@@ -305,7 +305,7 @@ int64_t ExtractLatents(const ExtractLatentsOptions& options) {
   StateDict encoder_weights = checkpoint.weights;
   if (options.float16_encoder) {
     for (auto& [name, tensor] : encoder_weights) {
-      if (tensor.shape().size() >= 2) tensor = torch_impl::ToFloat16(tensor);  // as exported
+      if (torch_impl::ShippedInFloat16(tensor)) tensor = torch_impl::ToFloat16(tensor);
     }
   }
   const CausalTae tae(options.tae, encoder_weights);

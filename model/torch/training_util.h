@@ -42,6 +42,11 @@ inline StateDict ToStateDict(const TensorMap& tensors) {
   return out;
 }
 
+// Whether the model folder ships this trained tensor in float16: matrices and convolution
+// kernels do; biases, norm scales and the attention scale stay float32. The latent extraction
+// encodes with the same rounding, so the AR model learns what the shipped encoder gives.
+inline bool ShippedInFloat16(const TensorData& data) { return data.shape().size() >= 2; }
+
 // `data` rounded to float16 (how trained matrices are shipped: half the size).
 inline TensorData ToFloat16(const TensorData& data) {
   const at::Tensor half = Wrap(data).to(at::kHalf).contiguous();
