@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Re-trains the project's default MotionStreamer from scratch on this machine (about an hour and
-# a half on 2 idle cores: data sets ~1 min, TAE ~20 min, latents ~2 min, AR ~50 min, decoder
-# ~8 min, evaluation ~5 min): two data sets -> TAE -> latents -> AR -> the decoder tuned on the
+# Re-trains the project's default MotionStreamer from scratch on this machine (about two hours
+# on 2 idle cores: data sets ~1 min, TAE ~22 min, latents ~1 min, AR ~75 min, decoder ~9 min,
+# evaluation ~2 min): two data sets -> TAE -> latents -> AR -> the decoder tuned on the
 # TAE's data set and the first 60 % of the real clips in ../shared/data (encoder frozen; skipped
 # without them) -> the text encoder's WordNet synonym lexicon (seconds) -> evaluation report
 # (the real clips' TAE error on their last 40 %, the procedural clips' on the TAE draw's test
@@ -22,7 +22,9 @@
 # shipped model: this script's two draws are byte-identical to those it was trained on, its TAE
 # and tuned decoder equal the shipped ones once rounded to float16 as the model folder stores
 # them, its latents of the AR draw are byte-identical to those the shipped AR stage learned, and
-# the AR stage's first iterations log the same losses.
+# the AR stage's first iterations log the same losses. The AR stage runs 4500 iterations
+# (measured 2026-12-13 with the model config's sampling: with 3000, as the model before this one,
+# turns ran on into spins: the turn-left-90 probe passed 43 % instead of 58 %).
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
 # (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
 # decoder tuning, while its heading reconstruction and the AR stage's turns got worse.
@@ -39,7 +41,7 @@ threads="${THREADS:-2}"
 seed="${SEED:-1}"
 clips="${CLIPS:-10000}"
 tae_iterations="${TAE_ITERATIONS:-3000}"
-ar_iterations="${AR_ITERATIONS:-3000}"
+ar_iterations="${AR_ITERATIONS:-4500}"
 end_weight="${END_WEIGHT:-1}"
 decoder_iterations="${DECODER_ITERATIONS:-1500}"
 real_train_fraction=0.6

@@ -1,6 +1,6 @@
-# The project's own default MotionStreamer: sizes chosen so that TAE + AR training takes about
-# an hour on a 2-core CPU (launch/train_default_model.sh: TAE ~0.36 s/step x 3000, AR ~1.2 s/step
-# x 1750) and generation runs over 10x faster than real time (a latent is 4 frames = 133 ms).
+# The project's own default MotionStreamer: sizes chosen so that TAE + AR training takes under
+# 2 hours on a 2-core CPU (launch/train_default_model.sh: TAE ~0.45 s/step x 3000, AR ~1 s/step
+# x 4500) and generation runs over 10x faster than real time (a latent is 4 frames = 133 ms).
 # Parameters: TAE 5.1 M, AR 6.6 M; shipped with float16 matrices, ~23 MB. No files section: this is the sizes file kinema_train
 # reads; the trained model folder gets its own model.yaml with its files. Format:
 # model/README.md.
@@ -34,13 +34,17 @@ head:
 
 diffusion:
   train_steps: 50
-  sampling_steps: 25        # respaced: halves the head's share of each latent (real-time budget)
+  sampling_steps: 50        # the whole schedule: with 25 respaced steps turns ran on past their
+                            # angle twice as often (turn-left-90 probe 51 % vs 58 %); 50 steps
+                            # still run 14x faster than real time on 2 cores
   schedule: cosine
-  clip_x0: 5                # |x0| bound per step: keeps the briefly trained head's samples on the
-                            # latent distribution (without it they leave it from the first latent)
+  clip_x0: 20               # |x0| bound per step, above any training latent (|z| <= 17): keeps
+                            # a stray step's x0 from leaving the latent distribution. A bound of
+                            # 5 (the earlier default) cut the latents of fast rotation: spins ran
+                            # at a turn's speed (~150 deg/s instead of 300-500) and rarely ended
 
 sampling:
-  cfg_scale: 4.0
+  cfg_scale: 3.0             # 4 drove turns on into spins once the x0 bound no longer capped them
   temperature: 1.0
   end_threshold: 0.5         # distance to the end latent that ends a motion. No training latent
                              # comes closer than 1.38; on the default model 0.1 ended 27 % of the

@@ -1,12 +1,14 @@
 # The default model: trained by launch/train_default_model.sh (kinema_train, model/training.h).
 # Its TAE was trained on the procedural data set (kinema_dataset generate --count 10000 --seed 1).
-# Its AR model was trained on that TAE's latents of another draw: clips of at most 8 s
-# (--max-seconds 8, so that a motion's sampled length stays well inside the 77-latent block) and
-# follow-ups (--follow-locomotion 0.3 --follow-families turn_in_place,spin,wave,stand_idle
-# --follow-moving 0.5: 30 % of the two-segment clips are locomotion, then a turn, a spin, a wave or
-# standing, and half of the turns and spins begin mid-stride). Its text encoder carries the
-# WordNet synonym lexicon of the training captions (kinema_dataset lexicon), and the motion ends
-# at a distance of 0.5 from the end latent. Its decoder was tuned (kinema_train decoder, the
+# Its AR model was trained (4500 iterations) on that TAE's latents of another draw: clips of at
+# most 8 s (--max-seconds 8, so that a motion's sampled length stays well inside the 77-latent
+# block) and follow-ups (--follow-locomotion 0.3 --follow-families
+# turn_in_place,spin,wave,stand_idle --follow-moving 0.5: 30 % of the two-segment clips are
+# locomotion, then a turn, a spin, a wave or standing, and half of the turns and spins begin
+# mid-stride). Its text encoder carries the WordNet synonym lexicon of the training captions
+# (kinema_dataset lexicon), and the motion ends at a distance of 0.5 from the end latent. It
+# samples with the whole 50-step DDPM schedule, guidance 3 and an x0 bound of 20
+# (assets/configs/kinema_default.yaml says why). Its decoder was tuned (kinema_train decoder, the
 # encoder frozen) on the data set and the first 60 % of the real clips in ../shared/data. Its
 # streams attend to the 76 latents it was trained on (window_latents: whole clips) and an
 # appended prompt keeps 38 of context. Evaluation: evaluation.md beside this file.
@@ -39,16 +41,16 @@ head:
   frequency_dim: 256
 diffusion:
   train_steps: 50
-  sampling_steps: 25
+  sampling_steps: 50
   sampler: ddpm
   schedule: cosine
-  clip_x0: 5
+  clip_x0: 20
 precision:
   transformer: float32
   head: float32
   head_modulation: float32
 sampling:
-  cfg_scale: 4
+  cfg_scale: 3
   temperature: 1
   end_threshold: 0.5
   max_latents: 0
