@@ -34,14 +34,14 @@ head:
 
 diffusion:
   train_steps: 50
-  sampling_steps: 50        # the whole schedule: with 25 respaced steps turns ran on past their
-                            # angle twice as often (turn-left-90 probe 51 % vs 58 %); 50 steps
-                            # still run 14x faster than real time on 2 cores
+  sampling_steps: 50        # the whole schedule: with 25 respaced steps more turns ran on past
+                            # their angle (turn-left-90 probe 51 % vs 58 %); 50 steps still run
+                            # 13x faster than real time on 2 cores
   schedule: cosine
-  clip_x0: 20               # |x0| bound per step, above any training latent (|z| <= 17): keeps
-                            # a stray step's x0 from leaving the latent distribution. A bound of
-                            # 5 (the earlier default) cut the latents of fast rotation: spins ran
-                            # at a turn's speed (~150 deg/s instead of 300-500) and rarely ended
+  clip_x0: 20               # |x0| bound per step, about the largest training latent value (|z|
+                            # up to ~20): keeps a stray step's x0 on the latent distribution. A
+                            # bound of 5 (the earlier default) cut the latents of fast rotation:
+                            # spins ran at a turn's speed (~150 deg/s, not 300-500), rarely ended
 
 sampling:
   cfg_scale: 3.0             # 4 drove turns on into spins once the x0 bound no longer capped them
