@@ -277,11 +277,7 @@ std::string WriteModelFolder(const ArTrainingOptions& o, const TensorMap& parame
   StateDict all = ReadSafetensors((latents / "tae.safetensors").string());
   const StateDict ar = torch_impl::ToStateDict(parameters);
   all.insert(ar.begin(), ar.end());
-  if (o.float16_export) {
-    for (auto& [name, tensor] : all) {
-      if (torch_impl::ShippedInFloat16(tensor)) tensor = torch_impl::ToFloat16(tensor);
-    }
-  }
+  if (o.float16_export) torch_impl::RoundAsShipped(&all);
   WriteSafetensors((out / "model.safetensors").string(), all, {{"format", "kinema-trained"}});
   for (const char* name : {"mean.npy", "std.npy", "end_latent.npy"}) {
     fs::copy_file(latents / name, out / name, fs::copy_options::overwrite_existing);

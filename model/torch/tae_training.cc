@@ -303,11 +303,7 @@ int64_t ExtractLatents(const ExtractLatentsOptions& options) {
   fs::create_directories(out);
   c10::InferenceMode inference;
   StateDict encoder_weights = checkpoint.weights;
-  if (options.float16_encoder) {
-    for (auto& [name, tensor] : encoder_weights) {
-      if (torch_impl::ShippedInFloat16(tensor)) tensor = torch_impl::ToFloat16(tensor);
-    }
-  }
+  if (options.float16_encoder) torch_impl::RoundAsShipped(&encoder_weights);
   const CausalTae tae(options.tae, encoder_weights);
 
   int64_t count = 0;

@@ -42,17 +42,21 @@ inline StateDict ToStateDict(const TensorMap& tensors) {
   return out;
 }
 
-// Whether the model folder ships this trained tensor in float16: matrices and convolution
-// kernels do; biases, norm scales and the attention scale stay float32. The latent extraction
-// encodes with the same rounding, so the AR model learns what the shipped encoder gives.
-inline bool ShippedInFloat16(const TensorData& data) { return data.shape().size() >= 2; }
-
 // `data` rounded to float16 (how trained matrices are shipped: half the size).
 inline TensorData ToFloat16(const TensorData& data) {
   const at::Tensor half = Wrap(data).to(at::kHalf).contiguous();
   const uint8_t* bytes = static_cast<const uint8_t*>(half.data_ptr());
   return TensorData(DType::kFloat16, data.shape(),
                     std::vector<uint8_t>(bytes, bytes + half.numel() * 2));
+}
+
+// Rounds `weights` as the model folder ships them: matrices and convolution kernels in float16;
+// biases, norm scales and the attention scale stay float32. The export and the latent
+// extraction both use it, so the AR model learns what the shipped encoder gives.
+inline void RoundAsShipped(StateDict* weights) {
+  for (auto& [name, tensor] : *weights) {
+    if (tensor.shape().size() >= 2) tensor = ToFloat16(tensor);
+  }
 }
 
 // A 64-bit seed for random stream `stream` of iteration `iteration` (splitmix64 of the three):
