@@ -16,8 +16,9 @@
 //    KL(q || N(0, I)) summed over latent dims and time and averaged over the batch.
 //  * AR: MSE between the diffusion head's predicted noise and the true noise at a uniformly
 //    random step, for each target latent (the clip's next latent, then the end latent), the head
-//    batch repeated head_repeat times with fresh steps and noise; with end_weight != 1 the
-//    weighted mean over the targets, the end latent's weighing end_weight.
+//    batch repeated head_repeat times with fresh steps and noise; with end_weight or
+//    switch_weight != 1 the weighted mean over the targets, the end latent's weighing end_weight
+//    and the first switch_latents after context latents switch_weight.
 //
 // Resuming: a checkpoint holds the weights, the AdamW moments and the iteration. All randomness
 // of iteration i is derived from (seed, i), so a resumed run computes exactly the losses and
@@ -134,6 +135,12 @@ struct ArTrainingOptions {
   // model that rarely samples the end latent runs motions on past where they end; a weight w
   // multiplies the odds it learns for the end where it cannot tell whether the motion ends.
   double end_weight = 1.0;
+  // Weight of the loss on the first switch_latents targets of a caption that follows context
+  // latents of other motion (1: the published loss). There the context alone says "the motion
+  // before goes on, or ends"; only the new text says what starts, and with the published loss
+  // the model learns to ignore it: a stream then carries on or stops after an appended prompt.
+  double switch_weight = 1.0;
+  int switch_latents = 4;
   uint64_t seed = 1;
   int threads = 2;
   int64_t checkpoint_every = 500;

@@ -86,6 +86,12 @@ int main(int argc, char** argv) {
   ar_cmd->add_option("--end-weight", ar.end_weight,
                      "weight of the loss on the end latent against a motion latent's (default 1, "
                      "the published loss)");
+  ar_cmd->add_option("--switch-weight", ar.switch_weight,
+                     "weight of the loss on the first latents of a caption after context of "
+                     "other motion, where an appended prompt takes over (default 1, the "
+                     "published loss)");
+  ar_cmd->add_option("--switch-latents", ar.switch_latents,
+                     "how many latents after the switch --switch-weight weighs (default 4)");
   ar_cmd->add_option("--text-encoder", ar.text_encoder_file, "hashing encoder parameters file");
   bool float32_export = false;
   ar_cmd->add_flag("--float32", float32_export, "write the model's matrices in float32, not 16");

@@ -130,6 +130,9 @@ void CheckOptions(const ArTrainingOptions& o) {
   if (!(o.later_span_share >= 0 && o.later_span_share <= 1))
     fail("the later-caption share must lie in [0, 1]");
   if (!(o.end_weight > 0 && o.end_weight <= 100)) fail("the end weight must lie in (0, 100]");
+  if (!(o.switch_weight > 0 && o.switch_weight <= 100))
+    fail("the switch weight must lie in (0, 100]");
+  if (o.switch_latents < 1) fail("switch_latents must be >= 1");
   if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
     fail("warmup must be >= 0, checkpoint and log intervals >= 1");
   if (o.model.transformer.text_dim != 768 && o.text_encoder_file.empty())
@@ -166,6 +169,10 @@ nlohmann::json ArIdentity(const ArTrainingOptions& o, int64_t warmup) {
                              {"max_clips", o.max_clips}};
   // Only when weighted: a run with the published loss keeps the identity it always had.
   if (o.end_weight != 1.0) identity["end_weight"] = o.end_weight;
+  if (o.switch_weight != 1.0) {
+    identity["switch_weight"] = o.switch_weight;
+    identity["switch_latents"] = o.switch_latents;
+  }
   return identity;
 }
 
@@ -176,6 +183,9 @@ struct ArBatch {
   at::Tensor targets;  // [B, L + 1, latent_dim]: position i's target latent
   at::Tensor valid;    // [B, L + 1] bool
   at::Tensor is_end;   // [B, L + 1] bool: the target is the end latent
+  // [B, L + 1] bool: one of the first switch_latents targets of a caption after context latents
+  // of the motion before it, where only the new text tells what comes next
+  at::Tensor is_switch;
 };
 
 ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latents,
@@ -205,11 +215,13 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
   batch.targets = at::zeros({o.batch, longest + 1, latent_dim});
   batch.valid = at::zeros({o.batch, longest + 1}, at::kBool);
   batch.is_end = at::zeros({o.batch, longest + 1}, at::kBool);
+  batch.is_switch = at::zeros({o.batch, longest + 1}, at::kBool);
   std::vector<at::Tensor> texts;
   float* inputs = batch.inputs.data_ptr<float>();
   float* targets = batch.targets.data_ptr<float>();
   bool* valid = batch.valid.data_ptr<bool>();
   bool* is_end = batch.is_end.data_ptr<bool>();
+  bool* is_switch = batch.is_switch.data_ptr<bool>();
   for (int b = 0; b < o.batch; ++b) {
     const Pick& p = picks[b];
     const FloatArray& z = data.latents[p.span->clip];
@@ -229,6 +241,8 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
       std::copy_n(target, latent_dim, targets + (b * (longest + 1) + i) * latent_dim);
       valid[b * (longest + 1) + i] = true;
       is_end[b * (longest + 1) + i] = source == p.span->end;
+      is_switch[b * (longest + 1) + i] =
+          p.start < p.span->begin && source < p.span->begin + o.switch_latents;
     }
   }
   batch.text = at::stack(texts);
@@ -379,9 +393,11 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
     const at::Tensor mask = batch.valid.reshape({-1});
     const at::Tensor rows = mask.nonzero().squeeze(1);
     at::Tensor weights;  // undefined: the published, unweighted loss
-    if (options.end_weight != 1.0) {
+    if (options.end_weight != 1.0 || options.switch_weight != 1.0) {
       const at::Tensor end = batch.is_end.reshape({-1}).index_select(0, rows).to(at::kFloat);
-      weights = 1.0 + (options.end_weight - 1.0) * end;
+      const at::Tensor switched =
+          batch.is_switch.reshape({-1}).index_select(0, rows).to(at::kFloat);
+      weights = 1.0 + (options.end_weight - 1.0) * end + (options.switch_weight - 1.0) * switched;
     }
     const at::Tensor loss =
         DiffusionLoss(model, c.reshape({-1, c.size(2)}).index_select(0, rows),

@@ -226,6 +226,42 @@ TEST_F(ArTrainerTest, TheEndWeightWeighsTheEndLatentsLoss) {
   for (const std::string& work : works) fs::remove_all(work);
 }
 
+// The switch weight scales the loss of the first targets after context latents alone (windows
+// drawn from second segments with context here, so every batch has them): the first step's loss
+// moves monotonically with it. A run with it is not resumed without it.
+TEST_F(ArTrainerTest, TheSwitchWeightWeighsTheLatentsAfterTheContext) {
+  std::vector<double> first_losses;
+  std::vector<std::string> works;
+  const auto options = [&](const std::string& work) {
+    ArTrainingOptions o = Options(work);
+    o.iterations = 3;
+    o.later_span_share = 1.0;
+    o.context_share = 1.0;
+    return o;
+  };
+  for (double weight : {1.0, 4.0, 100.0}) {
+    works.push_back(FreshWork("ar-switch-weight-" + std::to_string(works.size())));
+    ArTrainingOptions o = options(works.back());
+    o.stop_at = 1;
+    o.switch_weight = weight;
+    first_losses.push_back(TrainAr(o).loss_history.at(0));
+  }
+  EXPECT_NE(first_losses[0], first_losses[1]);
+  EXPECT_GT((first_losses[1] - first_losses[0]) * (first_losses[2] - first_losses[1]), 0.0)
+      << first_losses[0] << " " << first_losses[1] << " " << first_losses[2];
+  ArTrainingOptions resume = options(works[1]);  // switch_weight left at 1
+  try {
+    TrainAr(resume);
+    ADD_FAILURE() << "resumed a weighted run without its switch weight";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("switch_"), std::string::npos) << e.what();
+  }
+  resume.switch_weight = 4.0;
+  resume.switch_latents = 0;
+  EXPECT_THROW(TrainAr(resume), std::invalid_argument);
+  for (const std::string& work : works) fs::remove_all(work);
+}
+
 TEST_F(ArTrainerTest, TuningTheDecoderLeavesTheEncoderAndItsLatentsAlone) {
   const std::string work = FreshWork("ar-decoder");
   ArTrainingOptions o = Options(work);
