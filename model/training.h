@@ -138,7 +138,8 @@ struct ArTrainingOptions {
   // Weight of the loss on the first switch_latents targets of a caption that follows context
   // latents of other motion (1: the published loss). There the context alone says "the motion
   // before goes on, or ends"; only the new text says what starts, and with the published loss
-  // the model learns to ignore it: a stream then carries on or stops after an appended prompt.
+  // the model learns to half-ignore it, so a stream carries on or stops after an appended
+  // prompt. Measured on the default model's data it helps little (model/README.md, Training).
   double switch_weight = 1.0;
   int switch_latents = 4;
   uint64_t seed = 1;
