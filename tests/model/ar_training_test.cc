@@ -117,6 +117,24 @@ class ArTrainerTest : public ::testing::Test {
     o.checkpoint_every = 1000;
     return o;
   }
+  // Expects the first step's loss to move monotonically with the weight, over one run for each of
+  // the weights 1, 4 and 100, set by `weigh` on the options `options` gives for a fresh work
+  // folder; the folders are appended to *works.
+  template <typename MakeOptions, typename Weigh>
+  static void ExpectFirstLossMovesWithWeight(const std::string& name, MakeOptions options,
+                                             Weigh weigh, std::vector<std::string>* works) {
+    std::vector<double> losses;
+    for (double weight : {1.0, 4.0, 100.0}) {
+      works->push_back(FreshWork(name + "-" + std::to_string(losses.size())));
+      ArTrainingOptions o = options(works->back());
+      o.stop_at = 1;
+      weigh(&o, weight);
+      losses.push_back(TrainAr(o).loss_history.at(0));
+    }
+    EXPECT_NE(losses[0], losses[1]);
+    EXPECT_GT((losses[1] - losses[0]) * (losses[2] - losses[1]), 0.0)
+        << losses[0] << " " << losses[1] << " " << losses[2];
+  }
   static std::string* dataset_;
   static std::string* work_;
 };
@@ -200,21 +218,15 @@ TEST_F(ArTrainerTest, ResumingGivesTheSameLossesAndWeightsAsOneRun) {
 // the first step's loss moves monotonically with it (a weighted mean of the same rows). It
 // belongs to the run: resuming its checkpoint without it is refused, naming it.
 TEST_F(ArTrainerTest, TheEndWeightWeighsTheEndLatentsLoss) {
-  std::vector<double> first_losses;
   std::vector<std::string> works;
-  for (double weight : {1.0, 4.0, 100.0}) {
-    works.push_back(FreshWork("ar-end-weight-" + std::to_string(works.size())));
-    ArTrainingOptions o = Options(works.back());
+  const auto options = [](const std::string& work) {
+    ArTrainingOptions o = Options(work);
     o.iterations = 3;
-    o.stop_at = 1;
-    o.end_weight = weight;
-    first_losses.push_back(TrainAr(o).loss_history.at(0));
-  }
-  EXPECT_NE(first_losses[0], first_losses[1]);
-  EXPECT_GT((first_losses[1] - first_losses[0]) * (first_losses[2] - first_losses[1]), 0.0)
-      << first_losses[0] << " " << first_losses[1] << " " << first_losses[2];
-  ArTrainingOptions resume = Options(works[1]);
-  resume.iterations = 3;  // end_weight left at 1
+    return o;
+  };
+  ExpectFirstLossMovesWithWeight(
+      "ar-end-weight", options, [](ArTrainingOptions* o, double w) { o->end_weight = w; }, &works);
+  ArTrainingOptions resume = options(works[1]);  // end_weight left at 1
   try {
     TrainAr(resume);
     ADD_FAILURE() << "resumed a weighted run without its end weight";
@@ -230,25 +242,17 @@ TEST_F(ArTrainerTest, TheEndWeightWeighsTheEndLatentsLoss) {
 // drawn from second segments with context here, so every batch has them): the first step's loss
 // moves monotonically with it. A run with it is not resumed without it.
 TEST_F(ArTrainerTest, TheSwitchWeightWeighsTheLatentsAfterTheContext) {
-  std::vector<double> first_losses;
   std::vector<std::string> works;
-  const auto options = [&](const std::string& work) {
+  const auto options = [](const std::string& work) {
     ArTrainingOptions o = Options(work);
     o.iterations = 3;
     o.later_span_share = 1.0;
     o.context_share = 1.0;
     return o;
   };
-  for (double weight : {1.0, 4.0, 100.0}) {
-    works.push_back(FreshWork("ar-switch-weight-" + std::to_string(works.size())));
-    ArTrainingOptions o = options(works.back());
-    o.stop_at = 1;
-    o.switch_weight = weight;
-    first_losses.push_back(TrainAr(o).loss_history.at(0));
-  }
-  EXPECT_NE(first_losses[0], first_losses[1]);
-  EXPECT_GT((first_losses[1] - first_losses[0]) * (first_losses[2] - first_losses[1]), 0.0)
-      << first_losses[0] << " " << first_losses[1] << " " << first_losses[2];
+  ExpectFirstLossMovesWithWeight(
+      "ar-switch-weight", options, [](ArTrainingOptions* o, double w) { o->switch_weight = w; },
+      &works);
   ArTrainingOptions resume = options(works[1]);  // switch_weight left at 1
   try {
     TrainAr(resume);
