@@ -135,6 +135,15 @@ class ArTrainerTest : public ::testing::Test {
     EXPECT_GT((losses[1] - losses[0]) * (losses[2] - losses[1]), 0.0)
         << losses[0] << " " << losses[1] << " " << losses[2];
   }
+  // Expects resuming with `options` to be refused with an error that names `option`.
+  static void ExpectResumeRefused(const ArTrainingOptions& options, const std::string& option) {
+    try {
+      TrainAr(options);
+      ADD_FAILURE() << "resumed a run with another " << option;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find(option), std::string::npos) << e.what();
+    }
+  }
   static std::string* dataset_;
   static std::string* work_;
 };
@@ -227,12 +236,7 @@ TEST_F(ArTrainerTest, TheEndWeightWeighsTheEndLatentsLoss) {
   ExpectFirstLossMovesWithWeight(
       "ar-end-weight", options, [](ArTrainingOptions* o, double w) { o->end_weight = w; }, &works);
   ArTrainingOptions resume = options(works[1]);  // end_weight left at 1
-  try {
-    TrainAr(resume);
-    ADD_FAILURE() << "resumed a weighted run without its end weight";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("end_weight = 4.0"), std::string::npos) << e.what();
-  }
+  ExpectResumeRefused(resume, "end_weight = 4.0");
   resume.end_weight = 0.0;
   EXPECT_THROW(TrainAr(resume), std::invalid_argument);
   for (const std::string& work : works) fs::remove_all(work);
@@ -254,12 +258,7 @@ TEST_F(ArTrainerTest, TheSwitchWeightWeighsTheLatentsAfterTheContext) {
       "ar-switch-weight", options, [](ArTrainingOptions* o, double w) { o->switch_weight = w; },
       &works);
   ArTrainingOptions resume = options(works[1]);  // switch_weight left at 1
-  try {
-    TrainAr(resume);
-    ADD_FAILURE() << "resumed a weighted run without its switch weight";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("switch_"), std::string::npos) << e.what();
-  }
+  ExpectResumeRefused(resume, "switch_");
   resume.switch_weight = 4.0;
   resume.switch_latents = 0;
   EXPECT_THROW(TrainAr(resume), std::invalid_argument);
