@@ -182,10 +182,10 @@ struct ArBatch {
   at::Tensor inputs;   // [B, L, latent_dim] (zero padded)
   at::Tensor targets;  // [B, L + 1, latent_dim]: position i's target latent
   at::Tensor valid;    // [B, L + 1] bool
-  at::Tensor is_end;   // [B, L + 1] bool: the target is the end latent
-  // [B, L + 1] bool: one of the first switch_latents targets of a caption after context latents
-  // of the motion before it, where only the new text tells what comes next
-  at::Tensor is_switch;
+  // [B, L + 1] float: each target's loss weight, end_weight for the end latent, switch_weight
+  // for the first switch_latents targets of a caption after context latents of the motion
+  // before it (where only the new text tells what comes next), 1 otherwise
+  at::Tensor weight;
 };
 
 ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latents,
@@ -214,14 +214,12 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
   batch.inputs = at::zeros({o.batch, longest, latent_dim});
   batch.targets = at::zeros({o.batch, longest + 1, latent_dim});
   batch.valid = at::zeros({o.batch, longest + 1}, at::kBool);
-  batch.is_end = at::zeros({o.batch, longest + 1}, at::kBool);
-  batch.is_switch = at::zeros({o.batch, longest + 1}, at::kBool);
+  batch.weight = at::ones({o.batch, longest + 1});
   std::vector<at::Tensor> texts;
   float* inputs = batch.inputs.data_ptr<float>();
   float* targets = batch.targets.data_ptr<float>();
   bool* valid = batch.valid.data_ptr<bool>();
-  bool* is_end = batch.is_end.data_ptr<bool>();
-  bool* is_switch = batch.is_switch.data_ptr<bool>();
+  float* weight = batch.weight.data_ptr<float>();
   for (int b = 0; b < o.batch; ++b) {
     const Pick& p = picks[b];
     const FloatArray& z = data.latents[p.span->clip];
@@ -240,9 +238,10 @@ ArBatch MakeBatch(const ArData& data, const ArTrainingOptions& o, int max_latent
           source < p.span->end ? z.values.data() + source * latent_dim : data.end_latent.data();
       std::copy_n(target, latent_dim, targets + (b * (longest + 1) + i) * latent_dim);
       valid[b * (longest + 1) + i] = true;
-      is_end[b * (longest + 1) + i] = source == p.span->end;
-      is_switch[b * (longest + 1) + i] =
-          p.start < p.span->begin && source < p.span->begin + o.switch_latents;
+      const bool end = source == p.span->end;
+      const bool switched = p.start < p.span->begin && source < p.span->begin + o.switch_latents;
+      weight[b * (longest + 1) + i] = static_cast<float>(1.0 + (end ? o.end_weight - 1.0 : 0.0) +
+                                                         (switched ? o.switch_weight - 1.0 : 0.0));
     }
   }
   batch.text = at::stack(texts);
@@ -394,10 +393,7 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
     const at::Tensor rows = mask.nonzero().squeeze(1);
     at::Tensor weights;  // undefined: the published, unweighted loss
     if (options.end_weight != 1.0 || options.switch_weight != 1.0) {
-      const at::Tensor end = batch.is_end.reshape({-1}).index_select(0, rows).to(at::kFloat);
-      const at::Tensor switched =
-          batch.is_switch.reshape({-1}).index_select(0, rows).to(at::kFloat);
-      weights = 1.0 + (options.end_weight - 1.0) * end + (options.switch_weight - 1.0) * switched;
+      weights = batch.weight.reshape({-1}).index_select(0, rows);
     }
     const at::Tensor loss =
         DiffusionLoss(model, c.reshape({-1, c.size(2)}).index_select(0, rows),
