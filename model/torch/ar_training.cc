@@ -272,13 +272,17 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 }
 
 // The config the trained model ships with: its streams attend to no more latents than the
-// training windows held, and an appended prompt keeps as much context as they gave it.
+// training windows held, and an appended prompt keeps the context the sizes file sets or, if it
+// sets none, as much as the context windows gave it (up to half a window).
 ModelConfig TrainedConfig(const ArTrainingOptions& o) {
   ModelConfig c = o.model;
   const int block_latents = c.transformer.block_size - 1;
   const int trained = o.max_latents > 0 ? static_cast<int>(o.max_latents) : block_latents;
   c.transformer.window_latents = trained < block_latents ? trained : 0;
-  c.transformer.append_context_latents = o.context_share > 0 ? std::max(1, trained / 2) : 0;
+  const int configured = o.model.transformer.append_context_latents;
+  c.transformer.append_context_latents = configured > 0        ? std::min(configured, trained)
+                                         : o.context_share > 0 ? std::max(1, trained / 2)
+                                                               : 0;
   return c;
 }
 

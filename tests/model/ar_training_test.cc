@@ -223,6 +223,21 @@ TEST_F(ArTrainerTest, ResumingGivesTheSameLossesAndWeightsAsOneRun) {
   fs::remove_all(parts);
 }
 
+// A sizes file that sets the context an appended prompt keeps gets it in the trained model's
+// config, in place of half a training window (the default model sets 1: a long context
+// outweighs the appended text).
+TEST_F(ArTrainerTest, TheSizesFilesAppendContextGoesIntoTheTrainedModel) {
+  const std::string work = FreshWork("ar-append-context");
+  ArTrainingOptions o = Options(work);
+  o.iterations = 1;
+  o.model.transformer.append_context_latents = 2;
+  const TrainingResult r = TrainAr(o);
+  const ModelConfig trained = LoadModelBundle(r.output).config;
+  EXPECT_EQ(trained.transformer.append_context_latents, 2);
+  EXPECT_EQ(trained.transformer.window_latents, 12);
+  fs::remove_all(work);
+}
+
 // The end weight scales the loss of the end-latent targets alone: on the same batches and noise
 // the first step's loss moves monotonically with it (a weighted mean of the same rows). It
 // belongs to the run: resuming its checkpoint without it is refused, naming it.
