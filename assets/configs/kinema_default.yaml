@@ -26,12 +26,12 @@ transformer:
   text_dim: 768             # the hashing text encoder's 768 values
   rope_base: 10000
   norm_eps: 1.0e-5
-  append_context_latents: 1 # latents of context an appended prompt keeps. With more, a stream
-                            # follows the motion so far and hardly the new text: walk, then "a
-                            # person turns left" turned >= 45 deg left in 6 of 40 streams with 38
-                            # (half the training window, the default), 13/40 with 2, 25/40 with 1
-                            # (measured 2026-12-14); the switch stays smooth (the decoder keeps
-                            # the whole motion)
+  # append_context_latents (latents of context an appended prompt keeps) is not set: the
+  # trained model gets half a training window, 38. With 1, walk then "a person turns left"
+  # turned >= 45 deg left in 25 of 40 streams instead of 6 (2 latents: 13/40; 2026-12-14), but
+  # the demo's walk then "turns left and waves" became a quick pivot that crossed the robot's
+  # shins by 4-8 cm (sim self_collision failed): not set until the retargeter keeps the legs
+  # apart (model/README.md, Training)
 
 head:
   width: 384

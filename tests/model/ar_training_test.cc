@@ -224,8 +224,8 @@ TEST_F(ArTrainerTest, ResumingGivesTheSameLossesAndWeightsAsOneRun) {
 }
 
 // A sizes file that sets the context an appended prompt keeps gets it in the trained model's
-// config, in place of half a training window (the default model sets 1: a long context
-// outweighs the appended text).
+// config, in place of half a training window (on the default model 1 latent followed an appended
+// text far better than 38: model/README.md, Training).
 TEST_F(ArTrainerTest, TheSizesFilesAppendContextGoesIntoTheTrainedModel) {
   const std::string work = FreshWork("ar-append-context");
   ArTrainingOptions o = Options(work);
