@@ -194,7 +194,7 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
       "contact",
       {"enabled", "human_floor", "heel_height_on", "heel_height_off", "toe_height_on",
        "toe_height_off", "speed_on", "speed_off", "ground_height", "plant_weight", "ground_weight",
-       "swing_clearance", "swing_ramp_s", "pivot_after", "foot_separation"});
+       "swing_clearance", "swing_ramp_s", "pivot_after", "foot_separation", "sole_clearance"});
   c.enabled = config.GetBool("contact.enabled", c.enabled);
   c.human_floor = config.GetDouble("contact.human_floor", c.human_floor);
   c.heel_height_on = NonNegative(config, source, "contact.heel_height_on", c.heel_height_on);
@@ -210,6 +210,7 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
   c.swing_ramp_s = NonNegative(config, source, "contact.swing_ramp_s", c.swing_ramp_s);
   c.pivot_after = NonNegative(config, source, "contact.pivot_after", c.pivot_after);
   c.foot_separation = NonNegative(config, source, "contact.foot_separation", c.foot_separation);
+  c.sole_clearance = NonNegative(config, source, "contact.sole_clearance", c.sole_clearance);
   CheckOrder(source, "heel_height_on", c.heel_height_on, "heel_height_off", c.heel_height_off);
   CheckOrder(source, "toe_height_on", c.toe_height_on, "toe_height_off", c.toe_height_off);
   CheckOrder(source, "speed_on", c.speed_on, "speed_off", c.speed_off);

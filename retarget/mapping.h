@@ -91,10 +91,16 @@ struct ContactConfig {
   // leg round at lift-off). Below it the foot holds still (no creep from heading jitter).
   double pivot_after = 0.35;
   double swing_ramp_s = 0.1;  // s
-  // m: the least distance between the two feet's body origins across their mean heading while a
-  // foot is in swing (0: not enforced), held like the ground (ground_weight). The scaled human's
-  // swing foot can pass closer to the standing one than the robot's wider soles allow.
+  // m: the least distance between the two feet's body origins across their mean heading (0: not
+  // enforced). While a foot swings it is held like the ground (ground_weight); two planted feet
+  // are moved apart as they land or pivot. The scaled human's swing foot can pass closer to the
+  // standing one than the robot's wider soles allow, and in a quick pivot the human's feet land
+  // beside or across each other, or stay put on their balls while the body spins over them.
   double foot_separation = 0.0;
+  // m: the least gap between the two soles' footprints on the ground (the feet section's
+  // rectangles), kept like foot_separation. A foot pivoting on the spot next to the other swings
+  // its toe into it while their origins stay foot_separation apart across the heading.
+  double sole_clearance = 0.01;
 };
 
 struct SolverConfig {

@@ -19,7 +19,10 @@
 //     turned more than contact.pivot_after from it, the planted foot pivots about its planted
 //     part to follow (a turn on the spot). A sole corner below the ground is pushed up to it; a
 //     foot with nothing planted keeps its corners above contact.swing_clearance (ramped in after
-//     lift-off), since a scaled human swing skims the floor.
+//     lift-off), since a scaled human swing skims the floor. The feet are kept
+//     contact.foot_separation apart across their heading and their soles contact.sole_clearance
+//     apart: a landing or pivoting planted foot is moved away from the other, a foot in swing is
+//     held off it by a row, so that the legs neither cross nor clash in a pivot or a spin.
 //  5. Solve: Gauss–Newton over the floating base and every joint with MuJoCo's kinematics and
 //     Jacobians (mj_kinematics, mj_comPos, mj_jac), warm-started from the previous frame, with
 //     temporal terms (velocity and acceleration against the previous frames), a small posture
@@ -165,6 +168,15 @@ struct FootState {
                              // (ContactConfig::swing_clearance, ramped; 0 while planted)
 };
 
+// A one-sided row of the solve, margin >= 0: the margin (m) at the current iterate and its
+// Jacobian ([nv]). Below 0 it is a row of the residual; at or above it, `free`, it is watched:
+// Solve adds it if a step would take it below, like a free sole corner.
+struct WatchedRow {
+  double margin = 0.0;
+  Eigen::RowVectorXd jacobian;
+  bool free = false;
+};
+
 // Outcome of one Retarget call.
 enum class RetargetStatus {
   kOk,            // `out` holds the frame
@@ -242,11 +254,9 @@ class RetargetData {
   Eigen::Matrix<double, 8, 1> corner_height;
   Eigen::Matrix<double, 8, Eigen::Dynamic, Eigen::RowMajor> corner_jacobian;
   std::array<bool, 8> corner_free{};  // not pinned and without a ground row yet
-  // The feet's separation beyond contact.foot_separation (m), its Jacobian ([nv]), and whether
-  // it is watched (a foot in swing, no row yet).
-  double separation_margin = 0.0;
-  Eigen::RowVectorXd separation_jacobian;
-  bool separation_free = false;
+  // While a foot swings: the feet's separation across their heading beyond
+  // contact.foot_separation, and the gap between their soles beyond contact.sole_clearance.
+  WatchedRow separation, sole_gap;
   Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> point_jacobian;  // [3, nv]
   BoxQp qp;
 };

@@ -2,7 +2,10 @@
 #include "retarget/retarget.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <utility>
 
 #include "retarget/ik/rotation.h"
 
@@ -292,9 +295,70 @@ void PivotPlantedFoot(const RetargetModel& model, RetargetData& data, int side) 
   foot.anchor = AnchorPlacing(pivot / planted, mid_rest / planted, yaw);
 }
 
+// Two planted feet are kept apart where they land or pivot: a foot that moved this frame
+// (`moved`: landed, pivoted) is pushed away from the other, the two sharing the push if both
+// moved, until (1) their origins are contact.foot_separation apart across the feet's mean
+// heading and (2) their soles' footprints contact.sole_clearance apart, the shortest way, found
+// on the separating axes of the two rectangles (their edge normals). The separation row holds
+// the feet apart only while one swings. A landing follows the human foot, which in a quick pivot
+// can come down beside the other one or across it; two feet pivoting on their balls in a spin
+// stay where they are while the body turns over them; a toe pivoting round next to the other
+// foot meets it: each would cross or clash the robot's legs.
+void SeparatePlantedFeet(const RetargetModel& model, RetargetData& data, const bool moved[2]) {
+  if (!moved[0] && !moved[1]) return;
+  const ContactConfig& c = model.mapping().contact;
+  const double left_share = moved[0] ? (moved[1] ? 0.5 : 1.0) : 0.0;
+  FootState& left_foot = data.feet[0];
+  FootState& right_foot = data.feet[1];
+  // Moves the left foot by `push` times its share and the right by the rest, the other way.
+  const auto apply = [&](const Eigen::Vector2d& push) {
+    left_foot.anchor.head<2>() += left_share * push;
+    right_foot.anchor.head<2>() -= (1.0 - left_share) * push;
+  };
+  if (c.foot_separation > 0.0) {
+    const double a = left_foot.anchor.z(), b = right_foot.anchor.z();
+    const double yaw = std::atan2(std::sin(a) + std::sin(b), std::cos(a) + std::cos(b));
+    const Eigen::Vector2d left(-std::sin(yaw), std::cos(yaw));
+    const double apart = left.dot(left_foot.anchor.head<2>() - right_foot.anchor.head<2>());
+    if (apart < c.foot_separation) apply((c.foot_separation - apart) * left);
+  }
+  std::array<std::array<Eigen::Vector2d, 4>, 2> corners;
+  for (int side = 0; side < 2; ++side) {
+    for (int k = 0; k < 4; ++k) {
+      corners[side][k] = PlantedCorner(model.feet()[side], data.feet[side], k, 0.0).head<2>();
+    }
+  }
+  const auto extent = [&](int side, const Eigen::Vector2d& axis) {
+    double lo = axis.dot(corners[side][0]), hi = lo;
+    for (int k = 1; k < 4; ++k) {
+      lo = std::min(lo, axis.dot(corners[side][k]));
+      hi = std::max(hi, axis.dot(corners[side][k]));
+    }
+    return std::make_pair(lo, hi);
+  };
+  // The shortest push of the left foot away from the right (the right one's is its opposite).
+  double shortest = std::numeric_limits<double>::infinity();
+  Eigen::Vector2d push = Eigen::Vector2d::Zero();
+  for (int side = 0; side < 2; ++side) {
+    const double yaw = data.feet[side].anchor.z();
+    for (const Eigen::Vector2d& axis : {Eigen::Vector2d(std::cos(yaw), std::sin(yaw)),
+                                        Eigen::Vector2d(-std::sin(yaw), std::cos(yaw))}) {
+      const auto [left_lo, left_hi] = extent(0, axis);
+      const auto [right_lo, right_hi] = extent(1, axis);
+      const double forward = right_hi + c.sole_clearance - left_lo;   // the left foot along +axis
+      const double backward = left_hi + c.sole_clearance - right_lo;  // the left foot along -axis
+      if (forward <= 0.0 || backward <= 0.0) return;  // this axis separates them already
+      if (forward < shortest) shortest = forward, push = forward * axis;
+      if (backward < shortest) shortest = backward, push = -backward * axis;
+    }
+  }
+  apply(push);
+}
+
 // Planted-foot detection with hysteresis, and the ground pose of each newly planted foot.
 void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, bool first) {
   const ContactConfig& c = model.mapping().contact;
+  bool moved[2] = {false, false};
   for (int side = 0; side < 2; ++side) {
     FootState& foot = data.feet[side];
     const auto speed = [&](int j) {  // horizontal: a landing foot's fall does not count
@@ -323,7 +387,9 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
     }
     foot.swing_floor = 0.0;
     if (foot.anchored) {
+      const Eigen::Vector3d held = foot.anchor;
       if (!first) PivotPlantedFoot(model, data, side);
+      moved[side] = foot.anchor != held;
       continue;
     }
     // A new plant. The foot goes down where the human's lands (its target pose; the last
@@ -345,7 +411,9 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
     }
     foot.anchor = AnchorPlacing(mid_world.head<2>(), mid_rest, yaw);
     foot.anchored = true;
+    moved[side] = true;
   }
+  if (data.feet[0].anchored && data.feet[1].anchored) SeparatePlantedFeet(model, data, moved);
 }
 
 // The first frame's starting pose: the initial pose turned about the vertical and moved on the
@@ -374,13 +442,20 @@ void AlignInitialPose(const RetargetModel& model, RetargetData& data) {
   quat = Eigen::Vector4d(q.w(), q.x(), q.y(), q.z()).normalized();
 }
 
+// A watched row's place in the residual: a row at `row` if its margin is below 0 (returns 1),
+// else watched (returns 0).
+int PlaceWatchedRow(double weight, WatchedRow& watched, RetargetData& data, int row) {
+  watched.free = watched.margin >= 0.0;
+  if (watched.free) return 0;
+  data.jacobian.row(row) = weight * watched.jacobian;
+  data.residual[row] = -weight * watched.margin;
+  return 1;
+}
+
 // The feet's separation across their mean heading while a foot is in swing (two planted feet
-// stay where they landed), against contact.foot_separation: below it, a row at `row`; above it,
-// watched like a free sole corner (Solve adds the row if a step would take it below). Returns
-// the rows added (0 or 1).
+// are kept apart by moving their anchors: SeparatePlantedFeet), against contact.foot_separation.
+// Returns the rows added (0 or 1).
 int FootSeparationRow(const RetargetModel& model, RetargetData& data, int row) {
-  data.separation_free = false;
-  if (data.feet[0].anchored && data.feet[1].anchored) return 0;
   const mjModel& m = model.mj();
   const mjData* d = data.mj.get();
   const FootSpec& left_foot = model.feet()[0];
@@ -394,18 +469,68 @@ int FootSeparationRow(const RetargetModel& model, RetargetData& data, int row) {
   const Eigen::Vector3d left_origin(d->xpos + 3 * left_foot.body_id);
   const Eigen::Vector3d right_origin(d->xpos + 3 * right_foot.body_id);
   const ContactConfig& c = model.mapping().contact;
-  data.separation_margin = left.dot(left_origin - right_origin) - c.foot_separation;
+  WatchedRow& w = data.separation;
+  w.margin = left.dot(left_origin - right_origin) - c.foot_separation;
   mj_jac(&m, d, data.point_jacobian.data(), nullptr, left_origin.data(), left_foot.body_id);
-  data.separation_jacobian.noalias() = left.transpose() * data.point_jacobian;
+  w.jacobian.noalias() = left.transpose() * data.point_jacobian;
   mj_jac(&m, d, data.point_jacobian.data(), nullptr, right_origin.data(), right_foot.body_id);
-  data.separation_jacobian.noalias() -= left.transpose() * data.point_jacobian;
-  if (data.separation_margin >= 0.0) {
-    data.separation_free = true;
-    return 0;
+  w.jacobian.noalias() -= left.transpose() * data.point_jacobian;
+  return PlaceWatchedRow(c.ground_weight, w, data, row);
+}
+
+// The gap between the two soles' footprints on the ground while a foot is in swing, against
+// contact.sole_clearance: the widest gap over the separating axes of the two rectangles (each
+// sole's forward and sideways direction), between the corners that bound it. A foot swinging
+// round next to a planted one in a pivot can bring its toe over the other sole while their
+// origins stay foot_separation apart across the heading. Returns the rows added (0 or 1).
+int SoleGapRow(const RetargetModel& model, RetargetData& data, int row) {
+  const mjModel& m = model.mj();
+  const mjData* d = data.mj.get();
+  std::array<std::array<Eigen::Vector3d, 4>, 2> corners;
+  std::array<Eigen::Matrix3d, 2> rotations;
+  for (int side = 0; side < 2; ++side) {
+    const FootSpec& spec = model.feet()[side];
+    rotations[side] = ik::FromMj(d->xmat + 9 * spec.body_id);
+    const Eigen::Vector3d origin(d->xpos + 3 * spec.body_id);
+    for (int k = 0; k < 4; ++k) corners[side][k] = origin + rotations[side] * spec.corners_body[k];
   }
-  data.jacobian.row(row) = c.ground_weight * data.separation_jacobian;
-  data.residual[row] = -c.ground_weight * data.separation_margin;
-  return 1;
+  // Along `axis`, the gap from the left sole's corners to the right's beyond them, and the two
+  // corners that bound it.
+  const auto gap = [&](const Eigen::Vector3d& axis, int* left_k, int* right_k) {
+    *left_k = *right_k = 0;
+    for (int k = 1; k < 4; ++k) {
+      if (axis.dot(corners[0][k]) > axis.dot(corners[0][*left_k])) *left_k = k;
+      if (axis.dot(corners[1][k]) < axis.dot(corners[1][*right_k])) *right_k = k;
+    }
+    return axis.dot(corners[1][*right_k] - corners[0][*left_k]);
+  };
+  double widest = -std::numeric_limits<double>::infinity();
+  Eigen::Vector3d best_axis = Eigen::Vector3d::Zero();
+  int best_left = 0, best_right = 0;
+  for (int side = 0; side < 2; ++side) {
+    const FootSpec& spec = model.feet()[side];
+    for (int column = 0; column < 2; ++column) {
+      // The sole's forward (column 0) or sideways direction on the ground.
+      Eigen::Vector3d axis = rotations[side] * spec.rest_rotation.transpose().col(column);
+      axis.z() = 0.0;
+      if (axis.norm() < 1e-6) continue;
+      axis.normalize();
+      for (const Eigen::Vector3d& direction : {axis, Eigen::Vector3d(-axis)}) {
+        int left_k, right_k;
+        const double g = gap(direction, &left_k, &right_k);
+        if (g > widest) widest = g, best_axis = direction, best_left = left_k, best_right = right_k;
+      }
+    }
+  }
+  const ContactConfig& c = model.mapping().contact;
+  WatchedRow& w = data.sole_gap;
+  w.margin = widest - c.sole_clearance;
+  const int left_body = model.feet()[0].body_id, right_body = model.feet()[1].body_id;
+  mj_jac(&m, d, data.point_jacobian.data(), nullptr, corners[1][best_right].data(), right_body);
+  w.jacobian.noalias() = best_axis.transpose() * data.point_jacobian;
+  mj_jac(&m, d, data.point_jacobian.data(), nullptr, corners[0][best_left].data(), left_body);
+  w.jacobian.noalias() -= best_axis.transpose() * data.point_jacobian;
+  return PlaceWatchedRow(c.ground_weight, w, data, row);
 }
 
 // One stacked residual: weighted errors of the targets and sole corners at the current pose,
@@ -464,7 +589,10 @@ int BuildResidual(const RetargetModel& model, RetargetData& data) {
       }
     }
   }
+  data.separation.free = data.sole_gap.free = false;
+  if (data.feet[0].anchored && data.feet[1].anchored) return rows;  // SeparatePlantedFeet
   if (c.foot_separation > 0.0) rows += FootSeparationRow(model, data, rows);
+  rows += SoleGapRow(model, data, rows);
   return rows;
 }
 
@@ -540,13 +668,11 @@ int Solve(const RetargetModel& model, RetargetData& data, int max_iterations,
         data.corner_free[k] = false;
         added = true;
       }
-      if (data.separation_free &&
-          data.separation_margin + data.separation_jacobian.dot(data.step) < 0.0) {
-        data.hessian.noalias() +=
-            w2 * data.separation_jacobian.transpose() * data.separation_jacobian;
-        data.gradient.noalias() -=
-            w2 * data.separation_margin * data.separation_jacobian.transpose();
-        data.separation_free = false;
+      for (WatchedRow* watched : {&data.separation, &data.sole_gap}) {
+        if (!watched->free || watched->margin + watched->jacobian.dot(data.step) >= 0.0) continue;
+        data.hessian.noalias() += w2 * watched->jacobian.transpose() * watched->jacobian;
+        data.gradient.noalias() -= w2 * watched->margin * watched->jacobian.transpose();
+        watched->free = false;
         added = true;
       }
       if (!added) break;
@@ -661,7 +787,8 @@ RetargetData::RetargetData(const RetargetModel& model)
   qpos_scratch = model.initial_qpos();
   corner_height.setZero();
   corner_jacobian.setZero(8, nv);
-  separation_jacobian.setZero(nv);
+  separation.jacobian.setZero(nv);
+  sole_gap.jacobian.setZero(nv);
   point_jacobian.setZero(3, nv);
   Eigen::Map<Eigen::VectorXd>(mj->qpos, nq) = model.initial_qpos();
   Reset();

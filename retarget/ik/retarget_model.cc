@@ -271,7 +271,7 @@ RetargetModel RetargetModel::Create(RobotModel robot, MappingConfig mapping) {
       rows += 4 * 3;
     }
   }
-  if (with_feet) rows += 1;  // the feet's separation
+  if (with_feet) rows += 2;  // the feet's separation and their soles' gap
   problems.ThrowIfAny(map.source);
   rm.max_rows_ = std::max(rows, 1);
 

@@ -31,7 +31,10 @@ double MaxHipYawStep(const RetargetModel& model, const std::vector<msgs::RobotFr
 TEST(FootTurnAndSwingTest, APlantedFootPivotsInATurnInsteadOfWindingTheHipUp) {
   const std::vector<msgs::SmplFrame> turn = kinema::testing::SynthesizedFrames("turn_in_place", 3);
   const RetargetModel pivoting = testing::LoadRobot("kinema");
-  const RetargetModel holding = testing::LoadRobot("kinema", {"contact.pivot_after=100"});
+  // The reference holds the heading as a foot that never pivots did: without foot_separation,
+  // which would move such a foot out as the legs cross over it.
+  const RetargetModel holding =
+      testing::LoadRobot("kinema", {"contact.pivot_after=100", "contact.foot_separation=0"});
   const BatchResult with_pivot = RetargetMotion(pivoting, turn, 30.0, true);
   const BatchResult without = RetargetMotion(holding, turn, 30.0, true);
   const double pivot_step = MaxHipYawStep(pivoting, with_pivot.frames);

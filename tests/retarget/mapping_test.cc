@@ -131,6 +131,8 @@ TEST(MappingTest, MistakesInTheFileAreErrorsNamingTheKey) {
                     {"balance.max_shift", ">= 0"});
   ExpectConfigError(std::string(kMinimal) + "contact: {foot_separation: -1}\n",
                     {"contact.foot_separation", ">= 0"});
+  ExpectConfigError(std::string(kMinimal) + "contact: {sole_clearance: -0.01}\n",
+                    {"contact.sole_clearance", ">= 0"});
   ExpectConfigError(std::string(kMinimal) + "contact: {speed_on: 1, speed_off: 0.5}\n",
                     {"contact.speed_off", "contact.speed_on"});
   ExpectConfigError(

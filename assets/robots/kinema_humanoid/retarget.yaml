@@ -108,7 +108,10 @@ contact:
                          # "in contact" at 0; 0.04 m/s at 0.04)
   swing_ramp_s: 0.1      # s
   foot_separation: 0.12  # m, least distance between the feet's origins across the heading
-                         # (the soles are 0.09 wide: the demo's first step brushed them 1.4 cm)
+                         # (the soles are 0.09 wide: the demo's first step brushed them 1.4 cm);
+                         # a planted foot that lands or pivots closer is moved out, a swing held
+  sole_clearance: 0.01   # m, least gap between the soles' footprints, kept the same way (a toe
+                         # pivoting round next to the other foot meets it)
 
 solver:
   iterations: 6               # Gauss-Newton iterations per frame (warm-started)
