@@ -30,8 +30,9 @@ transformer:
   # trained model gets half a training window, 38. With 1, walk then "a person turns left"
   # turned >= 45 deg left in 25 of 40 streams instead of 6 (2 latents: 13/40; 2026-12-14), but
   # the demo's walk then "turns left and waves" became a quick pivot that crossed the robot's
-  # shins by 4-8 cm (sim self_collision failed): not set until the retargeter keeps the legs
-  # apart (model/README.md, Training)
+  # shins by 4-8 cm (sim self_collision failed). The retargeter now keeps the legs apart, but one
+  # of the demo's two motions then leaves the ZMP outside the feet on 20.5-20.9 % of its frames
+  # (the sim allows 20 %): not set yet (model/README.md, Training)
 
 head:
   width: 384
