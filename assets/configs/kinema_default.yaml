@@ -52,7 +52,11 @@ diffusion:
 
 sampling:
   cfg_scale: 3.0             # 4 drove turns on into spins once the x0 bound no longer capped them
-  temperature: 1.0
+  temperature: 0.95          # scales DDPM's per-step noise. Evaluation (2026-12-14), seeds 1 / 2:
+                             # 1.0 gave prompt following 80.8 / 80.9 %, turn left 90 58.0 / 67.0 %,
+                             # stop 96.8 / 98.1 %; 0.95: 83.7 / 80.6, 62.5 / 64.3, 95.7 / 97.3;
+                             # 0.9: 83.8, 67.0, 94.4 (seed 1); 0.8: 84.5, 69.6, 90.7 (seed 1):
+                             # less noise follows the text more and ends less often
   end_threshold: 0.5         # distance to the end latent that ends a motion. No training latent
                              # comes closer than 1.38; on the default model 0.1 ended 27 % of the
                              # evaluation's generations, 0.5 about 55 %, with the same prompt

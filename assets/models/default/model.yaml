@@ -7,8 +7,8 @@
 # locomotion, then a turn, a spin, a wave or standing, and half of the turns and spins begin
 # mid-stride). Its text encoder carries the WordNet synonym lexicon of the training captions
 # (kinema_dataset lexicon), and the motion ends at a distance of 0.5 from the end latent. It
-# samples with the whole 50-step DDPM schedule, guidance 3 and an x0 bound of 20
-# (assets/configs/kinema_default.yaml says why). Its decoder was tuned (kinema_train decoder, the
+# samples with the whole 50-step DDPM schedule, guidance 3, an x0 bound of 20 and 0.95 of the
+# per-step noise (assets/configs/kinema_default.yaml says why). Its decoder was tuned (kinema_train decoder, the
 # encoder frozen) on the data set and the first 60 % of the real clips in ../shared/data. Its
 # streams attend to the 76 latents it was trained on (window_latents: whole clips) and an
 # appended prompt keeps 38 of context. Evaluation: evaluation.md beside this file.
@@ -51,7 +51,7 @@ precision:
   head_modulation: float32
 sampling:
   cfg_scale: 3
-  temperature: 1
+  temperature: 0.95
   end_threshold: 0.5
   max_latents: 0
 files:
