@@ -26,13 +26,15 @@ transformer:
   text_dim: 768             # the hashing text encoder's 768 values
   rope_base: 10000
   norm_eps: 1.0e-5
-  # append_context_latents (latents of context an appended prompt keeps) is not set: the
-  # trained model gets half a training window, 38. With 1, walk then "a person turns left"
-  # turned >= 45 deg left in 25 of 40 streams instead of 6 (2 latents: 13/40; 2026-12-14), but
-  # the demo's walk then "turns left and waves" became a quick pivot that crossed the robot's
-  # shins by 4-8 cm (sim self_collision failed). The retargeter now keeps the legs apart, but one
-  # of the demo's two motions then leaves the ZMP outside the feet on 20.5-20.9 % of its frames
-  # (the sim allows 20 %): not set yet (model/README.md, Training)
+  append_context_latents: 1 # latents of context an appended prompt keeps. With more, a stream
+                            # follows the motion so far and hardly the new text: walk, then "a
+                            # person turns left" turned >= 45 deg left in 6 of 40 streams with 38
+                            # (half the training window, the default), 13/40 with 2, 25/40 with 1
+                            # (2026-12-14, temperature 1; 19/40 with 0.95); the switch stays
+                            # smooth (the decoder keeps the whole motion). It waited for the retargeter to keep the legs apart in the
+                            # quick pivots that follow, and for temperature 0.95 (the demo with
+                            # 1.0 left the ZMP outside the feet on 20.5-20.9 % of frames; with
+                            # 0.95 on 5.6-7.7 %, 8 of 8 runs passing)
 
 head:
   width: 384

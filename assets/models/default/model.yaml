@@ -11,7 +11,8 @@
 # per-step noise (assets/configs/kinema_default.yaml says why). Its decoder was tuned (kinema_train decoder, the
 # encoder frozen) on the data set and the first 60 % of the real clips in ../shared/data. Its
 # streams attend to the 76 latents it was trained on (window_latents: whole clips) and an
-# appended prompt keeps 38 of context. Evaluation: evaluation.md beside this file.
+# appended prompt keeps 1 latent of context (assets/configs/kinema_default.yaml says why).
+# Evaluation: evaluation.md beside this file.
 format: kinema-model-config
 version: 1
 name: kinema-default
@@ -34,7 +35,7 @@ transformer:
   rope_base: 10000
   norm_eps: 9.99999975e-06
   window_latents: 76
-  append_context_latents: 38
+  append_context_latents: 1
 head:
   width: 384
   blocks: 3
