@@ -16,7 +16,9 @@
 namespace kinema::retarget {
 namespace {
 
-bool IsLegBody(const std::string& name, const std::string& side) {
+bool IsLegBody(const char* body_name, const std::string& side) {
+  if (body_name == nullptr) return false;  // an unnamed body
+  const std::string name = body_name;
   if (name.rfind(side, 0) != 0) return false;
   for (const char* part : {"thigh", "shin", "foot"}) {
     if (name.find(part) != std::string::npos) return true;
@@ -38,8 +40,8 @@ double DeepestLegContact(const RetargetModel& model, const std::vector<msgs::Smp
     mj_collision(&m, d);
     for (int i = 0; i < d->ncon; ++i) {
       const mjContact& c = d->contact[i];
-      const std::string a = mj_id2name(&m, mjOBJ_BODY, m.geom_bodyid[c.geom1]);
-      const std::string b = mj_id2name(&m, mjOBJ_BODY, m.geom_bodyid[c.geom2]);
+      const char* a = mj_id2name(&m, mjOBJ_BODY, m.geom_bodyid[c.geom1]);
+      const char* b = mj_id2name(&m, mjOBJ_BODY, m.geom_bodyid[c.geom2]);
       const bool across = (IsLegBody(a, "left") && IsLegBody(b, "right")) ||
                           (IsLegBody(a, "right") && IsLegBody(b, "left"));
       if (across) deepest = std::max(deepest, -c.dist);
