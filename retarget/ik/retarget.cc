@@ -295,6 +295,34 @@ void PivotPlantedFoot(const RetargetModel& model, RetargetData& data, int side) 
   foot.anchor = AnchorPlacing(pivot / planted, mid_rest / planted, yaw);
 }
 
+// The widest gap between the left and right soles' footprints over the separating axes of the
+// two rectangles (`axes`: each sole's forward and sideways direction on the ground, each tried
+// both ways): how far the right sole's corners lie beyond the left's along `axis` (negative:
+// the footprints overlap), and the two corners that bound it.
+struct SoleGap {
+  double gap = -std::numeric_limits<double>::infinity();
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  int left_k = 0, right_k = 0;
+};
+using SoleCorners = std::array<Eigen::Vector3d, 4>;
+SoleGap WidestSoleGap(const SoleCorners& left, const SoleCorners& right,
+                      const std::array<Eigen::Vector3d, 4>& axes) {
+  SoleGap widest;
+  for (const Eigen::Vector3d& axis : axes) {
+    if (axis.isZero()) continue;  // no direction on the ground
+    for (const Eigen::Vector3d& direction : {axis, Eigen::Vector3d(-axis)}) {
+      int left_k = 0, right_k = 0;
+      for (int k = 1; k < 4; ++k) {
+        if (direction.dot(left[k]) > direction.dot(left[left_k])) left_k = k;
+        if (direction.dot(right[k]) < direction.dot(right[right_k])) right_k = k;
+      }
+      const double gap = direction.dot(right[right_k] - left[left_k]);
+      if (gap > widest.gap) widest = {gap, direction, left_k, right_k};
+    }
+  }
+  return widest;
+}
+
 // Two planted feet are kept apart where they land or pivot: a foot that moved this frame
 // (`moved`: landed, pivoted) is pushed away from the other, the two sharing the push if both
 // moved, until (1) their origins are contact.foot_separation apart across the feet's mean
@@ -322,37 +350,21 @@ void SeparatePlantedFeet(const RetargetModel& model, RetargetData& data, const b
     const double apart = left.dot(left_foot.anchor.head<2>() - right_foot.anchor.head<2>());
     if (apart < c.foot_separation) apply((c.foot_separation - apart) * left);
   }
-  std::array<std::array<Eigen::Vector2d, 4>, 2> corners;
+  std::array<SoleCorners, 2> corners;
+  std::array<Eigen::Vector3d, 4> axes;
   for (int side = 0; side < 2; ++side) {
     for (int k = 0; k < 4; ++k) {
-      corners[side][k] = PlantedCorner(model.feet()[side], data.feet[side], k, 0.0).head<2>();
+      corners[side][k] = PlantedCorner(model.feet()[side], data.feet[side], k, 0.0);
     }
-  }
-  const auto extent = [&](int side, const Eigen::Vector2d& axis) {
-    double lo = axis.dot(corners[side][0]), hi = lo;
-    for (int k = 1; k < 4; ++k) {
-      lo = std::min(lo, axis.dot(corners[side][k]));
-      hi = std::max(hi, axis.dot(corners[side][k]));
-    }
-    return std::make_pair(lo, hi);
-  };
-  // The shortest push of the left foot away from the right (the right one's is its opposite).
-  double shortest = std::numeric_limits<double>::infinity();
-  Eigen::Vector2d push = Eigen::Vector2d::Zero();
-  for (int side = 0; side < 2; ++side) {
     const double yaw = data.feet[side].anchor.z();
-    for (const Eigen::Vector2d& axis : {Eigen::Vector2d(std::cos(yaw), std::sin(yaw)),
-                                        Eigen::Vector2d(-std::sin(yaw), std::cos(yaw))}) {
-      const auto [left_lo, left_hi] = extent(0, axis);
-      const auto [right_lo, right_hi] = extent(1, axis);
-      const double forward = right_hi + c.sole_clearance - left_lo;   // the left foot along +axis
-      const double backward = left_hi + c.sole_clearance - right_lo;  // the left foot along -axis
-      if (forward <= 0.0 || backward <= 0.0) return;  // this axis separates them already
-      if (forward < shortest) shortest = forward, push = forward * axis;
-      if (backward < shortest) shortest = backward, push = -backward * axis;
-    }
+    axes[2 * side] = Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0.0);
+    axes[2 * side + 1] = Eigen::Vector3d(-std::sin(yaw), std::cos(yaw), 0.0);
   }
-  apply(push);
+  const SoleGap widest = WidestSoleGap(corners[0], corners[1], axes);
+  // The left foot moves against the axis (from the left sole to the right), the right along it.
+  if (widest.gap < c.sole_clearance) {
+    apply(-(c.sole_clearance - widest.gap) * widest.axis.head<2>());
+  }
 }
 
 // Planted-foot detection with hysteresis, and the ground pose of each newly planted foot.
@@ -486,50 +498,31 @@ int FootSeparationRow(const RetargetModel& model, RetargetData& data, int row) {
 int SoleGapRow(const RetargetModel& model, RetargetData& data, int row) {
   const mjModel& m = model.mj();
   const mjData* d = data.mj.get();
-  std::array<std::array<Eigen::Vector3d, 4>, 2> corners;
-  std::array<Eigen::Matrix3d, 2> rotations;
+  std::array<SoleCorners, 2> corners;
+  std::array<Eigen::Vector3d, 4> axes;
   for (int side = 0; side < 2; ++side) {
     const FootSpec& spec = model.feet()[side];
-    rotations[side] = ik::FromMj(d->xmat + 9 * spec.body_id);
+    const Eigen::Matrix3d rotation = ik::FromMj(d->xmat + 9 * spec.body_id);
     const Eigen::Vector3d origin(d->xpos + 3 * spec.body_id);
-    for (int k = 0; k < 4; ++k) corners[side][k] = origin + rotations[side] * spec.corners_body[k];
-  }
-  // Along `axis`, the gap from the left sole's corners to the right's beyond them, and the two
-  // corners that bound it.
-  const auto gap = [&](const Eigen::Vector3d& axis, int* left_k, int* right_k) {
-    *left_k = *right_k = 0;
-    for (int k = 1; k < 4; ++k) {
-      if (axis.dot(corners[0][k]) > axis.dot(corners[0][*left_k])) *left_k = k;
-      if (axis.dot(corners[1][k]) < axis.dot(corners[1][*right_k])) *right_k = k;
-    }
-    return axis.dot(corners[1][*right_k] - corners[0][*left_k]);
-  };
-  double widest = -std::numeric_limits<double>::infinity();
-  Eigen::Vector3d best_axis = Eigen::Vector3d::Zero();
-  int best_left = 0, best_right = 0;
-  for (int side = 0; side < 2; ++side) {
-    const FootSpec& spec = model.feet()[side];
+    for (int k = 0; k < 4; ++k) corners[side][k] = origin + rotation * spec.corners_body[k];
     for (int column = 0; column < 2; ++column) {
-      // The sole's forward (column 0) or sideways direction on the ground.
-      Eigen::Vector3d axis = rotations[side] * spec.rest_rotation.transpose().col(column);
+      // The sole's forward (column 0) or sideways direction on the ground; none (zero, skipped)
+      // if it points straight up or down.
+      Eigen::Vector3d axis = rotation * spec.rest_rotation.transpose().col(column);
       axis.z() = 0.0;
-      if (axis.norm() < 1e-6) continue;
-      axis.normalize();
-      for (const Eigen::Vector3d& direction : {axis, Eigen::Vector3d(-axis)}) {
-        int left_k, right_k;
-        const double g = gap(direction, &left_k, &right_k);
-        if (g > widest) widest = g, best_axis = direction, best_left = left_k, best_right = right_k;
-      }
+      axes[2 * side + column] = axis.norm() < 1e-6 ? Eigen::Vector3d::Zero() : axis.normalized();
     }
   }
+  const SoleGap widest = WidestSoleGap(corners[0], corners[1], axes);
+  if (!std::isfinite(widest.gap)) return 0;  // both soles on edge: no axis on the ground
   const ContactConfig& c = model.mapping().contact;
   WatchedRow& w = data.sole_gap;
-  w.margin = widest - c.sole_clearance;
+  w.margin = widest.gap - c.sole_clearance;
   const int left_body = model.feet()[0].body_id, right_body = model.feet()[1].body_id;
-  mj_jac(&m, d, data.point_jacobian.data(), nullptr, corners[1][best_right].data(), right_body);
-  w.jacobian.noalias() = best_axis.transpose() * data.point_jacobian;
-  mj_jac(&m, d, data.point_jacobian.data(), nullptr, corners[0][best_left].data(), left_body);
-  w.jacobian.noalias() -= best_axis.transpose() * data.point_jacobian;
+  mj_jac(&m, d, data.point_jacobian.data(), nullptr, corners[1][widest.right_k].data(), right_body);
+  w.jacobian.noalias() = widest.axis.transpose() * data.point_jacobian;
+  mj_jac(&m, d, data.point_jacobian.data(), nullptr, corners[0][widest.left_k].data(), left_body);
+  w.jacobian.noalias() -= widest.axis.transpose() * data.point_jacobian;
   return PlaceWatchedRow(c.ground_weight, w, data, row);
 }
 
