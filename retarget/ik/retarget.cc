@@ -295,6 +295,12 @@ void PivotPlantedFoot(const RetargetModel& model, RetargetData& data, int side) 
   foot.anchor = AnchorPlacing(pivot / planted, mid_rest / planted, yaw);
 }
 
+// Across the two feet's mean heading (yaws `a`, `b`), towards the left foot's side.
+Eigen::Vector2d LeftOfMeanHeading(double a, double b) {
+  const double yaw = std::atan2(std::sin(a) + std::sin(b), std::cos(a) + std::cos(b));
+  return Eigen::Vector2d(-std::sin(yaw), std::cos(yaw));
+}
+
 // The widest gap between the left and right soles' footprints over the separating axes of the
 // two rectangles (`axes`: each sole's forward and sideways direction on the ground, each tried
 // both ways): how far the right sole's corners lie beyond the left's along `axis` (negative:
@@ -344,9 +350,7 @@ void SeparatePlantedFeet(const RetargetModel& model, RetargetData& data, const b
     right_foot.anchor.head<2>() -= (1.0 - left_share) * push;
   };
   if (c.foot_separation > 0.0) {
-    const double a = left_foot.anchor.z(), b = right_foot.anchor.z();
-    const double yaw = std::atan2(std::sin(a) + std::sin(b), std::cos(a) + std::cos(b));
-    const Eigen::Vector2d left(-std::sin(yaw), std::cos(yaw));
+    const Eigen::Vector2d left = LeftOfMeanHeading(left_foot.anchor.z(), right_foot.anchor.z());
     const double apart = left.dot(left_foot.anchor.head<2>() - right_foot.anchor.head<2>());
     if (apart < c.foot_separation) apply((c.foot_separation - apart) * left);
   }
@@ -475,9 +479,8 @@ int FootSeparationRow(const RetargetModel& model, RetargetData& data, int row) {
   const auto heading = [&](const FootSpec& foot) {
     return ik::YawOf(ik::FromMj(d->xmat + 9 * foot.body_id) * foot.rest_rotation.transpose());
   };
-  const double a = heading(left_foot), b = heading(right_foot);
-  const double yaw = std::atan2(std::sin(a) + std::sin(b), std::cos(a) + std::cos(b));
-  const Eigen::Vector3d left(-std::sin(yaw), std::cos(yaw), 0.0);
+  const Eigen::Vector2d across = LeftOfMeanHeading(heading(left_foot), heading(right_foot));
+  const Eigen::Vector3d left(across.x(), across.y(), 0.0);
   const Eigen::Vector3d left_origin(d->xpos + 3 * left_foot.body_id);
   const Eigen::Vector3d right_origin(d->xpos + 3 * right_foot.body_id);
   const ContactConfig& c = model.mapping().contact;
@@ -494,21 +497,21 @@ int FootSeparationRow(const RetargetModel& model, RetargetData& data, int row) {
 // contact.sole_clearance: the widest gap over the separating axes of the two rectangles (each
 // sole's forward and sideways direction), between the corners that bound it. A foot swinging
 // round next to a planted one in a pivot can bring its toe over the other sole while their
-// origins stay foot_separation apart across the heading. Returns the rows added (0 or 1).
-int SoleGapRow(const RetargetModel& model, RetargetData& data, int row) {
+// origins stay foot_separation apart across the heading. `corners` and `rotations` are the
+// soles' world corners and the feet's orientations at this iterate. Returns the rows added (0
+// or 1).
+int SoleGapRow(const RetargetModel& model, RetargetData& data,
+               const std::array<SoleCorners, 2>& corners,
+               const std::array<Eigen::Matrix3d, 2>& rotations, int row) {
   const mjModel& m = model.mj();
   const mjData* d = data.mj.get();
-  std::array<SoleCorners, 2> corners;
   std::array<Eigen::Vector3d, 4> axes;
   for (int side = 0; side < 2; ++side) {
-    const FootSpec& spec = model.feet()[side];
-    const Eigen::Matrix3d rotation = ik::FromMj(d->xmat + 9 * spec.body_id);
-    const Eigen::Vector3d origin(d->xpos + 3 * spec.body_id);
-    for (int k = 0; k < 4; ++k) corners[side][k] = origin + rotation * spec.corners_body[k];
     for (int column = 0; column < 2; ++column) {
       // The sole's forward (column 0) or sideways direction on the ground; none (zero, skipped)
       // if it points straight up or down.
-      Eigen::Vector3d axis = rotation * spec.rest_rotation.transpose().col(column);
+      Eigen::Vector3d axis =
+          rotations[side] * model.feet()[side].rest_rotation.transpose().col(column);
       axis.z() = 0.0;
       axes[2 * side + column] = axis.norm() < 1e-6 ? Eigen::Vector3d::Zero() : axis.normalized();
     }
@@ -552,14 +555,16 @@ int BuildResidual(const RetargetModel& model, RetargetData& data) {
   }
   if (!model.has_feet()) return rows;
   const ContactConfig& c = model.mapping().contact;
+  std::array<SoleCorners, 2> corners;
+  std::array<Eigen::Matrix3d, 2> rotations;
   for (int side = 0; side < 2; ++side) {
     const FootSpec& spec = model.feet()[side];
     const FootState& foot = data.feet[side];
-    const Eigen::Matrix3d rotation = ik::FromMj(d->xmat + 9 * spec.body_id);
+    const Eigen::Matrix3d& rotation = rotations[side] = ik::FromMj(d->xmat + 9 * spec.body_id);
     const Eigen::Vector3d origin(d->xpos + 3 * spec.body_id);
     for (int k = 0; k < 4; ++k) {
       const int index = 4 * side + k;
-      const Eigen::Vector3d corner = origin + rotation * spec.corners_body[k];
+      const Eigen::Vector3d& corner = corners[side][k] = origin + rotation * spec.corners_body[k];
       data.corner_free[index] = false;
       if (CornerPinned(foot, k)) {
         mj_jac(&m, d, data.jacobian.row(rows).data(), nullptr, corner.data(), spec.body_id);
@@ -585,7 +590,7 @@ int BuildResidual(const RetargetModel& model, RetargetData& data) {
   data.separation.free = data.sole_gap.free = false;
   if (data.feet[0].anchored && data.feet[1].anchored) return rows;  // SeparatePlantedFeet
   if (c.foot_separation > 0.0) rows += FootSeparationRow(model, data, rows);
-  rows += SoleGapRow(model, data, rows);
+  rows += SoleGapRow(model, data, corners, rotations, rows);
   return rows;
 }
 
