@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Re-trains the project's default MotionStreamer from scratch on this machine (about two hours
-# on 2 idle cores: data sets ~1 min, TAE ~22 min, latents ~1 min, AR ~75 min, decoder ~9 min,
-# evaluation ~2 min): two data sets -> TAE -> latents -> AR -> the decoder tuned on the
-# TAE's data set and the first 60 % of the real clips in ../shared/data (encoder frozen; skipped
-# without them) -> the text encoder's WordNet synonym lexicon (seconds) -> evaluation report
+# on 2 idle cores: data sets ~1 min, TAE ~22 min, latents ~1 min, AR ~75 min, decoder ~16 min,
+# evaluation ~2 min): two data sets -> TAE -> latents -> AR -> the TAE tuned on the
+# TAE's data set and the first 60 % of the real clips in ../shared/data, played at five speeds
+# (the encoder anchored to the latents the AR stage learnt and to the end latent; skipped
+# without the clips) -> the text encoder's WordNet synonym lexicon (seconds) -> evaluation report
 # (the real clips' TAE error on their last 40 %, the procedural clips' on the TAE draw's test
 # split, as in the shipped model's report).
 # Two draws of the procedural data set, as the shipped model in assets/models/default/ was
@@ -20,9 +21,13 @@
 # to 99 % but spins fell to 11 % (they stopped after 137 deg, median), prompt following to 70 %,
 # and the walk-then-turn streams stayed at 1 in 10 (measured 2026-12-13). Checked against the
 # shipped model: this script's two draws are byte-identical to those it was trained on, its TAE
-# and tuned decoder equal the shipped ones once rounded to float16 as the model folder stores
-# them, its latents of the AR draw are byte-identical to those the shipped AR stage learned, and
-# the AR stage's first iterations log the same losses. The AR stage runs 4500 iterations
+# equals the shipped one's before tuning once rounded to float16 as the model folder stores it,
+# its latents of the AR draw are byte-identical to those the shipped AR stage learned, and the
+# AR stage's first iterations log the same losses. The shipped TAE tuning (2026-12-14) is this
+# script's decoder stage, run on that TAE and the shipped AR weights: its five speeds, encoder
+# anchor and root weight took the real clips' held-out error from 49.3 / 48.4 mm (encoder frozen,
+# real clips as recorded) to 41.6 / 47.6 mm with prompt following and stop unchanged
+# (model/README.md, Training). The AR stage runs 4500 iterations
 # (measured 2026-12-13 with the model config's sampling: with 3000, as the model before this one,
 # turns ran on into spins: the turn-left-90 probe passed 43 % instead of 58 %).
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
@@ -84,6 +89,7 @@ if [ ${#real_clips[@]} -gt 0 ]; then
     "${real_train_fraction} of the real clips"
   "$bin/kinema_train" decoder --dataset "$work/tae_dataset" "${common[@]}" \
     --iterations "$decoder_iterations" --lr 2e-4 --real-share 0.3 \
+    --real-speeds 0.8,0.9,1,1.12,1.25 --encoder-anchor 100 --root-weight 14 \
     --real-train-fraction "$real_train_fraction" "${real_clips[@]}"
 else
   say "decoder: no real clips in ../shared/data; the decoder stays as the TAE trained it"

@@ -28,7 +28,8 @@ target_sources(model PRIVATE
 # Training (issue 7): the data set reader, checkpoints and initial weights (plain C++), and the
 # trainers with the differentiable AR model (three more LibTorch files).
 target_sources(model PRIVATE training/checkpoint.cc training/initial_weights.cc
-                             training/progress.cc training/training_data.cc)
+                             training/progress.cc training/real_clip_variants.cc
+                             training/training_data.cc)
 target_sources(model PRIVATE torch/ar_training.cc torch/tae_training.cc torch/trainable_ar.cc)
 # The procedural, captioned motion data set (issue 6): motion families, gait and leg IK,
 # captions, clip assembly, the data-set writer, quality metrics and a stick-figure renderer

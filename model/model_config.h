@@ -89,6 +89,10 @@ struct SamplingConfig {
   float temperature = 1.0f;    // scales the per-step DDPM noise (not the initial noise)
   float end_threshold = 0.1f;  // L2 distance to the end latent that ends a motion; <= 0: never
   int max_latents = 0;         // latents per prompt before the stream stops; 0 = no limit
+  // For this many latents after an appended prompt, guidance contrasts the new prompt with the
+  // one before instead of with the empty text: it steers away from the motion that was asked
+  // before, which the context latents carry on. 0: the published guidance throughout.
+  int append_contrast_latents = 0;
 };
 
 // How the linear layers' weights are held at inference (model/kernels/packed_linear.h):

@@ -37,8 +37,11 @@ struct StreamOptions {
   int sampling_steps = 0;
   float end_threshold = 0.1f;  // L2 distance to the end latent that ends the motion; <= 0: never
   int max_latents = 0;         // latents per prompt before Next() reports kLimitReached; 0: none
-  uint64_t seed = 0;           // seed of the stream's SeededNoise (when no NoiseSource is given)
-  bool record_trace = false;   // fill MotionChunk::trace (diagnostics and parity tests)
+  // Latents after an Append() whose guidance contrasts the new prompt with the previous one
+  // (SamplingConfig::append_contrast_latents); 0: against the empty text, as always.
+  int append_contrast_latents = 0;
+  uint64_t seed = 0;          // seed of the stream's SeededNoise (when no NoiseSource is given)
+  bool record_trace = false;  // fill MotionChunk::trace (diagnostics and parity tests)
 };
 
 enum class StreamStatus {

@@ -120,6 +120,10 @@ std::string ModelConfigYaml(const ModelConfig& c, const ModelFiles& files,
   y << YAML::Key << "temperature" << YAML::Value << c.sampling.temperature;
   y << YAML::Key << "end_threshold" << YAML::Value << c.sampling.end_threshold;
   y << YAML::Key << "max_latents" << YAML::Value << c.sampling.max_latents;
+  if (c.sampling.append_contrast_latents > 0) {
+    y << YAML::Key << "append_contrast_latents" << YAML::Value
+      << c.sampling.append_contrast_latents;
+  }
   y << YAML::EndMap;
   y << YAML::Key << "files" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "tae_weights" << YAML::Value << files.tae_weights;

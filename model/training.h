@@ -39,6 +39,7 @@
 #include "model/float_array.h"
 #include "model/model_config.h"
 #include "model/state_dict.h"
+#include "model/training_data.h"
 
 namespace kinema::model {
 
@@ -65,6 +66,10 @@ struct RealClipMix {
   double fps = 60.0;               // their frame rate (resampled to 30)
   double train_fraction = 0.6;
   double share = 0.0;  // share of the windows drawn from the real clips
+  // Variants of each clip's training part (model/training_data.h, RealClipVariants): one real
+  // clip's few hundred frames are otherwise learnt by heart, and poses outside them decode no
+  // better than before.
+  RealClipAugmentation augmentation;
 };
 
 struct TaeTrainingOptions {
@@ -160,12 +165,12 @@ struct ArTrainingOptions {
 // Reads WORK/model/model.safetensors (written by TrainAr), checkpoints in WORK/decoder, and at
 // the end writes the tuned tae.decoder.* and tae.decode_proj.* entries back into it, each in
 // the precision it was stored in. Loss: the TAE's (without its KL term, which the frozen
-// encoder fixes).
+// encoder fixes). With encoder_anchor > 0 the encoder trains too (see there).
 struct DecoderTuningOptions {
-  std::string dataset;                    // the training clips (train split) and statistics
-  std::string work;                       // WORK/model, WORK/decoder
-  TaeConfig tae;                          // sizes
-  RealClipMix real{{}, 60.0, 0.6, 0.25};  // the real clips and their share of the windows
+  std::string dataset;                        // the training clips (train split) and statistics
+  std::string work;                           // WORK/model, WORK/decoder
+  TaeConfig tae;                              // sizes
+  RealClipMix real{{}, 60.0, 0.6, 0.25, {}};  // the real clips and their share of the windows
   int64_t iterations = 1000;
   int batch = 64;
   int window = 64;
@@ -177,6 +182,12 @@ struct DecoderTuningOptions {
   int64_t checkpoint_every = 250;
   int64_t log_every = 50;
   int64_t max_clips = 0;
+  // 0: the encoder stays frozen. > 0: it trains too, with this weight on how far its latents of
+  // the procedural windows and of the mean pose (the end latent) move from the encoder's before
+  // (squared change of mu and log-variance, summed), so that the latents the AR model learnt
+  // still decode as they did while the real poses get latents of their own. The end latent it
+  // gives after tuning is written to the model folder.
+  double encoder_anchor = 0.0;
 };
 
 struct TrainingResult {

@@ -57,6 +57,26 @@ TrainingSet ReadTrainingSet(const std::string& dataset, const TrainingSetOptions
 // naming the file if it cannot be read or is not [T, 272].
 FloatArray ReadClipAt30Fps(const std::string& path, double fps);
 
+// Variants of a real clip's training part for the TAE or decoder training: the motion played at
+// other speeds, and copies of it on a slightly different body and with a slightly different
+// posture. A real clip is a few hundred frames of one person: learnt alone, those poses are
+// reproduced and the clip's other poses are not.
+struct RealClipAugmentation {
+  std::vector<double> speeds{1.0};  // playback speeds (1: as recorded; 0.8: slower)
+  int posed_copies = 0;             // copies per speed with jittered joints and bones
+  double joint_jitter_deg = 8.0;    // each body joint turned by a fixed random rotation <= this
+  double bone_jitter = 0.05;        // each bone's length scaled by a factor in [1 -+ this]
+  uint64_t seed = 1;
+};
+
+// The first `train_fraction` of the real clip at `path` (recorded at `fps`) at 30 fps, once per
+// speed of `augmentation`, each followed by its posed copies: de-normalised features, [T, 272]
+// each. The held-out rest of the clip enters no variant: a slower or faster variant ends a frame
+// before the same instant of the motion. Throws std::runtime_error as ReadClipAt30Fps, and
+// std::invalid_argument for a speed or jitter outside its range.
+std::vector<FloatArray> RealClipVariants(const std::string& path, double fps, double train_fraction,
+                                         const RealClipAugmentation& augmentation);
+
 // Where one AR training sequence lies on a caption's span [begin, end) of a clip's latents: the
 // latents [start, start + count), of which those from `first_target` on are trained (their
 // targets; the end latent follows the span's last). Usually a random window of at most

@@ -4,7 +4,8 @@
 //   kinema_train latents --dataset D --config C --work W   encodes the data set, the end latent
 //   kinema_train ar      --dataset D --config C --work W   the AR model; writes W/model/model.yaml
 //   kinema_train decoder --dataset D --config C --work W [--real-clip F]...   tunes the decoder
-//   of W/model with the encoder frozen, on the data set plus the first part of real clips
+//   of W/model with the encoder frozen (or anchored: --encoder-anchor), on the data set plus
+//   the first part of real clips (and its variants: --real-speeds, --real-posed-copies)
 // Sizes come from the model config C (e.g. assets/configs/kinema_default.yaml). Exit status 0 on
 // success, 1 on failure (message on stderr), 2 on a bad command line.
 #include <CLI/CLI.hpp>
@@ -48,6 +49,17 @@ int main(int argc, char** argv) {
                     "(default 0.6)");
     sub->add_option("--real-share", real->share,
                     std::string("share of windows from the real clips (default ") + share + ")");
+    RealClipAugmentation& a = real->augmentation;
+    sub->add_option("--real-speeds", a.speeds,
+                    "playback speeds of the real clips' training parts, comma-separated "
+                    "(default 1)")
+        ->delimiter(',');
+    sub->add_option("--real-posed-copies", a.posed_copies,
+                    "copies of each, on a jittered body and posture (default 0)");
+    sub->add_option("--real-joint-jitter", a.joint_jitter_deg,
+                    "the copies' largest joint turn, degrees (default 8)");
+    sub->add_option("--real-bone-jitter", a.bone_jitter,
+                    "the copies' largest bone-length change, a fraction (default 0.05)");
   };
   CLI::App* tae_cmd = app.add_subcommand("tae", "train the Causal TAE");
   common(tae_cmd);
@@ -110,6 +122,13 @@ int main(int argc, char** argv) {
   decoder_cmd->add_option("--checkpoint-every", decoder.checkpoint_every,
                           "iterations (default 250)");
   decoder_cmd->add_option("--log-every", decoder.log_every, "iterations (default 50)");
+  decoder_cmd
+      ->add_option("--root-weight", decoder.root_weight,
+                   "weight of the root term (lambda, default 7)")
+      ->check(CLI::PositiveNumber);
+  decoder_cmd->add_option("--encoder-anchor", decoder.encoder_anchor,
+                          "train the encoder too, held to its latents of the data set and the "
+                          "end latent with this weight (default 0: frozen)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -119,6 +138,7 @@ int main(int argc, char** argv) {
     const ModelConfig config = LoadModelBundle(config_path).config;
     if (tae_cmd->parsed()) {
       tae.dataset = dataset, tae.work = work, tae.tae = config.tae, tae.seed = seed;
+      tae.real.augmentation.seed = seed;
       tae.threads = threads, tae.max_clips = max_clips, tae.stop_at = stop_at;
       const TrainingResult r = TrainTae(tae, PrintProgress());
       std::printf("TAE: %lld iterations, checkpoint in %s\n", static_cast<long long>(r.iterations),
@@ -132,9 +152,14 @@ int main(int argc, char** argv) {
     } else if (decoder_cmd->parsed()) {
       decoder.dataset = dataset, decoder.work = work, decoder.tae = config.tae;
       decoder.seed = seed, decoder.threads = threads, decoder.max_clips = max_clips;
+      decoder.real.augmentation.seed = seed;
       const TrainingResult r = TuneDecoder(decoder, PrintProgress());
       std::printf("decoder: %lld iterations; written into %s\n",
                   static_cast<long long>(r.iterations), r.output.c_str());
+      if (const auto shift = r.losses.find("end_latent_shift"); shift != r.losses.end()) {
+        std::printf("encoder tuned too: the end latent moved by %.4g (written to the model)\n",
+                    shift->second);
+      }
     } else {
       ar.dataset = dataset, ar.work = work, ar.model = config, ar.seed = seed;
       ar.threads = threads, ar.max_clips = max_clips, ar.stop_at = stop_at;

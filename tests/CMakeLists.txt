@@ -83,6 +83,7 @@ kinema_test(model/synonym_lexicon_test LIBS kinema::model LABELS unit)
 kinema_test(model/tae_training_test LIBS kinema::model LABELS model)
 kinema_test(model/ar_training_test LIBS kinema::model LABELS model)
 kinema_test(model/training_window_test LIBS kinema::model LABELS unit)
+kinema_test(model/real_clip_variants_test LIBS kinema::model LABELS model)
 kinema_test(model/evaluation_test LIBS kinema::model nlohmann_json::nlohmann_json LABELS model)
 # --- Fast sampling (issue 12) ---
 kinema_test(model/packed_linear_test LIBS kinema::model LABELS unit)

@@ -31,8 +31,9 @@ transformer:
                             # person turns left" turned >= 45 deg left in 6 of 40 streams with 38
                             # (half the training window, the default), 13/40 with 2, 25/40 with 1
                             # (2026-12-14, temperature 1; 19/40 with 0.95); the switch stays
-                            # smooth (the decoder keeps the whole motion). It waited for the retargeter to keep the legs apart in the
-                            # quick pivots that follow, and for temperature 0.95 (the demo with
+                            # smooth (the decoder keeps the whole motion). It waited for the
+                            # retargeter to keep the legs apart in the quick pivots that
+                            # follow, and for temperature 0.95 (the demo with
                             # 1.0 left the ZMP outside the feet on 20.5-20.9 % of frames; with
                             # 0.95 on 5.6-7.7 %, 8 of 8 runs passing)
 
@@ -64,6 +65,11 @@ sampling:
                              # evaluation's generations, 0.5 about 55 %, with the same prompt
                              # following (1.0: 63 %, spins cut short)
   max_latents: 0
+  append_contrast_latents: 4 # after an appended prompt, 4 latents guided against the prompt
+                             # before instead of the empty text. "A person walks forward" then
+                             # "a person turns left", 40 streams (2026-12-14): turns of >= 45 deg
+                             # after the switch 19 -> 26 (2 latents: 23, 8: 24, 16: 24); a jump
+                             # after the walk 4 -> 5 of 20, a right-hand wave 5 -> 9 of 20
 
 text_encoder:
   kind: hashing             # model/hashing_text_encoder.h; no path: the built-in parameters

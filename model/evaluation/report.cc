@@ -136,9 +136,9 @@ std::string EvaluationReportMarkdown(const EvaluationReport& report) {
       "frame's pelvis. Target on the real clips: <= " +
       Fixed(kRealClipMpjpeTargetMm, 0) + " mm (the published TAE: 22.9 mm on HumanML3D). " +
       (report.real_clip_from > 0.0
-           ? "The decoder was tuned on the first " + Fixed(100.0 * report.real_clip_from, 0) +
-                 " % of each real clip (kinema_train decoder, the encoder frozen); the figures "
-                 "are on the rest, which no training step saw.\n\n"
+           ? "The TAE was tuned on the first " + Fixed(100.0 * report.real_clip_from, 0) +
+                 " % of each real clip (kinema_train decoder); the figures are on the rest, "
+                 "which no training step saw.\n\n"
            : std::string("The real clips are not used in training.\n\n"));
 
   md += "## Prompt following (held-out phrasings)\n\n";

@@ -226,6 +226,7 @@ class TorchMotionStream final : public MotionStream {
       m_.tae.DecodeStep(&decoder_, latents);
     }
     cached_[0] = cached_[1] = 0;
+    contrast_left_ = 0;
     started_ = true;
     failed_ = ended_ = limited_ = false;
     error_.clear();
@@ -238,6 +239,11 @@ class TorchMotionStream final : public MotionStream {
     if (!started_) throw std::logic_error("stream: Append() before Start()");
     if (failed_) throw std::logic_error("stream: Append() after a failure; Start() again");
     CheckFeature(feature);
+    if (guided_ && options_.append_contrast_latents > 0) {
+      previous_text_ = text_;
+      contrast_left_ = options_.append_contrast_latents;
+      cached_[1] = 0;  // the guidance row's text token changes too
+    }
     text_ = feature;
     cached_[0] = 0;  // the text token is position 0: the conditional cache is recomputed
     const size_t context = static_cast<size_t>(m_.config.transformer.append_context_latents) *
@@ -346,6 +352,7 @@ class TorchMotionStream final : public MotionStream {
     }
     describe();
     chunk->frames = frames_;
+    if (contrast_left_ > 0 && --contrast_left_ == 0) cached_[1] = 0;  // back to the empty text
     ++generated_;
     ++prompt_latents_;
     return StreamStatus::kLatent;
@@ -375,7 +382,8 @@ class TorchMotionStream final : public MotionStream {
     return StreamStatus::kFailed;
   }
 
-  // Brings the cache rows (0: prompt, 1: empty text) up to [text, window...] and leaves the
+  // Brings the cache rows (0: prompt, 1: empty text, or the previous prompt while contrasting)
+  // up to [text, window...] and leaves the
   // output at the last position of each in last_output_.
   void UpdateConditions() {
     const int latent_dim = m_.config.tae.latent_dim;
@@ -394,7 +402,8 @@ class TorchMotionStream final : public MotionStream {
       std::vector<float>& lat = latent_rows_;
       lat.resize(static_cast<size_t>(count_rows) * latents * latent_dim);
       for (int r = 0; r < count_rows; ++r) {
-        const std::vector<float>& feature = row0 + r == 0 ? text_ : m_.empty_feature;
+        const std::vector<float>& feature =
+            row0 + r == 0 ? text_ : (contrast_left_ > 0 ? previous_text_ : m_.empty_feature);
         std::copy(feature.begin(), feature.end(), text.begin() + static_cast<size_t>(r) * text_dim);
         const float* from = latents_from(start);
         std::copy(from, from + static_cast<size_t>(latents) * latent_dim,
@@ -427,7 +436,9 @@ class TorchMotionStream final : public MotionStream {
   torch_impl::HeadDenoiser denoiser_;
   CausalTae::DecoderState decoder_;
 
-  std::vector<float> text_;    // [text_dim], the current prompt
+  std::vector<float> text_;           // [text_dim], the current prompt
+  std::vector<float> previous_text_;  // [text_dim], the prompt before the last Append()
+  int contrast_left_ = 0;  // latents still guided against previous_text_ (append_contrast_latents)
   std::vector<float> window_;  // [k <= block_size - 1, latent_dim], the latents in context
   int cached_[2] = {0, 0};     // positions of [text, window] held by cache rows 0 and 1
   std::vector<std::vector<float>> last_output_;  // [2][embed_dim]
@@ -516,6 +527,7 @@ StreamOptions MotionStreamer::DefaultStreamOptions() const {
   options.temperature = s.temperature;
   options.end_threshold = s.end_threshold;
   options.max_latents = s.max_latents;
+  options.append_contrast_latents = s.append_contrast_latents;
   options.sampler = impl_->config.diffusion.sampler;
   options.sampling_steps = impl_->config.diffusion.sampling_steps;
   return options;
@@ -523,10 +535,11 @@ StreamOptions MotionStreamer::DefaultStreamOptions() const {
 
 std::unique_ptr<MotionStream> MotionStreamer::NewStream(const StreamOptions& options,
                                                         std::unique_ptr<NoiseSource> noise) const {
-  if (!(options.temperature >= 0) || !std::isfinite(options.cfg_scale) || options.max_latents < 0) {
+  if (!(options.temperature >= 0) || !std::isfinite(options.cfg_scale) || options.max_latents < 0 ||
+      options.append_contrast_latents < 0) {
     throw std::invalid_argument(
-        "stream options: need temperature >= 0, a finite cfg_scale and "
-        "max_latents >= 0");
+        "stream options: need temperature >= 0, a finite cfg_scale, max_latents >= 0 and "
+        "append_contrast_latents >= 0");
   }
   const int train_steps = impl_->config.diffusion.train_steps;
   if (options.sampling_steps < 0 || options.sampling_steps > train_steps) {

@@ -67,10 +67,20 @@ std::string RealClipMixProblem(const RealClipMix& m) {
 nlohmann::json RealClipIdentity(const RealClipMix& m) {
   std::vector<std::string> names;
   for (const std::string& path : m.clips) names.push_back(fs::path(path).filename().string());
-  return {{"real_clips", names},
-          {"real_clip_fps", m.fps},
-          {"real_train_fraction", m.train_fraction},
-          {"real_share", m.share}};
+  nlohmann::json identity = {{"real_clips", names},
+                             {"real_clip_fps", m.fps},
+                             {"real_train_fraction", m.train_fraction},
+                             {"real_share", m.share}};
+  // Only when augmented: an unaugmented run keeps the identity it always had.
+  const RealClipAugmentation& a = m.augmentation;
+  if (a.speeds != std::vector<double>{1.0} || a.posed_copies > 0) {
+    identity["real_augmentation"] = {{"speeds", a.speeds},
+                                     {"posed_copies", a.posed_copies},
+                                     {"joint_jitter_deg", a.joint_jitter_deg},
+                                     {"bone_jitter", a.bone_jitter},
+                                     {"seed", a.seed}};
+  }
+  return identity;
 }
 
 // The training parts of the real clips at 30 fps, normalised with the data set's statistics.
@@ -78,28 +88,31 @@ std::vector<FloatArray> ReadRealTrainingParts(const RealClipMix& m, const Traini
                                               int64_t window, int64_t frame_dim) {
   std::vector<FloatArray> parts;
   for (const std::string& path : m.clips) {
-    const FloatArray clip = ReadClipAt30Fps(path, m.fps);
-    const int64_t frames = static_cast<int64_t>(std::floor(clip.dim(0) * m.train_fraction));
-    if (frames < window) {
-      throw std::runtime_error(path + ": its training part has " + std::to_string(frames) +
-                               " frames at 30 fps, fewer than a window of " +
-                               std::to_string(window));
+    for (FloatArray& part : RealClipVariants(path, m.fps, m.train_fraction, m.augmentation)) {
+      const int64_t frames = part.dim(0);
+      if (frames < window) {
+        throw std::runtime_error(path + ": its training part has " + std::to_string(frames) +
+                                 " frames at 30 fps, fewer than a window of " +
+                                 std::to_string(window) + " (at the fastest playback speed)");
+      }
+      std::vector<float>& values = part.values;
+      for (size_t i = 0; i < values.size(); ++i) {
+        const size_t j = i % static_cast<size_t>(frame_dim);
+        values[i] = (values[i] - data.mean[j]) / data.std[j];
+      }
+      parts.push_back(std::move(part));
     }
-    std::vector<float> values(clip.values.begin(), clip.values.begin() + frames * frame_dim);
-    for (size_t i = 0; i < values.size(); ++i) {
-      const size_t j = i % static_cast<size_t>(frame_dim);
-      values[i] = (values[i] - data.mean[j]) / data.std[j];
-    }
-    parts.emplace_back(std::vector<int64_t>{frames, frame_dim}, std::move(values));
   }
   return parts;
 }
 
 // One step's windows [batch, window, frame_dim]: each from a random clip at a random start,
 // from the real parts with probability `real_share`. Without real parts the draws are those of
-// a run that never had any. Returns how many windows are real.
+// a run that never had any. Returns how many windows are real; `is_real` (if given) receives
+// which.
 int DrawWindows(const std::vector<const FloatArray*>& clips, const std::vector<FloatArray>& real,
-                double real_share, std::mt19937_64& rng, at::Tensor* batch) {
+                double real_share, std::mt19937_64& rng, at::Tensor* batch,
+                std::vector<bool>* is_real = nullptr) {
   const int64_t count = batch->size(0), window = batch->size(1), frame_dim = batch->size(2);
   float* out = batch->data_ptr<float>();
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -108,6 +121,7 @@ int DrawWindows(const std::vector<const FloatArray*>& clips, const std::vector<F
     const bool from_real = !real.empty() && unit(rng) < real_share;
     const FloatArray& clip = from_real ? real[rng() % real.size()] : *clips[rng() % clips.size()];
     real_windows += from_real ? 1 : 0;
+    if (is_real) is_real->push_back(from_real);
     const int64_t start = static_cast<int64_t>(rng() % (clip.dim(0) - window + 1));
     std::copy_n(clip.values.data() + start * frame_dim, window * frame_dim,
                 out + b * window * frame_dim);
@@ -347,6 +361,31 @@ bool IsDecoderWeight(const std::string& name) {
   return name.rfind("tae.decoder.", 0) == 0 || name.rfind("tae.decode_proj.", 0) == 0;
 }
 
+// How far an encoder that trains has moved from the one the AR model learnt its latents of:
+// the squared change of mu and log-variance, summed, on the procedural windows of the batch and
+// on the mean pose (the end latent). The real windows are free to move.
+at::Tensor EncoderAnchorLoss(const CausalTae& tae, const CausalTae& anchor, const at::Tensor& batch,
+                             const at::Tensor& mu, const at::Tensor& logvar,
+                             const std::vector<bool>& is_real, const at::Tensor& mean_pose,
+                             const at::Tensor& end_mu, const at::Tensor& end_logvar) {
+  std::vector<int64_t> procedural;
+  for (size_t b = 0; b < is_real.size(); ++b) {
+    if (!is_real[b]) procedural.push_back(static_cast<int64_t>(b));
+  }
+  at::Tensor end_now_mu, end_now_logvar;
+  tae.Encode(mean_pose, &end_now_mu, &end_now_logvar);
+  at::Tensor loss = (end_now_mu - end_mu).pow(2).sum() + (end_now_logvar - end_logvar).pow(2).sum();
+  if (procedural.empty()) return loss;
+  const at::Tensor rows = at::tensor(procedural, at::kLong);
+  at::Tensor anchor_mu, anchor_logvar;
+  {
+    at::NoGradGuard frozen;
+    anchor.Encode(batch.index_select(0, rows), &anchor_mu, &anchor_logvar);
+  }
+  return loss + (mu.index_select(0, rows) - anchor_mu).pow(2).sum() +
+         (logvar.index_select(0, rows) - anchor_logvar).pow(2).sum();
+}
+
 void CheckOptions(const DecoderTuningOptions& o) {
   const auto fail = [](const std::string& what) {
     throw std::invalid_argument("kinema_train decoder: " + what);
@@ -360,6 +399,8 @@ void CheckOptions(const DecoderTuningOptions& o) {
   if (const std::string problem = RealClipMixProblem(o.real); !problem.empty()) fail(problem);
   if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
     fail("warmup must be >= 0, checkpoint and log intervals >= 1");
+  if (!(std::isfinite(o.encoder_anchor) && o.encoder_anchor >= 0))
+    fail("the encoder anchor must be >= 0 (0: the encoder stays frozen)");
 }
 
 nlohmann::json DecoderIdentity(const DecoderTuningOptions& o) {
@@ -373,6 +414,8 @@ nlohmann::json DecoderIdentity(const DecoderTuningOptions& o) {
                              {"seed", o.seed},
                              {"max_clips", o.max_clips}};
   identity.update(RealClipIdentity(o.real));
+  // Only when the encoder trains: a frozen-encoder run keeps the identity it always had.
+  if (o.encoder_anchor > 0) identity["encoder_anchor"] = o.encoder_anchor;
   return identity;
 }
 
@@ -408,21 +451,33 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
   const nlohmann::json identity = DecoderIdentity(options);
   training::Checkpoint checkpoint;
   const bool resumed = training::ResumeRun(dir, identity, &checkpoint);
+  const bool tune_encoder = options.encoder_anchor > 0;
+  // The encoder as the AR model learnt its latents: the anchor of an encoder that trains.
+  const TensorMap original = torch_impl::ToParameters(tae_weights);
+  for (const auto& [name, tensor] : original) tensor.requires_grad_(false);
+  const CausalTae anchor(options.tae, original);
   if (resumed) {
     for (const auto& [name, tensor] : checkpoint.weights) tae_weights.at(name) = tensor;
   }
   TensorMap all = torch_impl::ToParameters(tae_weights);
-  TensorMap decoder;
+  TensorMap tuned;  // the decoder's entries, and the encoder's when it trains
   for (auto& [name, tensor] : all) {
-    if (IsDecoderWeight(name)) {
-      decoder.emplace(name, tensor);
+    if (IsDecoderWeight(name) || tune_encoder) {
+      tuned.emplace(name, tensor);
     } else {
       tensor.requires_grad_(false);  // the encoder is frozen
     }
   }
-  AdamW optimizer(decoder, {0.9, 0.99, 1e-8, 0.0});
+  AdamW optimizer(tuned, {0.9, 0.99, 1e-8, 0.0});
   if (resumed) optimizer.Load(checkpoint.optimizer, checkpoint.iteration);
   const CausalTae tae(options.tae, all);
+  // Four frames of the mean pose: their encoding is the model's end latent.
+  const at::Tensor mean_pose = at::zeros({1, options.tae.frames_per_latent(), frame_dim});
+  at::Tensor end_mu, end_logvar;
+  {
+    at::NoGradGuard frozen;
+    anchor.Encode(mean_pose, &end_mu, &end_logvar);
+  }
 
   TrainingResult result;
   result.resumed_from = checkpoint.iteration;
@@ -430,9 +485,14 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
   for (int64_t it = checkpoint.iteration; it < options.iterations; ++it) {
     std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
     at::Tensor batch = at::empty({options.batch, window, frame_dim});
-    const int real_windows = DrawWindows(clips, real, options.real.share, rng, &batch);
-    at::Tensor mu, logvar;
-    {
+    std::vector<bool> is_real;
+    const int real_windows = DrawWindows(clips, real, options.real.share, rng, &batch, &is_real);
+    at::Tensor mu, logvar, anchored;
+    if (tune_encoder) {
+      tae.Encode(batch, &mu, &logvar);
+      anchored =
+          EncoderAnchorLoss(tae, anchor, batch, mu, logvar, is_real, mean_pose, end_mu, end_logvar);
+    } else {
       at::NoGradGuard frozen;
       tae.Encode(batch, &mu, &logvar);
     }
@@ -440,7 +500,8 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
         at::randn(mu.sizes(), torch_impl::IterationGenerator(options.seed, it, 1));
     const at::Tensor z = mu + noise * at::exp(0.5 * logvar);
     const TaeLoss loss = ComputeLoss(batch, tae.Decode(z), mu, logvar, options.root_weight);
-    const at::Tensor trained = loss.reconstruction + options.root_weight * loss.root;
+    at::Tensor trained = loss.reconstruction + options.root_weight * loss.root;
+    if (tune_encoder) trained = trained + loss.kl + options.encoder_anchor * anchored;
     const double total = trained.item<double>();
     if (!std::isfinite(total)) {
       throw std::runtime_error("kinema_train decoder: the loss is not finite at iteration " +
@@ -455,13 +516,14 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
                      {"reconstruction", loss.reconstruction.item<double>()},
                      {"root", loss.root.item<double>()},
                      {"real_windows", real_windows}};
+    if (tune_encoder) result.losses["anchor"] = anchored.item<double>();
     result.loss_history.push_back(total);
     reports.Add(result.losses);
     const int64_t done = it + 1;
     if (done % options.checkpoint_every == 0 || done == options.iterations) {
       training::Checkpoint save;
       save.iteration = done;
-      save.weights = torch_impl::ToStateDict(decoder);
+      save.weights = torch_impl::ToStateDict(tuned);
       save.optimizer = torch_impl::ToStateDict(optimizer.State());
       save.state_json = training::RunState("decoder", done, identity, result.losses);
       training::WriteCheckpoint(dir, save);
@@ -472,13 +534,28 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
   }
 
   // Back into the model, each tuned entry in the precision it was stored in.
-  for (const auto& [name, tensor] : torch_impl::ToStateDict(decoder)) {
+  for (const auto& [name, tensor] : torch_impl::ToStateDict(tuned)) {
     TensorData& target = stored.at(name);
     target = target.dtype() == DType::kFloat16 ? torch_impl::ToFloat16(tensor) : tensor;
   }
   WriteSafetensors(
       model_file.string(), stored,
       {{"format", "kinema-trained"}, {"decoder_tuned", std::to_string(options.iterations)}});
+  if (tune_encoder) {
+    // The end latent of the encoder as stored (its matrices rounded as they were).
+    StateDict shipped;
+    for (const auto& [name, tensor] : stored) {
+      if (name.rfind("tae.", 0) == 0) shipped.emplace(name, tensor);
+    }
+    at::NoGradGuard frozen;
+    const CausalTae tuned_tae(options.tae, torch_impl::ToParameters(shipped));
+    at::Tensor mu, logvar;
+    tuned_tae.Encode(mean_pose, &mu, &logvar);
+    const FloatArray end = torch_impl::ToArray(mu.reshape({1, options.tae.latent_dim}));
+    WriteNpy((fs::path(options.work) / "model" / "end_latent.npy").string(), end.shape, end.values);
+    result.losses["end_latent_shift"] =
+        (mu.reshape({-1}) - end_mu.reshape({-1})).norm().item<double>();
+  }
   result.iterations = std::max(options.iterations, checkpoint.iteration);
   result.output = model_file.string();
   return result;

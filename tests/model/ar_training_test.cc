@@ -135,6 +135,29 @@ class ArTrainerTest : public ::testing::Test {
     EXPECT_GT((losses[1] - losses[0]) * (losses[2] - losses[1]), 0.0)
         << losses[0] << " " << losses[1] << " " << losses[2];
   }
+  // A work folder whose model folder an AR stage of 3 iterations wrote.
+  static std::string BrieflyTrainedWork(const std::string& name) {
+    const std::string work = FreshWork(name);
+    ArTrainingOptions o = Options(work);
+    o.iterations = 3;
+    TrainAr(o);
+    return work;
+  }
+  // Quick decoder tuning of WORK/model on the suite's data set and the real clip.
+  static DecoderTuningOptions DecoderOptions(const std::string& work) {
+    DecoderTuningOptions d;
+    d.dataset = *dataset_;
+    d.work = work;
+    d.tae = TinyConfig().tae;
+    d.real.clips = {std::string(KINEMA_SHARED_DIR) + "/data/clip_000000_272.npy"};
+    d.real.share = 0.5;
+    d.iterations = 30;
+    d.batch = 8;
+    d.learning_rate = 3e-3;
+    d.warmup = 2;
+    d.threads = 1;
+    return d;
+  }
   // Expects resuming with `options` to be refused with an error that names `option`.
   static void ExpectResumeRefused(const ArTrainingOptions& options, const std::string& option) {
     try {
@@ -281,23 +304,10 @@ TEST_F(ArTrainerTest, TheSwitchWeightWeighsTheLatentsAfterTheContext) {
 }
 
 TEST_F(ArTrainerTest, TuningTheDecoderLeavesTheEncoderAndItsLatentsAlone) {
-  const std::string work = FreshWork("ar-decoder");
-  ArTrainingOptions o = Options(work);
-  o.iterations = 3;
-  TrainAr(o);
+  const std::string work = BrieflyTrainedWork("ar-decoder");
   const std::string file = work + "/model/model.safetensors";
   const StateDict before = ReadSafetensors(file);
-  DecoderTuningOptions d;
-  d.dataset = *dataset_;
-  d.work = work;
-  d.tae = TinyConfig().tae;
-  d.real.clips = {std::string(KINEMA_SHARED_DIR) + "/data/clip_000000_272.npy"};
-  d.real.share = 0.5;
-  d.iterations = 30;
-  d.batch = 8;
-  d.learning_rate = 3e-3;
-  d.warmup = 2;
-  d.threads = 1;
+  DecoderTuningOptions d = DecoderOptions(work);
   const TrainingResult r = TuneDecoder(d);
   ASSERT_EQ(r.loss_history.size(), 30u);
   EXPECT_LT(Mean(r.loss_history, 20, 30), Mean(r.loss_history, 0, 10));
@@ -336,7 +346,66 @@ TEST_F(ArTrainerTest, TuningTheDecoderLeavesTheEncoderAndItsLatentsAlone) {
   }
   bad.real.clips.clear();
   EXPECT_THROW(TuneDecoder(bad), std::invalid_argument);
+  bad = d;
+  bad.encoder_anchor = -1.0;
+  EXPECT_THROW(TuneDecoder(bad), std::invalid_argument);
   fs::remove_all(bad.work);
+  fs::remove_all(work);
+}
+
+// With an encoder anchor the encoder trains too: the harder it is held, the less its latents of
+// the data set move; the end latent written beside the model is the tuned encoder's.
+TEST_F(ArTrainerTest, AnAnchoredEncoderTrainsAndItsEndLatentIsWritten) {
+  const std::string work = BrieflyTrainedWork("ar-anchor");
+  const std::string before_model = work + "/model/model.yaml";
+  const auto original = MotionStreamer::Load(LoadModelBundle(before_model), {1});
+  TrainingSetOptions read;
+  read.max_clips = 4;
+  const TrainingSet data = ReadTrainingSet(*dataset_, read, TinyConfig().tae.frame_dim);
+  std::vector<FloatArray> clips;
+  for (const TrainingClip& clip : data.clips) clips.push_back(clip.frames);
+  std::vector<double> moved;  // per anchor: the mean squared change of the clips' latents
+  for (double anchor : {1e-4, 1e3}) {
+    const std::string tuned = TempFolder("ar-anchor-" + std::to_string(moved.size()));
+    fs::copy(work + "/model", tuned + "/model", fs::copy_options::recursive);
+    DecoderTuningOptions d = DecoderOptions(tuned);
+    d.real.augmentation.speeds = {0.9, 1.1};
+    d.real.augmentation.posed_copies = 1;
+    d.encoder_anchor = anchor;
+    d.iterations = 20;
+    const TrainingResult r = TuneDecoder(d);
+    EXPECT_GT(r.losses.at("anchor"), 0.0);
+    ASSERT_TRUE(r.losses.count("end_latent_shift"));
+    const StateDict after = ReadSafetensors(tuned + "/model/model.safetensors");
+    const StateDict before = ReadSafetensors(work + "/model/model.safetensors");
+    int encoder_changed = 0;
+    for (const auto& [name, tensor] : before) {
+      if (name.rfind("tae.encoder.", 0) == 0 && after.at(name).ToFloats() != tensor.ToFloats()) {
+        ++encoder_changed;
+      }
+    }
+    EXPECT_GT(encoder_changed, 0);
+    const auto model = MotionStreamer::Load(LoadModelBundle(tuned + "/model/model.yaml"), {1});
+    const int per_latent = static_cast<int>(TinyConfig().tae.frames_per_latent());
+    const FloatArray zeros({per_latent, TinyConfig().tae.frame_dim},
+                           std::vector<float>(per_latent * TinyConfig().tae.frame_dim, 0.0f));
+    const FloatArray end = model->Encode(zeros).mu;
+    ASSERT_EQ(end.values.size(), model->end_latent().size());
+    for (size_t i = 0; i < end.values.size(); ++i) {
+      EXPECT_NEAR(model->end_latent()[i], end.values[i], 1e-5) << i;
+    }
+    double squares = 0.0, count = 0.0;
+    for (const FloatArray& clip : clips) {
+      const FloatArray now = model->Encode(clip).mu, was = original->Encode(clip).mu;
+      for (size_t i = 0; i < now.values.size(); ++i) {
+        squares += std::pow(now.values[i] - was.values[i], 2);
+        count += 1.0;
+      }
+    }
+    moved.push_back(squares / count);
+    fs::remove_all(tuned);
+  }
+  EXPECT_LT(moved[1], 0.5 * moved[0]) << moved[0] << " " << moved[1];
   fs::remove_all(work);
 }
 

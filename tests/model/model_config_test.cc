@@ -79,6 +79,13 @@ TEST(ModelConfigTest, OptionalValuesGetTheirDefaults) {
                                    .config;
   EXPECT_EQ(windowed.transformer.ResolvedWindowLatents(), 40);
   EXPECT_EQ(windowed.transformer.append_context_latents, 20);
+  // Guidance after an appended prompt is the published one unless the config says otherwise.
+  EXPECT_EQ(c.sampling.append_contrast_latents, 0);
+  const ModelConfig contrasted =
+      ParseModelBundle(std::string(kMinimal) + "sampling: {append_contrast_latents: 4}\n",
+                       "test.yaml")
+          .config;
+  EXPECT_EQ(contrasted.sampling.append_contrast_latents, 4);
 }
 
 TEST(ModelConfigTest, BadConfigsAreClearErrors) {
@@ -104,6 +111,8 @@ TEST(ModelConfigTest, BadConfigsAreClearErrors) {
   ExpectConfigError(
       Replace(ok, "text_dim: 768", "text_dim: 768, window_latents: 10, append_context_latents: 11"),
       "transformer.append_context_latents must be in [0, the window = 10]");
+  ExpectConfigError(ok + "sampling: {append_contrast_latents: -1}\n",
+                    "sampling.append_contrast_latents must be >= 0");
   ExpectConfigError(ok + "extras: 1\n", "'extras' is not a known section");
   ExpectConfigError(Replace(ok, "head: {width: 96, blocks: 3}", ""), "head the section is missing");
 }

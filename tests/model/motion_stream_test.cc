@@ -116,6 +116,81 @@ TEST(MotionStreamTest, LimitsPromptChangesAndTimings) {
   EXPECT_EQ(stream->latents_generated(), 3);
 }
 
+// The guidance after an Append() contrasts the new prompt with the old one for
+// append_contrast_latents latents, and then with the empty text again.
+TEST(MotionStreamTest, AppendContrastGuidesAgainstThePreviousPromptForItsLatents) {
+  const std::string prompt =
+      parity::Manifest().at("runs").begin().value().at("tokenizer_calls").at(0).get<std::string>();
+  const std::vector<float> old_text = FixtureModel().text_encoder().Encode(prompt);
+  const std::vector<float>& empty = FixtureModel().empty_text_feature();
+  std::vector<float> new_text(old_text.size());  // another text feature, half way to empty
+  for (size_t i = 0; i < new_text.size(); ++i) new_text[i] = 0.5f * (old_text[i] + empty[i]);
+  const auto run = [&](int contrast, const std::vector<float>& first) {
+    StreamOptions options = QuickOptions();
+    options.append_contrast_latents = contrast;
+    options.seed = 5;
+    std::unique_ptr<MotionStream> stream = FixtureModel().NewStream(options);
+    stream->StartWithFeature(first);
+    std::vector<MotionChunk> chunks(5);
+    for (int i = 0; i < 2; ++i) EXPECT_EQ(stream->Next(&chunks[i]), StreamStatus::kLatent);
+    stream->AppendWithFeature(new_text);
+    for (int i = 2; i < 5; ++i) EXPECT_EQ(stream->Next(&chunks[i]), StreamStatus::kLatent);
+    return chunks;
+  };
+  const std::vector<MotionChunk> plain = run(0, old_text), contrasted = run(2, old_text);
+  const int d = FixtureModel().config().transformer.embed_dim;
+  const auto row = [d](const MotionChunk& c, int r) {
+    return std::vector<float>(c.conditions.begin() + r * d, c.conditions.begin() + (r + 1) * d);
+  };
+  // The window the stream holds when it samples latent `to` (>= 2): the append kept
+  // append_context_latents of the two latents before it (0: both), then those sampled since.
+  const auto window = [&](const std::vector<MotionChunk>& chunks, int to) {
+    const int k = FixtureModel().config().transformer.append_context_latents;
+    std::vector<float> latents;
+    for (int i = k > 0 ? 2 - std::min(k, 2) : 0; i < to; ++i) {
+      latents.insert(latents.end(), chunks[i].latent.begin(), chunks[i].latent.end());
+    }
+    return latents;
+  };
+  // The conditions of a fresh stream's first latent on `text` with `context`.
+  const auto first_conditions = [&](const std::vector<float>& text,
+                                    const std::vector<float>& context) {
+    std::unique_ptr<MotionStream> check = FixtureModel().NewStream(QuickOptions());
+    check->StartWithFeature(text, context);
+    MotionChunk first;
+    EXPECT_EQ(check->Next(&first), StreamStatus::kLatent);
+    return first;
+  };
+  const auto expect_near = [](const std::vector<float>& got, const std::vector<float>& want) {
+    ASSERT_EQ(got.size(), want.size());
+    for (size_t i = 0; i < got.size(); ++i) EXPECT_NEAR(got[i], want[i], 1e-4f) << i;
+  };
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(contrasted[i].latent, plain[i].latent) << i;
+  // Latents 2 and 3 are guided against the first prompt: the guidance row (1) is the first
+  // prompt's on the same latents, not the empty text's.
+  EXPECT_NE(row(contrasted[2], 1), row(plain[2], 1));
+  EXPECT_NE(contrasted[2].latent, plain[2].latent);
+  expect_near(row(contrasted[2], 1), row(first_conditions(old_text, window(contrasted, 2)), 0));
+  expect_near(row(contrasted[3], 1), row(first_conditions(old_text, window(contrasted, 3)), 0));
+  // Latent 4 is guided against the empty text again.
+  expect_near(row(contrasted[4], 1), row(first_conditions(new_text, window(contrasted, 4)), 1));
+  // Contrasting with the empty text is the plain guidance (up to the rounding of a guidance row
+  // recomputed whole instead of extended; the fixture's random weights give latents ~1e3).
+  const std::vector<MotionChunk> from_empty = run(0, empty), from_empty_c = run(2, empty);
+  for (int i = 0; i < 5; ++i) {
+    for (size_t j = 0; j < from_empty[i].latent.size(); ++j) {
+      EXPECT_NEAR(from_empty_c[i].latent[j], from_empty[i].latent[j],
+                  1e-3 * std::abs(from_empty[i].latent[j]) + 1e-2)
+          << i << " " << j;
+    }
+  }
+  // A negative count is refused.
+  StreamOptions bad = QuickOptions();
+  bad.append_contrast_latents = -1;
+  ExpectError<std::invalid_argument>([&] { FixtureModel().NewStream(bad); },
+                                     {"append_contrast_latents"});
+}
+
 TEST(MotionStreamTest, EndLatentStopsAndAppendContinues) {
   StreamOptions options = QuickOptions();
   options.end_threshold = std::numeric_limits<float>::max();  // every latent is "the end"

@@ -8,10 +8,13 @@
 # mid-stride). Its text encoder carries the WordNet synonym lexicon of the training captions
 # (kinema_dataset lexicon), and the motion ends at a distance of 0.5 from the end latent. It
 # samples with the whole 50-step DDPM schedule, guidance 3, an x0 bound of 20 and 0.95 of the
-# per-step noise (assets/configs/kinema_default.yaml says why). Its decoder was tuned (kinema_train decoder, the
-# encoder frozen) on the data set and the first 60 % of the real clips in ../shared/data. Its
-# streams attend to the 76 latents it was trained on (window_latents: whole clips) and an
-# appended prompt keeps 1 latent of context (assets/configs/kinema_default.yaml says why).
+# per-step noise (assets/configs/kinema_default.yaml says why). Its TAE was tuned (kinema_train
+# decoder --encoder-anchor 100: the encoder held to the latents the AR stage learnt and to the
+# end latent) on the data set and the first 60 % of the real clips in ../shared/data, played at
+# five speeds. Its streams attend to the 76 latents it was trained on (window_latents: whole
+# clips); an appended prompt keeps 1 latent of context and its first 4 latents are guided
+# against the prompt before (append_contrast_latents; assets/configs/kinema_default.yaml says
+# why).
 # Evaluation: evaluation.md beside this file.
 format: kinema-model-config
 version: 1
@@ -55,6 +58,7 @@ sampling:
   temperature: 0.95
   end_threshold: 0.5
   max_latents: 0
+  append_contrast_latents: 4
 files:
   tae_weights: model.safetensors
   transformer_weights: model.safetensors
