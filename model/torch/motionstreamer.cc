@@ -382,9 +382,9 @@ class TorchMotionStream final : public MotionStream {
     return StreamStatus::kFailed;
   }
 
-  // Brings the cache rows (0: prompt, 1: empty text, or the previous prompt while contrasting)
-  // up to [text, window...] and leaves the
-  // output at the last position of each in last_output_.
+  // Brings the cache rows (0: prompt; 1: the empty text, or the previous prompt while
+  // contrasting) up to [text, window...] and leaves the output at the last position of each in
+  // last_output_.
   void UpdateConditions() {
     const int latent_dim = m_.config.tae.latent_dim;
     const int d = m_.config.transformer.embed_dim;
