@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "model/features.h"
 #include "model/float_array.h"
 
 namespace kinema::model {
@@ -56,6 +57,9 @@ TrainingSet ReadTrainingSet(const std::string& dataset, const TrainingSetOptions
 // at another rate `fps` (the features hold per-frame velocities). Throws std::runtime_error
 // naming the file if it cannot be read or is not [T, 272].
 FloatArray ReadClipAt30Fps(const std::string& path, double fps);
+
+// Features [T, D] as float32 (the trainers' arrays).
+FloatArray FeaturesToArray(const FeatureMatrix& features);
 
 // Variants of a real clip's training part for the TAE or decoder training: the motion played at
 // other speeds, and copies of it on a slightly different body and with a slightly different

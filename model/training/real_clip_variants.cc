@@ -12,12 +12,6 @@
 namespace kinema::model {
 namespace {
 
-FloatArray ToArray(const FeatureMatrix& features) {
-  std::vector<float> values(features.size());
-  for (int64_t i = 0; i < features.size(); ++i) values[i] = static_cast<float>(features.data()[i]);
-  return FloatArray({features.rows(), features.cols()}, std::move(values));
-}
-
 // The body of `poses` with every bone scaled and every body joint (not the root, which carries
 // the heading and the path) turned by one fixed random rotation: the same motion by a slightly
 // different person. Positions follow by forward kinematics from the pelvis, which keeps its path.
@@ -82,7 +76,7 @@ std::vector<FloatArray> RealClipVariants(const std::string& path, double fps, do
       const std::vector<SmplPose> poses = DecodeSequence(features);
       variants.push_back(std::move(part));
       for (int c = 0; c < augmentation.posed_copies; ++c) {
-        variants.push_back(ToArray(EncodeSequence(PosedCopy(poses, augmentation, rng))));
+        variants.push_back(FeaturesToArray(EncodeSequence(PosedCopy(poses, augmentation, rng))));
       }
     } else {
       variants.push_back(std::move(part));

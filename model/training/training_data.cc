@@ -137,6 +137,10 @@ FloatArray ReadClipAt30Fps(const std::string& path, double fps) {
   if (std::abs(fps - kModelFps) > 1e-9) {
     features = EncodeSequence(ResampleMotion(DecodeSequence(features), fps, kModelFps));
   }
+  return FeaturesToArray(features);
+}
+
+FloatArray FeaturesToArray(const FeatureMatrix& features) {
   std::vector<float> values(features.size());
   for (int64_t i = 0; i < features.size(); ++i) values[i] = static_cast<float>(features.data()[i]);
   return FloatArray({features.rows(), features.cols()}, std::move(values));
