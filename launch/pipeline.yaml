@@ -18,7 +18,7 @@ variables:
   # random-weight one written by `kinema_generation --write-random-model DIR` (it moves, but not
   # as asked).
   model: ${assets}/models/default/model.yaml
-  # A sampling preset for the generation node (--set preset=ddpm25-int8; docs/fast_sampling/);
+  # A sampling preset for the generation node (--set preset=ddpm25-bf16; docs/fast_sampling/);
   # empty: the model config's sampler, steps and weight precision.
   preset: ""
   report_dir: ${run_dir}/reports  # the sim node writes report files per finished stream here

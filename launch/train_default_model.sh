@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Re-trains the project's default MotionStreamer from scratch on this machine (about two hours
-# on 2 idle cores: data sets ~1 min, TAE ~22 min, latents ~1 min, AR ~75 min, decoder ~16 min,
-# evaluation ~2 min): two data sets -> TAE -> latents -> AR -> the TAE tuned on the
+# on 2 idle cores: data sets ~1 min, TAE ~22 min, latents ~1 min, AR ~75 min, decoder ~13 min
+# on 1 thread, evaluation ~2 min): two data sets -> TAE -> latents -> AR -> the TAE tuned on the
 # TAE's data set and the first 60 % of the real clips in ../shared/data, played at five speeds
-# (the encoder anchored to the latents the AR stage learnt and to the end latent; skipped
-# without the clips) -> the text encoder's WordNet synonym lexicon (seconds) -> evaluation report
+# (the encoder anchored to the latents the AR stage learnt and to the end latent, with terms on
+# the joint positions and the root's path integrated over 128-frame windows; skipped without
+# the clips) -> the text encoder's WordNet synonym lexicon (seconds) -> evaluation report
 # (the real clips' TAE error on their last 40 %, the procedural clips' on the TAE draw's test
 # split, as in the shipped model's report).
 # Two draws of the procedural data set, as the shipped model in assets/models/default/ was
@@ -26,8 +27,10 @@
 # AR stage's first iterations log the same losses. The shipped TAE tuning (2026-12-14) is this
 # script's decoder stage, run on that TAE and the shipped AR weights: its five speeds, encoder
 # anchor and root weight took the real clips' held-out error from 49.3 / 48.4 mm (encoder frozen,
-# real clips as recorded) to 41.6 / 47.6 mm with prompt following and stop unchanged
-# (model/README.md, Training). The AR stage runs 4500 iterations
+# real clips as recorded) to 41.6 / 47.6 mm, and the position and path terms over 128-frame
+# windows (2026-12-14) to 35.2 / 36.5 mm, with prompt following and stop kept (model/README.md,
+# Training). The decoder stage runs on 1 thread, as the shipped tuning did (a run is
+# bit-identical only at the same thread count). The AR stage runs 4500 iterations
 # (measured 2026-12-13 with the model config's sampling: with 3000, as the model before this one,
 # turns ran on into spins: the turn-left-90 probe passed 43 % instead of 58 %).
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
@@ -87,9 +90,10 @@ for clip in "$root"/../shared/data/*_272.npy; do [ -f "$clip" ] && real_clips+=(
 if [ ${#real_clips[@]} -gt 0 ]; then
   say "decoder: $decoder_iterations iterations on the TAE's data set and the first" \
     "${real_train_fraction} of the real clips"
-  "$bin/kinema_train" decoder --dataset "$work/tae_dataset" "${common[@]}" \
-    --iterations "$decoder_iterations" --lr 2e-4 --real-share 0.3 \
+  "$bin/kinema_train" decoder --dataset "$work/tae_dataset" --config "$config" --work "$work" \
+    --threads 1 --seed "$seed" --iterations "$decoder_iterations" --lr 2e-4 --real-share 0.3 \
     --real-speeds 0.8,0.9,1,1.12,1.25 --encoder-anchor 100 --root-weight 14 \
+    --position-weight 20 --path-weight 4 --window 128 --batch 32 \
     --real-train-fraction "$real_train_fraction" "${real_clips[@]}"
 else
   say "decoder: no real clips in ../shared/data; the decoder stays as the TAE trained it"

@@ -151,6 +151,8 @@ void ModelConfig::Validate() const {
   Require(sampling.max_latents >= 0, "sampling.max_latents", "must be >= 0", sampling.max_latents);
   Require(sampling.append_contrast_latents >= 0, "sampling.append_contrast_latents",
           "must be >= 0 (0: none)", sampling.append_contrast_latents);
+  Require(sampling.append_min_latents >= 0, "sampling.append_min_latents", "must be >= 0 (0: none)",
+          sampling.append_min_latents);
 }
 
 ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& source) {
@@ -249,14 +251,15 @@ ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& so
     }
   }
 
-  Section sampling(
-      root, "sampling", source, false,
-      {"cfg_scale", "temperature", "end_threshold", "max_latents", "append_contrast_latents"});
+  Section sampling(root, "sampling", source, false,
+                   {"cfg_scale", "temperature", "end_threshold", "max_latents",
+                    "append_contrast_latents", "append_min_latents"});
   sampling.Get("cfg_scale", &c.sampling.cfg_scale, false);
   sampling.Get("temperature", &c.sampling.temperature, false);
   sampling.Get("end_threshold", &c.sampling.end_threshold, false);
   sampling.Get("max_latents", &c.sampling.max_latents, false);
   sampling.Get("append_contrast_latents", &c.sampling.append_contrast_latents, false);
+  sampling.Get("append_min_latents", &c.sampling.append_min_latents, false);
 
   Section files(root, "files", source, false,
                 {"tae_weights", "transformer_weights", "mean", "std", "end_latent"});

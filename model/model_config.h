@@ -93,6 +93,11 @@ struct SamplingConfig {
   // one before instead of with the empty text: it steers away from the motion that was asked
   // before, which the context latents carry on. 0: the published guidance throughout.
   int append_contrast_latents = 0;
+  // Latents after an appended prompt before the end latent may end the motion: a prompt that
+  // arrives mid-motion asks for more motion, and a stream that ends a latent or two later did
+  // not follow it. A latent that reaches the end latent before then is kept as motion (it
+  // decodes to a standing pose). 0: the end latent ends the motion at once, as always.
+  int append_min_latents = 0;
 };
 
 // How the linear layers' weights are held at inference (model/kernels/packed_linear.h):

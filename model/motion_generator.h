@@ -40,6 +40,9 @@ struct StreamOptions {
   // Latents after an Append() whose guidance contrasts the new prompt with the previous one
   // (SamplingConfig::append_contrast_latents); 0: against the empty text, as always.
   int append_contrast_latents = 0;
+  // Latents after an Append() that cannot end the motion (SamplingConfig::append_min_latents):
+  // one that reaches the end latent is kept as motion. 0: the end latent ends it at once.
+  int append_min_latents = 0;
   uint64_t seed = 0;          // seed of the stream's SeededNoise (when no NoiseSource is given)
   bool record_trace = false;  // fill MotionChunk::trace (diagnostics and parity tests)
 };

@@ -124,6 +124,9 @@ std::string ModelConfigYaml(const ModelConfig& c, const ModelFiles& files,
     y << YAML::Key << "append_contrast_latents" << YAML::Value
       << c.sampling.append_contrast_latents;
   }
+  if (c.sampling.append_min_latents > 0) {
+    y << YAML::Key << "append_min_latents" << YAML::Value << c.sampling.append_min_latents;
+  }
   y << YAML::EndMap;
   y << YAML::Key << "files" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "tae_weights" << YAML::Value << files.tae_weights;

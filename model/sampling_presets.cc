@@ -62,7 +62,7 @@ const std::vector<SamplingPreset>& SamplingPresets() {
                true),
         preset("ddpm25-bf16", M::kDdpm, 25, bfloat16, "DDPM respaced to 25 steps, bfloat16", true),
         preset("ddpm25-int8", M::kDdpm, 25, int8,
-               "DDPM respaced to 25 steps, int8 + bf16 modulation", true),
+               "DDPM respaced to 25 steps, int8 + bf16 modulation", false),
         preset("ddpm15-bf16", M::kDdpm, 15, bfloat16, "DDPM respaced to 15 steps, bfloat16", false),
         preset("ddpm15-int8", M::kDdpm, 15, int8,
                "DDPM respaced to 15 steps, int8 + bf16 modulation", false),

@@ -188,6 +188,13 @@ struct DecoderTuningOptions {
   // still decode as they did while the real poses get latents of their own. The end latent it
   // gives after tuning is written to the model folder.
   double encoder_anchor = 0.0;
+  // > 0: a third term with this weight, the optimal-sigma NLL of the joint positions relative
+  // to the pelvis with the heading integrated over the window (PelvisRelativeWorldPositions,
+  // metres), which is what the evaluation's root-aligned MPJPE measures over a whole clip.
+  double position_weight = 0.0;
+  // > 0: a term with this weight on the root's ground path over the window
+  // (RootPathFromFirstFrame, metres, optimal-sigma NLL), which the global MPJPE measures.
+  double path_weight = 0.0;
 };
 
 struct TrainingResult {
@@ -219,6 +226,17 @@ struct TaeLossTerms {
 };
 TaeLossTerms ComputeTaeLoss(const FloatArray& target, const FloatArray& prediction,
                             const FloatArray& mu, const FloatArray& logvar, double root_weight);
+
+// Joint positions [T, 22, 3] (metres) relative to the pelvis, in the world frame of the first
+// of the de-normalised features [T, frame_dim]: each frame's heading-free positions turned by
+// the heading changes integrated from frame 1 on (route A of the 272 representation, without
+// the root's path). For a whole clip these are its global positions minus the pelvis. Throws
+// std::invalid_argument unless features is [T >= 1, >= 74].
+FloatArray PelvisRelativeWorldPositions(const FloatArray& features);
+// The root's ground path [T, 2] (x, z metres) in the same frame: each frame's velocity turned by
+// the heading of the frame before, summed from frame 1 on (route A, step 2). For a whole clip
+// it is the root's global x/z. Throws as PelvisRelativeWorldPositions.
+FloatArray RootPathFromFirstFrame(const FloatArray& features);
 
 // The differentiable training model's forward passes on plain arrays (tests compare them with
 // MotionStreamer::TransformerForward and HeadForward on the same weights). `weights` holds the

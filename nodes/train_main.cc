@@ -129,6 +129,12 @@ int main(int argc, char** argv) {
   decoder_cmd->add_option("--encoder-anchor", decoder.encoder_anchor,
                           "train the encoder too, held to its latents of the data set and the "
                           "end latent with this weight (default 0: frozen)");
+  decoder_cmd->add_option("--position-weight", decoder.position_weight,
+                          "weight of a term on the joint positions relative to the pelvis with "
+                          "the heading integrated over each window (default 0: none)");
+  decoder_cmd->add_option("--path-weight", decoder.path_weight,
+                          "weight of a term on the root's ground path over each window "
+                          "(default 0: none)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -94,7 +94,7 @@ target_compile_definitions(model_quality_guard_test PRIVATE KINEMA_SOURCE_DIR="$
 # kinema_generation --preset: an offered preset loads (sampler, steps and weights as it says);
 # an unknown one and one the quality guard failed exit 1 naming it and the offered ones.
 add_test(NAME generation_preset_offered COMMAND sh -c
-         "out=$(\"$0\" --preset ddpm25-int8 --check-model 2>&1); echo \"$out\"; echo \"$out\" | grep -q 'sampler ddpm, 25 steps' && echo \"$out\" | grep -q 'weights: transformer int8, head int8, head modulation bfloat16'"
+         "out=$(\"$0\" --preset ddpm25-bf16 --check-model 2>&1); echo \"$out\"; echo \"$out\" | grep -q 'sampler ddpm, 25 steps' && echo \"$out\" | grep -q 'weights: transformer bfloat16, head bfloat16, head modulation bfloat16'"
          $<TARGET_FILE:kinema_generation>)
 add_test(NAME generation_preset_rejected COMMAND sh -c
          "a=$(\"$0\" --preset turbo --check-model 2>&1); ra=$?; b=$(\"$0\" --preset dpm10 --check-model 2>&1); rb=$?; echo \"$a\"; echo \"$b\"; [ $ra -eq 1 ] && [ $rb -eq 1 ] && echo \"$a\" | grep -q \"'turbo' is unknown; offered: exact\" && echo \"$b\" | grep -q \"'dpm10' is not offered: it did not pass the quality guard\""

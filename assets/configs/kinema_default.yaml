@@ -70,6 +70,12 @@ sampling:
                              # "a person turns left", 40 streams (2026-12-14): turns of >= 45 deg
                              # after the switch 19 -> 26 (2 latents: 23, 8: 24, 16: 24); a jump
                              # after the walk 4 -> 5 of 20, a right-hand wave 5 -> 9 of 20
+  append_min_latents: 12     # an appended prompt plays for at least 12 latents (1.6 s) before
+                             # the end latent may end it. Same 40 streams (2026-12-14, the TAE
+                             # before the position term): >= 45 deg after the switch 25 -> 28
+                             # (8: 27, 16: 28, 24: 28 but turns ran on to 150-230 deg); of the
+                             # evaluation's ten, 5 -> 7, three of the misses having ended 2-13
+                             # latents after the switch
 
 text_encoder:
   kind: hashing             # model/hashing_text_encoder.h; no path: the built-in parameters

@@ -226,7 +226,7 @@ class TorchMotionStream final : public MotionStream {
       m_.tae.DecodeStep(&decoder_, latents);
     }
     cached_[0] = cached_[1] = 0;
-    contrast_left_ = 0;
+    contrast_left_ = end_guard_left_ = 0;
     started_ = true;
     failed_ = ended_ = limited_ = false;
     error_.clear();
@@ -252,6 +252,7 @@ class TorchMotionStream final : public MotionStream {
       window_.erase(window_.begin(), window_.end() - context);
       cached_[1] = 0;
     }
+    end_guard_left_ = options_.append_min_latents;
     ended_ = limited_ = false;
     prompt_latents_ = 0;
   }
@@ -328,7 +329,9 @@ class TorchMotionStream final : public MotionStream {
       chunk->end_distance = distance;
       if (trace) chunk->trace = trace_;
     };
-    if (options_.end_threshold > 0 && distance < options_.end_threshold) {
+    // Within append_min_latents of an Append() a latent at the end latent is kept as motion: a
+    // prompt that arrives mid-motion asks for more of it.
+    if (options_.end_threshold > 0 && distance < options_.end_threshold && end_guard_left_ == 0) {
       describe();
       chunk->frames.clear();
       ended_ = true;
@@ -353,6 +356,7 @@ class TorchMotionStream final : public MotionStream {
     describe();
     chunk->frames = frames_;
     if (contrast_left_ > 0 && --contrast_left_ == 0) cached_[1] = 0;  // back to the empty text
+    if (end_guard_left_ > 0) --end_guard_left_;
     ++generated_;
     ++prompt_latents_;
     return StreamStatus::kLatent;
@@ -438,7 +442,8 @@ class TorchMotionStream final : public MotionStream {
 
   std::vector<float> text_;           // [text_dim], the current prompt
   std::vector<float> previous_text_;  // [text_dim], the prompt before the last Append()
-  int contrast_left_ = 0;  // latents still guided against previous_text_ (append_contrast_latents)
+  int contrast_left_ = 0;   // latents still guided against previous_text_ (append_contrast_latents)
+  int end_guard_left_ = 0;  // latents after an Append() that cannot end yet (append_min_latents)
   std::vector<float> window_;  // [k <= block_size - 1, latent_dim], the latents in context
   int cached_[2] = {0, 0};     // positions of [text, window] held by cache rows 0 and 1
   std::vector<std::vector<float>> last_output_;  // [2][embed_dim]
@@ -528,6 +533,7 @@ StreamOptions MotionStreamer::DefaultStreamOptions() const {
   options.end_threshold = s.end_threshold;
   options.max_latents = s.max_latents;
   options.append_contrast_latents = s.append_contrast_latents;
+  options.append_min_latents = s.append_min_latents;
   options.sampler = impl_->config.diffusion.sampler;
   options.sampling_steps = impl_->config.diffusion.sampling_steps;
   return options;
@@ -536,10 +542,10 @@ StreamOptions MotionStreamer::DefaultStreamOptions() const {
 std::unique_ptr<MotionStream> MotionStreamer::NewStream(const StreamOptions& options,
                                                         std::unique_ptr<NoiseSource> noise) const {
   if (!(options.temperature >= 0) || !std::isfinite(options.cfg_scale) || options.max_latents < 0 ||
-      options.append_contrast_latents < 0) {
+      options.append_contrast_latents < 0 || options.append_min_latents < 0) {
     throw std::invalid_argument(
-        "stream options: need temperature >= 0, a finite cfg_scale, max_latents >= 0 and "
-        "append_contrast_latents >= 0");
+        "stream options: need temperature >= 0, a finite cfg_scale, max_latents >= 0, "
+        "append_contrast_latents >= 0 and append_min_latents >= 0");
   }
   const int train_steps = impl_->config.diffusion.train_steps;
   if (options.sampling_steps < 0 || options.sampling_steps > train_steps) {

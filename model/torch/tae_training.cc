@@ -39,6 +39,50 @@ at::Tensor OptimalSigmaNll(const at::Tensor& prediction, const at::Tensor& targe
   return (0.5 * (error / at::exp(log_sigma)).pow(2) + log_sigma + 0.5 * std::log(2.0 * M_PI)).sum();
 }
 
+// Frame t's with zero for frame 0: [B, T] from [B, T], since a window's first frame is its
+// world frame and what led into it does not count.
+at::Tensor FromFrameOne(const at::Tensor& per_frame) {
+  const int64_t frames = per_frame.size(1);
+  return at::cat(
+      {at::zeros({per_frame.size(0), 1}, per_frame.options()), per_frame.narrow(1, 1, frames - 1)},
+      1);
+}
+
+// The heading [B, T] (radians) of every frame of de-normalised features [B, T, frame_dim],
+// integrated from the window's first frame. The heading change M(d) is a Y rotation: its 6D
+// rows are [cos d, 0, sin d] and [0, 1, 0].
+at::Tensor WindowHeading(const at::Tensor& features) {
+  return FromFrameOne(at::atan2(features.select(2, 4), features.select(2, 2))).cumsum(1);
+}
+
+// The root's ground path [B, T, 2] (x, z metres) from the window's first frame: each frame's
+// velocity turned by the heading of the frame before and summed (route A, step 2).
+at::Tensor WindowRootPath(const at::Tensor& features) {
+  const at::Tensor heading = WindowHeading(features);
+  const at::Tensor before = FromFrameOne(heading.roll(1, 1));  // frame t: the heading of t - 1
+  const at::Tensor c = at::cos(before), s = at::sin(before);
+  const at::Tensor vx = features.select(2, 0), vz = features.select(2, 1);
+  // Frame 0's velocity led into the window: the path starts at the origin.
+  return at::stack(
+      {FromFrameOne(c * vx - s * vz).cumsum(1), FromFrameOne(s * vx + c * vz).cumsum(1)}, 2);
+}
+
+// Joint positions relative to the pelvis, turned by the heading integrated from the window's
+// first frame (route A of the 272 representation with that frame as the world's): [B, T, 22, 3]
+// metres from de-normalised features [B, T, frame_dim]. The evaluation's root-aligned MPJPE
+// measures these, so a small bias of the heading change, which the per-frame terms weigh
+// little but which turns the whole body as it adds up, counts here as it does there.
+at::Tensor WindowPositions(const at::Tensor& features) {
+  const int64_t batch = features.size(0), frames = features.size(1);
+  const at::Tensor heading = WindowHeading(features).unsqueeze(2);  // [B, T, 1]
+  const at::Tensor joints = features.narrow(2, 8, 66).reshape({batch, frames, 22, 3});
+  const at::Tensor relative = joints - joints.narrow(2, 0, 1);
+  const at::Tensor x = relative.select(3, 0), y = relative.select(3, 1), z = relative.select(3, 2);
+  const at::Tensor c = at::cos(heading), s = at::sin(heading);
+  // The inverse heading H^T = RotationY(-heading) takes heading-free positions to the world.
+  return at::stack({c * x - s * z, y, s * x + c * z}, 3);
+}
+
 struct TaeLoss {
   at::Tensor reconstruction, root, kl, total;
 };
@@ -216,6 +260,27 @@ TaeLossTerms ComputeTaeLoss(const FloatArray& target, const FloatArray& predicti
                   torch_impl::FromArray(mu), torch_impl::FromArray(logvar), root_weight);
   return {loss.reconstruction.item<double>(), loss.root.item<double>(), loss.kl.item<double>(),
           loss.total.item<double>()};
+}
+
+namespace {
+at::Tensor CheckedWindow(const FloatArray& features, const char* what) {
+  if (features.shape.size() != 2 || features.dim(0) < 1 || features.dim(1) < 74) {
+    throw std::invalid_argument(std::string(what) + ": features must be [T >= 1, >= 74]");
+  }
+  return torch_impl::FromArray(features).unsqueeze(0);
+}
+}  // namespace
+
+FloatArray PelvisRelativeWorldPositions(const FloatArray& features) {
+  at::NoGradGuard no_grad;
+  return torch_impl::ToArray(
+      WindowPositions(CheckedWindow(features, "PelvisRelativeWorldPositions")).squeeze(0));
+}
+
+FloatArray RootPathFromFirstFrame(const FloatArray& features) {
+  at::NoGradGuard no_grad;
+  return torch_impl::ToArray(
+      WindowRootPath(CheckedWindow(features, "RootPathFromFirstFrame")).squeeze(0));
 }
 
 TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallback& progress) {
@@ -401,6 +466,10 @@ void CheckOptions(const DecoderTuningOptions& o) {
     fail("warmup must be >= 0, checkpoint and log intervals >= 1");
   if (!(std::isfinite(o.encoder_anchor) && o.encoder_anchor >= 0))
     fail("the encoder anchor must be >= 0 (0: the encoder stays frozen)");
+  if (!(std::isfinite(o.position_weight) && o.position_weight >= 0))
+    fail("the position weight must be >= 0 (0: no position term)");
+  if (!(std::isfinite(o.path_weight) && o.path_weight >= 0))
+    fail("the path weight must be >= 0 (0: no path term)");
 }
 
 nlohmann::json DecoderIdentity(const DecoderTuningOptions& o) {
@@ -416,6 +485,8 @@ nlohmann::json DecoderIdentity(const DecoderTuningOptions& o) {
   identity.update(RealClipIdentity(o.real));
   // Only when the encoder trains: a frozen-encoder run keeps the identity it always had.
   if (o.encoder_anchor > 0) identity["encoder_anchor"] = o.encoder_anchor;
+  if (o.position_weight > 0) identity["position_weight"] = o.position_weight;
+  if (o.path_weight > 0) identity["path_weight"] = o.path_weight;
   return identity;
 }
 
@@ -479,6 +550,10 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
     anchor.Encode(mean_pose, &end_mu, &end_logvar);
   }
 
+  // The data set's statistics, which undo the normalisation for the position term.
+  const at::Tensor scale = at::tensor(data.std).reshape({1, 1, frame_dim});
+  const at::Tensor offset = at::tensor(data.mean).reshape({1, 1, frame_dim});
+
   TrainingResult result;
   result.resumed_from = checkpoint.iteration;
   ProgressInterval reports;
@@ -499,9 +574,22 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
     const at::Tensor noise =
         at::randn(mu.sizes(), torch_impl::IterationGenerator(options.seed, it, 1));
     const at::Tensor z = mu + noise * at::exp(0.5 * logvar);
-    const TaeLoss loss = ComputeLoss(batch, tae.Decode(z), mu, logvar, options.root_weight);
+    const at::Tensor prediction = tae.Decode(z);
+    const TaeLoss loss = ComputeLoss(batch, prediction, mu, logvar, options.root_weight);
     at::Tensor trained = loss.reconstruction + options.root_weight * loss.root;
     if (tune_encoder) trained = trained + loss.kl + options.encoder_anchor * anchored;
+    at::Tensor positions, path;
+    if (options.position_weight > 0 || options.path_weight > 0) {
+      const at::Tensor predicted = prediction * scale + offset, truth = batch * scale + offset;
+      if (options.position_weight > 0) {
+        positions = OptimalSigmaNll(WindowPositions(predicted), WindowPositions(truth));
+        trained = trained + options.position_weight * positions;
+      }
+      if (options.path_weight > 0) {
+        path = OptimalSigmaNll(WindowRootPath(predicted), WindowRootPath(truth));
+        trained = trained + options.path_weight * path;
+      }
+    }
     const double total = trained.item<double>();
     if (!std::isfinite(total)) {
       throw std::runtime_error("kinema_train decoder: the loss is not finite at iteration " +
@@ -517,6 +605,8 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
                      {"root", loss.root.item<double>()},
                      {"real_windows", real_windows}};
     if (tune_encoder) result.losses["anchor"] = anchored.item<double>();
+    if (options.position_weight > 0) result.losses["positions"] = positions.item<double>();
+    if (options.path_weight > 0) result.losses["path"] = path.item<double>();
     result.loss_history.push_back(total);
     reports.Add(result.losses);
     const int64_t done = it + 1;

@@ -133,7 +133,7 @@ TEST_F(LaunchPublishedWeightsTest, WritesAnAbsoluteConfigThatTheNodeLoads) {
         // The commands printed last.
         std::string(KINEMA_SOURCE_DIR "/launch/run.sh"),
         std::string("--model ") + out + " \"a person walks forward\"",
-        std::string("--model ") + out + " --preset ddpm25-int8"}) {
+        std::string("--model ") + out + " --preset ddpm25-bf16"}) {
     EXPECT_NE(stdout_.find(line), std::string::npos) << line << "\n" << log;
   }
 

@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "model/motionstreamer.h"
 #include "model/noise.h"
@@ -349,7 +351,39 @@ TEST_F(ArTrainerTest, TuningTheDecoderLeavesTheEncoderAndItsLatentsAlone) {
   bad = d;
   bad.encoder_anchor = -1.0;
   EXPECT_THROW(TuneDecoder(bad), std::invalid_argument);
+  bad = d;
+  bad.position_weight = -1.0;
+  EXPECT_THROW(TuneDecoder(bad), std::invalid_argument);
+  bad.position_weight = std::nan("");
+  EXPECT_THROW(TuneDecoder(bad), std::invalid_argument);
+  bad = d;
+  bad.path_weight = -0.5;
+  EXPECT_THROW(TuneDecoder(bad), std::invalid_argument);
   fs::remove_all(bad.work);
+  fs::remove_all(work);
+}
+
+// The position and path terms join the loss: reported, finite, and falling with the rest;
+// their weights are part of the run's identity in the checkpoint, so that no run without them
+// resumes this one.
+TEST_F(ArTrainerTest, ThePositionAndPathTermsTrainTheDecoderOnTheIntegratedHeading) {
+  const std::string work = BrieflyTrainedWork("ar-positions");
+  DecoderTuningOptions d = DecoderOptions(work);
+  d.position_weight = 2.0;
+  d.path_weight = 1.0;
+  const TrainingResult r = TuneDecoder(d);
+  for (const char* term : {"positions", "path"}) {
+    ASSERT_TRUE(r.losses.count(term)) << term;
+    EXPECT_TRUE(std::isfinite(r.losses.at(term))) << term;
+  }
+  ASSERT_EQ(r.loss_history.size(), 30u);
+  EXPECT_LT(Mean(r.loss_history, 20, 30), Mean(r.loss_history, 0, 10));
+  const std::string saved = work + "/decoder/state.json";
+  ASSERT_TRUE(fs::exists(saved));
+  std::ifstream state(saved);
+  const std::string text((std::istreambuf_iterator<char>(state)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("position_weight"), std::string::npos) << text;
+  EXPECT_NE(text.find("path_weight"), std::string::npos) << text;
   fs::remove_all(work);
 }
 

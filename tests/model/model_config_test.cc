@@ -86,6 +86,12 @@ TEST(ModelConfigTest, OptionalValuesGetTheirDefaults) {
                        "test.yaml")
           .config;
   EXPECT_EQ(contrasted.sampling.append_contrast_latents, 4);
+  // So does the end after an appended prompt.
+  EXPECT_EQ(c.sampling.append_min_latents, 0);
+  const ModelConfig guarded =
+      ParseModelBundle(std::string(kMinimal) + "sampling: {append_min_latents: 8}\n", "test.yaml")
+          .config;
+  EXPECT_EQ(guarded.sampling.append_min_latents, 8);
 }
 
 TEST(ModelConfigTest, BadConfigsAreClearErrors) {
@@ -113,6 +119,8 @@ TEST(ModelConfigTest, BadConfigsAreClearErrors) {
       "transformer.append_context_latents must be in [0, the window = 10]");
   ExpectConfigError(ok + "sampling: {append_contrast_latents: -1}\n",
                     "sampling.append_contrast_latents must be >= 0");
+  ExpectConfigError(ok + "sampling: {append_min_latents: -2}\n",
+                    "sampling.append_min_latents must be >= 0");
   ExpectConfigError(ok + "extras: 1\n", "'extras' is not a known section");
   ExpectConfigError(Replace(ok, "head: {width: 96, blocks: 3}", ""), "head the section is missing");
 }

@@ -204,6 +204,37 @@ TEST(MotionStreamTest, EndLatentStopsAndAppendContinues) {
   EXPECT_EQ(stream->latents_generated(), 0);
 }
 
+// After an Append(), append_min_latents latents cannot end the motion: with every latent "the
+// end", the stream keeps that many as motion and ends at the next; a Start() has no guard.
+TEST(MotionStreamTest, AnAppendedPromptIsFollowedForItsMinimumLatentsBeforeTheEnd) {
+  StreamOptions options = QuickOptions();
+  options.end_threshold = std::numeric_limits<float>::max();  // every latent is "the end"
+  options.append_min_latents = 3;
+  std::unique_ptr<MotionStream> stream = FixtureModel().NewStream(options);
+  const std::vector<float>& empty = FixtureModel().empty_text_feature();
+  stream->StartWithFeature(empty);
+  MotionChunk chunk;
+  EXPECT_EQ(stream->Next(&chunk), StreamStatus::kEnded);
+  for (int round = 0; round < 2; ++round) {  // the guard is renewed by every Append()
+    stream->AppendWithFeature(empty);
+    for (int i = 0; i < 3; ++i) {
+      ASSERT_EQ(stream->Next(&chunk), StreamStatus::kLatent) << round << " " << i;
+      EXPECT_FALSE(chunk.frames.empty());
+    }
+    EXPECT_EQ(stream->Next(&chunk), StreamStatus::kEnded) << round;
+    EXPECT_TRUE(chunk.frames.empty());
+  }
+  EXPECT_EQ(stream->latents_generated(), 6);
+  // A Start() clears a guard that an Append() left.
+  stream->AppendWithFeature(empty);
+  stream->StartWithFeature(empty);
+  EXPECT_EQ(stream->Next(&chunk), StreamStatus::kEnded);
+  StreamOptions bad = QuickOptions();
+  bad.append_min_latents = -1;
+  ExpectError<std::invalid_argument>([&] { FixtureModel().NewStream(bad); },
+                                     {"append_min_latents"});
+}
+
 TEST(MotionStreamTest, ConfigThatDoesNotMatchTheWeightsIsAClearError) {
   const ModelFiles files = parity::FixtureFiles();
   ModelConfig wider = parity::ConfigFromManifest();

@@ -8,12 +8,15 @@
 #include <fstream>
 #include <random>
 
+#include "model/motion_codec.h"
 #include "model/motionstreamer.h"
 #include "model/npy.h"
 #include "model/random_model.h"
+#include "model/rotation.h"
 #include "model/text_encoder.h"
 #include "model/training.h"
 #include "model/weights.h"
+#include "tests/model/clip_data.h"
 #include "tests/model/training_fixture.h"
 
 namespace kinema::model {
@@ -106,6 +109,65 @@ double Mean(const std::vector<double>& v, size_t begin, size_t end) {
   double sum = 0.0;
   for (size_t i = begin; i < end; ++i) sum += v[i];
   return sum / static_cast<double>(end - begin);
+}
+
+// Rows [from, from + count) of the real clip as a float array.
+FloatArray RealClipRows(int64_t from, int64_t count) {
+  const FeatureMatrix clip = testing::LoadClip();
+  std::vector<float> values;
+  for (int64_t f = from; f < from + count; ++f) {
+    for (int64_t d = 0; d < clip.cols(); ++d) values.push_back(static_cast<float>(clip(f, d)));
+  }
+  return FloatArray({count, clip.cols()}, std::move(values));
+}
+
+// The position and path terms' values against the codec's decoding of the same frames: the
+// clip's global positions minus the pelvis, and the root's path; a window from frame k sees
+// them turned by the clip's heading at k, so that its first frame is that frame's heading-free
+// posture, and its path starts at frame k's root.
+TEST(TaeTrainingTest, WindowPositionsAreTheCodecsAroundThePelvisInTheWindowsFirstFrame) {
+  const FeatureMatrix clip = testing::LoadClip();
+  const std::vector<SmplPose> poses = DecodeSequence(clip.topRows(400));
+  for (const int64_t from : {0, 300}) {
+    const FloatArray positions = PelvisRelativeWorldPositions(RealClipRows(from, 64));
+    ASSERT_EQ(positions.shape, (std::vector<int64_t>{64, 22, 3}));
+    const Eigen::Matrix3d turn = RotationY(HeadingAngle(poses[from].root_orientation));
+    double worst = 0.0, spread = 0.0;
+    for (int64_t t = 0; t < 64; ++t) {
+      const SmplPose& pose = poses[from + t];
+      for (int j = 0; j < kJointCount; ++j) {
+        const Eigen::Vector3d expected = turn * (pose.positions[j] - pose.positions[0]);
+        const float* got = &positions.values[(t * 22 + j) * 3];
+        worst = std::max(worst, (expected - Eigen::Vector3d(got[0], got[1], got[2])).norm());
+        spread = std::max(spread, expected.norm());
+      }
+    }
+    EXPECT_LT(worst, 1e-4) << "window from frame " << from;
+    EXPECT_GT(spread, 0.5) << "the body's extent, so that a wrong turn would show";
+    // The root's ground path from the window's first frame, turned the same way.
+    const FloatArray path = RootPathFromFirstFrame(RealClipRows(from, 64));
+    ASSERT_EQ(path.shape, (std::vector<int64_t>{64, 2}));
+    double path_worst = 0.0, travelled = 0.0;
+    for (int64_t t = 0; t < 64; ++t) {
+      const Eigen::Vector3d expected =
+          turn * (poses[from + t].root_position - poses[from].root_position);
+      const Eigen::Vector2d got(path.values[t * 2], path.values[t * 2 + 1]);
+      path_worst = std::max(path_worst, (Eigen::Vector2d(expected.x(), expected.z()) - got).norm());
+      travelled = std::max(travelled, got.norm());
+    }
+    EXPECT_LT(path_worst, 1e-4) << "window from frame " << from;
+    EXPECT_GT(travelled, 0.1) << "the root moves, so that a wrong turn of its path would show";
+  }
+  // The first frame of the window from 300 is that frame's heading-free posture.
+  const FloatArray window = PelvisRelativeWorldPositions(RealClipRows(300, 4));
+  for (int j = 0; j < kJointCount; ++j) {
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_NEAR(window.values[j * 3 + a], clip(300, 8 + 3 * j + a) - clip(300, 8 + a), 1e-5);
+    }
+  }
+  EXPECT_THROW(PelvisRelativeWorldPositions(FloatArray({4, 70}, std::vector<float>(280))),
+               std::invalid_argument);
+  EXPECT_THROW(RootPathFromFirstFrame(FloatArray({0, 272}, {})), std::invalid_argument);
 }
 
 TEST_F(TaeTrainerTest, AFewDozenStepsLowerTheLossAndTheLatentsLoad) {

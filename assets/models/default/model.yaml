@@ -13,8 +13,8 @@
 # end latent) on the data set and the first 60 % of the real clips in ../shared/data, played at
 # five speeds. Its streams attend to the 76 latents it was trained on (window_latents: whole
 # clips); an appended prompt keeps 1 latent of context and its first 4 latents are guided
-# against the prompt before (append_contrast_latents; assets/configs/kinema_default.yaml says
-# why).
+# against the prompt before (append_contrast_latents) and cannot end the motion before 12
+# latents (append_min_latents; assets/configs/kinema_default.yaml says why for both).
 # Evaluation: evaluation.md beside this file.
 format: kinema-model-config
 version: 1
@@ -59,6 +59,7 @@ sampling:
   end_threshold: 0.5
   max_latents: 0
   append_contrast_latents: 4
+  append_min_latents: 12
 files:
   tae_weights: model.safetensors
   transformer_weights: model.safetensors
