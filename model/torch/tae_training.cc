@@ -39,8 +39,8 @@ at::Tensor OptimalSigmaNll(const at::Tensor& prediction, const at::Tensor& targe
   return (0.5 * (error / at::exp(log_sigma)).pow(2) + log_sigma + 0.5 * std::log(2.0 * M_PI)).sum();
 }
 
-// Frame t's with zero for frame 0: [B, T] from [B, T], since a window's first frame is its
-// world frame and what led into it does not count.
+// Per-frame values [B, T] with frame 0's set to zero: a window's first frame is its world
+// frame, and what led into it does not count.
 at::Tensor FromFrameOne(const at::Tensor& per_frame) {
   const int64_t frames = per_frame.size(1);
   return at::cat(
@@ -263,6 +263,7 @@ TaeLossTerms ComputeTaeLoss(const FloatArray& target, const FloatArray& predicti
 }
 
 namespace {
+// One window [1, T, D] of features [T, D], or std::invalid_argument naming `what`.
 at::Tensor CheckedWindow(const FloatArray& features, const char* what) {
   if (features.shape.size() != 2 || features.dim(0) < 1 || features.dim(1) < 74) {
     throw std::invalid_argument(std::string(what) + ": features must be [T >= 1, >= 74]");
@@ -550,7 +551,7 @@ TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCa
     anchor.Encode(mean_pose, &end_mu, &end_logvar);
   }
 
-  // The data set's statistics, which undo the normalisation for the position term.
+  // The data set's statistics, which undo the normalisation for the position and path terms.
   const at::Tensor scale = at::tensor(data.std).reshape({1, 1, frame_dim});
   const at::Tensor offset = at::tensor(data.mean).reshape({1, 1, frame_dim});
 
