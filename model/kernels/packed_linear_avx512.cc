@@ -25,9 +25,17 @@ constexpr int kMaxTileRows = 8;  // rows per register tile: 8 x 2 accumulators o
 // Software prefetch of the panel ahead of the loads. The hardware prefetcher alone leaves the
 // FMA loop well short of the memory bandwidth that a plain streaming sum reaches.
 enum class Prefetch {
-  kNone,    // the panel is already in cache (second and later row tiles)
-  kStream,  // read once (a single row tile): non-temporal, measured fastest for cold weights
-  kKeep,    // first of several row tiles: into L1 and L2, where the next tiles find it
+  kNone,  // the panel is already in cache (second and later row tiles)
+  // Read once (a single row tile): into L2, not L1. The panel of one call passes through L1
+  // once, so it need not displace what is there; in L2 it stays for the next call when the
+  // layers of a step fit in cache (the default model's head: 3.5 MB of float32 per step), and
+  // a cold panel arrives as fast. Measured on a 2-core Xeon VM (AVX-512, 2 MB of L2 per core),
+  // 1792x1792 at 2 rows on 1 thread, hot / cold: this hint (T1) 0.44 / 0.65 ms in float32,
+  // 0.22 / 0.34 in bfloat16; non-temporal (NTA), which an earlier VM had measured fastest for
+  // cold weights, 1.70 / 1.85 and 0.76 / 0.78 here; T0 as T1; none 0.44 / 1.01. The default
+  // model's latent: 31.9 ms with NTA, 9.7 with T1.
+  kStream,
+  kKeep,  // first of several row tiles: into L1 and L2, where the next tiles find it
 };
 constexpr int kPrefetchBytes = 4096;  // how far ahead of the loads (measured: 2..8 KB all good)
 
@@ -110,7 +118,7 @@ KINEMA_AVX512 void Tile(const PanelJob& job, const uint8_t* panel, const PanelCo
 #pragma GCC unroll 8
       for (int l = 0; l < kLines; ++l) {
         if constexpr (kPrefetch == Prefetch::kStream) {
-          _mm_prefetch(ahead + 64 * l, _MM_HINT_NTA);
+          _mm_prefetch(ahead + 64 * l, _MM_HINT_T1);
         } else {
           _mm_prefetch(ahead + 64 * l, _MM_HINT_T0);
         }
