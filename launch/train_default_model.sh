@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Re-trains the project's default MotionStreamer from scratch on this machine (about two hours
-# on 2 idle cores: data sets ~1 min, TAE ~22 min, latents ~1 min, AR ~75 min, decoder ~13 min
-# on 1 thread, evaluation ~2 min): two data sets -> TAE -> latents -> AR -> the TAE tuned on the
+# Re-trains the project's default MotionStreamer from scratch on this machine (75 min to two
+# hours on 2 idle cores; measured on 2026-12-14: data sets 15 s, TAE 13 min, latents 1 min, AR
+# 45 min, decoder 13 min on 1 thread, evaluation 2 min): two data sets -> TAE -> latents -> AR -> the TAE tuned on the
 # TAE's data set and the first 60 % of the real clips in ../shared/data, played at five speeds
 # (the encoder anchored to the latents the AR stage learnt and to the end latent, with terms on
 # the joint positions and the root's path integrated over 128-frame windows; skipped without
@@ -21,10 +21,16 @@
 # turn_in_place,turn_in_place,turn_in_place,spin,wave,stand_idle`) and END_WEIGHT=3, stop rose
 # to 99 % but spins fell to 11 % (they stopped after 137 deg, median), prompt following to 70 %,
 # and the walk-then-turn streams stayed at 1 in 10 (measured 2026-12-13). Checked against the
-# shipped model: this script's two draws are byte-identical to those it was trained on, its TAE
-# equals the shipped one's before tuning once rounded to float16 as the model folder stores it,
-# its latents of the AR draw are byte-identical to those the shipped AR stage learned, and the
-# AR stage's first iterations log the same losses. The shipped TAE tuning (2026-12-14) is this
+# shipped model on 2026-12-12: this script's two draws were byte-identical to those it was
+# trained on, its TAE equal to the shipped one's before tuning once rounded to float16, its
+# latents of the AR draw byte-identical and the AR stage's first iterations logged the same
+# losses. A whole run on 2026-12-14 (74 min on 2 cores) still draws the same data (the same
+# statistics), and a stage run twice gives the same bits, but its TAE no longer equals the
+# shipped one (weights differ by up to 0.28): something the TAE stage computes has changed since
+# (not traced). Its model scored, seed 1 (seed 2): real clips 37.2 / 38.7 mm, prompt following 79.8 %
+# (78.8 %), turns 53.6 % (55.4 %), spins 71 % (63 %), stop 97.6 % (96.6 %), continuation 4 of 10,
+# 10.3 ms per latent; the shipped model 35.2 / 36.5 mm, 83.7 % (81.4 %), turns 62.5 % (67 %),
+# spins 82 % (68 %), stop 95.7 % (97.3 %), 7 of 10. The shipped TAE tuning (2026-12-14) is this
 # script's decoder stage, run on that TAE and the shipped AR weights: its five speeds, encoder
 # anchor and root weight took the real clips' held-out error from 49.3 / 48.4 mm (encoder frozen,
 # real clips as recorded) to 41.6 / 47.6 mm, and the position and path terms over 128-frame
