@@ -26,8 +26,12 @@
 # latents of the AR draw byte-identical and the AR stage's first iterations logged the same
 # losses. A whole run on 2026-12-14 (74 min on 2 cores) still draws the same data (the same
 # statistics), and a stage run twice gives the same bits, but its TAE no longer equals the
-# shipped one (weights differ by up to 0.28): something the TAE stage computes has changed since
-# (not traced). Its model scored, seed 1 (seed 2): real clips 37.2 / 38.7 mm, prompt following 79.8 %
+# shipped one (weights differ by up to 0.28). Not because of the code: the code of 2026-12-12
+# (efc2b62) trains the same bits here as today's (40 TAE iterations compared). So most likely
+# because of the machine: LibTorch's and OpenBLAS's kernels sum in an order that depends on the
+# CPU: the shipped TAE was trained on 2026-12-12, when the project's benchmarks ran on an AMD
+# EPYC, and this run on an Intel Xeon. Its model
+# scored, seed 1 (seed 2): real clips 37.2 / 38.7 mm, prompt following 79.8 %
 # (78.8 %), turns 53.6 % (55.4 %), spins 71 % (63 %), stop 97.6 % (96.6 %), continuation 4 of 10,
 # 10.3 ms per latent; the shipped model 35.2 / 36.5 mm, 83.7 % (81.4 %), turns 62.5 % (67 %),
 # spins 82 % (68 %), stop 95.7 % (97.3 %), 7 of 10. The shipped TAE tuning (2026-12-14) is this
