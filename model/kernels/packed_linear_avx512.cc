@@ -27,13 +27,14 @@ constexpr int kMaxTileRows = 8;  // rows per register tile: 8 x 2 accumulators o
 enum class Prefetch {
   kNone,  // the panel is already in cache (second and later row tiles)
   // Read once (a single row tile): into L2, not L1. The panel of one call passes through L1
-  // once, so it need not displace what is there; in L2 it stays for the next call when the
-  // layers of a step fit in cache (the default model's head: 3.5 MB of float32 per step), and
-  // a cold panel arrives as fast. Measured on a 2-core Xeon VM (AVX-512, 2 MB of L2 per core),
-  // 1792x1792 at 2 rows on 1 thread, hot / cold: this hint (T1) 0.44 / 0.65 ms in float32,
-  // 0.22 / 0.34 in bfloat16; non-temporal (NTA), which an earlier VM had measured fastest for
-  // cold weights, 1.70 / 1.85 and 0.76 / 0.78 here; T0 as T1; none 0.44 / 1.01. The default
-  // model's latent: 31.9 ms with NTA, 9.7 with T1.
+  // once, so it need not displace what is there; it stays in L2 and the L3 behind it for the
+  // next step when a step's layers fit there (the default model's head: 3.5 MB of float32 per
+  // step), and a panel from memory arrives sooner than with NTA too. Measured on a 2-core Xeon
+  // VM (AVX-512, 2 MB of L2 per core), 1792x1792 at 2 rows on 1 thread, hot / cold: this hint
+  // (T1) 0.44 / 0.65 ms in float32, 0.22 / 0.34 in bfloat16; non-temporal (NTA), which an
+  // earlier VM had measured fastest for cold weights, 1.70 / 1.85 and 0.76 / 0.78 here; T0 as
+  // T1; no prefetch 0.44 / 1.01 in float32. The default model's latent: 31.9 ms with NTA, 9.7
+  // with T1.
   kStream,
   kKeep,  // first of several row tiles: into L1 and L2, where the next tiles find it
 };
