@@ -21,8 +21,9 @@
 //     foot with nothing planted keeps its corners above contact.swing_clearance (ramped in after
 //     lift-off), since a scaled human swing skims the floor. The feet are kept
 //     contact.foot_separation apart across their heading and their soles contact.sole_clearance
-//     apart: a landing or pivoting planted foot is moved away from the other, a foot in swing is
-//     held off it by a row, so that the legs neither cross nor clash in a pivot or a spin.
+//     apart: a landing or pivoting planted foot is moved away from the other (a landing one
+//     alone when the other only pivots: that one bears the weight), a foot in swing is held off
+//     it by a row, so that the legs neither cross nor clash in a pivot or a spin.
 //  5. Solve: Gauss–Newton over the floating base and every joint with MuJoCo's kinematics and
 //     Jacobians (mj_kinematics, mj_comPos, mj_jac), warm-started from the previous frame, with
 //     temporal terms (velocity and acceleration against the previous frames), a small posture

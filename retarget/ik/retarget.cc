@@ -329,19 +329,25 @@ SoleGap WidestSoleGap(const SoleCorners& left, const SoleCorners& right,
   return widest;
 }
 
-// Two planted feet are kept apart where they land or pivot: a foot that moved this frame
-// (`moved`: landed, pivoted) is pushed away from the other, the two sharing the push if both
-// moved, until (1) their origins are contact.foot_separation apart across the feet's mean
-// heading and (2) their soles' footprints contact.sole_clearance apart, the shortest way, found
-// on the separating axes of the two rectangles (their edge normals). The separation row holds
+// How a planted foot's ground pose changed this frame. Ordered: the foot that moved most takes
+// the push that keeps the feet apart.
+enum class FootMove { kHeld = 0, kPivoted = 1, kLanded = 2 };
+
+// Two planted feet are kept apart where they land or pivot: the foot that moved most this frame
+// (`moved`: landed, then pivoted) is pushed away from the other, the two sharing the push if
+// both moved alike, until (1) their origins are contact.foot_separation apart across the feet's
+// mean heading and (2) their soles' footprints contact.sole_clearance apart, the shortest way,
+// found on the separating axes of the two rectangles (their edge normals). The separation row holds
 // the feet apart only while one swings. A landing follows the human foot, which in a quick pivot
 // can come down beside the other one or across it; two feet pivoting on their balls in a spin
 // stay where they are while the body turns over them; a toe pivoting round next to the other
-// foot meets it: each would cross or clash the robot's legs.
-void SeparatePlantedFeet(const RetargetModel& model, RetargetData& data, const bool moved[2]) {
-  if (!moved[0] && !moved[1]) return;
+// foot meets it: each would cross or clash the robot's legs. A foot landing next to one that
+// pivots takes the whole push: the pivoting foot bears the weight, and sharing slid it across
+// the ground (up to 12 cm in one frame in a quick pivot of the demo, 2026-12-14).
+void SeparatePlantedFeet(const RetargetModel& model, RetargetData& data, const FootMove moved[2]) {
+  if (moved[0] == FootMove::kHeld && moved[1] == FootMove::kHeld) return;
   const ContactConfig& c = model.mapping().contact;
-  const double left_share = moved[0] ? (moved[1] ? 0.5 : 1.0) : 0.0;
+  const double left_share = moved[0] == moved[1] ? 0.5 : (moved[0] > moved[1] ? 1.0 : 0.0);
   FootState& left_foot = data.feet[0];
   FootState& right_foot = data.feet[1];
   // Moves the left foot by `push` times its share and the right by the rest, the other way.
@@ -374,7 +380,7 @@ void SeparatePlantedFeet(const RetargetModel& model, RetargetData& data, const b
 // Planted-foot detection with hysteresis, and the ground pose of each newly planted foot.
 void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, bool first) {
   const ContactConfig& c = model.mapping().contact;
-  bool moved[2] = {false, false};
+  FootMove moved[2] = {FootMove::kHeld, FootMove::kHeld};
   for (int side = 0; side < 2; ++side) {
     FootState& foot = data.feet[side];
     const auto speed = [&](int j) {  // horizontal: a landing foot's fall does not count
@@ -405,7 +411,7 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
     if (foot.anchored) {
       const Eigen::Vector3d held = foot.anchor;
       if (!first) PivotPlantedFoot(model, data, side);
-      moved[side] = foot.anchor != held;
+      if (foot.anchor != held) moved[side] = FootMove::kPivoted;
       continue;
     }
     // A new plant. The foot goes down where the human's lands (its target pose; the last
@@ -427,7 +433,7 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
     }
     foot.anchor = AnchorPlacing(mid_world.head<2>(), mid_rest, yaw);
     foot.anchored = true;
-    moved[side] = true;
+    moved[side] = FootMove::kLanded;
   }
   if (data.feet[0].anchored && data.feet[1].anchored) SeparatePlantedFeet(model, data, moved);
 }
