@@ -45,8 +45,9 @@
 # turns ran on into spins: the turn-left-90 probe passed 43 % instead of 58 %). 6500 gave no
 # more (measured 2026-12-14 on the 2026-12-14 run's TAE, latents and decoder stage, AR 65 min):
 # prompt following 79.3 % (4500: 79.8 %), turns 58.0 % (53.6), walks 67 % (74), spins 66 % (71),
-# stop 97.4 % (97.6). Less sampling noise lifts that re-train a little (seed 1): temperature 0.9
-# gave 81.1 %, turns 60.7 %, stop 96.5 %; 0.85 81.4 %, turns 64.3 %, stop 95.0 %. The shipped
+# stop 97.4 % (97.6). Less sampling noise lifts that re-train a little: temperature 0.9 gave
+# 81.1 % (seed 2: 80.6 %), turns 60.7 % (57.1 %), stop 96.5 % (96.2 %); 0.85, seed 1, 81.4 %,
+# turns 64.3 %, stop 95.0 %. The shipped
 # model keeps 0.95: with 0.9 its stop rate fell to 94.4 % (assets/configs/kinema_default.yaml).
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
 # (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
