@@ -47,7 +47,9 @@
 # prompt following 79.3 % (4500: 79.8 %), turns 58.0 % (53.6), walks 67 % (74), spins 66 % (71),
 # stop 97.4 % (97.6). Less sampling noise lifts that re-train a little: temperature 0.9 gave
 # 81.1 % (seed 2: 80.6 %), turns 60.7 % (57.1 %), stop 96.5 % (96.2 %); 0.85, seed 1, 81.4 %,
-# turns 64.3 %, stop 95.0 %. The shipped
+# turns 64.3 %, stop 95.0 %. The AR stage's seed alone moves it further: the same run's AR
+# stage with --seed 2 gave 76.4 %, turns 42 %, spins 56 %, stop 97.3 %, continuation 7 of 10
+# (seed 1: 79.8 %, 53.6 %, 71 %, 97.6 %, 4 of 10). The shipped
 # model keeps 0.95: with 0.9 its stop rate fell to 94.4 % (assets/configs/kinema_default.yaml).
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
 # (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
