@@ -18,11 +18,11 @@
 # iterations), prompt following fell from 79 to 73 % (turns 84 -> 52 %, their heading changes spread
 # wider) while stop rose from 89 to 94 %. With this script's TAE but 60 % follow-ups, half of them
 # turns (`--follow-locomotion 0.6 --follow-families
-# turn_in_place,turn_in_place,turn_in_place,spin,wave,stand_idle`) and END_WEIGHT=3, stop rose to 99
-# % but spins fell to 11 % (they stopped after 137 deg, median), prompt following to 70 %, and the
-# walk-then-turn streams stayed at 1 in 10 (measured 2026-12-13). Checked against the shipped model
-# on 2026-12-12: this script's two draws were byte-identical to those it was trained on, its TAE
-# equal to the shipped one's before tuning once rounded to float16, its latents of the AR draw
+# turn_in_place,turn_in_place,turn_in_place,spin,wave,stand_idle`) and END_WEIGHT=3, stop rose to
+# 99 % but spins fell to 11 % (they stopped after 137 deg, median), prompt following to 70 %, and
+# the walk-then-turn streams stayed at 1 in 10 (measured 2026-12-13). Checked against the shipped
+# model on 2026-12-12: this script's two draws were byte-identical to those it was trained on, its
+# TAE equal to the shipped one's before tuning once rounded to float16, its latents of the AR draw
 # byte-identical and the AR stage's first iterations logged the same losses. A whole run on
 # 2026-12-14 (74 min on 2 cores) still draws the same data (the same statistics), and a stage run
 # twice gives the same bits, but its TAE no longer equals the shipped one (weights differ by up to
@@ -36,19 +36,19 @@
 # stop 95.7 % (97.3 %), 7 of 10. The shipped TAE tuning (2026-12-14) is this script's decoder stage,
 # run on that TAE and the shipped AR weights: its five speeds, encoder anchor and root weight took
 # the real clips' held-out error from 49.3 / 48.4 mm (encoder frozen, real clips as recorded) to
-# 41.6 / 47.6 mm, and the position and path terms over 128-frame windows (2026-12-14) to 35.2 / 36.5
-# mm, with prompt following and stop kept (model/README.md, Training). The decoder stage runs on 1
-# thread, as the shipped tuning did (a run is bit-identical only at the same thread count). The AR
-# stage runs 4500 iterations (measured 2026-12-13 with the model config's sampling: with 3000, as
-# the model before this one, turns ran on into spins: the turn-left-90 probe passed 43 % instead of
-# 58 %). 6500 gave no more (measured 2026-12-14 on the 2026-12-14 run's TAE, latents and decoder
-# stage, AR 65 min): prompt following 79.3 % (4500: 79.8 %), turns 58.0 % (53.6), walks 67 % (74),
-# spins 66 % (71), stop 97.4 % (97.6). Less sampling noise lifts that re-train a little: temperature
-# 0.9 gave 81.1 % (seed 2: 80.6 %), turns 60.7 % (57.1 %), stop 96.5 % (96.2 %); 0.85, seed 1, 81.4
-# %, turns 64.3 %, stop 95.0 %. The AR stage's seed alone moves it further: the same run's AR stage
-# with --seed 2 gave 76.4 %, turns 42 %, spins 56 %, stop 97.3 %, continuation 7 of 10 (seed 1: 79.8
-# %, 53.6 %, 71 %, 97.6 %, 4 of 10). The shipped model keeps 0.95: with 0.9 its stop rate fell to
-# 94.4 % (assets/configs/kinema_default.yaml).
+# 41.6 / 47.6 mm, and the position and path terms over 128-frame windows (2026-12-14) to
+# 35.2 / 36.5 mm, with prompt following and stop kept (model/README.md, Training). The decoder stage
+# runs on 1 thread, as the shipped tuning did (a run is bit-identical only at the same thread
+# count). The AR stage runs 4500 iterations (measured 2026-12-13 with the model config's sampling:
+# with 3000, as the model before this one, turns ran on into spins: the turn-left-90 probe passed
+# 43 % instead of 58 %). 6500 gave no more (measured 2026-12-14 on the 2026-12-14 run's TAE, latents
+# and decoder stage, AR 65 min): prompt following 79.3 % (4500: 79.8 %), turns 58.0 % (53.6), walks
+# 67 % (74), spins 66 % (71), stop 97.4 % (97.6). Less sampling noise lifts that re-train a little:
+# temperature 0.9 gave 81.1 % (seed 2: 80.6 %), turns 60.7 % (57.1 %), stop 96.5 % (96.2 %); 0.85,
+# seed 1, 81.4 %, turns 64.3 %, stop 95.0 %. The AR stage's seed alone moves it further: the same
+# run's AR stage with --seed 2 gave 76.4 %, turns 42 %, spins 56 %, stop 97.3 %, continuation 7 of
+# 10 (seed 1: 79.8 %, 53.6 %, 71 %, 97.6 %, 4 of 10). The shipped model keeps 0.95: with 0.9 its
+# stop rate fell to 94.4 % (assets/configs/kinema_default.yaml).
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
 # (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
 # decoder tuning, while its heading reconstruction and the AR stage's turns got worse.
