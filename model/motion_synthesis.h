@@ -24,6 +24,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -106,6 +107,10 @@ struct ClipSamplerConfig {
   double two_segment_fraction = 0.35;  // share of clips with two segments
   double transition_seconds = 0.4;     // s
   std::vector<std::string> families;   // registry names to draw from; empty = all
+  // Registry name -> factor on that family's sampling weight (absent: 1). A data set for the AR
+  // stage draws the families whose amount of motion the text sets (a turn's angle) more often.
+  // Empty draws exactly as before.
+  std::map<std::string, double> family_weights;
   // Follow-ups: this share of the two-segment clips is a locomotion segment (walking, running,
   // any gait that travels) followed by one of follow_locomotion_families. Drawn uniformly,
   // such a pair is rare (~1 in 60 for a walk then a turn), yet it is what a stream does when a

@@ -1,5 +1,6 @@
 // kinema_dataset: the procedural, captioned motion data set (model/dataset_writer.h).
-//   kinema_dataset generate OUT --count N --seed S [--threads 2] [--families a,b] [...]
+//   kinema_dataset generate OUT --count N --seed S [--threads 2] [--families a,b]
+//                           [--family-weight turn_in_place=2.5] [...]
 //   kinema_dataset stats OUT          what a written data set holds, read back from its files
 //   kinema_dataset report [--real F]  realism: generated jumps vs a real clip, gait vs literature
 //   kinema_dataset render DIR         one stick-figure PNG per family (docs/dataset/)
@@ -7,6 +8,7 @@
 //   kinema_dataset lexicon DIR --encoder F   add the WordNet synonym lexicon to a text encoder
 // Exit status 0 on success, 1 on failure, 2 on a bad command line.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <fstream>
@@ -62,6 +64,28 @@ int main(int argc, char** argv) {
       ->add_option("--follow-families", config.clips.follow_locomotion_families,
                    "what follows the locomotion (comma list; default turn_in_place)")
       ->delimiter(',');
+  std::vector<std::string> family_weights;
+  generate
+      ->add_option("--family-weight", family_weights,
+                   "NAME=FACTOR: draw a family FACTOR times as often as the registry's weight "
+                   "(comma list, e.g. turn_in_place=2.5,spin=2; default 1 for every family)")
+      ->delimiter(',')
+      ->check(
+          [](const std::string& item) -> std::string {
+            const size_t eq = item.find('=');
+            if (eq == std::string::npos || eq == 0)
+              return "expected NAME=FACTOR, got '" + item + "'";
+            try {
+              size_t used = 0;
+              const double factor = std::stod(item.substr(eq + 1), &used);
+              if (used != item.size() - eq - 1 || !(factor > 0.0) || !std::isfinite(factor))
+                throw std::invalid_argument(item);
+            } catch (const std::exception&) {
+              return "expected a factor > 0 after '=' in '" + item + "'";
+            }
+            return "";
+          },
+          "NAME=FACTOR");
   generate
       ->add_option("--follow-moving", config.clips.follow_moving_share,
                    "share of the follow-up turns that begin mid-stride: the locomotion does not "
@@ -109,6 +133,12 @@ int main(int argc, char** argv) {
   }
   try {
     if (generate->parsed()) {
+      // Checked by the option's validator: NAME=FACTOR with FACTOR > 0. An unknown NAME is
+      // refused by the sampler, with the valid names.
+      for (const std::string& item : family_weights) {
+        const size_t eq = item.find('=');
+        config.clips.family_weights[item.substr(0, eq)] = std::stod(item.substr(eq + 1));
+      }
       const DatasetSummary s = WriteDataset(out, config, ProgressPrinter(stderr));
       std::printf("%s: %lld clips (%lld two-segment), %.2f h of motion in %.1f s (%.1f clips/s)\n",
                   out.c_str(), static_cast<long long>(s.clips),

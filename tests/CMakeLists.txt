@@ -124,8 +124,14 @@ add_test(NAME dataset_generate_is_deterministic COMMAND sh -c
 add_test(NAME dataset_rejects_bad_arguments COMMAND sh -c
          "out=$(\"$0\" generate /tmp/kinema_dataset_unused --count 0 2>&1); [ $? -eq 2 ] && echo \"$out\" | grep -q -- '--count' && out=$(\"$0\" generate /tmp/kinema_dataset_unused --max-seconds 30 2>&1); [ $? -eq 2 ] && echo \"$out\" | grep -q -- '--max-seconds' && rm -rf \"$1\" && mkdir -p \"$1\" && touch \"$1/keep\" && out=$(\"$0\" generate \"$1\" --count 2 2>&1); [ $? -eq 1 ] && echo \"$out\" | grep -q 'holds no data set' && [ ! -e \"$1/motions\" ]"
          $<TARGET_FILE:kinema_dataset> ${CMAKE_CURRENT_BINARY_DIR}/dataset_foreign)
+# A family weight must be NAME=FACTOR with FACTOR > 0 (status 2, naming the option) and name a
+# family of the registry (status 1, naming it).
+add_test(NAME dataset_rejects_bad_family_weight COMMAND sh -c
+         "out=$(\"$0\" generate /tmp/kinema_dataset_unused --count 2 --family-weight spin=0 2>&1); [ $? -eq 2 ] && echo \"$out\" | grep -q -- '--family-weight' && out=$(\"$0\" generate /tmp/kinema_dataset_unused --count 2 --family-weight spin 2>&1); [ $? -eq 2 ] && echo \"$out\" | grep -q 'NAME=FACTOR' && out=$(\"$0\" generate /tmp/kinema_dataset_unused --count 2 --family-weight moonwalk=2 2>&1); [ $? -eq 1 ] && echo \"$out\" | grep -q \"unknown motion family 'moonwalk'\""
+         $<TARGET_FILE:kinema_dataset>)
 set_tests_properties(dataset_generate dataset_rejects_bad_family dataset_generate_is_deterministic
-                     dataset_rejects_bad_arguments PROPERTIES LABELS integration)
+                     dataset_rejects_bad_arguments dataset_rejects_bad_family_weight
+                     PROPERTIES LABELS integration)
 
 # The whole tree is clang-formatted (the committed .clang-format).
 add_test(NAME format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})

@@ -299,27 +299,39 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
     throw std::invalid_argument(message.str());
   }
   const std::vector<MotionFamily> all = MotionFamilies();
+  const auto unknown = [&all](const std::string& what, const std::string& name) {
+    std::string valid;
+    for (const MotionFamily& f : all) valid += (valid.empty() ? "" : ", ") + std::string(f.name);
+    return std::invalid_argument(what + "unknown motion family '" + name + "'; valid: " + valid);
+  };
   std::vector<const MotionFamily*> pool;
   if (config.families.empty()) {
     for (const MotionFamily& family : all) pool.push_back(&family);
   } else {
     for (const std::string& name : config.families) {
       const MotionFamily* family = FindMotionFamily(all, name);
-      if (family == nullptr) {
-        std::string valid;
-        for (const MotionFamily& f : all)
-          valid += (valid.empty() ? "" : ", ") + std::string(f.name);
-        throw std::invalid_argument("unknown motion family '" + name + "'; valid: " + valid);
-      }
+      if (family == nullptr) throw unknown("", name);
       pool.push_back(family);
     }
   }
+  for (const auto& [name, factor] : config.family_weights) {
+    if (FindMotionFamily(all, name) == nullptr) throw unknown("family weight: ", name);
+    if (!(std::isfinite(factor) && factor > 0.0)) {
+      std::ostringstream message;
+      message << "family weight of '" << name << "': expected a factor > 0, got " << factor;
+      throw std::invalid_argument(message.str());
+    }
+  }
+  const auto weight_of = [&config](const MotionFamily* family) {
+    const auto factor = config.family_weights.find(std::string(family->name));
+    return family->weight * (factor == config.family_weights.end() ? 1.0 : factor->second);
+  };
   double total_weight = 0.0;
-  for (const MotionFamily* family : pool) total_weight += family->weight;
+  for (const MotionFamily* family : pool) total_weight += weight_of(family);
   const auto draw_family = [&]() -> const MotionFamily* {
     double u = rng.Uniform() * total_weight;
     for (const MotionFamily* family : pool) {
-      u -= family->weight;
+      u -= weight_of(family);
       if (u < 0.0) return family;
     }
     return pool.back();

@@ -497,6 +497,10 @@ DatasetSummary WriteDataset(const std::string& directory, const DatasetConfig& c
                       {"test_fraction", config.test_fraction},
                       {"captions_per_clip", config.captions_per_clip},
                       {"heldout_captions", config.heldout_captions}};
+  // Only when set: a data set drawn with the registry's weights keeps the metadata it had.
+  if (!config.clips.family_weights.empty()) {
+    meta["settings"]["family_weights"] = config.clips.family_weights;
+  }
   WriteString(root / "dataset.json", meta.dump(2) + "\n");
   summary.seconds = elapsed();
   if (progress) progress({n, n, summary.frames, summary.seconds});

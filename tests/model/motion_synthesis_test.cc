@@ -8,7 +8,10 @@
 #include <cmath>
 #include <functional>
 #include <stdexcept>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "model/motion_codec.h"
 #include "model/motion_quality.h"
@@ -424,6 +427,38 @@ TEST(MotionSynthesisTest, FollowUpsPutTheNamedFamiliesAfterLocomotionAndZeroChan
   follow.follow_locomotion_families = {"moonwalk"};
   Rng d = Rng::ForStream(9, 0);
   EXPECT_THROW(SampleClipSpec(d, follow), std::invalid_argument);
+}
+
+TEST(MotionSynthesisTest, AFamilyWeightDrawsThatFamilyMoreOftenAndOneChangesNothing) {
+  ClipSamplerConfig plain;
+  plain.two_segment_fraction = 0.0;
+  ClipSamplerConfig ones = plain;
+  ones.family_weights = {{"turn_in_place", 1.0}};
+  ClipSamplerConfig more = plain;
+  more.family_weights = {{"turn_in_place", 4.0}};
+  int plain_turns = 0, more_turns = 0;
+  const int clips = 2000;
+  for (int i = 0; i < clips; ++i) {
+    Rng a = Rng::ForStream(5, static_cast<uint64_t>(i));
+    Rng b = Rng::ForStream(5, static_cast<uint64_t>(i));
+    Rng c = Rng::ForStream(5, static_cast<uint64_t>(i));
+    const ClipSpec before = SampleClipSpec(a, plain);
+    const ClipSpec same = SampleClipSpec(b, ones);
+    ASSERT_EQ(before.segments[0].family, same.segments[0].family) << i;
+    plain_turns += before.segments[0].family == "turn_in_place";
+    more_turns += SampleClipSpec(c, more).segments[0].family == "turn_in_place";
+  }
+  // The registry gives turns 1.0 of 19.6: about 5 % of the clips. Four times that weight is
+  // 4.0 of 22.6: about 18 %.
+  EXPECT_NEAR(plain_turns / static_cast<double>(clips), 1.0 / 19.6, 0.015);
+  EXPECT_NEAR(more_turns / static_cast<double>(clips), 4.0 / 22.6, 0.025);
+  for (const auto& [name, factor] : std::vector<std::pair<std::string, double>>{
+           {"moonwalk", 2.0}, {"spin", 0.0}, {"spin", -1.0}, {"spin", std::nan("")}}) {
+    ClipSamplerConfig bad = plain;
+    bad.family_weights = {{name, factor}};
+    Rng d = Rng::ForStream(5, 0);
+    EXPECT_THROW(SampleClipSpec(d, bad), std::invalid_argument) << name << " " << factor;
+  }
 }
 
 // Horizontal pelvis speed around frame f (central difference over +-2 frames), m/s.
