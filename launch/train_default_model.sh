@@ -48,7 +48,13 @@
 # seed 1, 81.4 %, turns 64.3 %, stop 95.0 %. The AR stage's seed alone moves it further: the same
 # run's AR stage with --seed 2 gave 76.4 %, turns 42 %, spins 56 %, stop 97.3 %, continuation 7 of
 # 10 (seed 1: 79.8 %, 53.6 %, 71 %, 97.6 %, 4 of 10). The shipped model keeps 0.95: with 0.9 its
-# stop rate fell to 94.4 % (assets/configs/kinema_default.yaml).
+# stop rate fell to 94.4 % (assets/configs/kinema_default.yaml). Drawing turns 2.5 and spins 2
+# times as often for the AR draw (kinema_dataset generate --family-weight
+# turn_in_place=2.5,spin=2, 12000 clips; same TAE, 2026-12-14) lifted turns to 65.2 % but
+# dropped squats to 52 % (prompt following 73.4 %): not used. With the evaluation's 20 turn
+# captions (16 before; 2026-12-14) the re-train scores 81.0 % (seed 2: 82.5 %), turns 58 %
+# (61 %), stop 97.8 % (97.8 %); the shipped model 82.2 % (82.0 %), turns 64 % (71 %), stop
+# 95.5 % (95.8 %).
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
 # (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
 # decoder tuning, while its heading reconstruction and the AR stage's turns got worse.

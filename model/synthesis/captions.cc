@@ -191,7 +191,8 @@ Phrases Turn(const TurnParams& p, Rng& rng, bool train) {
     }
     return out;
   }
-  return {"rotates " + angle + " to the " + s, "pivots to the " + s, "swivels " + s + " " + angle};
+  return {"rotates " + angle + " to the " + s, "pivots to the " + s, "swivels " + s + " " + angle,
+          "pivots " + s + " " + angle, "rotates to the " + s};
 }
 
 Phrases Jump(const JumpParams& p, Rng& rng, bool train) {
@@ -257,7 +258,8 @@ Phrases Wave(const WaveParams& p, bool train) {
     if (!both) out.push_back("waves with the " + SideOf(p.hand) + " arm");
     return out;
   }
-  return {"greets with a wave of " + hand, "signals hello with " + hand};
+  return {"greets with a wave of " + hand, "signals hello with " + hand, "beckons with " + hand,
+          "gives a wave with " + hand};
 }
 
 Phrases RaiseArms(const RaiseArmsParams& p, Rng& rng, bool train) {
@@ -458,6 +460,8 @@ std::vector<std::string> HeldOutPhrases() {
           "ducks",
           "greets",
           "signals",
+          "beckons",
+          "gives a wave",
           "elevates",
           "level with the chest",
           "spreads",

@@ -7,7 +7,10 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <string>
 
+#include "model/evaluation/parts.h"
 #include "model/model_config.h"
 #include "model/motion_synthesis.h"
 #include "model/motionstreamer.h"
@@ -122,6 +125,25 @@ TEST(EvaluationProbeTest, WaveRightHandNeedsTheRightHandUpAndSwinging) {
 TEST(EvaluationProbeTest, EmptyMotionFailsEveryProbe) {
   for (const ProbedFamily& family : ProbedFamilies()) {
     EXPECT_FALSE(family.probe({}, 30.0).success) << family.name;
+  }
+}
+
+// The protocol: at least 20 held-out captions per family, about half of them with words
+// no training caption uses.
+TEST(EvaluationCaptionsTest, EveryFamilyHasTwentyDistinctHeldOutCaptions) {
+  for (const ProbedFamily& family : ProbedFamilies()) {
+    for (uint64_t seed : {1, 2}) {
+      const auto captions = evaluation_parts::HeldOutCaptions(family, 20, seed);
+      std::set<std::string> distinct;
+      int unseen_words = 0;
+      for (const auto& [caption, tier] : captions) {
+        distinct.insert(caption);
+        unseen_words += tier == "unseen words";
+      }
+      EXPECT_EQ(captions.size(), 20u) << family.name << " seed " << seed;
+      EXPECT_EQ(distinct.size(), captions.size()) << family.name;
+      EXPECT_GE(unseen_words, 8) << family.name;
+    }
   }
 }
 
