@@ -54,7 +54,8 @@
 # dropped squats to 52 % (prompt following 73.4 %): not used. With the evaluation's 20 turn
 # captions (16 before; 2026-12-14) the re-train scores 81.0 % (seed 2: 82.5 %), turns 58 %
 # (61 %), stop 97.8 % (97.8 %); the shipped model 82.2 % (82.0 %), turns 64 % (71 %), stop
-# 95.5 % (95.8 %).
+# 95.5 % (95.8 %). A transformer of 6 layers instead of 4 (same TAE, data and seed; AR ~1 h)
+# did worse: 77.5 %, turns 53 %, spins 48 % (4 layers: 68 %), stop 97.2 %.
 # The TAE trains on its data set alone. With a fifth of its windows from the real clips
 # (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
 # decoder tuning, while its heading reconstruction and the AR stage's turns got worse.
