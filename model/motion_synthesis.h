@@ -107,9 +107,9 @@ struct ClipSamplerConfig {
   double two_segment_fraction = 0.35;  // share of clips with two segments
   double transition_seconds = 0.4;     // s
   std::vector<std::string> families;   // registry names to draw from; empty = all
-  // Registry name -> factor on that family's sampling weight (absent: 1). A data set for the AR
-  // stage draws the families whose amount of motion the text sets (a turn's angle) more often.
-  // Empty draws exactly as before.
+  // Registry name -> factor on that family's sampling weight (absent: 1), e.g. to draw turns,
+  // whose angle the caption sets, more often (measured for the default model's AR stage and not
+  // used there: launch/train_default_model.sh). Empty draws exactly as before.
   std::map<std::string, double> family_weights;
   // Follow-ups: this share of the two-segment clips is a locomotion segment (walking, running,
   // any gait that travels) followed by one of follow_locomotion_families. Drawn uniformly,
