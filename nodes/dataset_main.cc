@@ -21,6 +21,24 @@
 #include "model/synonym_lexicon.h"
 #include "model/training_data.h"
 
+namespace {
+
+// "NAME=FACTOR" -> name and factor; "" when it parses with FACTOR > 0, else what is wrong.
+std::string ParseFamilyWeight(const std::string& item, std::string* name, double* factor) {
+  const size_t eq = item.find('=');
+  if (eq == std::string::npos || eq == 0) return "expected NAME=FACTOR, got '" + item + "'";
+  *name = item.substr(0, eq);
+  try {
+    size_t used = 0;
+    *factor = std::stod(item.substr(eq + 1), &used);
+    if (used == item.size() - eq - 1 && *factor > 0.0 && std::isfinite(*factor)) return "";
+  } catch (const std::exception&) {
+  }
+  return "expected a factor > 0 after '=' in '" + item + "'";
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace kinema::model;
   CLI::App app("Procedural, captioned motion data set in the HumanML3D-272 layout.");
@@ -71,19 +89,10 @@ int main(int argc, char** argv) {
                    "(comma list, e.g. turn_in_place=2.5,spin=2; default 1 for every family)")
       ->delimiter(',')
       ->check(
-          [](const std::string& item) -> std::string {
-            const size_t eq = item.find('=');
-            if (eq == std::string::npos || eq == 0)
-              return "expected NAME=FACTOR, got '" + item + "'";
-            try {
-              size_t used = 0;
-              const double factor = std::stod(item.substr(eq + 1), &used);
-              if (used != item.size() - eq - 1 || !(factor > 0.0) || !std::isfinite(factor))
-                throw std::invalid_argument(item);
-            } catch (const std::exception&) {
-              return "expected a factor > 0 after '=' in '" + item + "'";
-            }
-            return "";
+          [](const std::string& item) {
+            std::string name;
+            double factor = 0.0;
+            return ParseFamilyWeight(item, &name, &factor);
           },
           "NAME=FACTOR");
   generate
@@ -133,11 +142,13 @@ int main(int argc, char** argv) {
   }
   try {
     if (generate->parsed()) {
-      // Checked by the option's validator: NAME=FACTOR with FACTOR > 0. An unknown NAME is
-      // refused by the sampler, with the valid names.
+      // Each item passed the option's check; an unknown NAME is refused by the sampler, with
+      // the valid names.
       for (const std::string& item : family_weights) {
-        const size_t eq = item.find('=');
-        config.clips.family_weights[item.substr(0, eq)] = std::stod(item.substr(eq + 1));
+        std::string name;
+        double factor = 0.0;
+        ParseFamilyWeight(item, &name, &factor);
+        config.clips.family_weights[name] = factor;
       }
       const DatasetSummary s = WriteDataset(out, config, ProgressPrinter(stderr));
       std::printf("%s: %lld clips (%lld two-segment), %.2f h of motion in %.1f s (%.1f clips/s)\n",

@@ -322,17 +322,20 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
       throw std::invalid_argument(message.str());
     }
   }
-  const auto weight_of = [&config](const MotionFamily* family) {
-    const auto factor = config.family_weights.find(std::string(family->name));
-    return family->weight * (factor == config.family_weights.end() ? 1.0 : factor->second);
-  };
+  // Each pool entry's sampling weight, with its factor: looked up once, not per draw.
+  std::vector<double> weights;
   double total_weight = 0.0;
-  for (const MotionFamily* family : pool) total_weight += weight_of(family);
+  for (const MotionFamily* family : pool) {
+    const auto factor = config.family_weights.find(std::string(family->name));
+    weights.push_back(family->weight *
+                      (factor == config.family_weights.end() ? 1.0 : factor->second));
+    total_weight += weights.back();
+  }
   const auto draw_family = [&]() -> const MotionFamily* {
     double u = rng.Uniform() * total_weight;
-    for (const MotionFamily* family : pool) {
-      u -= weight_of(family);
-      if (u < 0.0) return family;
+    for (size_t i = 0; i < pool.size(); ++i) {
+      u -= weights[i];
+      if (u < 0.0) return pool[i];
     }
     return pool.back();
   };
