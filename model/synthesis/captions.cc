@@ -174,41 +174,25 @@ Phrases Turn(const TurnParams& p, Rng& rng, bool train) {
     const std::string wise = p.angle > 0.0 ? "counter-clockwise" : "clockwise";
     const std::string amount = SpinWords(p.angle, rng);
     if (train) {
-      Phrases out = {"spins around " + amount, "spins " + amount + " to the " + s,
-                     "spins around " + wise + " " + amount, "spins " + s + " " + amount};
-      // A spin without an amount is a full turn or more in everyday speech: half a turn is
-      // always named, so that "spins clockwise" does not also mean 180 degrees.
-      if (deg > 300.0) {
-        out.push_back("spins " + wise);
-        out.push_back("does a spin to the " + s);
-      }
-      return out;
+      return {"spins around " + amount, "spins " + wise, "spins " + amount + " to the " + s,
+              "spins around " + wise + " " + amount, "does a spin to the " + s};
     }
-    if (deg > 300.0) return {"twirls around " + amount, "pirouettes " + wise};
-    return {"twirls around " + amount, "pirouettes " + amount};
+    return {"twirls around " + amount, "pirouettes " + wise};
   }
   const std::string angle = AngleWords(p.angle);
   if (train) {
-    Phrases out = {"turns to the " + s + " " + angle, "turns " + s + " " + angle,
-                   "turns " + angle + " to the " + s, "turns " + s + " by " + angle};
-    // Without an angle, "turns left" means about ninety degrees, as in everyday speech (and in
-    // the evaluation's probe); any other angle is always named, or "around" for half a turn.
+    Phrases out = {"turns to the " + s, "turns to the " + s + " " + angle,
+                   "turns " + s + " " + angle, "turns " + angle + " to the " + s};
     if (deg > 160.0) {
       out.push_back("turns around");
       out.push_back("turns around to the " + s);
     } else if (deg > 70.0 && deg < 110.0) {
-      out.push_back("turns to the " + s);
-      out.push_back("turns " + s);
       out.push_back("makes a quarter turn to the " + s);
     }
     return out;
   }
-  if (deg > 70.0 && deg < 110.0) {
-    return {"rotates " + angle + " to the " + s, "pivots to the " + s, "swivels " + s + " " + angle,
-            "pivots " + s + " " + angle, "rotates to the " + s};
-  }
-  return {"rotates " + angle + " to the " + s, "swivels " + s + " " + angle,
-          "pivots " + s + " " + angle};
+  return {"rotates " + angle + " to the " + s, "pivots to the " + s, "swivels " + s + " " + angle,
+          "pivots " + s + " " + angle, "rotates to the " + s};
 }
 
 Phrases Jump(const JumpParams& p, Rng& rng, bool train) {

@@ -86,53 +86,6 @@ TEST(MotionCaptionsTest, ExamplesFromTheIssue) {
   EXPECT_TRUE(right_hand);
 }
 
-// "turns left" without an angle is a turn of about ninety degrees, "spins" without an amount a
-// full turn or more: every other turn or spin names how far it goes.
-TEST(MotionCaptionsTest, OnlyQuarterTurnsAndFullSpinsLeaveTheirAmountUnsaid) {
-  const double degree = 3.14159265358979 / 180.0;
-  const auto names_amount = [](const std::string& c) {
-    return ContainsPhrase(c, "degrees") || ContainsPhrase(c, "around") ||
-           ContainsPhrase(c, "quarter") || ContainsPhrase(c, "half") ||
-           ContainsPhrase(c, "halfway");
-  };
-  Rng rng(5);
-  for (CaptionPool pool : {CaptionPool::kTraining, CaptionPool::kHeldOut}) {
-    for (double angle : {45.0, -135.0, 180.0, 90.0}) {
-      TurnParams turn;
-      turn.angle = angle * degree;
-      bool unsaid = false;
-      for (int i = 0; i < 100; ++i) {
-        const std::string c = CaptionSegment(turn, rng, pool);
-        if (angle != 90.0) EXPECT_TRUE(names_amount(c)) << c;
-        unsaid |= !names_amount(c);
-      }
-      if (angle == 90.0) EXPECT_TRUE(unsaid) << "no quarter turn captioned without its angle";
-    }
-    for (double angle : {180.0, -360.0}) {
-      TurnParams spin;
-      spin.spin = true;
-      spin.angle = angle * degree;
-      bool unsaid = false;
-      for (int i = 0; i < 100; ++i) {
-        const std::string c = CaptionSegment(spin, rng, pool);
-        unsaid |= !ContainsPhrase(c, "half") && !ContainsPhrase(c, "halfway") &&
-                  !ContainsPhrase(c, "full") && !ContainsPhrase(c, "circle") &&
-                  !ContainsPhrase(c, "twice");
-      }
-      EXPECT_EQ(unsaid, angle != 180.0) << angle << " degree spin";
-    }
-  }
-  // The demo's "turns left" is a training phrasing of a quarter turn.
-  TurnParams quarter;
-  quarter.angle = 90.0 * degree;
-  bool turns_left = false;
-  for (int i = 0; i < 100; ++i) {
-    const std::string c = CaptionSegment(quarter, rng, CaptionPool::kTraining);
-    turns_left |= c.size() > 11 && c.compare(c.size() - 11, 11, " turns left") == 0;
-  }
-  EXPECT_TRUE(turns_left);
-}
-
 TEST(MotionCaptionsTest, EveryFamilyHasSeveralTemplatesInBothPools) {
   for (const MotionParams& params : SampleParams(10)) {
     EXPECT_GE(CaptionTemplateCount(params, CaptionPool::kTraining), 4);
