@@ -8,57 +8,16 @@
 # clips) -> the text encoder's WordNet synonym lexicon (seconds) -> evaluation report (the real
 # clips' TAE error on their last 40 %, the procedural clips' on the TAE draw's test split, as in the
 # shipped model's report).
-# Two draws of the procedural data set, as the shipped model in assets/models/default/ was trained:
-# the TAE learns the default draw (clips up to 10 s); the AR stage learns the TAE's latents of a
-# second draw, normalised with the first's statistics, whose clips last at most 8 s, so that a
-# motion's sampled length stays well inside the model's 77-latent block, and 30 % of whose
-# two-segment clips are locomotion followed by a turn, a spin, a wave or standing, half of the turns
-# and spins beginning mid-stride. The AR stage sees each caption's clip whole (76-latent windows).
-# With the TAE trained on the second draw instead (measured on 2026-12-13, AR --end-weight 3, 3600
-# iterations), prompt following fell from 79 to 73 % (turns 84 -> 52 %, their heading changes spread
-# wider) while stop rose from 89 to 94 %. With this script's TAE but 60 % follow-ups, half of them
-# turns (`--follow-locomotion 0.6 --follow-families
-# turn_in_place,turn_in_place,turn_in_place,spin,wave,stand_idle`) and END_WEIGHT=3, stop rose to
-# 99 % but spins fell to 11 % (they stopped after 137 deg, median), prompt following to 70 %, and
-# the walk-then-turn streams stayed at 1 in 10 (measured 2026-12-13). Checked against the shipped
-# model on 2026-12-12: this script's two draws were byte-identical to those it was trained on, its
-# TAE equal to the shipped one's before tuning once rounded to float16, its latents of the AR draw
-# byte-identical and the AR stage's first iterations logged the same losses. A whole run on
-# 2026-12-14 (74 min on 2 cores) still draws the same data (the same statistics), and a stage run
-# twice gives the same bits, but its TAE no longer equals the shipped one (weights differ by up to
-# 0.28). Not because of the code: the code of 2026-12-12 (efc2b62) trains the same bits here as
-# today's (40 TAE iterations compared). So most likely because of the machine: LibTorch's and
-# OpenBLAS's kernels sum in an order that depends on the CPU: the shipped TAE was trained on
-# 2026-12-12, when the project's benchmarks ran on an AMD EPYC, and this run on an Intel Xeon. Its
-# model scored, seed 1 (seed 2): real clips 37.2 / 38.7 mm, prompt following 79.8 % (78.8 %), turns
-# 53.6 % (55.4 %), spins 71 % (63 %), stop 97.6 % (96.6 %), continuation 4 of 10, 10.3 ms per
-# latent; the shipped model 35.2 / 36.5 mm, 83.7 % (81.4 %), turns 62.5 % (67 %), spins 82 % (68 %),
-# stop 95.7 % (97.3 %), 7 of 10. The shipped TAE tuning (2026-12-14) is this script's decoder stage,
-# run on that TAE and the shipped AR weights: its five speeds, encoder anchor and root weight took
-# the real clips' held-out error from 49.3 / 48.4 mm (encoder frozen, real clips as recorded) to
-# 41.6 / 47.6 mm, and the position and path terms over 128-frame windows (2026-12-14) to
-# 35.2 / 36.5 mm, with prompt following and stop kept (model/README.md, Training). The decoder stage
-# runs on 1 thread, as the shipped tuning did (a run is bit-identical only at the same thread
-# count). The AR stage runs 4500 iterations (measured 2026-12-13 with the model config's sampling:
-# with 3000, as the model before this one, turns ran on into spins: the turn-left-90 probe passed
-# 43 % instead of 58 %). 6500 gave no more (measured 2026-12-14 on the 2026-12-14 run's TAE, latents
-# and decoder stage, AR 65 min): prompt following 79.3 % (4500: 79.8 %), turns 58.0 % (53.6), walks
-# 67 % (74), spins 66 % (71), stop 97.4 % (97.6). Less sampling noise lifts that re-train a little:
-# temperature 0.9 gave 81.1 % (seed 2: 80.6 %), turns 60.7 % (57.1 %), stop 96.5 % (96.2 %); 0.85,
-# seed 1, 81.4 %, turns 64.3 %, stop 95.0 %. The AR stage's seed alone moves it further: the same
-# run's AR stage with --seed 2 gave 76.4 %, turns 42 %, spins 56 %, stop 97.3 %, continuation 7 of
-# 10 (seed 1: 79.8 %, 53.6 %, 71 %, 97.6 %, 4 of 10). The shipped model keeps 0.95: with 0.9 its
-# stop rate fell to 94.4 % (assets/configs/kinema_default.yaml). Drawing turns 2.5 and spins 2
-# times as often for the AR draw (kinema_dataset generate --family-weight
-# turn_in_place=2.5,spin=2, 12000 clips; same TAE, 2026-12-14) lifted turns to 65.2 % but
-# dropped squats to 52 % (prompt following 73.4 %): not used. With the evaluation's 20 turn
-# captions (16 before; 2026-12-14) the re-train scores 81.0 % (seed 2: 82.5 %), turns 58 %
-# (61 %), stop 97.8 % (97.8 %); the shipped model 82.2 % (82.0 %), turns 64 % (71 %), stop
-# 95.5 % (95.8 %). A transformer of 6 layers instead of 4 (same TAE, data and seed; AR ~1 h)
-# did worse: 77.5 %, turns 53 %, spins 48 % (4 layers: 68 %), stop 97.2 %.
-# The TAE trains on its data set alone. With a fifth of its windows from the real clips
-# (kinema_train tae --real-clip) the real clips' held-out error stayed at 52 / 60 mm after the
-# decoder tuning, while its heading reconstruction and the AR stage's turns got worse.
+# Two draws of the procedural data set: the TAE learns the default draw (clips up to 10 s); the
+# AR stage learns the TAE's latents of a second draw, normalised with the first's statistics,
+# whose clips last at most 8 s (a motion's sampled length stays well inside the model's 77-latent
+# block) and 30 % of whose two-segment clips are locomotion followed by a turn, a spin, a wave or
+# standing, half of the turns and spins beginning mid-stride. The AR stage sees each caption's clip
+# whole (76-latent windows). The decoder stage runs on 1 thread, as the shipped tuning did: a run
+# is bit-identical only at the same thread count and on the same kind of CPU. Every choice here
+# was measured against the alternatives (TAE draw, follow-up mix, iterations, sampling noise,
+# family weights, transformer depth, real clips in the TAE): model/README.md, "What the default
+# recipe was measured against".
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted
