@@ -13,9 +13,9 @@
 #include <cmath>
 #include <vector>
 
-#include "model/motion_codec.h"
-#include "model/normalizer.h"
-#include "model/rotation.h"
+#include "model/motion/motion_codec.h"
+#include "model/motion/normalizer.h"
+#include "model/motion/rotation.h"
 
 namespace {
 

@@ -1,5 +1,5 @@
 // fast_sampling_bench: MotionStreamer at the published sizes (random weights) in exact mode
-// and in every sampling preset (model/sampling_presets.h), at several thread counts and
+// and in every sampling preset (model/sampling/sampling_presets.h), at several thread counts and
 // stream counts. Prints JSON; every time is a median over --repeats rounds, all presets
 // measured in the same run.
 //
@@ -22,11 +22,11 @@
 #include <thread>
 
 #include "bench/published_model.h"
-#include "model/blas_info.h"
 #include "model/kernels/memory_bandwidth.h"
 #include "model/kernels/packed_linear.h"
-#include "model/sampling_presets.h"
-#include "model/torch_runtime.h"
+#include "model/sampling/sampling_presets.h"
+#include "model/torch/blas_info.h"
+#include "model/torch/torch_runtime.h"
 
 namespace {
 

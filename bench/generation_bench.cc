@@ -31,11 +31,11 @@
 #include <thread>
 #include <vector>
 
-#include "model/blas_info.h"
-#include "model/generation_service.h"
-#include "model/motionstreamer.h"
+#include "model/generation/generation_service.h"
 #include "model/random_model.h"
-#include "model/torch_runtime.h"
+#include "model/torch/blas_info.h"
+#include "model/torch/motionstreamer.h"
+#include "model/torch/torch_runtime.h"
 
 namespace {
 

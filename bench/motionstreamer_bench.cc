@@ -34,12 +34,12 @@
 #include <vector>
 
 #include "bench/published_model.h"
-#include "model/blas_info.h"
-#include "model/motionstreamer.h"
-#include "model/npy.h"
+#include "model/checkpoint/state_dict.h"
+#include "model/motion/npy.h"
 #include "model/random_model.h"
-#include "model/torch_runtime.h"
-#include "model/weights.h"
+#include "model/torch/blas_info.h"
+#include "model/torch/motionstreamer.h"
+#include "model/torch/torch_runtime.h"
 
 namespace {
 

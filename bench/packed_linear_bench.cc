@@ -26,7 +26,7 @@
 
 #include "model/kernels/memory_bandwidth.h"
 #include "model/kernels/packed_linear.h"
-#include "model/torch_runtime.h"
+#include "model/torch/torch_runtime.h"
 
 namespace {
 

@@ -18,13 +18,14 @@
 #include <string>
 #include <vector>
 
+#include "model/checkpoint/safetensors.h"
+#include "model/checkpoint/torch_zip.h"
 #include "model/model_config.h"
-#include "model/motionstreamer.h"
-#include "model/noise.h"
-#include "model/npy.h"
+#include "model/motion/npy.h"
 #include "model/random_model.h"
-#include "model/text_encoder.h"
-#include "model/weights.h"
+#include "model/sampling/noise.h"
+#include "model/text/text_encoder.h"
+#include "model/torch/motionstreamer.h"
 
 namespace kinema::bench {
 

@@ -8,9 +8,9 @@
 
 #include <string>
 
-#include "model/motion_input.h"
-#include "retarget/retarget.h"
-#include "retarget/stream_retargeter.h"
+#include "model/motion/motion_input.h"
+#include "retarget/ik/retarget.h"
+#include "retarget/ik/stream_retargeter.h"
 
 namespace {
 

@@ -21,9 +21,9 @@
 #include <string>
 #include <utility>
 
-#include "sim/kinematic_checker.h"
-#include "sim/physics_tracker.h"
-#include "sim/renderer.h"
+#include "sim/checks/kinematic_checker.h"
+#include "sim/checks/physics_tracker.h"
+#include "sim/render/renderer.h"
 #include "sim/validation.h"
 #include "tests/sim/g1_motions.h"
 

@@ -6,8 +6,8 @@
 //       --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include "model/blas_info.h"
-#include "model/torch_runtime.h"
+#include "model/torch/blas_info.h"
+#include "model/torch/torch_runtime.h"
 
 namespace {
 

@@ -31,12 +31,11 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip>=1.7)
 find_package(PNG 1.6 REQUIRED)                         # libpng-dev
 # WordNet's C library (wordnet-dev; its data: wordnet-base), for the text encoder's synonym
-# lexicon (model/synonym_lexicon.h). No CMake or pkg-config file ships with it.
+# lexicon (model/text/synonym_lexicon.h). No CMake or pkg-config file ships with it.
+# model links the library file itself (an absolute path), so an installed kinema::model links it
+# the same way.
 find_library(KINEMA_WORDNET_LIBRARY NAMES wordnet REQUIRED)
 find_path(KINEMA_WORDNET_INCLUDE_DIR wn.h REQUIRED)
-add_library(kinema_wordnet INTERFACE)
-target_link_libraries(kinema_wordnet INTERFACE ${KINEMA_WORDNET_LIBRARY})
-target_include_directories(kinema_wordnet SYSTEM INTERFACE ${KINEMA_WORDNET_INCLUDE_DIR})
 # Headless rendering (sim): GLVND's libEGL and libOpenGL, never libGL/GLX (no X server).
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)    # libegl-dev, libopengl-dev
 

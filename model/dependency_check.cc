@@ -7,7 +7,7 @@
 #include <sstream>
 #include <thread>
 
-#include "model/blas_info.h"
+#include "model/torch/blas_info.h"
 
 namespace kinema::model {
 namespace {

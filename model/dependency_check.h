@@ -4,8 +4,8 @@
 
 #include <vector>
 
-#include "model/torch_runtime.h"
-#include "msgs/dependency_check.h"
+#include "model/torch/torch_runtime.h"
+#include "msgs/runtime/dependency_check.h"
 
 namespace kinema::model {
 

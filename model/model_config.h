@@ -11,7 +11,7 @@
 #include <string>
 
 #include "model/kernels/packed_linear.h"
-#include "model/sampling_method.h"
+#include "model/sampling/sampling_method.h"
 
 namespace kinema::model {
 
@@ -139,7 +139,7 @@ struct ModelFiles {
                                     // encoding (mu) of frames_per_latent zero frames
 };
 
-// How prompts become text features (see model/text_encoder.h).
+// How prompts become text features (see model/text/text_encoder.h).
 struct TextEncoderConfig {
   std::string kind = "table";  // "table": precomputed embeddings; "hashing": the project's own
   std::string path;            // the table file (format in model/README.md) or the hashing

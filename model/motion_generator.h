@@ -22,8 +22,8 @@
 #include <vector>
 
 #include "model/model_config.h"
-#include "model/noise.h"
-#include "model/sampling_method.h"
+#include "model/sampling/noise.h"
+#include "model/sampling/sampling_method.h"
 
 namespace kinema::model {
 

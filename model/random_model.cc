@@ -8,11 +8,11 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "model/motionstreamer.h"
-#include "model/noise.h"
-#include "model/npy.h"
-#include "model/text_encoder.h"
-#include "model/weights.h"
+#include "model/checkpoint/safetensors.h"
+#include "model/motion/npy.h"
+#include "model/sampling/noise.h"
+#include "model/text/text_encoder.h"
+#include "model/torch/motionstreamer.h"
 
 namespace kinema::model {
 namespace {

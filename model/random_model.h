@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "model/checkpoint/state_dict.h"
 #include "model/model_config.h"
-#include "model/state_dict.h"
 
 namespace kinema::model {
 

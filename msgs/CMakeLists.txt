@@ -1,30 +1,18 @@
+# The wire contract: message types, their msgpack schemas, topic names, recordings and the
+# ZeroMQ transport. This is the library outside projects link (examples/). Beside it, libraries
+# of their own: the node runtime (runtime/), the launcher (launch/), the topic and bag tools
+# (tools/).
 kinema_library(msgs
-  SOURCES
-    dependency_check.cc
-    message_types.cc
-    motion_command.cc
-    node_status.cc
-    recorded_streams.cc
-    recording.cc
-    robot_description.cc
-    runtime/config.cc
-    runtime/heartbeat.cc
-    runtime/logging.cc
-    runtime/shutdown_signal.cc
-    smpl_frame.cc
-    smpl_skeleton.cc
-    wire/reader.cc
-    tools/bag_tools.cc
-    tools/prompt_tool.cc
-    tools/topic_tools.cc
-    topic_stats.cc
-    launch/launch_file.cc
-    launch/node_process.cc
-    launch/supervisor.cc
-    transport.cc
-    wire/writer.cc
-  PUBLIC_DEPS cppzmq msgpackc-cxx Threads::Threads CLI11::CLI11 spdlog::spdlog
-              nlohmann_json::nlohmann_json
-  PRIVATE_DEPS yaml-cpp ZLIB::ZLIB)
+  SOURCES message_types.cc motion_command.cc node_status.cc recorded_streams.cc recording.cc
+          robot_description.cc smpl_frame.cc smpl_skeleton.cc transport.cc wire/reader.cc
+          wire/writer.cc
+  PUBLIC_DEPS cppzmq msgpackc-cxx Threads::Threads nlohmann_json::nlohmann_json
+  PRIVATE_DEPS ZLIB::ZLIB)
 target_compile_definitions(msgs PUBLIC MSGPACK_NO_BOOST)
-target_compile_definitions(msgs PRIVATE KINEMA_YAML_CPP_VERSION="${yaml-cpp_VERSION}")
+
+# The fuzz build is msgs and its decoders' fuzz targets only.
+if(NOT KINEMA_BUILD_FUZZERS)
+  add_subdirectory(runtime)
+  add_subdirectory(launch)
+  add_subdirectory(tools)
+endif()

@@ -10,12 +10,12 @@
 #include <optional>
 #include <string>
 
-#include "model/amass.h"
-#include "model/bvh.h"
-#include "model/motion_codec.h"
-#include "model/normalizer.h"
-#include "model/resample.h"
-#include "model/smpl_frame_conversion.h"
+#include "model/motion/amass.h"
+#include "model/motion/bvh.h"
+#include "model/motion/motion_codec.h"
+#include "model/motion/normalizer.h"
+#include "model/motion/resample.h"
+#include "model/motion/smpl_frame_conversion.h"
 #include "msgs/recorded_streams.h"
 #include "retarget/batch.h"
 

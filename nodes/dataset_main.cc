@@ -1,4 +1,4 @@
-// kinema_dataset: the procedural, captioned motion data set (model/dataset_writer.h).
+// kinema_dataset: the procedural, captioned motion data set (model/dataset/dataset_writer.h).
 //   kinema_dataset generate OUT --count N --seed S [--threads 2] [--families a,b]
 //                           [--family-weight turn_in_place=2.5] [...]
 //   kinema_dataset stats OUT          what a written data set holds, read back from its files
@@ -15,11 +15,11 @@
 #include <string>
 #include <vector>
 
-#include "model/dataset_writer.h"
-#include "model/realism_report.h"
-#include "model/stick_figure.h"
-#include "model/synonym_lexicon.h"
-#include "model/training_data.h"
+#include "model/dataset/dataset_writer.h"
+#include "model/dataset/realism_report.h"
+#include "model/dataset/stick_figure.h"
+#include "model/text/synonym_lexicon.h"
+#include "model/training/training_data.h"
 
 namespace {
 
@@ -54,7 +54,8 @@ int main(int argc, char** argv) {
   CLI::App* generate = app.add_subcommand("generate", "write N clips to a folder");
   generate->add_option("out", out, "output folder")->required();
   generate->footer(
-      "HumanML3D-272 layout (model/dataset_writer.h): motions/, texts/, train/val/test.txt,\n"
+      "HumanML3D-272 layout (model/dataset/dataset_writer.h): motions/, texts/, "
+      "train/val/test.txt,\n"
       "mean.npy, std.npy, dataset.json. A data set already in OUT is replaced; any other\n"
       "non-empty OUT is refused. The same seed and options give byte-identical files for any\n"
       "--threads. Progress on stderr, the summary on stdout.");
@@ -133,7 +134,7 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingDirectory);
   lexicon->footer(
       "Maps words no training caption uses to training words by WordNet synonyms and hyponyms\n"
-      "(model/synonym_lexicon.h); training captions encode exactly as before, so a trained\n"
+      "(model/text/synonym_lexicon.h); training captions encode exactly as before, so a trained\n"
       "model keeps working. Prints how many of the data set's held-out caption words it maps.");
   try {
     app.parse(argc, argv);

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "model/dependency_check.h"
-#include "msgs/dependency_check.h"
+#include "msgs/runtime/dependency_check.h"
 #include "retarget/dependency_check.h"
 #include "sim/dependency_check.h"
 

@@ -1,5 +1,6 @@
-// kinema_evaluate: measures a trained MotionStreamer against issue 7's targets (model/evaluation.h)
-// and writes DIR/evaluation.json (every run) and DIR/evaluation.md (the tables).
+// kinema_evaluate: measures a trained MotionStreamer against issue 7's targets
+// (model/evaluation/evaluation.h) and writes DIR/evaluation.json (every run) and DIR/evaluation.md
+// (the tables).
 //   kinema_evaluate --model assets/models/default/model.yaml --dataset D --out DIR
 //                   [--real-clip ../shared/data/clip_000000_272.npy]...
 // Exit status 0 when the report is written, 1 on failure, 2 on a bad command line.
@@ -8,9 +9,10 @@
 #include <exception>
 #include <string>
 
-#include "model/evaluation.h"
+#include "model/evaluation/evaluation.h"
+#include "model/evaluation/report.h"
 #include "model/model_config.h"
-#include "model/motionstreamer.h"
+#include "model/torch/motionstreamer.h"
 
 int main(int argc, char** argv) {
   using namespace kinema::model;

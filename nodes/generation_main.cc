@@ -1,5 +1,5 @@
 // kinema_generation: the generation node. Serves MotionCommands on motion/command and publishes
-// SmplFrames on motion/smpl (see model/generation_node.h and model/README.md).
+// SmplFrames on motion/smpl (see model/generation/generation_node.h and model/README.md).
 //
 //   kinema_generation [--config node.yaml] [--set key=value]... [--model model.yaml]
 //                     [--pacing realtime|batch] [--threads N] [--print-config]
@@ -19,10 +19,12 @@
 #include <filesystem>
 #include <string>
 
-#include "model/generation_node.h"
-#include "model/motionstreamer.h"
+#include "model/generation/generation_node.h"
 #include "model/random_model.h"
-#include "model/sampling_presets.h"
+#include "model/sampling/sampling_presets.h"
+#include "model/torch/motionstreamer.h"
+#include "msgs/runtime/command_line.h"
+#include "msgs/runtime/logging.h"
 
 namespace {
 

@@ -1,5 +1,5 @@
 // kinema_launch: starts the nodes of a launch file, prefixes their output, restarts crashed
-// ones per policy, stops them all on Ctrl-C (msgs/launcher.h, launch/README.md).
+// ones per policy, stops them all on Ctrl-C (msgs/launch/supervisor.h, launch/README.md).
 //
 //   kinema_launch launch/pipeline.yaml [--set NAME=VALUE]... [--only NODE] [--print]
 //
@@ -11,7 +11,9 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "msgs/launcher.h"
+#include "msgs/launch/supervisor.h"
+#include "msgs/runtime/command_line.h"
+#include "msgs/runtime/logging.h"
 
 int main(int argc, char** argv) {
   kinema::msgs::ShutdownSignal shutdown;  // first: blocks SIGINT/SIGTERM for its signalfd

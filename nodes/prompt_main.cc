@@ -4,8 +4,8 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "msgs/node_runtime.h"
-#include "msgs/prompt_tool.h"
+#include "msgs/runtime/shutdown_signal.h"
+#include "msgs/tools/prompt_tool.h"
 
 int main(int argc, char** argv) {
   kinema::msgs::ShutdownSignal shutdown;  // Ctrl-C in interactive mode stops the stream

@@ -1,5 +1,5 @@
 // kinema_quality_guard: measures what each fast sampling preset gives up against the exact
-// mode on a trained model (model/quality_guard.h), and writes DIR/quality_guard.json and
+// mode on a trained model (model/evaluation/quality_guard.h), and writes DIR/quality_guard.json and
 // DIR/quality_guard.md.
 //   kinema_quality_guard --model assets/models/default/model.yaml --out DIR [--presets ...]
 // Exit status 0 when the report is written, 1 on failure, 2 on a bad command line.
@@ -8,9 +8,10 @@
 #include <exception>
 #include <string>
 
-#include "model/evaluation.h"
+#include "model/evaluation/evaluation.h"
+#include "model/evaluation/quality_guard.h"
+#include "model/evaluation/report.h"
 #include "model/model_config.h"
-#include "model/quality_guard.h"
 
 int main(int argc, char** argv) {
   using namespace kinema::model;

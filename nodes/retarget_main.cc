@@ -7,9 +7,11 @@
 #include <cstdio>
 #include <iostream>
 
-#include "model/motion_input.h"
+#include "model/motion/motion_input.h"
+#include "msgs/runtime/command_line.h"
+#include "msgs/runtime/logging.h"
 #include "retarget/batch.h"
-#include "retarget/retarget_node.h"
+#include "retarget/node/retarget_node.h"
 
 namespace {
 bool EndsWith(const std::string& s, const std::string& end) {

@@ -2,8 +2,11 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "msgs/node_runtime.h"
-#include "sim/sim_node.h"
+#include "msgs/runtime/command_line.h"
+#include "msgs/runtime/config.h"
+#include "msgs/runtime/logging.h"
+#include "msgs/runtime/shutdown_signal.h"
+#include "sim/node/sim_node.h"
 #include "sim/sim_settings.h"
 
 int main(int argc, char** argv) {

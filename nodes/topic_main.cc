@@ -2,8 +2,8 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "msgs/node_runtime.h"
-#include "msgs/topic_tools.h"
+#include "msgs/runtime/shutdown_signal.h"
+#include "msgs/tools/topic_tools.h"
 
 int main(int argc, char** argv) {
   kinema::msgs::ShutdownSignal shutdown;  // first: the tools' threads inherit the signal mask

@@ -1,4 +1,5 @@
-// kinema_train: trains the project's own MotionStreamer on CPU (model/training.h).
+// kinema_train: trains the project's own MotionStreamer on CPU (model/training/tae_training.h,
+// ar_training.h).
 //   kinema_train tae     --dataset D --config C --work W [--real-clip F --real-share S]...
 //                        the Causal TAE (resumes if W/tae has one), optionally with real clips
 //   kinema_train latents --dataset D --config C --work W   encodes the data set, the end latent
@@ -13,7 +14,9 @@
 #include <exception>
 #include <string>
 
-#include "model/training.h"
+#include "model/training/ar_training.h"
+#include "model/training/progress.h"
+#include "model/training/tae_training.h"
 
 int main(int argc, char** argv) {
   using namespace kinema::model;

@@ -1,5 +1,7 @@
+# SMPL frames to robot joint positions: robot models and mapping configs, the IK (ik/), quality
+# metrics, batch retargeting and the retarget node (node/). Links MuJoCo; never the model.
 kinema_library(retarget
-  SOURCES mujoco_model.cc dependency_check.cc robot_model.cc mapping.cc
-          batch.cc metrics.cc node/retarget_node.cc ik/box_qp.cc ik/retarget_model.cc ik/retarget.cc
-          ik/stream_retargeter.cc
-  PUBLIC_DEPS kinema::msgs mujoco::mujoco Eigen3::Eigen)
+  SOURCES batch.cc dependency_check.cc mapping.cc metrics.cc mujoco_model.cc robot_model.cc
+          ik/box_qp.cc ik/retarget.cc ik/retarget_model.cc ik/stream_retargeter.cc
+          node/retarget_node.cc
+  PUBLIC_DEPS kinema::msgs kinema::runtime mujoco::mujoco Eigen3::Eigen)

@@ -6,7 +6,7 @@
 #include <memory>
 #include <stdexcept>
 
-#include "retarget/stream_retargeter.h"
+#include "retarget/ik/stream_retargeter.h"
 
 namespace kinema::retarget {
 

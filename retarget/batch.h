@@ -9,8 +9,8 @@
 
 #include "msgs/robot_description.h"
 #include "msgs/smpl_frame.h"
+#include "retarget/ik/retarget.h"
 #include "retarget/metrics.h"
-#include "retarget/retarget.h"
 
 namespace kinema::retarget {
 

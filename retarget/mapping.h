@@ -19,7 +19,7 @@
 #include <string>
 #include <vector>
 
-#include "msgs/node_runtime.h"
+#include "msgs/runtime/config.h"
 
 namespace kinema::retarget {
 
@@ -118,7 +118,7 @@ struct SolverConfig {
   int qp_iterations = 30;        // projected Newton iterations of the box QP
 };
 
-// The balance filter (StreamRetargeter, retarget/stream_retargeter.h). A robot's mass is not
+// The balance filter (StreamRetargeter, retarget/ik/stream_retargeter.h). A robot's mass is not
 // distributed like a human's (its legs are heavier), so the human's motion retargeted as it is
 // asks for a zero-moment point (ZMP) outside the feet at every step. The filter retargets each
 // frame as it arrives, estimates from the robot's centre of mass how far the ZMP it needs lies

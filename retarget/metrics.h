@@ -29,7 +29,7 @@
 #include <vector>
 
 #include "msgs/robot_description.h"
-#include "retarget/retarget.h"
+#include "retarget/ik/retarget.h"
 
 namespace kinema::retarget {
 

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "msgs/dependency_check.h"
+#include "msgs/runtime/dependency_check.h"
 
 namespace kinema::sim {
 

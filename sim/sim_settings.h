@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-#include "msgs/node_runtime.h"
+#include "msgs/runtime/config.h"
 
 namespace kinema::sim {
 

@@ -17,10 +17,10 @@
 #include <vector>
 
 #include "msgs/robot_description.h"
-#include "sim/dynamics_checker.h"
+#include "sim/checks/dynamics_checker.h"
+#include "sim/checks/kinematic_checker.h"
+#include "sim/checks/physics_tracker.h"
 #include "sim/frame_input.h"
-#include "sim/kinematic_checker.h"
-#include "sim/physics_tracker.h"
 #include "sim/series.h"
 #include "sim/sim_robot.h"
 

@@ -78,4 +78,4 @@ sampling:
                              # latents after the switch
 
 text_encoder:
-  kind: hashing             # model/hashing_text_encoder.h; no path: the built-in parameters
+  kind: hashing             # model/text/hashing_text_encoder.h; no path: the built-in parameters

@@ -1,10 +1,10 @@
 // The safetensors format: ReadSafetensors, WriteSafetensors.
+#include "model/checkpoint/safetensors.h"
+
 #include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
-
-#include "model/weights.h"
 
 namespace kinema::model {
 namespace {

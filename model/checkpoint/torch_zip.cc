@@ -1,4 +1,6 @@
 // torch.save's zip container: reading (ReadTorchCheckpoint) and writing (WriteTorchCheckpoint).
+#include "model/checkpoint/torch_zip.h"
+
 #include <zip.h>
 
 #include <cstring>
@@ -7,7 +9,7 @@
 #include <set>
 
 #include "model/checkpoint/pickle.h"
-#include "model/weights.h"
+#include "model/checkpoint/weights.h"
 
 namespace kinema::model {
 namespace {

@@ -1,6 +1,6 @@
-// The parts of the evaluation (model/evaluation.h) that the quality guard
-// (model/quality_guard.h) reuses: generating a motion from prompts, decoding it to poses, the
-// held-out captions of a probed family, the per-latent speed, and running jobs on worker
+// The parts of the evaluation (model/evaluation/evaluation.h) that the quality guard
+// (model/evaluation/quality_guard.h) reuses: generating a motion from prompts, decoding it to
+// poses, the held-out captions of a probed family, the per-latent speed, and running jobs on worker
 // threads. Internal to model/evaluation/.
 #pragma once
 
@@ -15,11 +15,11 @@
 #include <utility>
 #include <vector>
 
-#include "model/evaluation.h"
-#include "model/features.h"
-#include "model/motionstreamer.h"
-#include "model/smpl_body.h"
-#include "model/torch_runtime.h"
+#include "model/evaluation/evaluation.h"
+#include "model/motion/features.h"
+#include "model/motion/smpl_body.h"
+#include "model/torch/motionstreamer.h"
+#include "model/torch/torch_runtime.h"
 
 namespace kinema::model::evaluation_parts {
 

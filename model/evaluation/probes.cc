@@ -1,12 +1,14 @@
-// The kinematic probes of the prompt-following evaluation (model/evaluation.h). Each reads the
-// decoded poses only, so the same rule judges generated motion and the data set's own clips.
+// The kinematic probes of the prompt-following evaluation (model/evaluation/evaluation.h). Each
+// reads the decoded poses only, so the same rule judges generated motion and the data set's own
+// clips.
+#include "model/evaluation/probes.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 #include <vector>
 
-#include "model/evaluation.h"
 #include "msgs/smpl_skeleton.h"
 
 namespace kinema::model {

@@ -1,5 +1,5 @@
-// The quality guard of the sampling presets (model/quality_guard.h).
-#include "model/quality_guard.h"
+// The quality guard of the sampling presets (model/evaluation/quality_guard.h).
+#include "model/evaluation/quality_guard.h"
 
 #include <Eigen/Dense>
 #include <chrono>
@@ -11,9 +11,9 @@
 #include <stdexcept>
 
 #include "model/evaluation/parts.h"
-#include "model/motionstreamer.h"
-#include "model/sampling_presets.h"
-#include "model/text_encoder.h"
+#include "model/sampling/sampling_presets.h"
+#include "model/text/text_encoder.h"
+#include "model/torch/motionstreamer.h"
 
 namespace kinema::model {
 namespace {

@@ -1,4 +1,6 @@
 // The evaluation report as JSON (every trial) and Markdown (tables against issue 7's targets).
+#include "model/evaluation/report.h"
+
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -6,8 +8,6 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include "model/evaluation.h"
 
 namespace kinema::model {
 namespace {

@@ -1,14 +1,15 @@
 // The generation thread: picks up to max_batch streams with the least buffered motion, applies
 // their queued prompt changes, samples one latent for each in one batched model step and decodes
 // them into SmplFrames, outside the mutex.
+#include "model/generation/generation_loop.h"
+
 #include <algorithm>
 #include <chrono>
 #include <exception>
 #include <string>
 #include <vector>
 
-#include "model/generation/service_state.h"
-#include "model/smpl_frame_conversion.h"
+#include "model/motion/smpl_frame_conversion.h"
 
 namespace kinema::model {
 namespace {

@@ -1,9 +1,11 @@
-#include "model/generation_node.h"
+#include "model/generation/generation_node.h"
 
 #include <algorithm>
 #include <chrono>
 
+#include "msgs/runtime/heartbeat.h"
 #include "msgs/smpl_frame.h"
+#include "msgs/transport.h"
 
 namespace kinema::model {
 namespace {

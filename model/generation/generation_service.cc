@@ -1,11 +1,11 @@
-#include "model/generation_service.h"
+#include "model/generation/generation_service.h"
 
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
 
-#include "model/generation/service_state.h"
+#include "model/generation/generation_loop.h"
 #include "msgs/decode_error.h"
 
 namespace kinema::model {

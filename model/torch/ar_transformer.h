@@ -17,9 +17,9 @@
 
 #include <vector>
 
+#include "model/checkpoint/state_dict.h"
 #include "model/kernels/packed_linear.h"
 #include "model/model_config.h"
-#include "model/state_dict.h"
 
 namespace kinema::model::torch_impl {
 

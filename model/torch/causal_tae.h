@@ -6,7 +6,7 @@
 // so decoding a whole sequence and decoding it latent by latent (DecodeStep with the context
 // carried over) run the same code and give the same frames.
 //
-// The same code trains the TAE (model/torch/tae_training.cc): built from a TensorMap of
+// The same code trains the TAE (model/training/tae_training.cc): built from a TensorMap of
 // parameters that require gradients, outside InferenceMode, every operation here is an ATen op
 // that autograd differentiates. Batches of any size run at once (a fresh context per row).
 //
@@ -20,8 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "model/checkpoint/state_dict.h"
 #include "model/model_config.h"
-#include "model/state_dict.h"
 
 namespace kinema::model::torch_impl {
 

@@ -18,10 +18,10 @@
 
 #include <vector>
 
+#include "model/checkpoint/state_dict.h"
 #include "model/kernels/packed_linear.h"
-#include "model/latent_sampler.h"
 #include "model/model_config.h"
-#include "model/state_dict.h"
+#include "model/sampling/latent_sampler.h"
 
 namespace kinema::model::torch_impl {
 

@@ -1,5 +1,5 @@
 // MotionStreamer: loading, the component API and the LibTorch MotionStream.
-#include "model/motionstreamer.h"
+#include "model/torch/motionstreamer.h"
 
 #include <ATen/ATen.h>
 #include <c10/core/InferenceMode.h>
@@ -10,14 +10,15 @@
 #include <optional>
 #include <stdexcept>
 
-#include "model/latent_sampler.h"
-#include "model/npy.h"
+#include "model/checkpoint/safetensors.h"
+#include "model/checkpoint/weights.h"
+#include "model/motion/npy.h"
+#include "model/sampling/latent_sampler.h"
 #include "model/torch/ar_transformer.h"
 #include "model/torch/causal_tae.h"
 #include "model/torch/diffusion_head.h"
 #include "model/torch/tensor_util.h"
-#include "model/torch_runtime.h"
-#include "model/weights.h"
+#include "model/torch/torch_runtime.h"
 
 namespace kinema::model {
 

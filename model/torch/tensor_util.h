@@ -8,9 +8,9 @@
 #include <cstring>
 #include <string>
 
+#include "model/checkpoint/state_dict.h"
 #include "model/float_array.h"
 #include "model/kernels/packed_linear.h"
-#include "model/state_dict.h"
 
 namespace kinema::model::torch_impl {
 

@@ -1,5 +1,5 @@
 // The only translation unit of the foundation that includes LibTorch headers.
-#include "model/torch_runtime.h"
+#include "model/torch/torch_runtime.h"
 
 #include <ATen/Parallel.h>
 #include <torch/nn/modules/linear.h>

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "model/weights.h"
+#include "model/checkpoint/safetensors.h"
 
 namespace kinema::model::training {
 namespace {

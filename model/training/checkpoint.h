@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "model/state_dict.h"
+#include "model/checkpoint/state_dict.h"
 
 namespace kinema::model::training {
 

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "model/motionstreamer.h"
-#include "model/noise.h"
+#include "model/sampling/noise.h"
+#include "model/torch/motionstreamer.h"
 
 namespace kinema::model::training {
 namespace {

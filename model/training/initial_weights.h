@@ -3,8 +3,8 @@
 
 #include <cstdint>
 
+#include "model/checkpoint/state_dict.h"
 #include "model/model_config.h"
-#include "model/state_dict.h"
 
 namespace kinema::model::training {
 

@@ -1,6 +1,6 @@
-#include <cstdio>
+#include "model/training/progress.h"
 
-#include "model/training.h"
+#include <cstdio>
 
 namespace kinema::model {
 namespace {

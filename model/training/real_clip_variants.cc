@@ -1,13 +1,14 @@
-// Variants of a real clip's training part (model/training_data.h, RealClipVariants).
+#include "model/training/real_clip_variants.h"
+
 #include <Eigen/Geometry>
 #include <cmath>
 #include <random>
 #include <stdexcept>
 
-#include "model/features.h"
-#include "model/motion_codec.h"
-#include "model/smpl_body.h"
-#include "model/training_data.h"
+#include "model/motion/features.h"
+#include "model/motion/motion_codec.h"
+#include "model/motion/smpl_body.h"
+#include "model/training/training_data.h"
 
 namespace kinema::model {
 namespace {

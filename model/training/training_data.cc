@@ -1,4 +1,4 @@
-#include "model/training_data.h"
+#include "model/training/training_data.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,10 +7,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "model/features.h"
-#include "model/motion_codec.h"
-#include "model/npy.h"
-#include "model/resample.h"
+#include "model/motion/features.h"
+#include "model/motion/motion_codec.h"
+#include "model/motion/npy.h"
+#include "model/motion/resample.h"
 
 namespace kinema::model {
 namespace {

@@ -1,4 +1,6 @@
-// Reading a launch file: keys, variables, executables (msgs/launcher.h).
+// Reading a launch file: keys, variables, executables (msgs/launch/launch_file.h).
+#include "msgs/launch/launch_file.h"
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -6,8 +8,6 @@
 #include <filesystem>
 #include <set>
 #include <sstream>
-
-#include "msgs/launcher.h"
 
 namespace kinema::msgs {
 namespace {

@@ -1,4 +1,6 @@
-// RunLaunch: start, watch, restart and stop the nodes of a launch file (msgs/launcher.h).
+// RunLaunch: start, watch, restart and stop the nodes of a launch file (msgs/launch/supervisor.h).
+#include "msgs/launch/supervisor.h"
+
 #include <poll.h>
 #include <signal.h>
 
@@ -7,7 +9,6 @@
 #include <optional>
 
 #include "msgs/launch/node_process.h"
-#include "msgs/launcher.h"
 
 namespace kinema::msgs {
 namespace {

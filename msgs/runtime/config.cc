@@ -1,9 +1,9 @@
+#include "msgs/runtime/config.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <sstream>
-
-#include "msgs/node_runtime.h"
 
 namespace kinema::msgs {
 namespace {

@@ -1,6 +1,7 @@
+#include "msgs/runtime/heartbeat.h"
+
 #include <unistd.h>
 
-#include "msgs/node_runtime.h"
 #include "msgs/topics.h"
 
 namespace kinema::msgs {

@@ -1,19 +1,10 @@
+#include "msgs/runtime/logging.h"
+
 #include <spdlog/sinks/stdout_color_sinks.h>
 
-#include "msgs/node_runtime.h"
+#include "msgs/runtime/config.h"
 
 namespace kinema::msgs {
-
-void AddCommonOptions(CLI::App& app, CommonOptions* options) {
-  app.add_option("--config", options->config_path, "YAML configuration file")
-      ->check(CLI::ExistingFile);
-  app.add_option(
-      "--set", options->overrides,
-      "override a configuration key, e.g. --set network.pub_endpoint=tcp://127.0.0.1:7000"
-      " (repeatable)");
-  app.add_option("--log-level", options->log_level, "trace, debug, info, warn or error")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
-}
 
 std::shared_ptr<spdlog::logger> MakeLogger(std::string_view node, std::string_view level) {
   const spdlog::level::level_enum parsed = spdlog::level::from_str(std::string(level));

@@ -1,3 +1,5 @@
+#include "msgs/runtime/shutdown_signal.h"
+
 #include <poll.h>
 #include <signal.h>
 #include <sys/signalfd.h>
@@ -6,8 +8,6 @@
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
-
-#include "msgs/node_runtime.h"
 
 namespace kinema::msgs {
 

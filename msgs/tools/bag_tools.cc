@@ -1,8 +1,9 @@
+#include "msgs/tools/bag_tools.h"
+
 #include <chrono>
 #include <thread>
 
 #include "msgs/recording.h"
-#include "msgs/topic_tools.h"
 #include "msgs/transport.h"
 
 namespace kinema::msgs {

@@ -1,4 +1,4 @@
-#include "msgs/prompt_tool.h"
+#include "msgs/tools/prompt_tool.h"
 
 #include <poll.h>
 #include <unistd.h>

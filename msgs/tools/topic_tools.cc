@@ -1,4 +1,4 @@
-#include "msgs/topic_tools.h"
+#include "msgs/tools/topic_tools.h"
 
 #include <algorithm>
 #include <chrono>
@@ -11,7 +11,7 @@
 #include "msgs/decode_error.h"
 #include "msgs/message_types.h"
 #include "msgs/node_status.h"
-#include "msgs/topic_stats.h"
+#include "msgs/tools/topic_stats.h"
 #include "msgs/topics.h"
 #include "msgs/transport.h"
 #include "msgs/wire/reader.h"

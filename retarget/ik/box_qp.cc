@@ -1,4 +1,4 @@
-#include "retarget/box_qp.h"
+#include "retarget/ik/box_qp.h"
 
 #include <algorithm>
 #include <cmath>

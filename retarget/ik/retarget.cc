@@ -1,5 +1,5 @@
 // Retarget(): the human frame to targets, foot contacts, and the Gauss–Newton solve.
-#include "retarget/retarget.h"
+#include "retarget/ik/retarget.h"
 
 #include <algorithm>
 #include <array>

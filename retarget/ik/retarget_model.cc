@@ -1,11 +1,12 @@
 // RetargetModel::Create: the mapping checked against the robot, and everything derived from the
 // robot's rest pose.
+#include "retarget/ik/retarget_model.h"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include "retarget/ik/rotation.h"
-#include "retarget/retarget.h"
 
 namespace kinema::retarget {
 namespace {

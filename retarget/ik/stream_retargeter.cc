@@ -1,4 +1,4 @@
-#include "retarget/stream_retargeter.h"
+#include "retarget/ik/stream_retargeter.h"
 
 #include <algorithm>
 #include <cmath>

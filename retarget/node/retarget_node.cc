@@ -1,4 +1,4 @@
-#include "retarget/retarget_node.h"
+#include "retarget/node/retarget_node.h"
 
 #include <spdlog/spdlog.h>
 

@@ -1,4 +1,4 @@
-#include "sim/dynamics_checker.h"
+#include "sim/checks/dynamics_checker.h"
 
 #include <algorithm>
 #include <cmath>

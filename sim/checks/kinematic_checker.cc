@@ -1,4 +1,4 @@
-#include "sim/kinematic_checker.h"
+#include "sim/checks/kinematic_checker.h"
 
 #include <cmath>
 #include <cstring>

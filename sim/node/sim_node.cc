@@ -1,4 +1,4 @@
-#include "sim/sim_node.h"
+#include "sim/node/sim_node.h"
 
 #include <chrono>
 #include <condition_variable>
@@ -9,13 +9,13 @@
 #include <thread>
 
 #include "msgs/decode_error.h"
-#include "msgs/node_runtime.h"
+#include "msgs/runtime/heartbeat.h"
 #include "msgs/topics.h"
 #include "sim/motion_file.h"
-#include "sim/renderer.h"
-#include "sim/report.h"
-#include "sim/report_writer.h"
-#include "sim/stream_player.h"
+#include "sim/node/stream_player.h"
+#include "sim/render/renderer.h"
+#include "sim/report/report.h"
+#include "sim/report/report_writer.h"
 #include "sim/validation.h"
 
 namespace kinema::sim {

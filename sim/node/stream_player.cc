@@ -1,4 +1,4 @@
-#include "sim/stream_player.h"
+#include "sim/node/stream_player.h"
 
 #include <algorithm>
 

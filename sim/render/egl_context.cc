@@ -1,3 +1,5 @@
+#include "sim/render/egl_context.h"
+
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
 #include <GL/gl.h>
@@ -5,8 +7,6 @@
 #include <cstdlib>
 #include <string>
 #include <vector>
-
-#include "sim/renderer.h"
 
 namespace kinema::sim {
 namespace {

@@ -1,4 +1,4 @@
-#include "sim/report_writer.h"
+#include "sim/report/report_writer.h"
 
 #include <sys/stat.h>
 
@@ -10,8 +10,9 @@
 #include <fstream>
 #include <memory>
 
-#include "sim/plot.h"
-#include "sim/video_writer.h"
+#include "sim/render/font.h"
+#include "sim/render/plot.h"
+#include "sim/render/video_writer.h"
 
 namespace kinema::sim {
 namespace {

@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "model/bvh.h"
+#include "model/motion/bvh.h"
 #include "msgs/recorded_streams.h"
 #include "tests/support/child_process.h"
 

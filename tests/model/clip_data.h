@@ -5,10 +5,10 @@
 #include <string>
 #include <vector>
 
-#include "model/features.h"
-#include "model/npy.h"
-#include "model/rotation.h"
-#include "model/smpl_body.h"
+#include "model/motion/features.h"
+#include "model/motion/npy.h"
+#include "model/motion/rotation.h"
+#include "model/motion/smpl_body.h"
 
 namespace kinema::model::testing {
 

@@ -17,8 +17,8 @@
 #include <memory>
 #include <string>
 
-#include "model/motionstreamer.h"
 #include "model/random_model.h"
+#include "model/torch/motionstreamer.h"
 #include "tests/model/training_fixture.h"
 #include "tests/support/poisoned_noise.h"
 

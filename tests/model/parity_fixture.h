@@ -19,9 +19,9 @@
 #include <vector>
 
 #include "model/model_config.h"
-#include "model/motionstreamer.h"
-#include "model/npy.h"
-#include "model/text_encoder.h"
+#include "model/motion/npy.h"
+#include "model/text/text_encoder.h"
+#include "model/torch/motionstreamer.h"
 
 namespace kinema::model::parity {
 

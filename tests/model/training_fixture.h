@@ -7,7 +7,7 @@
 #include <filesystem>
 #include <string>
 
-#include "model/dataset_writer.h"
+#include "model/dataset/dataset_writer.h"
 #include "model/model_config.h"
 
 namespace kinema::model::testing {

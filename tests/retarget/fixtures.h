@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "model/motion_input.h"
-#include "retarget/retarget.h"
+#include "model/motion/motion_input.h"
+#include "retarget/ik/retarget.h"
 
 namespace kinema::retarget::testing {
 

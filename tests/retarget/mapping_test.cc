@@ -7,7 +7,7 @@
 #include <cmath>
 #include <fstream>
 
-#include "retarget/retarget.h"
+#include "retarget/ik/retarget.h"
 #include "tests/retarget/fixtures.h"
 
 namespace kinema::retarget {

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "msgs/node_runtime.h"
+#include "msgs/runtime/config.h"
 #include "retarget/mujoco_model.h"
 #include "sim/frame_input.h"
 #include "sim/motion_file.h"

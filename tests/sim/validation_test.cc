@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "sim/report.h"
+#include "sim/report/report.h"
 #include "tests/sim/g1_motions.h"
 
 namespace kinema::sim {

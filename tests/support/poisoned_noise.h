@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <limits>
 
-#include "model/noise.h"
+#include "model/sampling/noise.h"
 
 namespace kinema::model::testing {
 

@@ -1,4 +1,4 @@
-// A one-segment procedural clip of one motion family (model/motion_synthesis.h) as the
+// A one-segment procedural clip of one motion family (model/dataset/clip.h) as the
 // SmplFrames a stream would carry: for tests of what consumes motion (retargeting, the sim).
 #pragma once
 
@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "model/motion_synthesis.h"
-#include "model/portable_random.h"
-#include "model/smpl_frame_conversion.h"
+#include "model/dataset/clip.h"
+#include "model/dataset/portable_random.h"
+#include "model/motion/smpl_frame_conversion.h"
 #include "msgs/smpl_frame.h"
 
 namespace kinema::testing {

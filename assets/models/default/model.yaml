@@ -1,4 +1,4 @@
-# The default model: trained by launch/train_default_model.sh (kinema_train, model/training.h).
+# The default model: trained by launch/train_default_model.sh (kinema_train, model/training/ar_training.h).
 # Its TAE was trained on the procedural data set (kinema_dataset generate --count 10000 --seed 1).
 # Its AR model was trained (4500 iterations) on that TAE's latents of another draw: clips of at
 # most 8 s (--max-seconds 8, so that a motion's sampled length stays well inside the 77-latent

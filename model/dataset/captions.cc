@@ -1,0 +1,646 @@
+#include "model/dataset/captions.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <sstream>
+
+#include "model/dataset/curves.h"
+
+namespace kinema::model {
+namespace {
+
+using synthesis::kPi;
+
+using Phrases = std::vector<std::string>;
+
+std::string Side(bool left) { return left ? "left" : "right"; }
+
+std::string SideOf(kinema::model::Side side) {
+  return side == kinema::model::Side::kLeft ? "left" : "right";
+}
+
+// "once", "twice", "three times", ... (train may also say "two times").
+std::string Times(int n, Rng& rng) {
+  static const char* kWords[] = {
+      "zero",     "one",     "two",     "three",     "four",     "five",     "six",
+      "seven",    "eight",   "nine",    "ten",       "eleven",   "twelve",   "thirteen",
+      "fourteen", "fifteen", "sixteen", "seventeen", "eighteen", "nineteen", "twenty"};
+  if (n == 1) return "once";
+  if (n == 2) return rng.Bernoulli(0.7) ? "twice" : "two times";
+  return std::string(kWords[std::clamp(n, 0, 20)]) + " times";
+}
+
+std::string Number(int n) {
+  static const char* kWords[] = {
+      "zero",     "one",     "two",     "three",     "four",     "five",     "six",
+      "seven",    "eight",   "nine",    "ten",       "eleven",   "twelve",   "thirteen",
+      "fourteen", "fifteen", "sixteen", "seventeen", "eighteen", "nineteen", "twenty"};
+  return kWords[std::clamp(n, 0, 20)];
+}
+
+// " once" is usually left out for a single action.
+std::string CountSuffix(int n, Rng& rng) {
+  if (n == 1) return rng.Bernoulli(0.3) ? " once" : "";
+  return " " + Times(n, rng);
+}
+
+std::string AngleWords(double radians) {
+  const double deg = std::abs(radians) * 180.0 / kPi;
+  const int rounded = static_cast<int>(std::lround(deg / 45.0)) * 45;
+  switch (rounded) {
+    case 45:
+      return "forty-five degrees";
+    case 90:
+      return "ninety degrees";
+    case 135:
+      return "a hundred and thirty-five degrees";
+    case 180:
+      return "a hundred and eighty degrees";
+    default:
+      return std::to_string(rounded) + " degrees";
+  }
+}
+
+std::string SpinWords(double radians, Rng& rng) {
+  const double turns = std::abs(radians) / (2.0 * kPi);
+  if (turns < 0.75) return rng.Bernoulli(0.5) ? "half a turn" : "halfway around";
+  if (turns < 1.25) return rng.Bernoulli(0.5) ? "one full turn" : "a full circle";
+  if (turns < 1.75) return "one and a half turns";
+  return rng.Bernoulli(0.5) ? "two full turns" : "twice around";
+}
+
+Phrases Idle(const IdleParams& p, bool train) {
+  if (train) {
+    Phrases out = {"stands still", "stands in place", "stands and shifts their weight",
+                   "stands idle",  "stands relaxed",  "is standing still"};
+    if (p.look_amplitude > 0.2) out.push_back("stands and looks around");
+    return out;
+  }
+  return {"remains stationary", "waits on the spot", "idles without moving away"};
+}
+
+std::string PaceAdverb(double speed, Rng& rng, bool train) {
+  if (speed < 1.0) {
+    if (!train) return rng.Bernoulli(0.5) ? " at a leisurely pace" : " unhurriedly";
+    const char* kSlow[] = {" slowly", " at a slow pace", " slowly"};
+    return kSlow[rng.UniformInt(3)];
+  }
+  if (speed < 1.55) {
+    if (!train) return rng.Bernoulli(0.5) ? "" : " at an ordinary pace";
+    const char* kNormal[] = {"", " at a normal pace", " at a steady pace"};
+    return kNormal[rng.UniformInt(3)];
+  }
+  if (!train) return rng.Bernoulli(0.5) ? " briskly" : " hurriedly";
+  const char* kFast[] = {" quickly", " fast", " at a fast pace"};
+  return kFast[rng.UniformInt(3)];
+}
+
+Phrases Locomotion(const LocomotionParams& p, Rng& rng, bool train) {
+  Phrases out;
+  const std::string stop =
+      p.stop_at_end
+          ? (train ? (rng.Bernoulli(0.5) ? " and stops" : " and then stops") : " before halting")
+          : "";
+  const bool left_turn = p.turn_rate > 0.0;
+  switch (p.path) {
+    case PathShape::kCurve: {
+      const std::string s = Side(left_turn);
+      if (train) {
+        out = {"walks forward and curves to the " + s, "walks in a curve to the " + s,
+               "walks forward while turning " + s, "walks along a curve to the " + s,
+               "walks and gradually turns to the " + s};
+      } else {
+        out = {"veers " + s + " while walking", "walks in an arc toward the " + s};
+      }
+      for (auto& phrase : out) phrase += stop;
+      return out;
+    }
+    case PathShape::kCircle: {
+      const std::string s = Side(left_turn);
+      const std::string wise = left_turn ? "counter-clockwise" : "clockwise";
+      if (train) {
+        out = {"walks in a circle", "walks in a circle to the " + s, "walks around in a circle",
+               "walks in a " + wise + " circle", "walks in a circle " + wise};
+      } else {
+        out = {"circles around on foot", "walks a full loop " + wise};
+      }
+      for (auto& phrase : out) phrase += stop;
+      return out;
+    }
+    case PathShape::kStraight:
+      break;
+  }
+  if (p.gait == Gait::kJog) {
+    out = train ? Phrases{"jogs forward", "jogs", "is jogging forward", "runs slowly forward",
+                          "jogs straight ahead"}
+                : Phrases{"trots forward", "goes for a light jog"};
+  } else if (p.gait == Gait::kRun) {
+    out = train ? Phrases{"runs forward", "runs", "runs fast", "is running forward",
+                          "runs straight ahead"}
+                : Phrases{"dashes forward", "races ahead"};
+  } else {
+    const std::string adv = PaceAdverb(p.speed, rng, train);
+    switch (p.direction) {
+      case TravelDirection::kForward:
+        out = train ? Phrases{"walks forward" + adv, "walks straight ahead" + adv,
+                              "is walking forward" + adv, "walks ahead" + adv,
+                              "walks straight forward" + adv}
+                    : Phrases{"strolls forward" + adv, "advances on foot" + adv,
+                              "paces forward" + adv};
+        break;
+      case TravelDirection::kBackward:
+        out = train ? Phrases{"walks backward" + adv, "walks backwards" + adv,
+                              "moves backward" + adv, "is walking backwards" + adv}
+                    : Phrases{"retreats backward" + adv, "backs up" + adv};
+        break;
+      case TravelDirection::kLeft:
+      case TravelDirection::kRight: {
+        const std::string s = Side(p.direction == TravelDirection::kLeft);
+        out = train ? Phrases{"walks sideways to the " + s, "walks to the " + s + " sideways",
+                              "moves sideways to the " + s, "walks sideways toward the " + s}
+                    : Phrases{"shuffles sideways to the " + s, "travels laterally to the " + s};
+        break;
+      }
+    }
+  }
+  for (auto& phrase : out) phrase += stop;
+  return out;
+}
+
+Phrases Turn(const TurnParams& p, Rng& rng, bool train) {
+  const std::string s = Side(p.angle > 0.0);
+  const double deg = std::abs(p.angle) * 180.0 / kPi;
+  if (p.spin) {
+    const std::string wise = p.angle > 0.0 ? "counter-clockwise" : "clockwise";
+    const std::string amount = SpinWords(p.angle, rng);
+    if (train) {
+      return {"spins around " + amount, "spins " + wise, "spins " + amount + " to the " + s,
+              "spins around " + wise + " " + amount, "does a spin to the " + s};
+    }
+    return {"twirls around " + amount, "pirouettes " + wise};
+  }
+  const std::string angle = AngleWords(p.angle);
+  if (train) {
+    Phrases out = {"turns to the " + s, "turns to the " + s + " " + angle,
+                   "turns " + s + " " + angle, "turns " + angle + " to the " + s};
+    if (deg > 160.0) {
+      out.push_back("turns around");
+      out.push_back("turns around to the " + s);
+    } else if (deg > 70.0 && deg < 110.0) {
+      out.push_back("makes a quarter turn to the " + s);
+    }
+    return out;
+  }
+  return {"rotates " + angle + " to the " + s, "pivots to the " + s, "swivels " + s + " " + angle,
+          "pivots " + s + " " + angle, "rotates to the " + s};
+}
+
+Phrases Jump(const JumpParams& p, Rng& rng, bool train) {
+  const std::string n = CountSuffix(p.count, rng);
+  const std::string high = p.height > 0.22 && rng.Bernoulli(0.5) ? " high" : "";
+  if (p.distance < 0.1) {
+    return train ? Phrases{"jumps" + high + n, "jumps up and down" + n, "jumps in place" + n,
+                           "hops in place" + n, "jumps on the spot" + n}
+                 : Phrases{"leaps in place" + n, "bounces up and down" + n};
+  }
+  const double dir = synthesis::WrapAngle(p.direction);
+  if (std::abs(dir) < 0.6) {
+    return train ? Phrases{"jumps forward" + n, "hops forward" + n, "jumps ahead" + n,
+                           "jumps forward with both feet" + n}
+                 : Phrases{"leaps forward" + n, "bounds forward" + n};
+  }
+  if (std::abs(dir) > 2.5) {
+    return train ? Phrases{"jumps backward" + n, "hops backward" + n, "jumps back" + n,
+                           "jumps backwards" + n}
+                 : Phrases{"leaps backward" + n, "bounds backward" + n};
+  }
+  const std::string s = Side(dir > 0.0);
+  return train ? Phrases{"jumps to the " + s + n, "hops to the " + s + n,
+                         "jumps sideways to the " + s + n, "jumps to their " + s + n}
+               : Phrases{"leaps to the " + s + n, "bounds sideways to the " + s + n};
+}
+
+Phrases Squat(const SquatParams& p, Rng& rng, bool train) {
+  const std::string n = CountSuffix(p.count, rng);
+  const std::string squats = p.count == 1 ? "a squat" : Number(p.count) + " squats";
+  if (train) {
+    Phrases out = {"squats" + n, "squats down and stands back up" + n, "does " + squats,
+                   "bends the knees into a squat" + n, "squats down" + n};
+    if (p.arms_forward) out.push_back("squats with the arms held out in front" + n);
+    return out;
+  }
+  return {"performs " + squats, "drops into a squat" + n};
+}
+
+Phrases Crouch(const CrouchParams& p, bool train) {
+  if (train) {
+    Phrases out = {"crouches down", "crouches down and stands back up",
+                   "crouches low and then stands up", "squats down low and holds the position",
+                   "crouches down for a moment"};
+    if (p.hands_on_knees) out.push_back("crouches with the hands on the knees");
+    return out;
+  }
+  return {"hunkers down", "ducks down low and rises again"};
+}
+
+std::string HandWords(kinema::model::Side side) {
+  if (side == kinema::model::Side::kBoth) return "both hands";
+  return "the " + SideOf(side) + " hand";
+}
+
+Phrases Wave(const WaveParams& p, bool train) {
+  const std::string hand = HandWords(p.hand);
+  const bool both = p.hand == kinema::model::Side::kBoth;
+  if (train) {
+    Phrases out = {"waves with " + hand, "waves " + hand, "raises " + hand + " and waves",
+                   "waves hello with " + hand};
+    if (p.overhead) out.push_back("waves " + hand + " above the head");
+    if (!both) out.push_back("waves with the " + SideOf(p.hand) + " arm");
+    return out;
+  }
+  return {"greets with a wave of " + hand, "signals hello with " + hand, "beckons with " + hand,
+          "gives a wave with " + hand};
+}
+
+Phrases RaiseArms(const RaiseArmsParams& p, Rng& rng, bool train) {
+  const std::string arm =
+      p.arms == kinema::model::Side::kBoth ? "both arms" : "the " + SideOf(p.arms) + " arm";
+  const std::string n = p.count > 1 ? " " + Times(p.count, rng) : "";
+  Phrases out;
+  switch (p.style) {
+    case RaiseStyle::kForward:
+      out = train ? Phrases{"raises " + arm + " forward", "lifts " + arm + " to shoulder height",
+                            "raises " + arm + " in front of the body",
+                            "holds " + arm + " out in front"}
+                  : Phrases{"elevates " + arm + " to the front",
+                            "brings " + arm + " up level with the chest"};
+      break;
+    case RaiseStyle::kSideways:
+      out = train ? Phrases{"raises " + arm + " to the side", "lifts " + arm + " out to the side",
+                            "raises " + arm + " sideways", "holds " + arm + " out to the side"}
+                  : Phrases{"elevates " + arm + " laterally", "spreads " + arm + " wide"};
+      break;
+    case RaiseStyle::kOverhead:
+      out = train ? Phrases{"raises " + arm + " above the head", "raises " + arm + " up",
+                            "lifts " + arm + " overhead", "puts " + arm + " up over the head"}
+                  : Phrases{"elevates " + arm + " overhead", "thrusts " + arm + " into the air"};
+      break;
+  }
+  for (auto& phrase : out) phrase += n;
+  return out;
+}
+
+Phrases Reach(const ReachParams& p, bool train) {
+  const std::string hand = HandWords(p.hand);
+  const std::string where = p.height < 1.0 ? " and down" : p.height > 1.35 ? " and up" : "";
+  if (train) {
+    return {"reaches forward" + where + " with " + hand, "reaches out in front with " + hand,
+            "extends " +
+                (p.hand == kinema::model::Side::kBoth ? std::string("both arms")
+                                                      : "the " + SideOf(p.hand) + " arm") +
+                " forward",
+            "reaches forward" + where, "reaches for something in front with " + hand};
+  }
+  return {"stretches forward to grab something with " + hand,
+          "extends a hand forward to grasp an object"};
+}
+
+Phrases Kick(const KickParams& p, Rng& rng, bool train) {
+  const std::string s = SideOf(p.leg);
+  const std::string n = CountSuffix(p.count, rng);
+  const std::string high = p.height > 0.75 ? " high" : "";
+  if (train) {
+    Phrases out = {
+        "kicks" + high + " with the " + s + " leg" + n, "kicks forward with the " + s + " foot" + n,
+        "kicks the " + s + " leg forward" + n, "kicks" + high + " with the " + s + " foot" + n};
+    if (p.count == 1) out.push_back("does a " + s + " kick");
+    return out;
+  }
+  return {"boots something with the " + s + " foot" + n, "delivers a " + s + " kick" + n};
+}
+
+Phrases Punch(const PunchParams& p, Rng& rng, bool train) {
+  const std::string n = CountSuffix(p.count, rng);
+  if (p.hand == kinema::model::Side::kBoth) {
+    return train ? Phrases{"throws punches with both hands", "punches alternating left and right",
+                           "punches with both fists" + n, "punches forward with both hands"}
+                 : Phrases{"jabs with alternating fists", "strikes forward left and right"};
+  }
+  const std::string s = SideOf(p.hand);
+  const std::string punches = p.count == 1 ? "a punch" : Number(p.count) + " punches";
+  return train ? Phrases{"punches forward with the " + s + " hand" + n,
+                         "punches with the " + s + " fist" + n,
+                         "throws " + punches + " with the " + s + " hand", "punches" + n}
+               : Phrases{"jabs forward with the " + s + " fist" + n,
+                         "strikes forward with the " + s + " fist" + n};
+}
+
+Phrases Clap(const ClapParams& p, Rng& rng, bool train) {
+  const std::string n = CountSuffix(p.count, rng);
+  if (train) {
+    Phrases out = {"claps" + n, "claps the hands" + n, "claps their hands" + n,
+                   "claps the hands together" + n};
+    out.push_back(p.overhead ? "claps the hands above the head" : "claps in front of the chest");
+    return out;
+  }
+  return {"applauds", "gives a round of applause"};
+}
+
+Phrases Sidestep(const SidestepParams& p, Rng& rng, bool train) {
+  const std::string s = p.direction == TravelDirection::kLeft ? "left" : "right";
+  const std::string n = CountSuffix(p.count, rng);
+  const std::string steps = p.count == 1 ? "a step" : Number(p.count) + " steps";
+  if (train) {
+    return {"takes " + steps + " to the " + s, "steps to the " + s + n,
+            "side-steps to the " + s + n, "steps sideways to the " + s + n};
+  }
+  return {"slides " + steps + " to the " + s, "scoots over to the " + s};
+}
+
+Phrases Candidates(const MotionParams& params, Rng& rng, bool train) {
+  struct Visitor {
+    Rng& rng;
+    bool train;
+    Phrases operator()(const IdleParams& p) const { return Idle(p, train); }
+    Phrases operator()(const LocomotionParams& p) const { return Locomotion(p, rng, train); }
+    Phrases operator()(const TurnParams& p) const { return Turn(p, rng, train); }
+    Phrases operator()(const JumpParams& p) const { return Jump(p, rng, train); }
+    Phrases operator()(const SquatParams& p) const { return Squat(p, rng, train); }
+    Phrases operator()(const CrouchParams& p) const { return Crouch(p, train); }
+    Phrases operator()(const WaveParams& p) const { return Wave(p, train); }
+    Phrases operator()(const RaiseArmsParams& p) const { return RaiseArms(p, rng, train); }
+    Phrases operator()(const ReachParams& p) const { return Reach(p, train); }
+    Phrases operator()(const KickParams& p) const { return Kick(p, rng, train); }
+    Phrases operator()(const PunchParams& p) const { return Punch(p, rng, train); }
+    Phrases operator()(const ClapParams& p) const { return Clap(p, rng, train); }
+    Phrases operator()(const SidestepParams& p) const { return Sidestep(p, rng, train); }
+  };
+  return std::visit(Visitor{rng, train}, params);
+}
+
+std::string Subject(Rng& rng, bool train) {
+  static const std::vector<std::string> kTrainSubjects = {"a person", "someone", "a man", "a woman",
+                                                          "the person"};
+  static const std::vector<std::string> kHeldOutSubjects = {"an individual", "a human"};
+  return rng.Choice(train ? kTrainSubjects : kHeldOutSubjects);
+}
+
+}  // namespace
+
+std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
+  const Phrases phrases = Candidates(params, rng, pool == CaptionPool::kTraining);
+  return rng.Choice(phrases);
+}
+
+std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
+  const std::string subject = Subject(rng, pool == CaptionPool::kTraining);
+  return subject + " " + DescribeSegment(params, rng, pool);
+}
+
+std::string CaptionSequence(const MotionParams& first, const MotionParams& second, Rng& rng,
+                            CaptionPool pool) {
+  const bool train = pool == CaptionPool::kTraining;
+  const std::string subject = Subject(rng, train);
+  const std::string a = DescribeSegment(first, rng, pool);
+  const std::string b = DescribeSegment(second, rng, pool);
+  static const std::vector<std::string> kTrainJoins = {", then ", " and then ", ", and then "};
+  static const std::vector<std::string> kHeldOutJoins = {", after which the figure ",
+                                                         " and afterwards "};
+  return subject + " " + a + rng.Choice(train ? kTrainJoins : kHeldOutJoins) + b;
+}
+
+std::vector<std::string> DistinctCaptions(const MotionParams& params, Rng& rng, CaptionPool pool,
+                                          int count) {
+  std::vector<std::string> out;
+  for (int attempt = 0; attempt < 8 * count && static_cast<int>(out.size()) < count; ++attempt) {
+    std::string caption = CaptionSegment(params, rng, pool);
+    if (std::find(out.begin(), out.end(), caption) == out.end()) out.push_back(caption);
+  }
+  return out;
+}
+
+std::vector<std::string> HeldOutPhrases() {
+  return {"an individual",
+          "a human",
+          "remains stationary",
+          "waits on the spot",
+          "idles",
+          "leisurely",
+          "unhurriedly",
+          "ordinary pace",
+          "briskly",
+          "hurriedly",
+          "before halting",
+          "veers",
+          "in an arc",
+          "circles around",
+          "loop",
+          "trots",
+          "light jog",
+          "dashes",
+          "races",
+          "strolls",
+          "advances",
+          "paces",
+          "retreats",
+          "backs up",
+          "shuffles",
+          "laterally",
+          "twirls",
+          "pirouettes",
+          "rotates",
+          "pivots",
+          "swivels",
+          "leaps",
+          "bounces",
+          "bounds",
+          "performs",
+          "drops into",
+          "hunkers",
+          "ducks",
+          "greets",
+          "signals",
+          "beckons",
+          "gives a wave",
+          "elevates",
+          "level with the chest",
+          "spreads",
+          "thrusts",
+          "into the air",
+          "stretches",
+          "grab",
+          "grasp",
+          "boots",
+          "delivers",
+          "jabs",
+          "strikes",
+          "applauds",
+          "applause",
+          "slides",
+          "scoots",
+          "after which",
+          "afterwards"};
+}
+
+int CaptionTemplateCount(const MotionParams& params, CaptionPool pool) {
+  Rng rng(1);
+  return static_cast<int>(Candidates(params, rng, pool == CaptionPool::kTraining).size());
+}
+
+std::string CaptionTokens(const std::string& caption) {
+  static const std::map<std::string, std::string> kLexicon = [] {
+    std::map<std::string, std::string> m;
+    for (const char* w : {"a", "an", "the", "their", "both"}) m[w] = "DET";
+    for (const char* w : {"someone", "something"}) m[w] = "PRON";
+    for (const char* w :
+         {"person", "man",    "woman",    "individual", "human",    "figure", "hand",  "hands",
+          "arm",    "arms",   "leg",      "foot",       "feet",     "fist",   "fists", "knee",
+          "knees",  "head",   "body",     "chest",      "circle",   "curve",  "arc",   "loop",
+          "squat",  "squats", "punch",    "punches",    "jump",     "step",   "steps", "kick",
+          "spin",   "turn",   "turns",    "wave",       "degrees",  "times",  "pace",  "side",
+          "place",  "spot",   "position", "height",     "shoulder", "air",    "jog",   "applause",
+          "round",  "weight", "moment",   "object",     "front"}) {
+      m[w] = "NOUN";
+    }
+    for (const char* w : {"left", "right", "slow", "normal", "fast", "steady", "full", "high",
+                          "low", "quarter", "light", "clockwise", "counter-clockwise", "ordinary",
+                          "leisurely", "alternating", "wide", "level"}) {
+      m[w] = "ADJ";
+    }
+    for (const char* w :
+         {"forward",     "backward",  "backwards",  "sideways", "slowly",    "quickly",  "straight",
+          "ahead",       "back",      "up",         "down",     "around",    "once",     "twice",
+          "briskly",     "laterally", "still",      "then",     "gradually", "overhead", "halfway",
+          "unhurriedly", "hurriedly", "afterwards", "out",      "over",      "together", "again",
+          "relaxed",     "idle",      "hello"}) {
+      m[w] = "ADV";
+    }
+    for (const char* w : {"to", "with", "in", "on", "at", "of", "above", "into", "along", "before",
+                          "while", "for", "toward", "without", "after"}) {
+      m[w] = "ADP";
+    }
+    m["and"] = "CCONJ";
+    for (const char* w :
+         {"one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven",
+          "twelve", "forty-five", "ninety", "hundred", "thirty-five", "eighty", "half"}) {
+      m[w] = "NUM";
+    }
+    return m;
+  }();
+  static const std::map<std::string, std::string> kVerbs = {{"walks", "walk"},
+                                                            {"walking", "walk"},
+                                                            {"is", "be"},
+                                                            {"stands", "stand"},
+                                                            {"standing", "stand"},
+                                                            {"shifts", "shift"},
+                                                            {"looks", "look"},
+                                                            {"moves", "move"},
+                                                            {"jogs", "jog"},
+                                                            {"jogging", "jog"},
+                                                            {"runs", "run"},
+                                                            {"running", "run"},
+                                                            {"curves", "curve"},
+                                                            {"turning", "turn"},
+                                                            {"turns", "turn"},
+                                                            {"makes", "make"},
+                                                            {"spins", "spin"},
+                                                            {"does", "do"},
+                                                            {"jumps", "jump"},
+                                                            {"hops", "hop"},
+                                                            {"squats", "squat"},
+                                                            {"bends", "bend"},
+                                                            {"crouches", "crouch"},
+                                                            {"holds", "hold"},
+                                                            {"waves", "wave"},
+                                                            {"raises", "raise"},
+                                                            {"lifts", "lift"},
+                                                            {"puts", "put"},
+                                                            {"reaches", "reach"},
+                                                            {"extends", "extend"},
+                                                            {"kicks", "kick"},
+                                                            {"throws", "throw"},
+                                                            {"claps", "clap"},
+                                                            {"takes", "take"},
+                                                            {"side-steps", "side-step"},
+                                                            {"stops", "stop"},
+                                                            {"remains", "remain"},
+                                                            {"waits", "wait"},
+                                                            {"idles", "idle"},
+                                                            {"strolls", "stroll"},
+                                                            {"advances", "advance"},
+                                                            {"paces", "pace"},
+                                                            {"retreats", "retreat"},
+                                                            {"backs", "back"},
+                                                            {"shuffles", "shuffle"},
+                                                            {"travels", "travel"},
+                                                            {"trots", "trot"},
+                                                            {"goes", "go"},
+                                                            {"dashes", "dash"},
+                                                            {"races", "race"},
+                                                            {"veers", "veer"},
+                                                            {"circles", "circle"},
+                                                            {"twirls", "twirl"},
+                                                            {"pirouettes", "pirouette"},
+                                                            {"rotates", "rotate"},
+                                                            {"pivots", "pivot"},
+                                                            {"swivels", "swivel"},
+                                                            {"leaps", "leap"},
+                                                            {"bounces", "bounce"},
+                                                            {"bounds", "bound"},
+                                                            {"performs", "perform"},
+                                                            {"drops", "drop"},
+                                                            {"hunkers", "hunker"},
+                                                            {"ducks", "duck"},
+                                                            {"rises", "rise"},
+                                                            {"greets", "greet"},
+                                                            {"signals", "signal"},
+                                                            {"elevates", "elevate"},
+                                                            {"brings", "bring"},
+                                                            {"spreads", "spread"},
+                                                            {"thrusts", "thrust"},
+                                                            {"stretches", "stretch"},
+                                                            {"grab", "grab"},
+                                                            {"grasp", "grasp"},
+                                                            {"boots", "boot"},
+                                                            {"delivers", "deliver"},
+                                                            {"jabs", "jab"},
+                                                            {"strikes", "strike"},
+                                                            {"applauds", "applaud"},
+                                                            {"gives", "give"},
+                                                            {"slides", "slide"},
+                                                            {"scoots", "scoot"},
+                                                            {"halting", "halt"},
+                                                            {"stands", "stand"}};
+  static const std::vector<std::string> kSubjects = {"person",     "man",   "woman", "someone",
+                                                     "individual", "human", "figure"};
+  std::istringstream words(caption);
+  std::string word, out;
+  bool expect_verb = false;  // right after the subject or a conjunction: "punches" is a verb
+  while (words >> word) {
+    std::string clean;
+    for (char c : word) {
+      if (c != ',' && c != '.') clean += c;
+    }
+    if (clean.empty()) continue;
+    std::string token;
+    const bool verb_slot = expect_verb;
+    expect_verb = std::find(kSubjects.begin(), kSubjects.end(), clean) != kSubjects.end() ||
+                  clean == "then" || clean == "and" || clean == "afterwards";
+    if (const auto verb = kVerbs.find(clean); verb != kVerbs.end()) {
+      token = verb->second + "/VERB";
+    } else if (verb_slot && clean.size() > 3 && clean.back() == 's') {
+      const bool es = clean.size() > 4 && clean.compare(clean.size() - 3, 3, "hes") == 0;
+      token = clean.substr(0, clean.size() - (es ? 2 : 1)) + "/VERB";
+    } else if (const auto entry = kLexicon.find(clean); entry != kLexicon.end()) {
+      token = clean + "/" + entry->second;
+    } else {
+      token = clean + "/OTHER";
+    }
+    if (!out.empty()) out += ' ';
+    out += token;
+  }
+  return out;
+}
+
+}  // namespace kinema::model

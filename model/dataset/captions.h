@@ -1,0 +1,48 @@
+// Captions of generated motion, in the style of HumanML3D: lowercase English sentences, a
+// subject and a verb phrase with the parameters in words ("a person walks forward slowly",
+// "someone turns to the left ninety degrees", "a man jumps forward twice", "the person waves with
+// the right hand"). Every family has several templates and synonyms.
+//
+// Two disjoint pools: kTraining phrasings are what the data set's caption files use; kHeldOut
+// phrasings (other verbs, subjects and constructions, listed by HeldOutPhrases) never appear in
+// a training caption, so a model can be evaluated on how it generalises to unseen wording.
+//
+// All functions are pure given the Rng state; thread-compatible.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "model/dataset/families.h"
+#include "model/dataset/portable_random.h"
+
+namespace kinema::model {
+
+enum class CaptionPool { kTraining, kHeldOut };
+
+// "<subject> <verb phrase>", e.g. "a person walks forward slowly". No final period.
+std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool pool);
+
+// The verb phrase alone, e.g. "walks forward slowly".
+std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool);
+
+// Both segments of a two-segment clip in one sentence: "a person walks forward, then jumps".
+std::string CaptionSequence(const MotionParams& first, const MotionParams& second, Rng& rng,
+                            CaptionPool pool);
+
+// `count` distinct captions of one segment where the templates allow (fewer otherwise).
+std::vector<std::string> DistinctCaptions(const MotionParams& params, Rng& rng, CaptionPool pool,
+                                          int count);
+
+// Words and phrases used only by the held-out pool.
+std::vector<std::string> HeldOutPhrases();
+
+// Number of distinct verb-phrase templates the pool has for parameters of this kind (and
+// direction/side): the test that every family is captioned several ways reads it.
+int CaptionTemplateCount(const MotionParams& params, CaptionPool pool);
+
+// HumanML3D's token field: each word as "word/TAG" with a coarse part-of-speech tag from a
+// fixed lexicon (verbs lemmatised: "walks" -> "walk/VERB"; unknown words are "/OTHER").
+std::string CaptionTokens(const std::string& caption);
+
+}  // namespace kinema::model

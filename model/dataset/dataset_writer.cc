@@ -1,0 +1,583 @@
+#include "model/dataset/dataset_writer.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "model/dataset/captions.h"
+#include "model/motion/motion_codec.h"
+#include "model/motion/npy.h"
+
+namespace kinema::model {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+const char* SideName(Side s) {
+  return s == Side::kLeft ? "left" : s == Side::kRight ? "right" : "both";
+}
+const char* DirectionName(TravelDirection d) {
+  switch (d) {
+    case TravelDirection::kForward:
+      return "forward";
+    case TravelDirection::kBackward:
+      return "backward";
+    case TravelDirection::kLeft:
+      return "left";
+    case TravelDirection::kRight:
+      return "right";
+  }
+  return "?";
+}
+
+json ParamsJson(const MotionParams& params) {
+  struct Visitor {
+    json operator()(const IdleParams& p) const {
+      return {{"duration", p.duration},
+              {"sway_amplitude", p.sway_amplitude},
+              {"sway_period", p.sway_period},
+              {"look_amplitude", p.look_amplitude},
+              {"look_period", p.look_period},
+              {"breathing", p.breathing},
+              {"phase", p.phase}};
+    }
+    json operator()(const LocomotionParams& p) const {
+      static const char* kGaits[] = {"walk", "jog", "run"};
+      static const char* kPaths[] = {"straight", "curve", "circle"};
+      return {{"gait", kGaits[static_cast<int>(p.gait)]},
+              {"direction", DirectionName(p.direction)},
+              {"path", kPaths[static_cast<int>(p.path)]},
+              {"speed", p.speed},
+              {"cadence", p.cadence},
+              {"stride_scale", p.stride_scale},
+              {"turn_rate", p.turn_rate},
+              {"step_width", p.step_width},
+              {"arm_swing", p.arm_swing},
+              {"lean", p.lean},
+              {"bounce", p.bounce},
+              {"duration", p.duration},
+              {"start_moving", p.start_moving},
+              {"stop_at_end", p.stop_at_end}};
+    }
+    json operator()(const TurnParams& p) const {
+      return {
+          {"angle", p.angle}, {"duration", p.duration}, {"spin", p.spin}, {"lead_in", p.lead_in}};
+    }
+    json operator()(const JumpParams& p) const {
+      return {{"count", p.count},
+              {"distance", p.distance},
+              {"direction", p.direction},
+              {"height", p.height},
+              {"crouch_depth", p.crouch_depth},
+              {"landing_depth", p.landing_depth},
+              {"turn", p.turn},
+              {"rest", p.rest},
+              {"tempo", p.tempo},
+              {"arm_swing", p.arm_swing},
+              {"lead_in", p.lead_in}};
+    }
+    json operator()(const SquatParams& p) const {
+      return {{"count", p.count},
+              {"depth", p.depth},
+              {"down_time", p.down_time},
+              {"hold", p.hold},
+              {"up_time", p.up_time},
+              {"rest", p.rest},
+              {"arms_forward", p.arms_forward},
+              {"lead_in", p.lead_in}};
+    }
+    json operator()(const CrouchParams& p) const {
+      return {{"depth", p.depth},     {"down_time", p.down_time},           {"hold", p.hold},
+              {"up_time", p.up_time}, {"hands_on_knees", p.hands_on_knees}, {"lead_in", p.lead_in}};
+    }
+    json operator()(const WaveParams& p) const {
+      return {{"hand", SideName(p.hand)}, {"waves", p.waves},       {"frequency", p.frequency},
+              {"amplitude", p.amplitude}, {"overhead", p.overhead}, {"raise_time", p.raise_time},
+              {"lead_in", p.lead_in}};
+    }
+    json operator()(const RaiseArmsParams& p) const {
+      static const char* kStyles[] = {"forward", "sideways", "overhead"};
+      return {{"arms", SideName(p.arms)}, {"style", kStyles[static_cast<int>(p.style)]},
+              {"count", p.count},         {"raise_time", p.raise_time},
+              {"hold", p.hold},           {"lower_time", p.lower_time},
+              {"lead_in", p.lead_in}};
+    }
+    json operator()(const ReachParams& p) const {
+      return {{"hand", SideName(p.hand)},     {"height", p.height},
+              {"distance", p.distance},       {"lean", p.lean},
+              {"reach_time", p.reach_time},   {"hold", p.hold},
+              {"return_time", p.return_time}, {"lead_in", p.lead_in}};
+    }
+    json operator()(const KickParams& p) const {
+      return {{"leg", SideName(p.leg)}, {"count", p.count}, {"height", p.height},
+              {"speed", p.speed},       {"rest", p.rest},   {"lead_in", p.lead_in}};
+    }
+    json operator()(const PunchParams& p) const {
+      return {{"hand", SideName(p.hand)},
+              {"count", p.count},
+              {"interval", p.interval},
+              {"height", p.height},
+              {"lead_in", p.lead_in}};
+    }
+    json operator()(const ClapParams& p) const {
+      return {{"count", p.count},
+              {"frequency", p.frequency},
+              {"overhead", p.overhead},
+              {"lead_in", p.lead_in}};
+    }
+    json operator()(const SidestepParams& p) const {
+      return {{"direction", DirectionName(p.direction)},
+              {"count", p.count},
+              {"step_length", p.step_length},
+              {"step_time", p.step_time},
+              {"lead_in", p.lead_in}};
+    }
+  };
+  return std::visit(Visitor{}, params);
+}
+
+std::string IdOf(int64_t index) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%06lld", static_cast<long long>(index));
+  return buffer;
+}
+
+std::string Seconds(double s) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof(buffer), "%.3f", s);
+  return buffer;
+}
+
+std::string TextLine(const std::string& caption, double from, double to) {
+  return caption + "#" + CaptionTokens(caption) + "#" + Seconds(from) + "#" + Seconds(to);
+}
+
+void WriteText(const fs::path& path, const std::vector<std::string>& lines) {
+  std::ofstream out(path, std::ios::binary);
+  for (const std::string& line : lines) out << line << '\n';
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+void WriteString(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  if (!out) throw std::runtime_error(path.string() + ": cannot write");
+}
+
+// Per-dimension count, mean and sum of squared deviations (Welford / Chan et al.).
+struct Moments {
+  int64_t n = 0;
+  std::vector<double> mean, m2;
+  void Add(const FeatureMatrix& x) {
+    mean.assign(kFeatureDim, 0.0);
+    m2.assign(kFeatureDim, 0.0);
+    for (Eigen::Index i = 0; i < x.rows(); ++i) {
+      ++n;
+      for (int c = 0; c < kFeatureDim; ++c) {
+        const double delta = x(i, c) - mean[c];
+        mean[c] += delta / static_cast<double>(n);
+        m2[c] += delta * (x(i, c) - mean[c]);
+      }
+    }
+  }
+  void Merge(const Moments& o) {
+    if (o.n == 0) return;
+    if (n == 0) {
+      *this = o;
+      return;
+    }
+    const double total = static_cast<double>(n + o.n);
+    for (int c = 0; c < kFeatureDim; ++c) {
+      const double delta = o.mean[c] - mean[c];
+      mean[c] += delta * static_cast<double>(o.n) / total;
+      m2[c] += o.m2[c] + delta * delta * static_cast<double>(n) * static_cast<double>(o.n) / total;
+    }
+    n += o.n;
+  }
+};
+
+void Validate(const DatasetConfig& c) {
+  if (c.count < 1) {
+    throw std::invalid_argument("dataset: count must be >= 1, got " + std::to_string(c.count));
+  }
+  if (c.threads < 1 || c.threads > 256) {
+    throw std::invalid_argument("dataset: threads must be in [1, 256], got " +
+                                std::to_string(c.threads));
+  }
+  if (!(c.val_fraction >= 0.0 && c.test_fraction >= 0.0 &&
+        c.val_fraction + c.test_fraction < 1.0)) {
+    throw std::invalid_argument("dataset: val_fraction + test_fraction must be in [0, 1)");
+  }
+  if (c.captions_per_clip < 1) {
+    throw std::invalid_argument("dataset: captions_per_clip must be >= 1");
+  }
+  if (!(c.std_floor > 0.0)) throw std::invalid_argument("dataset: std_floor must be > 0");
+}
+
+constexpr const char* kLayoutFolders[] = {"motions", "texts", "segments", "stream_texts"};
+constexpr const char* kLayoutFiles[] = {"train.txt",   "val.txt", "test.txt",
+                                        "mean.npy",    "std.npy", "heldout_captions.txt",
+                                        "dataset.json"};
+
+// A data set written over a larger or different one must not keep the old clips, or the folder
+// would no longer be what this seed gives. Only our own layout is removed, and only when
+// dataset.json marks the folder as a data set; any other non-empty folder is refused.
+void RemovePreviousDataset(const fs::path& root) {
+  std::error_code error;
+  if (!fs::exists(root, error) || fs::is_empty(root, error)) return;
+  if (!fs::is_directory(root, error)) {
+    throw std::runtime_error(root.string() + ": exists and is not a folder");
+  }
+  if (!fs::exists(root / "dataset.json", error)) {
+    throw std::runtime_error(root.string() +
+                             ": folder is not empty and holds no data set (no dataset.json); "
+                             "choose an empty or new folder");
+  }
+  std::vector<fs::path> old;
+  for (const char* sub : kLayoutFolders) old.push_back(root / sub);
+  for (const char* file : kLayoutFiles) old.push_back(root / file);
+  for (const fs::path& path : old) {
+    fs::remove_all(path, error);
+    if (error) throw std::runtime_error(path.string() + ": cannot remove: " + error.message());
+  }
+}
+
+const char* SplitName(Split s) {
+  return s == Split::kTrain ? "train" : s == Split::kVal ? "val" : "test";
+}
+
+}  // namespace
+
+std::function<void(const DatasetProgress&)> ProgressPrinter(std::FILE* stream) {
+  const bool tty = isatty(fileno(stream)) != 0;
+  auto last_decile = std::make_shared<int>(-1);
+  return [stream, tty, last_decile](const DatasetProgress& p) {
+    const double rate = p.seconds > 0.0 ? p.done / p.seconds : 0.0;
+    const double eta = rate > 0.0 ? (p.total - p.done) / rate : 0.0;
+    const int decile = static_cast<int>(10 * p.done / std::max<int64_t>(p.total, 1));
+    if (!tty && decile == *last_decile && p.done != p.total) return;
+    *last_decile = decile;
+    std::fprintf(stream, "%s%lld/%lld clips (%.0f%%)  %.1f clips/s  %.2f h of motion  ETA %.0f s%s",
+                 tty ? "\r" : "", static_cast<long long>(p.done), static_cast<long long>(p.total),
+                 100.0 * p.done / std::max<int64_t>(p.total, 1), rate,
+                 p.frames / kSynthesisFps / 3600.0, eta, tty && p.done != p.total ? "   " : "\n");
+    std::fflush(stream);
+  };
+}
+
+Split SplitOf(const DatasetConfig& config, int64_t index) {
+  const uint64_t h = Rng::SplitMix64(Rng::SplitMix64(config.seed) ^
+                                     (static_cast<uint64_t>(index) * 0x9E3779B97F4A7C15ull));
+  const double u = static_cast<double>(h >> 11) * 0x1.0p-53;
+  if (u < config.test_fraction) return Split::kTest;
+  if (u < config.test_fraction + config.val_fraction) return Split::kVal;
+  return Split::kTrain;
+}
+
+DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
+  DatasetClip out;
+  out.index = index;
+  out.id = IdOf(index);
+  out.split = SplitOf(config, index);
+  Rng rng = Rng::ForStream(config.seed, static_cast<uint64_t>(index));
+  const ClipSpec spec = SampleClipSpec(rng, config.clips);
+  out.clip = SynthesizeClip(spec);
+  out.features = EncodeSequence(out.clip.poses);
+  const double fps = out.clip.fps;
+  const auto& segments = out.clip.segments;
+  if (segments.size() == 1) {
+    for (const std::string& caption : DistinctCaptions(
+             segments[0].params, rng, CaptionPool::kTraining, config.captions_per_clip)) {
+      out.text_lines.push_back(TextLine(caption, 0.0, 0.0));
+    }
+    if (out.split == Split::kTest) {
+      out.heldout =
+          DistinctCaptions(segments[0].params, rng, CaptionPool::kHeldOut, config.heldout_captions);
+    }
+    return out;
+  }
+  const MotionParams& a = segments[0].params;
+  const MotionParams& b = segments[1].params;
+  const int whole = std::max(1, config.captions_per_clip - 1);
+  for (int k = 0; k < whole; ++k) {
+    out.text_lines.push_back(
+        TextLine(CaptionSequence(a, b, rng, CaptionPool::kTraining), 0.0, 0.0));
+  }
+  const double t_switch = segments[1].begin_frame / fps;
+  const double t_end = segments[1].end_frame / fps;
+  const std::string caption_a = CaptionSegment(a, rng, CaptionPool::kTraining);
+  const std::string caption_b = CaptionSegment(b, rng, CaptionPool::kTraining);
+  out.text_lines.push_back(TextLine(caption_a, 0.0, t_switch));
+  out.text_lines.push_back(TextLine(caption_b, t_switch, t_end));
+  out.stream_line = caption_a + "*" + caption_b + "#" + CaptionTokens(caption_b) + "#" +
+                    std::to_string(segments[1].begin_frame);
+  json j;
+  j["id"] = out.id;
+  j["fps"] = fps;
+  j["frames"] = static_cast<int64_t>(out.clip.poses.size());
+  j["switch_frame"] = out.clip.switch_frame;
+  j["transition_seconds"] = spec.transition_seconds;
+  const std::vector<std::string> captions = {caption_a, caption_b};
+  for (size_t k = 0; k < 2; ++k) {
+    j["segments"].push_back({{"family", segments[k].family},
+                             {"caption", captions[k]},
+                             {"begin_frame", segments[k].begin_frame},
+                             {"end_frame", segments[k].end_frame},
+                             {"params", ParamsJson(segments[k].params)}});
+  }
+  out.segments_json = j.dump(2) + "\n";
+  if (out.split == Split::kTest) {
+    for (int k = 0; k < config.heldout_captions; ++k) {
+      out.heldout.push_back(CaptionSequence(a, b, rng, CaptionPool::kHeldOut));
+    }
+  }
+  return out;
+}
+
+DatasetSummary WriteDataset(const std::string& directory, const DatasetConfig& config,
+                            const std::function<void(const DatasetProgress&)>& progress) {
+  Validate(config);
+  {
+    // Fails early on a bad family name or duration range.
+    Rng probe(0);
+    SampleClipSpec(probe, config.clips);
+  }
+  const fs::path root(directory);
+  RemovePreviousDataset(root);
+  for (const char* sub : kLayoutFolders) {
+    std::error_code error;
+    fs::create_directories(root / sub, error);
+    if (error) {
+      throw std::runtime_error((root / sub).string() + ": cannot create: " + error.message());
+    }
+  }
+  const int64_t n = config.count;
+  std::vector<Moments> moments(static_cast<size_t>(n));
+  std::vector<Split> splits(static_cast<size_t>(n));
+  std::vector<int64_t> frames(static_cast<size_t>(n), 0);
+  std::vector<std::vector<std::string>> families(static_cast<size_t>(n));
+  std::vector<std::vector<std::string>> heldout(static_cast<size_t>(n));
+  std::atomic<int64_t> next{0}, done{0}, frame_total{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+
+  const auto worker = [&]() {
+    try {
+      for (int64_t i = next++; i < n && !failed; i = next++) {
+        DatasetClip clip = GenerateDatasetClip(config, i);
+        const size_t k = static_cast<size_t>(i);
+        const int64_t t = clip.features.rows();
+        std::vector<float> data(static_cast<size_t>(t) * kFeatureDim);
+        for (Eigen::Index r = 0; r < clip.features.rows(); ++r) {
+          for (int c = 0; c < kFeatureDim; ++c) {
+            data[static_cast<size_t>(r) * kFeatureDim + c] =
+                static_cast<float>(clip.features(r, c));
+          }
+        }
+        WriteNpy((root / "motions" / (clip.id + ".npy")).string(), {t, kFeatureDim}, data);
+        WriteText(root / "texts" / (clip.id + ".txt"), clip.text_lines);
+        if (!clip.segments_json.empty()) {
+          WriteString(root / "segments" / (clip.id + ".json"), clip.segments_json);
+          WriteText(root / "stream_texts" / (clip.id + ".txt"), {clip.stream_line});
+        }
+        if (clip.split == Split::kTrain) {
+          // Statistics of what is stored: the float32 values.
+          FeatureMatrix stored(t, kFeatureDim);
+          for (Eigen::Index r = 0; r < t; ++r) {
+            for (int c = 0; c < kFeatureDim; ++c) {
+              stored(r, c) = data[static_cast<size_t>(r) * kFeatureDim + c];
+            }
+          }
+          moments[k].Add(stored);
+        }
+        splits[k] = clip.split;
+        frames[k] = t;
+        for (const auto& segment : clip.clip.segments) families[k].push_back(segment.family);
+        heldout[k] = clip.heldout;
+        frame_total += t;
+        ++done;
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      failed = true;
+    }
+  };
+
+  const auto start = std::chrono::steady_clock::now();
+  const auto elapsed = [&]() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < config.threads; ++t) threads.emplace_back(worker);
+  for (int tick = 1; done < n && !failed; ++tick) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (progress && tick % 5 == 0 && done < n) {
+      progress({done.load(), n, frame_total.load(), elapsed()});
+    }
+  }
+  for (std::thread& t : threads) t.join();
+  if (error) std::rethrow_exception(error);
+
+  // Reductions in clip order: deterministic whatever the thread count.
+  Moments train;
+  DatasetSummary summary;
+  std::map<std::string, std::vector<std::string>> split_ids;
+  std::vector<std::string> heldout_lines;
+  for (int64_t i = 0; i < n; ++i) {
+    const size_t k = static_cast<size_t>(i);
+    train.Merge(moments[k]);
+    const std::string id = IdOf(i);
+    split_ids[SplitName(splits[k])].push_back(id);
+    summary.frames += frames[k];
+    summary.two_segment_clips += families[k].size() == 2;
+    for (const std::string& family : families[k]) ++summary.family_counts[family];
+    for (const std::string& caption : heldout[k]) heldout_lines.push_back(id + "\t" + caption);
+  }
+  summary.clips = n;
+  for (const char* name : {"train", "val", "test"}) {
+    WriteText(root / (std::string(name) + ".txt"), split_ids[name]);
+    summary.split_counts[name] = static_cast<int64_t>(split_ids[name].size());
+  }
+  WriteText(root / "heldout_captions.txt", heldout_lines);
+  std::vector<float> mean(kFeatureDim, 0.0f), stddev(kFeatureDim, 1.0f);
+  for (const auto& [begin, end] : kFeatureGroups) {
+    if (train.n == 0) break;
+    double group_std = 0.0;
+    for (int c = begin; c < end; ++c) {
+      mean[c] = static_cast<float>(train.mean[c]);
+      group_std += std::sqrt(train.m2[c] / static_cast<double>(train.n)) / (end - begin);
+    }
+    for (int c = begin; c < end; ++c) {
+      stddev[c] = static_cast<float>(std::max(group_std, config.std_floor));
+    }
+  }
+  WriteNpy((root / "mean.npy").string(), {kFeatureDim}, mean);
+  WriteNpy((root / "std.npy").string(), {kFeatureDim}, stddev);
+
+  json meta;
+  meta["format"] = "kinema-procedural-humanml3d-272";
+  meta["version"] = kDatasetFormatVersion;
+  meta["seed"] = config.seed;
+  meta["count"] = n;
+  meta["fps"] = kSynthesisFps;
+  meta["feature_dim"] = kFeatureDim;
+  meta["frames"] = summary.frames;
+  meta["hours"] = static_cast<double>(summary.frames) / kSynthesisFps / 3600.0;
+  meta["two_segment_clips"] = summary.two_segment_clips;
+  meta["splits"] = summary.split_counts;
+  meta["families"] = summary.family_counts;
+  meta["train_frames_for_statistics"] = train.n;
+  meta["std_floor"] = config.std_floor;
+  meta["std"] = "mean of the per-dimension population std over each feature group";
+  meta["settings"] = {{"min_seconds", config.clips.min_seconds},
+                      {"max_seconds", config.clips.max_seconds},
+                      {"two_segment_fraction", config.clips.two_segment_fraction},
+                      {"follow_locomotion_share", config.clips.follow_locomotion_share},
+                      {"follow_locomotion_families", config.clips.follow_locomotion_families},
+                      {"follow_moving_share", config.clips.follow_moving_share},
+                      {"transition_seconds", config.clips.transition_seconds},
+                      {"families", config.clips.families},
+                      {"val_fraction", config.val_fraction},
+                      {"test_fraction", config.test_fraction},
+                      {"captions_per_clip", config.captions_per_clip},
+                      {"heldout_captions", config.heldout_captions}};
+  // Only when set: a data set drawn with the registry's weights keeps the metadata it had.
+  if (!config.clips.family_weights.empty()) {
+    meta["settings"]["family_weights"] = config.clips.family_weights;
+  }
+  WriteString(root / "dataset.json", meta.dump(2) + "\n");
+  summary.seconds = elapsed();
+  if (progress) progress({n, n, summary.frames, summary.seconds});
+  return summary;
+}
+
+DatasetFileStats MeasureDatasetFiles(const std::string& directory, int64_t max_clips) {
+  const fs::path root(directory);
+  DatasetFileStats stats;
+  std::vector<std::string> ids;
+  for (const char* name : {"train", "val", "test"}) {
+    const fs::path path = root / (std::string(name) + ".txt");
+    std::ifstream in(path);
+    if (!in) throw std::runtime_error(path.string() + ": cannot read (not a data set folder?)");
+    std::string id;
+    while (std::getline(in, id)) {
+      if (id.empty()) continue;
+      ids.push_back(id);
+      ++stats.split_counts[name];
+    }
+  }
+  std::sort(ids.begin(), ids.end());
+  {
+    std::ifstream in(root / "dataset.json");
+    std::ostringstream text;
+    text << in.rdbuf();
+    stats.dataset_json = text.str();
+  }
+  stats.clips = static_cast<int64_t>(ids.size());
+  std::vector<double> seconds;
+  const int64_t stride = std::max<int64_t>(1, stats.clips / std::max<int64_t>(max_clips, 1));
+  for (size_t k = 0; k < ids.size(); ++k) {
+    const std::string path = (root / "motions" / (ids[k] + ".npy")).string();
+    const NpyArray array = ReadNpy(path);
+    if (array.shape.size() != 2) throw std::runtime_error(path + ": expected a [T, 272] array");
+    stats.frames += array.shape[0];
+    seconds.push_back(static_cast<double>(array.shape[0]) / kSynthesisFps);
+    if (static_cast<int64_t>(k) % stride != 0 || stats.measured_clips >= max_clips) continue;
+    const std::vector<SmplPose> poses = DecodeSequence(FeaturesFromNpy(array, path));
+    stats.quality.Merge(MeasureKinematics(poses, {}, MeasureSkeleton(poses[0]), kSynthesisFps));
+    ++stats.measured_clips;
+  }
+  stats.seconds = Summarize(seconds);
+  return stats;
+}
+
+std::string FormatDatasetStats(const DatasetFileStats& s) {
+  std::ostringstream out;
+  char line[256];
+  std::snprintf(
+      line, sizeof(line), "clips %lld (train %lld, val %lld, test %lld), %.2f h\n",
+      static_cast<long long>(s.clips),
+      static_cast<long long>(s.split_counts.count("train") ? s.split_counts.at("train") : 0),
+      static_cast<long long>(s.split_counts.count("val") ? s.split_counts.at("val") : 0),
+      static_cast<long long>(s.split_counts.count("test") ? s.split_counts.at("test") : 0),
+      static_cast<double>(s.frames) / kSynthesisFps / 3600.0);
+  out << line;
+  std::snprintf(line, sizeof(line),
+                "clip duration: mean %.2f s, min %.2f s, median %.2f s, max %.2f s\n",
+                s.seconds.mean, s.seconds.min, s.seconds.median, s.seconds.max);
+  out << line;
+  const KinematicQuality& q = s.quality;
+  std::snprintf(line, sizeof(line),
+                "decoded %lld clips: lowest joint %.4f m, max joint speed %.2f m/s, max joint "
+                "acceleration %.1f m/s^2, max local angular speed %.1f rad/s\n",
+                static_cast<long long>(s.measured_clips), q.min_joint_height, q.max_joint_speed,
+                q.max_joint_acceleration, q.max_angular_speed);
+  out << line;
+  std::snprintf(line, sizeof(line),
+                "joint ranges: %lld knee, %lld elbow, %lld other violations; toe joints near the "
+                "floor slide %.4f m/s on average\n",
+                static_cast<long long>(q.knee_violations),
+                static_cast<long long>(q.elbow_violations),
+                static_cast<long long>(q.range_violations), q.mean_near_floor_sliding());
+  out << line;
+  if (!s.dataset_json.empty()) out << "dataset.json:\n" << s.dataset_json;
+  return out.str();
+}
+
+}  // namespace kinema::model

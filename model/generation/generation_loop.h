@@ -1,0 +1,91 @@
+// Internal to the generation service: the state shared by the command, publishing and
+// generation threads (see model/generation/generation_service.h for the semantics).
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "model/generation/generation_service.h"
+#include "model/motion/motion_codec.h"
+
+namespace kinema::model {
+
+// A change of prompt, queued by a command (or by the idle policy) and applied by the generation
+// thread before the stream's next latent.
+struct PromptChange {
+  bool starts_stream = false;  // Start (a new motion) rather than Append
+  std::vector<float> feature;  // the prompt's text feature
+  int64_t latent_limit = 0;    // latents for this prompt before its motion ends; 0: none
+};
+
+// A generated frame waiting to be published, with when it became ready: a frame published late
+// is an underrun only if it was not ready when due (otherwise the publisher was late).
+struct BufferedFrame {
+  msgs::SmplFrame frame;
+  std::chrono::steady_clock::time_point ready;
+};
+
+// One stream. Fields marked [gen] belong to the generation thread (touched only by the thread
+// that holds `busy`, or under the mutex when not busy); all others are under the mutex.
+struct StreamSlot {
+  std::string id;
+  StreamOptions options;
+
+  std::unique_ptr<MotionStream> stream;  // [gen]
+  StreamingDecoder decoder;              // [gen] the codec: carries heading and root path
+  MotionChunk chunk;                     // [gen] reused
+  std::vector<SmplPose> poses;           // [gen] reused
+  uint32_t segment = 0;                  // [gen] segment of the frames being generated
+  uint64_t next_frame = 0;               // [gen] index of the next generated frame
+  int64_t segment_latents = 0;           // [gen] latents generated for the current prompt
+  int64_t latent_limit = 0;              // [gen] of the current prompt; 0: none
+
+  std::deque<PromptChange> changes;  // queued prompt changes, applied in order
+  std::deque<BufferedFrame> buffer;  // generated, not yet published
+  bool busy = false;                 // the generation thread is working on it
+  bool stop_requested = false;       // publish one more frame, flagged end_of_stream
+  bool generation_done = false;      // nothing more will be generated (ended or failed)
+  bool retired = false;              // replaced or finished: no longer in the stream map
+  uint64_t last_served = 0;          // round counter when last generated (fairness)
+
+  // Publishing.
+  bool published_any = false;
+  msgs::SmplFrame last_published;
+  std::chrono::steady_clock::time_point anchor;  // publication time of frame anchor_frame
+  uint64_t anchor_frame = 0;
+  int64_t wall_anchor_ns = 0;  // wall clock at anchor
+
+  explicit StreamSlot(DecoderConfig decoder_config) : decoder(decoder_config) {}
+};
+
+struct GenerationService::State {
+  State(const MotionGenerator& generator, const TextEncoder& text_encoder)
+      : generator(generator), text_encoder(text_encoder) {}
+
+  const MotionGenerator& generator;
+  const TextEncoder& text_encoder;
+  std::vector<float> idle_feature;  // empty unless on_motion_end is kIdle
+
+  mutable std::mutex mutex;
+  std::condition_variable work;  // a stream became eligible, or shutdown
+  std::map<std::string, std::shared_ptr<StreamSlot>> streams;
+  GenerationCounters counters;
+  std::map<std::string, std::string> errors;
+  uint64_t rounds = 0;
+  bool shutdown = false;
+  std::thread thread;  // the generation thread
+};
+
+// The generation thread's loop (model/generation/generation_loop.cc): runs until
+// state.shutdown.
+void RunGenerationLoop(GenerationService::State& state, const GenerationSettings& settings);
+
+}  // namespace kinema::model

@@ -1,0 +1,59 @@
+// The generation node: the GenerationService behind its sockets.
+//
+//   motion/command (REP, MotionCommand -> CommandReply) ──▶ [GenerationService]
+//                                                             └──▶ motion/smpl (SmplFrame)
+//                                                             └──▶ generation/status (NodeStatus)
+//
+// One thread serves commands, publishes frames when due and sends the 1 Hz heartbeat; the
+// service's own thread generates. NodeStatus carries the standard counters (received =
+// commands, published = messages, decode_errors = malformed commands, dropped = generated frames
+// discarded on stop or replacement) plus, under counters, the node's own: underruns,
+// streams_active, streams_started, streams_failed, latents, commands_rejected. The state is
+// "degraded" while underruns grow (generation behind real time) or a stream failed in the last
+// heartbeat period.
+#pragma once
+
+#include <spdlog/logger.h>
+
+#include <memory>
+#include <string>
+#include <zmq.hpp>
+
+#include "model/generation/generation_service.h"
+#include "msgs/runtime/config.h"
+#include "msgs/runtime/shutdown_signal.h"
+#include "msgs/topics.h"
+
+namespace kinema::model {
+
+struct GenerationNodeConfig {
+  std::string model;  // the model config file (model/README.md); empty: the shipped default
+  int threads = 0;    // LibTorch intra-op threads; 0 = all cores
+  // An offered sampling preset applied to the model (model/sampling/sampling_presets.h); empty:
+  // none (the model config's sampler, steps and precision).
+  std::string preset;
+  std::string pub_endpoint = msgs::kGenerationPubEndpoint;          // bind: motion/smpl, status
+  std::string command_endpoint = msgs::kGenerationCommandEndpoint;  // bind: motion/command
+  bool allow_remote = false;  // permit binding non-loopback tcp addresses
+  int send_hwm = 10000;       // messages queued per subscriber (batch pacing sends bursts)
+  double heartbeat_period_s = 1.0;
+  GenerationSettings generation;
+};
+
+// Reads the sections "node" (model, preset, threads, pub_endpoint, command_endpoint, allow_remote,
+// send_hwm, heartbeat_period_s) and "generation" (pacing: realtime|batch, buffer_frames,
+// publish_lead_frames, max_streams, max_batch, max_text_bytes, max_guidance_scale, max_duration_s,
+// default_duration_s, on_motion_end: idle|end, idle_prompt; each key's meaning and default:
+// GenerationSettings in model/generation/generation_service.h). Throws msgs::ConfigError for
+// unknown keys, wrong types and out-of-range values, naming them.
+GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
+                                               const std::string& source);
+
+// Serves until `shutdown` is requested, then publishes a final "stopping" status. Returns the
+// process exit status (0). Throws std::runtime_error / std::invalid_argument when an endpoint
+// cannot be bound or is not allowed.
+int RunGenerationNode(zmq::context_t& context, GenerationService& service,
+                      const GenerationNodeConfig& config, std::shared_ptr<spdlog::logger> logger,
+                      msgs::ShutdownSignal& shutdown);
+
+}  // namespace kinema::model

@@ -1,0 +1,158 @@
+// The generation service: MotionCommands in, SmplFrames out, for several streams at once.
+//
+// It is the generation node without its sockets (model/generation/generation_node.h adds those), so
+// that the stream semantics can be driven and tested directly:
+//
+//   HandleCommand(bytes) ──▶ CommandReply        (any thread; validates everything it can)
+//         │ start / append / stop, as operations queued on the stream
+//         ▼
+//   generation thread: per stream, MotionStream::Next() latent by latent, decoded by the codec
+//         │ frames_per_latent SmplFrames per latent, into the stream's bounded buffer
+//         ▼
+//   PumpFrames(now, sink) ──▶ frames due by `now`  (the publishing thread; never blocks on
+//                                                   generation)
+//
+// Streams:
+//  * start: a new stream (one of the same id is replaced: its buffered frames are dropped and
+//    it ends without an end-of-stream frame). Frames begin as soon as the first latent is
+//    decoded.
+//  * append: the new prompt conditions the next latents while the latents so far stay as
+//    context, and the codec decoder keeps its heading and root path, so the new segment's first
+//    frame continues the last one. The segment index increments.
+//  * stop: the next frame published is the stream's last and carries end_of_stream; frames
+//    generated beyond it are discarded (a robot told to stop should not play seconds of buffered
+//    motion first). If nothing is buffered, the frame being generated is the last; if nothing is
+//    being generated either, the last pose is published once more as the final frame.
+//  * When a prompt's motion ends (the model reaches its end latent, or the prompt's
+//    max_duration passes) and no new prompt has arrived, `on_motion_end` decides: kIdle appends
+//    `idle_prompt` (the robot keeps standing, alive, until told otherwise: the default), kEnd
+//    ends the stream (its last frame carries end_of_stream). Never a silent stall.
+//  * Streams longer than the model's block size keep going: the model slides its window.
+//  * NaN or Inf from the model, or a frame the codec rejects, ends that stream: its last good
+//    frame carries end_of_stream and the error is kept (errors()); other streams go on.
+//
+// Pacing: kRealTime publishes frame k of a stream at anchor + (k - anchor_frame) / fps (less
+// publish_lead_frames periods), the anchor being its first frame's publication; generation runs
+// ahead by at most buffer_frames.
+// If a frame is not ready when due, that is an underrun: it is counted, published as soon as it
+// is ready, and the schedule re-anchors on it (no frame is skipped, duplicated or bunched up).
+// A frame that was ready but went out late because PumpFrames itself ran late is counted apart
+// (late_publishes) and re-anchors the same way.
+// kBatch publishes every frame as soon as it is decoded, except that a stream's newest frame
+// waits for the next latent (or the end of the motion), so that the last frame can carry
+// end_of_stream. In real time, if the end becomes known only after the last frame was due, the
+// last pose is published once more with end_of_stream.
+//
+// Several streams share one generation thread, served in order of least buffered motion
+// (ties: the least recently served). Each round takes up to max_batch streams that need work,
+// applies their queued prompt changes and samples the next latent of each in one
+// MotionGenerator::NextBatch (MotionStreamer runs their diffusion-head steps as one batch, which
+// raises total throughput; each stream's motion is the same as alone, up to float rounding).
+// max_batch 1 serves one stream per round with MotionStream::Next()'s exact results.
+//
+// Threading: HandleCommand and PumpFrames may be called from different threads; all shared
+// state is behind one mutex that the generation thread holds only between latents.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "model/motion_generator.h"
+#include "model/text/text_encoder.h"
+#include "msgs/motion_command.h"
+#include "msgs/smpl_frame.h"
+
+namespace kinema::model {
+
+enum class Pacing { kRealTime, kBatch };
+enum class OnMotionEnd { kIdle, kEnd };
+
+struct GenerationSettings {
+  Pacing pacing = Pacing::kRealTime;
+  int buffer_frames = 12;  // frames generated ahead per stream (0.4 s at 30 fps): also how
+                           // long an append takes to show, so kept short
+  // Real time: frames go out up to this many frame periods before they are due (t_wall_ns stays
+  // the due time; underruns are still judged against it), so that a consumer that looks ahead
+  // (the retargeter's balance filter holds balance.preview_frames) adds no delay. An append
+  // shows this much later.
+  int publish_lead_frames = 0;
+  int max_streams = 8;             // concurrent streams; a start beyond is rejected
+  int max_batch = 8;               // streams sampled together in one batched model step
+                                   // (MotionGenerator::NextBatch); 1: one stream at a time
+  size_t max_text_bytes = 1024;    // longest accepted prompt, bytes (UTF-8)
+  float max_guidance_scale = 20;   // largest accepted guidance_scale
+  double max_duration_s = 600;     // largest accepted max_duration of one prompt, s
+  double default_duration_s = 20;  // a prompt's motion when the command gives no max_duration,
+                                   // unless the model ends it sooner (0: until the end latent)
+  OnMotionEnd on_motion_end = OnMotionEnd::kIdle;
+  std::string idle_prompt = "a person stands still";
+  double fps = 30;  // frame rate of the model's frames
+  // A frame published later than its due time by more than this is late: an underrun if it was
+  // not generated by then, a late publish if it was.
+  std::chrono::microseconds underrun_tolerance{5000};
+};
+
+// Counters since construction (reported in NodeStatus).
+struct GenerationCounters {
+  uint64_t commands_accepted = 0;
+  uint64_t commands_rejected = 0;  // malformed ones included
+  uint64_t commands_malformed = 0;
+  uint64_t streams_started = 0;
+  uint64_t streams_failed = 0;
+  uint64_t latents = 0;           // latents generated, all streams
+  uint64_t frames_published = 0;  // frames handed to the sink
+  uint64_t frames_discarded = 0;  // generated but not published (stop, replaced stream)
+  uint64_t underruns = 0;         // frames not generated by their due time (real-time pacing)
+  uint64_t late_publishes = 0;    // frames ready in time but published late: the publishing
+                                  // thread was delayed (e.g. starved of CPU), not generation
+  uint64_t streams_active = 0;    // at the time of the snapshot
+};
+
+class GenerationService {
+ public:
+  // `generator` and `text_encoder` must outlive the service. The empty prompt and, with kIdle,
+  // the idle prompt are encoded here: throws TextEncoderError if the idle prompt cannot be
+  // encoded (the message says to set another or choose on_motion_end: end), and
+  // std::invalid_argument for bad settings.
+  GenerationService(const MotionGenerator& generator, const TextEncoder& text_encoder,
+                    GenerationSettings settings);
+  ~GenerationService();  // stops the generation thread
+  GenerationService(const GenerationService&) = delete;
+  GenerationService& operator=(const GenerationService&) = delete;
+
+  // Decodes and validates a MotionCommand and queues it. Never throws: a malformed or refused
+  // command gets a reply with accepted = false and the reason.
+  msgs::CommandReply HandleCommand(std::string_view bytes);
+  msgs::CommandReply HandleCommand(const msgs::MotionCommand& command);
+
+  // Hands every frame due by `now` to `sink`, in order per stream; frame.seq is left for the
+  // sink (the publisher's counter). Returns when the next frame will be due (now + 10 ms at the
+  // latest, so that new frames are noticed), for the caller's poll timeout.
+  using FrameSink = std::function<void(msgs::SmplFrame& frame)>;
+  std::chrono::steady_clock::time_point PumpFrames(std::chrono::steady_clock::time_point now,
+                                                   const FrameSink& sink);
+
+  GenerationCounters counters() const;
+  // The last error of each kind ("generation", "command"), for NodeStatus.
+  std::map<std::string, std::string> errors() const;
+  // Whether a stream of this id exists (not yet ended or replaced).
+  bool HasStream(const std::string& id) const;
+  const GenerationSettings& settings() const { return settings_; }
+
+  struct State;  // shared with the generation thread (model/generation/)
+
+ private:
+  const GenerationSettings settings_;
+  std::unique_ptr<State> state_;
+};
+
+// "realtime"/"batch", "idle"/"end": throw std::invalid_argument naming the value otherwise.
+Pacing ParsePacing(const std::string& name);
+OnMotionEnd ParseOnMotionEnd(const std::string& name);
+
+}  // namespace kinema::model

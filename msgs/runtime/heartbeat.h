@@ -1,0 +1,43 @@
+// A node's health counters and the 1 Hz NodeStatus heartbeat that reports them.
+#pragma once
+
+#include <chrono>
+#include <map>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "msgs/node_status.h"
+#include "msgs/transport.h"
+
+namespace kinema::msgs {
+
+// A node's counters and its last error of each kind, reported in NodeStatus.
+struct NodeHealth {
+  NodeCounters counters;
+  std::map<std::string, std::string> last_errors;
+  // Counts a message that failed to decode; keeps its reason under "decode".
+  void RecordDecodeError(std::string_view topic, std::string_view what);
+  void RecordError(std::string_view kind, std::string_view what);
+};
+
+// Publishes NodeStatus on "<node>/status" every `period`.
+class Heartbeat {
+ public:
+  Heartbeat(std::string node, std::vector<std::string> topics,
+            std::chrono::milliseconds period = std::chrono::milliseconds(1000));
+  // Publishes if `period` has passed since the last heartbeat (or none was sent yet); returns
+  // whether it did. Call it from the node loop at least every `period`.
+  bool MaybePublish(Publisher& publisher, NodeState state, const NodeHealth& health);
+  // Publishes now (e.g. the final "stopping" status).
+  void PublishNow(Publisher& publisher, NodeState state, const NodeHealth& health);
+
+ private:
+  NodeStatus status_;
+  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point last_;
+  std::chrono::milliseconds period_;
+  bool sent_ = false;
+};
+
+}  // namespace kinema::msgs

@@ -1,0 +1,164 @@
+// Captions: HumanML3D-style sentences with the parameters in words, several templates per family,
+// and held-out phrasings that never appear in training captions.
+#include "model/dataset/captions.h"
+
+#include <gtest/gtest.h>
+
+#include <cctype>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace kinema::model {
+namespace {
+
+std::vector<std::string> Words(const std::string& text) {
+  std::vector<std::string> out;
+  std::string word;
+  for (char c : text) {
+    if (std::isalnum(static_cast<unsigned char>(c)) || c == '-') {
+      word += c;
+    } else if (!word.empty()) {
+      out.push_back(word);
+      word.clear();
+    }
+  }
+  if (!word.empty()) out.push_back(word);
+  return out;
+}
+
+// Whether `phrase` occurs in `text` as whole words.
+bool ContainsPhrase(const std::string& text, const std::string& phrase) {
+  const std::vector<std::string> t = Words(text), p = Words(phrase);
+  for (size_t i = 0; i + p.size() <= t.size(); ++i) {
+    bool match = true;
+    for (size_t k = 0; k < p.size() && match; ++k) match = t[i + k] == p[k];
+    if (match) return true;
+  }
+  return false;
+}
+
+// Parameters of every family, drawn as the data set draws them.
+std::vector<MotionParams> SampleParams(int per_family) {
+  std::vector<MotionParams> out;
+  for (const MotionFamily& family : MotionFamilies()) {
+    for (int i = 0; i < per_family; ++i) {
+      Rng rng = Rng::ForStream(11, static_cast<uint64_t>(i));
+      out.push_back(family.sample(rng, {2.0, 10.0, false, true}));
+    }
+  }
+  return out;
+}
+
+TEST(MotionCaptionsTest, ExamplesFromTheIssue) {
+  Rng rng(1);
+  LocomotionParams walk;
+  walk.speed = 0.7;
+  bool slowly = false;
+  for (int i = 0; i < 50; ++i)
+    slowly |= CaptionSegment(walk, rng, CaptionPool::kTraining).find("walks forward slowly") !=
+              std::string::npos;
+  EXPECT_TRUE(slowly);
+  TurnParams turn;
+  turn.angle = 1.5707963267948966;
+  bool ninety_left = false;
+  for (int i = 0; i < 50; ++i) {
+    const std::string c = CaptionSegment(turn, rng, CaptionPool::kTraining);
+    EXPECT_TRUE(ContainsPhrase(c, "left")) << c;
+    ninety_left |= ContainsPhrase(c, "turns to the left ninety degrees");
+  }
+  EXPECT_TRUE(ninety_left);
+  JumpParams jump;
+  jump.count = 2;
+  jump.distance = 0.5;
+  bool twice = false;
+  for (int i = 0; i < 50; ++i)
+    twice |=
+        ContainsPhrase(CaptionSegment(jump, rng, CaptionPool::kTraining), "jumps forward twice");
+  EXPECT_TRUE(twice);
+  WaveParams wave;
+  wave.hand = Side::kRight;
+  bool right_hand = false;
+  for (int i = 0; i < 50; ++i)
+    right_hand |= ContainsPhrase(CaptionSegment(wave, rng, CaptionPool::kTraining),
+                                 "waves with the right hand");
+  EXPECT_TRUE(right_hand);
+}
+
+TEST(MotionCaptionsTest, EveryFamilyHasSeveralTemplatesInBothPools) {
+  for (const MotionParams& params : SampleParams(10)) {
+    EXPECT_GE(CaptionTemplateCount(params, CaptionPool::kTraining), 4);
+    EXPECT_GE(CaptionTemplateCount(params, CaptionPool::kHeldOut), 2);
+  }
+}
+
+TEST(MotionCaptionsTest, CaptionsAreLowercaseSentencesWithoutFinalPeriod) {
+  Rng rng(3);
+  for (const MotionParams& params : SampleParams(10)) {
+    for (CaptionPool pool : {CaptionPool::kTraining, CaptionPool::kHeldOut}) {
+      const std::string c = CaptionSegment(params, rng, pool);
+      ASSERT_FALSE(c.empty());
+      for (char ch : c) EXPECT_FALSE(std::isupper(static_cast<unsigned char>(ch))) << c;
+      EXPECT_NE(c.back(), '.');
+      EXPECT_EQ(c.find("  "), std::string::npos) << c;
+      EXPECT_EQ(c.find('#'), std::string::npos) << "'#' separates HumanML3D fields";
+      EXPECT_EQ(c.find('*'), std::string::npos) << "'*' separates stream segments";
+    }
+  }
+}
+
+TEST(MotionCaptionsTest, HeldOutPhrasingsNeverAppearInTrainingCaptions) {
+  const std::vector<std::string> held_out = HeldOutPhrases();
+  ASSERT_GE(held_out.size(), 20u);
+  std::set<std::string> training;
+  const std::vector<MotionParams> params = SampleParams(40);
+  Rng rng(5);
+  for (size_t i = 0; i < params.size(); ++i) {
+    for (int k = 0; k < 6; ++k)
+      training.insert(CaptionSegment(params[i], rng, CaptionPool::kTraining));
+    training.insert(CaptionSequence(params[i], params[(i * 7 + 3) % params.size()], rng,
+                                    CaptionPool::kTraining));
+  }
+  EXPECT_GT(training.size(), 3000u);
+  for (const std::string& caption : training) {
+    for (const std::string& phrase : held_out) {
+      EXPECT_FALSE(ContainsPhrase(caption, phrase)) << "'" << phrase << "' in: " << caption;
+    }
+  }
+  // Every held-out caption uses at least one held-out phrase, and none equals a training one.
+  for (size_t i = 0; i < params.size(); i += 7) {
+    const std::string c = CaptionSegment(params[i], rng, CaptionPool::kHeldOut);
+    bool uses = false;
+    for (const std::string& phrase : held_out) uses |= ContainsPhrase(c, phrase);
+    EXPECT_TRUE(uses) << c;
+    EXPECT_EQ(training.count(c), 0u) << c;
+  }
+}
+
+TEST(MotionCaptionsTest, SequencesJoinBothSegments) {
+  Rng rng(9);
+  LocomotionParams walk;
+  JumpParams jump;
+  const std::string c = CaptionSequence(walk, jump, rng, CaptionPool::kTraining);
+  EXPECT_NE(c.find("walk"), std::string::npos) << c;
+  EXPECT_NE(c.find("then"), std::string::npos) << c;
+  EXPECT_TRUE(c.find("jump") != std::string::npos || c.find("hop") != std::string::npos) << c;
+  const std::vector<std::string> distinct = DistinctCaptions(walk, rng, CaptionPool::kTraining, 3);
+  EXPECT_EQ(distinct.size(), 3u);
+  EXPECT_EQ(std::set<std::string>(distinct.begin(), distinct.end()).size(), 3u);
+}
+
+TEST(MotionCaptionsTest, TokensAreWordSlashTag) {
+  EXPECT_EQ(CaptionTokens("a person walks forward slowly"),
+            "a/DET person/NOUN walk/VERB forward/ADV slowly/ADV");
+  EXPECT_EQ(CaptionTokens("someone punches twice"), "someone/PRON punch/VERB twice/ADV");
+  EXPECT_EQ(CaptionTokens("the person throws six punches, then claps"),
+            "the/DET person/NOUN throw/VERB six/NUM punches/NOUN then/ADV clap/VERB");
+  std::istringstream words(CaptionTokens("an individual twirls around a full circle"));
+  std::string token;
+  while (words >> token) EXPECT_NE(token.find('/'), std::string::npos) << token;
+}
+
+}  // namespace
+}  // namespace kinema::model

@@ -1,0 +1,578 @@
+// The generation service's stream semantics on a real (small, random-weight) MotionStreamer:
+// start/append/stop, continuity across a prompt change, the end-of-motion policies, streams
+// past the block size, concurrent streams, pacing, and bad commands.
+#include "model/generation/generation_service.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <thread>
+
+#include "model/motion/motion_codec.h"
+#include "model/motion/smpl_frame_conversion.h"
+#include "model/random_model.h"
+#include "model/torch/motionstreamer.h"
+#include "msgs/motion_command.h"
+#include "tests/support/poisoned_noise.h"
+
+namespace kinema::model {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using msgs::CommandAction;
+using msgs::MotionCommand;
+using msgs::SmplFrame;
+
+const std::vector<std::string> kPrompts = {"a person walks forward", "a person waves",
+                                           "a person stands still"};
+
+ModelConfig SmallConfig() {
+  ModelConfig c;
+  c.name = "test-small";
+  c.tae.width = 32;
+  c.transformer.layers = 2;
+  c.transformer.heads = 4;
+  c.transformer.embed_dim = 64;
+  c.transformer.mlp_hidden = 128;
+  c.head.width = 64;
+  c.head.blocks = 2;
+  c.diffusion.train_steps = c.diffusion.sampling_steps = 10;
+  c.sampling.end_threshold = 0;  // random weights never reach the end latent
+  return c;
+}
+
+// One model for the whole binary: written once to a temporary folder.
+const MotionStreamer& Model() {
+  static const std::unique_ptr<MotionStreamer> model = [] {
+    const std::string dir = "/tmp/kinema-generation-test-" + std::to_string(::getpid());
+    RandomModelOptions options;
+    options.prompts = kPrompts;
+    options.feature_std = 0.001f;
+    const std::string path = WriteRandomModel(SmallConfig(), dir, options);
+    auto loaded = MotionStreamer::Load(LoadModelBundle(path), {2});
+    std::filesystem::remove_all(dir);
+    return loaded;
+  }();
+  return *model;
+}
+
+GenerationSettings BatchSettings() {
+  GenerationSettings s;
+  s.pacing = Pacing::kBatch;
+  s.on_motion_end = OnMotionEnd::kEnd;
+  return s;
+}
+
+MotionCommand Command(const std::string& stream, CommandAction action,
+                      const std::string& text = "") {
+  MotionCommand c;
+  c.stream = stream;
+  c.action = action;
+  c.text = text;
+  return c;
+}
+
+MotionCommand Start(const std::string& stream, const std::string& text, uint64_t seed) {
+  MotionCommand c = Command(stream, CommandAction::kStart, text);
+  c.seed = seed;
+  return c;
+}
+
+// Collects what PumpFrames publishes, per stream.
+struct Collector {
+  std::map<std::string, std::vector<SmplFrame>> frames;
+  GenerationService::FrameSink Sink() {
+    return [this](SmplFrame& f) { frames[f.stream].push_back(f); };
+  }
+};
+
+// Pumps until `done()` or the timeout; returns whether done.
+bool PumpUntil(GenerationService& service, Collector& collector, const std::function<bool()>& done,
+               std::chrono::seconds timeout = std::chrono::seconds(60)) {
+  const auto deadline = Clock::now() + timeout;
+  while (!done()) {
+    if (Clock::now() > deadline) return false;
+    service.PumpFrames(Clock::now(), collector.Sink());
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+// Numbered from 0 without gaps; only the last one flagged end_of_stream, if `ended`.
+void ExpectConsecutive(const std::vector<SmplFrame>& frames, bool ended = true) {
+  for (size_t i = 0; i < frames.size(); ++i) {
+    ASSERT_EQ(frames[i].frame, i) << "frames are numbered from 0 without gaps";
+    EXPECT_EQ(frames[i].end_of_stream, ended && i + 1 == frames.size()) << "frame " << i;
+    EXPECT_FLOAT_EQ(frames[i].fps, 30.0f);
+  }
+}
+
+TEST(GenerationServiceTest, StartAppendStopGivesOneContinuousStream) {
+  GenerationService service(Model(), Model().text_encoder(), BatchSettings());
+  Collector c;
+  ASSERT_TRUE(service.HandleCommand(Start("s", kPrompts[0], 1)).accepted);
+  auto& frames = c.frames["s"];
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return frames.size() >= 40; }));
+  const msgs::CommandReply appended =
+      service.HandleCommand(Command("s", CommandAction::kAppend, kPrompts[1]));
+  ASSERT_TRUE(appended.accepted) << appended.reason;
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return frames.back().segment == 1; }));
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return frames.size() >= 100; }));
+  ASSERT_TRUE(service.HandleCommand(Command("s", CommandAction::kStop)).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return frames.back().end_of_stream; }));
+  EXPECT_FALSE(service.HasStream("s"));
+  ExpectConsecutive(frames);
+
+  // The segment switches once, from 0 to 1, at a latent boundary.
+  size_t switch_at = 0;
+  for (size_t i = 1; i < frames.size(); ++i) {
+    ASSERT_GE(frames[i].segment, frames[i - 1].segment);
+    if (frames[i].segment != frames[i - 1].segment) {
+      EXPECT_EQ(switch_at, 0u) << "a second switch at " << i;
+      switch_at = i;
+    }
+  }
+  ASSERT_GT(switch_at, 0u);
+  EXPECT_EQ(switch_at % 4, 0u);
+  // Continuity: the stream is exactly what one MotionStream gives with the prompt changed at
+  // that latent, decoded by one codec decoder that never restarts (so position, heading and
+  // pose carry across the switch).
+  const int64_t switch_latent = static_cast<int64_t>(switch_at) / 4;
+  StreamOptions options = Model().DefaultStreamOptions();
+  options.seed = 1;
+  std::unique_ptr<MotionStream> reference = Model().NewStream(options);
+  reference->Start(kPrompts[0]);
+  StreamingDecoder decoder(DecoderConfig{NeutralSkeleton(), false});
+  MotionChunk chunk;
+  std::vector<SmplPose> poses;
+  for (size_t latent = 0; 4 * latent + 4 < frames.size(); ++latent) {
+    if (static_cast<int64_t>(latent) == switch_latent) reference->Append(kPrompts[1]);
+    ASSERT_EQ(reference->Next(&chunk), StreamStatus::kLatent);
+    FeatureMatrix features(4, kFeatureDim);
+    for (int i = 0; i < 4 * kFeatureDim; ++i) features.data()[i] = chunk.frames[i];
+    decoder.DecodeChunk(features, &poses);
+    for (int i = 0; i < 4; ++i) {
+      SmplFrame expected;
+      PoseToSmplFrame(poses[i], &expected);
+      const SmplFrame& got = frames[4 * latent + i];
+      ASSERT_EQ(got.joint_positions, expected.joint_positions) << "frame " << 4 * latent + i;
+      ASSERT_EQ(got.local_rotations, expected.local_rotations) << "frame " << 4 * latent + i;
+    }
+  }
+  // The frame after stop is the last: the stop took effect within the buffered frames.
+  EXPECT_LE(frames.size(), 100u + BatchSettings().buffer_frames + 4);
+
+  // Nothing further for the stopped stream.
+  const size_t total = frames.size();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  service.PumpFrames(Clock::now(), c.Sink());
+  EXPECT_EQ(frames.size(), total);
+  const GenerationCounters counters = service.counters();
+  EXPECT_EQ(counters.streams_active, 0u);
+  EXPECT_EQ(counters.frames_published, total);
+  EXPECT_EQ(counters.commands_accepted, 3u);
+}
+
+// Frames of the same motion: equal (tolerance 0), or close. Batched streams differ by float
+// rounding (the kernels sum a tile of 1-5 rows in 2 or 4 interleaved partial sums and a larger
+// tile in one, so a row's last bits depend on how many rows share its call), and each sampled
+// latent feeds the next, so on this random-weight model the difference grows along the motion:
+// about 1e-6 in the first latent's frames, up to ~2e-3 by the ninth. A leak between streams
+// would be of the order of the values themselves.
+void ExpectSameMotion(const std::vector<SmplFrame>& a, const std::vector<SmplFrame>& b,
+                      float tolerance, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size()) << what;
+  float largest = 0, first_latent = 0;  // differences: all frames, the first 4
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (tolerance == 0) {
+      ASSERT_EQ(a[i].joint_positions, b[i].joint_positions) << what << ", frame " << i;
+      ASSERT_EQ(a[i].local_rotations, b[i].local_rotations) << what << ", frame " << i;
+      continue;
+    }
+    for (size_t j = 0; j < a[i].joint_positions.size(); ++j) {
+      largest = std::max(largest, std::abs(a[i].joint_positions[j] - b[i].joint_positions[j]));
+    }
+    for (size_t j = 0; j < a[i].local_rotations.size(); ++j) {
+      largest = std::max(largest, std::abs(a[i].local_rotations[j] - b[i].local_rotations[j]));
+    }
+    if (i < 4) first_latent = largest;
+  }
+  EXPECT_LE(first_latent, tolerance / 20) << what << ": the first latent's frames";
+  EXPECT_LE(largest, tolerance) << what << ": all " << a.size() << " frames";
+}
+
+TEST(GenerationServiceTest, ConcurrentStreamsAreIndependent) {
+  // Two streams with the same prompt and seed, interleaved on one generation thread with a
+  // third, give identical motion: no state leaks between streams. Served one at a time they
+  // are equal bit for bit; batched (their rows at different places of the head's GEMMs), equal
+  // up to float rounding.
+  for (const int max_batch : {1, 8}) {
+    GenerationSettings settings = BatchSettings();
+    settings.max_batch = max_batch;
+    GenerationService service(Model(), Model().text_encoder(), settings);
+    Collector c;
+    for (const std::string id : {"a", "b"}) {
+      MotionCommand start = Start(id, kPrompts[0], 7);
+      start.max_duration = 1.2f;  // 9 latents, 36 frames
+      ASSERT_TRUE(service.HandleCommand(start).accepted);
+    }
+    ASSERT_TRUE(service.HandleCommand(Start("other", kPrompts[1], 8)).accepted);
+    ASSERT_TRUE(PumpUntil(service, c, [&] {
+      return !c.frames["a"].empty() && c.frames["a"].back().end_of_stream &&
+             !c.frames["b"].empty() && c.frames["b"].back().end_of_stream;
+    }));
+    const auto& a = c.frames["a"];
+    ASSERT_EQ(a.size(), 36u);
+    ExpectConsecutive(a);
+    ExpectSameMotion(a, c.frames["b"], max_batch == 1 ? 0.0f : 5e-3f,
+                     "max_batch " + std::to_string(max_batch));
+    EXPECT_TRUE(service.HasStream("other")) << "still going";
+    EXPECT_FALSE(c.frames["other"].empty());
+  }
+}
+
+TEST(GenerationServiceTest, BatchedStreamsGiveTheMotionOfStreamsServedOneAtATime) {
+  // Four streams (one without guidance, one starting later, one with an append) served in
+  // batches of up to 4 give the frames they give one latent at a time (max_batch 1), up to
+  // float rounding (see ExpectSameMotion); the counters agree.
+  std::map<int, Collector> runs;
+  std::map<int, GenerationCounters> counters;
+  for (const int max_batch : {1, 4}) {
+    GenerationSettings settings = BatchSettings();
+    settings.max_batch = max_batch;
+    GenerationService service(Model(), Model().text_encoder(), settings);
+    Collector& c = runs[max_batch];
+    for (int i = 0; i < 3; ++i) {
+      MotionCommand start = Start("s" + std::to_string(i), kPrompts[i % 2], 20 + i);
+      start.max_duration = 1.2f;  // 9 latents, 36 frames
+      if (i == 1) start.guidance_scale = 1.0f;
+      ASSERT_TRUE(service.HandleCommand(start).accepted);
+    }
+    ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["s0"].size() >= 8; }));
+    MotionCommand late = Start("s3", kPrompts[1], 23);
+    late.max_duration = 1.2f;
+    ASSERT_TRUE(service.HandleCommand(late).accepted);
+    MotionCommand append = Command("s2", CommandAction::kAppend, kPrompts[0]);
+    append.max_duration = 0.4f;  // 3 more latents
+    ASSERT_TRUE(service.HandleCommand(append).accepted);
+    ASSERT_TRUE(PumpUntil(service, c, [&] {
+      for (int i = 0; i < 4; ++i) {
+        const auto& f = c.frames["s" + std::to_string(i)];
+        if (f.empty() || !f.back().end_of_stream) return false;
+      }
+      return true;
+    }));
+    counters[max_batch] = service.counters();
+  }
+  for (int i = 0; i < 4; ++i) {
+    const std::string id = "s" + std::to_string(i);
+    const auto& batched = runs[4].frames[id];
+    const auto& alone = runs[1].frames[id];
+    ExpectConsecutive(batched);
+    // (When the append takes effect depends on timing, which differs between the runs: s2 is
+    // compared up to its second segment.)
+    if (id != "s2") {
+      ASSERT_EQ(batched.size(), 36u) << id;
+      ASSERT_EQ(alone.size(), 36u) << id;
+    }
+    size_t common = 0;
+    while (common < std::min(batched.size(), alone.size()) && batched[common].segment == 0 &&
+           alone[common].segment == 0) {
+      ++common;
+    }
+    ExpectSameMotion(std::vector<SmplFrame>(batched.begin(), batched.begin() + common),
+                     std::vector<SmplFrame>(alone.begin(), alone.begin() + common), 5e-3f, id);
+  }
+  for (const int max_batch : {1, 4}) {
+    const GenerationCounters& n = counters[max_batch];
+    EXPECT_EQ(n.latents * 4, n.frames_published) << "max_batch " << max_batch;
+    EXPECT_EQ(n.frames_published, 3 * 36 + runs[max_batch].frames["s2"].size())
+        << "max_batch " << max_batch;
+    EXPECT_EQ(n.streams_failed, 0u) << "max_batch " << max_batch;
+  }
+}
+
+TEST(GenerationServiceTest, MotionEndEitherEndsTheStreamOrContinuesWithTheIdlePrompt) {
+  {
+    GenerationService service(Model(), Model().text_encoder(), BatchSettings());
+    Collector c;
+    MotionCommand start = Start("s", kPrompts[0], 2);
+    start.max_duration = 0.4f;  // 3 latents
+    ASSERT_TRUE(service.HandleCommand(start).accepted);
+    ASSERT_TRUE(PumpUntil(
+        service, c, [&] { return !c.frames["s"].empty() && c.frames["s"].back().end_of_stream; }));
+    EXPECT_EQ(c.frames["s"].size(), 12u);
+    ExpectConsecutive(c.frames["s"]);
+    const msgs::CommandReply late =
+        service.HandleCommand(Command("s", CommandAction::kAppend, kPrompts[1]));
+    EXPECT_FALSE(late.accepted);
+  }
+  GenerationSettings idle = BatchSettings();
+  idle.on_motion_end = OnMotionEnd::kIdle;
+  idle.idle_prompt = kPrompts[2];
+  GenerationService service(Model(), Model().text_encoder(), idle);
+  Collector c;
+  MotionCommand start = Start("s", kPrompts[0], 2);
+  start.max_duration = 0.4f;
+  ASSERT_TRUE(service.HandleCommand(start).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["s"].size() >= 40; }));
+  const auto& frames = c.frames["s"];
+  EXPECT_EQ(frames[11].segment, 0u);
+  EXPECT_EQ(frames[12].segment, 1u) << "the idle prompt continues the motion";
+  EXPECT_FALSE(frames.back().end_of_stream);
+  // An append after the idle took over is a normal prompt change.
+  ASSERT_TRUE(service.HandleCommand(Command("s", CommandAction::kAppend, kPrompts[1])).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["s"].back().segment == 2; }));
+  EXPECT_TRUE(service.HasStream("s"));
+}
+
+TEST(GenerationServiceTest, AStreamLongerThanTheBlockSizeKeepsGoing) {
+  GenerationService service(Model(), Model().text_encoder(), BatchSettings());
+  Collector c;
+  MotionCommand start = Start("long", kPrompts[0], 3);
+  const int block = Model().config().transformer.block_size;  // 1 text token + 77 latents
+  start.max_duration = static_cast<float>((block + 10) * 4 / 30.0);
+  ASSERT_TRUE(service.HandleCommand(start).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] {
+    return !c.frames["long"].empty() && c.frames["long"].back().end_of_stream;
+  }));
+  EXPECT_EQ(c.frames["long"].size(), static_cast<size_t>(4 * (block + 10)));
+  ExpectConsecutive(c.frames["long"]);
+  EXPECT_EQ(service.counters().streams_failed, 0u);
+}
+
+TEST(GenerationServiceTest, RealTimePacingSpacesFramesAtTheirTimestamps) {
+  GenerationSettings settings;
+  settings.on_motion_end = OnMotionEnd::kEnd;
+  GenerationService service(Model(), Model().text_encoder(), settings);
+  Collector c;
+  MotionCommand start = Start("rt", kPrompts[0], 4);
+  start.max_duration = 0.8f;  // 6 latents, 24 frames: 0.77 s from the first to the last
+  ASSERT_TRUE(service.HandleCommand(start).accepted);
+  std::vector<Clock::time_point> arrival;
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while ((c.frames["rt"].empty() || !c.frames["rt"].back().end_of_stream) &&
+         Clock::now() < deadline) {
+    const Clock::time_point next = service.PumpFrames(Clock::now(), c.Sink());
+    while (arrival.size() < c.frames["rt"].size()) arrival.push_back(Clock::now());
+    std::this_thread::sleep_until(std::min(next, Clock::now() + std::chrono::milliseconds(2)));
+  }
+  const auto& frames = c.frames["rt"];
+  ASSERT_EQ(frames.size(), 24u);
+  ExpectConsecutive(frames);
+  // Not one burst: the last frame comes no earlier than 23 periods after the first.
+  EXPECT_GE(arrival.back() - arrival.front(), std::chrono::milliseconds(23 * 1000 / 30));
+  // Nominal wall-clock times are 1/30 s apart unless an underrun re-anchored the schedule.
+  if (service.counters().underruns == 0 && service.counters().late_publishes == 0) {
+    for (size_t i = 1; i < frames.size(); ++i) {
+      EXPECT_NEAR(frames[i].t_wall_ns - frames[i - 1].t_wall_ns, 1e9 / 30, 2) << i;
+    }
+  }
+  for (size_t i = 1; i < frames.size(); ++i)
+    EXPECT_GE(frames[i].t_mono_ns, frames[i - 1].t_mono_ns);
+}
+
+TEST(GenerationServiceTest, ALeadPublishesFramesThatFarAheadOfTheirTimestamps) {
+  GenerationSettings settings;
+  settings.on_motion_end = OnMotionEnd::kEnd;
+  settings.publish_lead_frames = 6;
+  GenerationService service(Model(), Model().text_encoder(), settings);
+  Collector c;
+  MotionCommand start = Start("lead", kPrompts[0], 4);
+  start.max_duration = 0.8f;  // 24 frames
+  ASSERT_TRUE(service.HandleCommand(start).accepted);
+  // Frames 0..7 (two latents) are made before the first pump: the schedule starts at the first
+  // publish, so the burst below measures the lead alone, not how fast a loaded machine makes
+  // the second latent.
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (service.counters().latents < 2 && Clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  ASSERT_GE(service.counters().latents, 2u);
+  std::vector<Clock::time_point> arrival;
+  while ((c.frames["lead"].empty() || !c.frames["lead"].back().end_of_stream) &&
+         Clock::now() < deadline) {
+    const Clock::time_point next = service.PumpFrames(Clock::now(), c.Sink());
+    while (arrival.size() < c.frames["lead"].size()) arrival.push_back(Clock::now());
+    std::this_thread::sleep_until(std::min(next, Clock::now() + std::chrono::milliseconds(2)));
+  }
+  const auto& frames = c.frames["lead"];
+  ASSERT_EQ(frames.size(), 24u);
+  ExpectConsecutive(frames);
+  ASSERT_EQ(service.counters().underruns, 0u);
+  // Frames 1..6 go out with frame 0 (all made already), frame 7 one period after it; the
+  // stream is still paced, 6 frames early: the last comes 17 periods after the first, not 23.
+  // The bounds allow half a period: frame 0's arrival is taken after the pump that published
+  // it, a few ms late on a loaded machine, and half a period still tells a lead of 6 from one
+  // of 5 or 7.
+  const auto half_period = std::chrono::microseconds(1'000'000 / 60);
+  EXPECT_LT(arrival[6] - arrival[0], 2 * half_period);
+  EXPECT_GE(arrival[7] - arrival[0], half_period);
+  EXPECT_GE(arrival.back() - arrival.front(), 33 * half_period);
+  EXPECT_LT(arrival.back() - arrival.front(), 45 * half_period);
+  // The timestamps stay the nominal ones, 1/30 s apart from the first frame's.
+  if (service.counters().late_publishes == 0) {
+    for (size_t i = 1; i < frames.size(); ++i) {
+      EXPECT_NEAR(frames[i].t_wall_ns - frames[i - 1].t_wall_ns, 1e9 / 30, 2) << i;
+    }
+  }
+}
+
+TEST(GenerationServiceTest, AFrameReadyInTimeButPublishedLateIsALatePublishNotAnUnderrun) {
+  GenerationService service(Model(), Model().text_encoder(), GenerationSettings{});
+  Collector c;
+  ASSERT_TRUE(service.HandleCommand(Start("late", kPrompts[0], 5)).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return !c.frames["late"].empty(); }));
+  // The publisher stalls for far longer than a frame period while the generation thread fills
+  // the buffer (the test model makes a latent in milliseconds): the next frame was ready.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const size_t before = c.frames["late"].size();
+  service.PumpFrames(Clock::now(), c.Sink());
+  EXPECT_EQ(c.frames["late"].size(), before + 1) << "one frame due: the schedule re-anchors on it";
+  EXPECT_EQ(service.counters().late_publishes, 1u);
+  EXPECT_EQ(service.counters().underruns, 0u);
+}
+
+TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
+  GenerationSettings settings = BatchSettings();
+  settings.max_streams = 2;
+  settings.max_text_bytes = 64;
+  GenerationService service(Model(), Model().text_encoder(), settings);
+  Collector c;
+  ASSERT_TRUE(service.HandleCommand(Start("run", kPrompts[0], 5)).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["run"].size() >= 8; }));
+
+  const auto expect_rejected = [&](const msgs::CommandReply& reply, const std::string& needle) {
+    EXPECT_FALSE(reply.accepted) << needle;
+    EXPECT_NE(reply.reason.find(needle), std::string::npos) << reply.reason;
+  };
+  expect_rejected(service.HandleCommand(std::string_view("\x93\x01\x02")), "malformed command");
+  expect_rejected(service.HandleCommand(Command("nope", CommandAction::kAppend, kPrompts[1])),
+                  "no such stream");
+  expect_rejected(service.HandleCommand(Command("nope", CommandAction::kStop)), "no such stream");
+  expect_rejected(service.HandleCommand(Start("x", std::string(65, 'a'), 1)), "accepts at most 64");
+  expect_rejected(service.HandleCommand(Start("x", "a person does a backflip", 1)),
+                  "'a person does a backflip'");
+  MotionCommand guidance = Start("x", kPrompts[0], 1);
+  guidance.guidance_scale = 50;
+  expect_rejected(service.HandleCommand(guidance), "guidance_scale");
+  MotionCommand steps = Start("x", kPrompts[0], 1);
+  steps.sampling_steps = 900;
+  expect_rejected(service.HandleCommand(steps), "has 10 diffusion steps");
+  MotionCommand sampler = Start("x", kPrompts[0], 1);
+  sampler.sampler = "euler";
+  expect_rejected(service.HandleCommand(sampler), "unknown sampler 'euler'");
+  MotionCommand embedding = Start("x", kPrompts[0], 1);
+  embedding.embedding = std::vector<float>(10, 0.1f);
+  expect_rejected(service.HandleCommand(embedding), "has 768");
+  MotionCommand duration = Start("x", kPrompts[0], 1);
+  duration.max_duration = 1e6f;
+  expect_rejected(service.HandleCommand(duration), "max_duration");
+  MotionCommand seeded_append = Command("run", CommandAction::kAppend, kPrompts[1]);
+  seeded_append.seed = 3;
+  expect_rejected(service.HandleCommand(seeded_append), "at start");
+  ASSERT_TRUE(service.HandleCommand(Start("second", kPrompts[1], 6)).accepted);
+  expect_rejected(service.HandleCommand(Start("third", kPrompts[1], 6)), "at capacity (2 streams)");
+
+  // A precomputed embedding of the right size is accepted instead of the text.
+  MotionCommand with_feature = Start("second", "anything", 6);
+  with_feature.embedding = std::vector<float>(768, 0.03f);
+  EXPECT_TRUE(service.HandleCommand(with_feature).accepted) << "replaces 'second'";
+  // A few-step sampler is chosen per stream at start; an append may not change it.
+  MotionCommand few_steps = Start("second", kPrompts[1], 6);
+  few_steps.sampler = "dpm-solver++";
+  few_steps.sampling_steps = 4;
+  EXPECT_TRUE(service.HandleCommand(few_steps).accepted) << "replaces 'second' again";
+  MotionCommand same = Command("second", CommandAction::kAppend, kPrompts[0]);
+  same.sampler = "dpm-solver++";
+  same.sampling_steps = 4;
+  EXPECT_TRUE(service.HandleCommand(same).accepted) << "repeats the stream's sampler";
+  MotionCommand changed = Command("second", CommandAction::kAppend, kPrompts[0]);
+  changed.sampling_steps = 5;
+  expect_rejected(service.HandleCommand(changed), "set per stream, at start");
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["second"].size() >= 8; }))
+      << "the few-step stream publishes frames";
+
+  // The running stream was not disturbed.
+  const size_t before = c.frames["run"].size();
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["run"].size() >= before + 8; }));
+  ExpectConsecutive(c.frames["run"], /*ended=*/false);
+  const GenerationCounters counters = service.counters();
+  EXPECT_EQ(counters.commands_rejected, 13u);
+  EXPECT_EQ(counters.commands_malformed, 1u);
+  EXPECT_NE(service.errors().at("command").find("set per stream"), std::string::npos);
+}
+
+// The real model, with NaN injected into one stream's noise: that stream ends (its last frame
+// flagged), the error is kept, and another stream is unaffected.
+class PoisonedGenerator final : public MotionGenerator {
+ public:
+  explicit PoisonedGenerator(const MotionGenerator& inner) : inner_(inner) {}
+  const ModelConfig& config() const override { return inner_.config(); }
+  StreamOptions DefaultStreamOptions() const override { return inner_.DefaultStreamOptions(); }
+  std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
+                                          std::unique_ptr<NoiseSource> noise) const override {
+    if (options.seed == 666)
+      noise = std::make_unique<testing::PoisonedNoise>(options.seed, 3 * 11 + 1);
+    return inner_.NewStream(options, std::move(noise));
+  }
+  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
+                 std::vector<StreamStatus>* statuses) const override {
+    inner_.NextBatch(streams, chunks, statuses);  // the streams are the real model's: batched
+  }
+
+ private:
+  const MotionGenerator& inner_;
+};
+
+TEST(GenerationServiceTest, NanInGenerationEndsThatStreamWithAnError) {
+  const PoisonedGenerator generator(Model());
+  GenerationService service(generator, Model().text_encoder(), BatchSettings());
+  Collector c;
+  ASSERT_TRUE(service.HandleCommand(Start("bad", kPrompts[0], 666)).accepted);
+  ASSERT_TRUE(service.HandleCommand(Start("good", kPrompts[0], 1)).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] {
+    return !c.frames["bad"].empty() && c.frames["bad"].back().end_of_stream &&
+           c.frames["good"].size() >= 40;
+  }));
+  // Each latent draws 1 + (1 + steps) values: the poisoned draw is in the fourth latent.
+  EXPECT_EQ(c.frames["bad"].size(), 12u);
+  ExpectConsecutive(c.frames["bad"]);
+  for (const SmplFrame& f : c.frames["bad"]) {
+    for (float v : f.joint_positions) ASSERT_TRUE(std::isfinite(v));
+  }
+  EXPECT_FALSE(c.frames["good"].back().end_of_stream);
+  EXPECT_EQ(service.counters().streams_failed, 1u);
+  EXPECT_NE(service.errors().at("generation").find("'bad'"), std::string::npos);
+}
+
+TEST(GenerationServiceTest, SettingsAndIdlePromptAreChecked) {
+  GenerationSettings bad = BatchSettings();
+  bad.buffer_frames = 0;
+  EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
+  bad = BatchSettings();
+  bad.max_batch = 0;
+  EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
+  bad = BatchSettings();
+  bad.publish_lead_frames = -1;
+  EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
+  GenerationSettings idle;
+  idle.idle_prompt = "not in the table";
+  try {
+    GenerationService service(Model(), Model().text_encoder(), idle);
+    ADD_FAILURE() << "an idle prompt the encoder cannot encode was accepted";
+  } catch (const TextEncoderError& e) {
+    EXPECT_NE(std::string(e.what()).find("on_motion_end: end"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(ParsePacing("fast"), std::invalid_argument);
+  EXPECT_EQ(ParseOnMotionEnd("end"), OnMotionEnd::kEnd);
+}
+
+}  // namespace
+}  // namespace kinema::model
