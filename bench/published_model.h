@@ -26,6 +26,7 @@
 #include "model/sampling/noise.h"
 #include "model/text/text_encoder.h"
 #include "model/torch/motionstreamer.h"
+#include "msgs/clock.h"
 
 namespace kinema::bench {
 
@@ -49,9 +50,7 @@ inline double Median(std::vector<double> values) {
   return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-inline double SecondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+using msgs::SecondsSince;
 
 // VmHWM / VmRSS of this process, in MiB.
 inline double ProcStatusMiB(const std::string& field) {

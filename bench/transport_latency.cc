@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "bench/sample_messages.h"
+#include "msgs/clock.h"
 #include "msgs/decode_error.h"
 #include "msgs/topics.h"
 #include "msgs/transport.h"
@@ -63,11 +64,6 @@ constexpr auto kHandshakeTimeout = std::chrono::seconds(5);
 constexpr auto kDrainTimeout = std::chrono::seconds(1);  // after the last publication
 constexpr uint64_t kPoses = 64;                          // distinct walk frames cycled through
 constexpr uint64_t kProcessEvery = 32;  // throughput run: frames between command processing
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-      .count();
-}
 
 std::string IpcDirectory() { return "/tmp/kinema-bench-" + std::to_string(::getpid()); }
 
@@ -162,7 +158,7 @@ json RunLatency(const std::string& transport, int batch, const Options& o) {
       f.stream = names[seq % names.size()];
       f.seq = seq;
       f.frame = frame;
-      f.t_mono_ns = NowNs();
+      f.t_mono_ns = msgs::MonotonicNs();
       link.publisher.Publish(msgs::kSmplFrameTopic, msgs::Encode(f));
     }
     link.publisher.ProcessSubscriptions();
@@ -205,7 +201,7 @@ json RunThroughput(const std::string& transport, const Options& o) {
     received.fetch_add(1, std::memory_order_release);
   });
 
-  const int64_t start_ns = NowNs();
+  const int64_t start_ns = msgs::MonotonicNs();
   const auto deadline = Clock::now() + std::chrono::duration<double>(o.throughput_seconds);
   uint64_t published = 0;
   while (Clock::now() < deadline) {

@@ -1,86 +1,22 @@
 #include "model/model_config.h"
 
-#include <yaml-cpp/yaml.h>
-
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <vector>
 
+#include "msgs/runtime/config.h"
+
 namespace kinema::model {
 namespace {
 
+using msgs::Config;
+using msgs::ConfigError;
+
 constexpr char kFormat[] = "kinema-model-config";
 constexpr int kVersion = 1;
-
-// Reads one mapping of the file. Keys outside `known` are reported first: they are usually
-// typos of a required key.
-class Section {
- public:
-  Section(const YAML::Node& parent, const std::string& name, const std::string& source,
-          bool required, std::set<std::string> known)
-      : node_(parent[name]), name_(name), source_(source), known_(std::move(known)) {
-    if (!node_.IsDefined() || node_.IsNull()) {
-      if (required) Fail("", "the section is missing");
-      return;
-    }
-    if (!node_.IsMap()) Fail("", "expected a mapping of keys to values");
-    for (const auto& entry : node_) {
-      const std::string key = entry.first.as<std::string>();
-      if (!known_.count(key)) {
-        std::string list;
-        for (const std::string& k : known_) list += (list.empty() ? "" : ", ") + k;
-        Fail(key, "is not a known key (known: " + list + ")");
-      }
-    }
-  }
-
-  template <typename T>
-  void Get(const std::string& key, T* value, bool required) const {
-    if (!Has(key)) {
-      if (required) Fail(key, "is required");
-      return;
-    }
-    try {
-      *value = node_[key].as<T>();
-    } catch (const YAML::Exception&) {
-      Fail(key, "cannot be read as " + std::string(TypeName<T>()) + " (found '" +
-                    YAML::Dump(node_[key]) + "')");
-    }
-  }
-
-  void GetRange(const std::string& key, float* low, float* high) const {
-    if (!Has(key)) return;
-    std::vector<float> pair;
-    try {
-      pair = node_[key].as<std::vector<float>>();
-    } catch (const YAML::Exception&) {
-    }
-    if (pair.size() != 2) Fail(key, "expected [low, high], found '" + YAML::Dump(node_[key]) + "'");
-    *low = pair[0];
-    *high = pair[1];
-  }
-
- private:
-  bool Has(const std::string& key) const {
-    return node_.IsDefined() && node_.IsMap() && node_[key].IsDefined();
-  }
-  template <typename T>
-  static const char* TypeName() {
-    if constexpr (std::is_same_v<T, int>) return "an integer";
-    if constexpr (std::is_same_v<T, float> || std::is_same_v<T, double>) return "a number";
-    return "a string";
-  }
-  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
-    throw ConfigError(source_ + ": " + name_ + (key.empty() ? "" : "." + key) + " " + what);
-  }
-
-  const YAML::Node node_;
-  std::string name_;
-  const std::string& source_;
-  std::set<std::string> known_;
-};
 
 void Require(bool ok, const std::string& field, const std::string& what, double value) {
   if (!ok) {
@@ -88,6 +24,154 @@ void Require(bool ok, const std::string& field, const std::string& what, double 
     out << "model config: " << field << " " << what << ", got " << value;
     throw ConfigError(out.str());
   }
+}
+
+// Reads `key` of the config into `value` when present (the key is `section.name`).
+void Read(const Config& config, const std::string& key, int* value) {
+  *value = static_cast<int>(config.GetInt(key, *value));
+}
+void Read(const Config& config, const std::string& key, float* value) {
+  *value = static_cast<float>(config.GetDouble(key, *value));
+}
+void Read(const Config& config, const std::string& key, double* value) {
+  *value = config.GetDouble(key, *value);
+}
+void Read(const Config& config, const std::string& key, std::string* value) {
+  *value = config.GetString(key, *value);
+}
+int RequiredInt(const Config& config, const std::string& key) {
+  return static_cast<int>(config.GetInt(key));
+}
+
+void CheckFormat(const Config& config) {
+  const std::string format = config.GetString("format", "");
+  if (format != kFormat) {
+    throw ConfigError(config.source() + ": 'format' must be '" + kFormat + "', found '" + format +
+                      "'");
+  }
+  const int64_t version = config.GetInt("version");
+  if (version != kVersion) {
+    throw ConfigError(config.source() + ": config version " + std::to_string(version) +
+                      " is not supported; this build reads version " + std::to_string(kVersion));
+  }
+}
+
+TaeConfig ReadTae(const Config& config) {
+  config.CheckKnownKeys("tae", {"frame_dim", "width", "down_t", "stride_t", "depth",
+                                "dilation_growth_rate", "latent_dim", "logvar_clamp"});
+  TaeConfig tae;
+  tae.frame_dim = RequiredInt(config, "tae.frame_dim");
+  tae.width = RequiredInt(config, "tae.width");
+  tae.down_t = RequiredInt(config, "tae.down_t");
+  tae.stride_t = RequiredInt(config, "tae.stride_t");
+  tae.depth = RequiredInt(config, "tae.depth");
+  tae.dilation_growth_rate = RequiredInt(config, "tae.dilation_growth_rate");
+  tae.latent_dim = RequiredInt(config, "tae.latent_dim");
+  if (config.Has("tae.logvar_clamp")) {
+    const std::vector<double> clamp = config.GetDoubleList("tae.logvar_clamp", {});
+    if (clamp.size() != 2) {
+      throw ConfigError(config.source() + ": tae.logvar_clamp: expected [low, high], found " +
+                        std::to_string(clamp.size()) + " numbers");
+    }
+    tae.logvar_min = static_cast<float>(clamp[0]);
+    tae.logvar_max = static_cast<float>(clamp[1]);
+  }
+  return tae;
+}
+
+TransformerConfig ReadTransformer(const Config& config) {
+  config.CheckKnownKeys("transformer",
+                        {"block_size", "layers", "heads", "embed_dim", "text_dim", "mlp_hidden",
+                         "rope_base", "norm_eps", "window_latents", "append_context_latents"});
+  TransformerConfig t;
+  t.block_size = RequiredInt(config, "transformer.block_size");
+  t.layers = RequiredInt(config, "transformer.layers");
+  t.heads = RequiredInt(config, "transformer.heads");
+  t.embed_dim = RequiredInt(config, "transformer.embed_dim");
+  t.text_dim = RequiredInt(config, "transformer.text_dim");
+  Read(config, "transformer.mlp_hidden", &t.mlp_hidden);
+  Read(config, "transformer.rope_base", &t.rope_base);
+  Read(config, "transformer.norm_eps", &t.norm_eps);
+  Read(config, "transformer.window_latents", &t.window_latents);
+  Read(config, "transformer.append_context_latents", &t.append_context_latents);
+  return t;
+}
+
+HeadConfig ReadHead(const Config& config) {
+  config.CheckKnownKeys("head", {"width", "blocks", "frequency_dim"});
+  HeadConfig head;
+  head.width = RequiredInt(config, "head.width");
+  head.blocks = RequiredInt(config, "head.blocks");
+  Read(config, "head.frequency_dim", &head.frequency_dim);
+  return head;
+}
+
+DiffusionConfig ReadDiffusion(const Config& config) {
+  config.CheckKnownKeys("diffusion",
+                        {"train_steps", "sampling_steps", "sampler", "schedule", "clip_x0"});
+  DiffusionConfig d;
+  d.train_steps = RequiredInt(config, "diffusion.train_steps");
+  d.sampling_steps = d.train_steps;
+  Read(config, "diffusion.sampling_steps", &d.sampling_steps);
+  Read(config, "diffusion.schedule", &d.schedule);
+  try {
+    d.sampler =
+        ParseSamplingMethod(config.GetString("diffusion.sampler", SamplingMethodName(d.sampler)));
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(config.source() + ": diffusion.sampler: " + std::string(e.what()));
+  }
+  Read(config, "diffusion.clip_x0", &d.clip_x0);
+  return d;
+}
+
+PrecisionConfig ReadPrecision(const Config& config) {
+  config.CheckKnownKeys("precision", {"transformer", "head", "head_modulation"});
+  PrecisionConfig p;
+  for (const auto& [key, field] :
+       {std::pair{"transformer", &p.transformer}, std::pair{"head", &p.head},
+        std::pair{"head_modulation", &p.head_modulation}}) {
+    const std::string name = std::string("precision.") + key;
+    try {
+      *field = kernels::ParseWeightPrecision(
+          config.GetString(name, kernels::WeightPrecisionName(*field)));
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(config.source() + ": " + name + ": " + e.what());
+    }
+  }
+  return p;
+}
+
+SamplingConfig ReadSampling(const Config& config) {
+  config.CheckKnownKeys("sampling", {"cfg_scale", "temperature", "end_threshold", "max_latents",
+                                     "append_contrast_latents", "append_min_latents"});
+  SamplingConfig s;
+  Read(config, "sampling.cfg_scale", &s.cfg_scale);
+  Read(config, "sampling.temperature", &s.temperature);
+  Read(config, "sampling.end_threshold", &s.end_threshold);
+  Read(config, "sampling.max_latents", &s.max_latents);
+  Read(config, "sampling.append_contrast_latents", &s.append_contrast_latents);
+  Read(config, "sampling.append_min_latents", &s.append_min_latents);
+  return s;
+}
+
+ModelFiles ReadFiles(const Config& config) {
+  config.CheckKnownKeys("files",
+                        {"tae_weights", "transformer_weights", "mean", "std", "end_latent"});
+  ModelFiles f;
+  Read(config, "files.tae_weights", &f.tae_weights);
+  Read(config, "files.transformer_weights", &f.transformer_weights);
+  Read(config, "files.mean", &f.mean);
+  Read(config, "files.std", &f.std);
+  Read(config, "files.end_latent", &f.end_latent);
+  return f;
+}
+
+TextEncoderConfig ReadTextEncoder(const Config& config) {
+  config.CheckKnownKeys("text_encoder", {"kind", "path"});
+  TextEncoderConfig t;
+  Read(config, "text_encoder.kind", &t.kind);
+  Read(config, "text_encoder.path", &t.path);
+  return t;
 }
 
 }  // namespace
@@ -156,123 +240,21 @@ void ModelConfig::Validate() const {
 }
 
 ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& source) {
-  YAML::Node loaded;
-  try {
-    loaded = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(source + ": not valid YAML: " + e.what());
-  }
-  const YAML::Node& root = loaded;
-  if (!root.IsMap()) throw ConfigError(source + ": expected a YAML mapping at the top level");
-  const auto top_string = [&](const char* key) {
-    return root[key].IsDefined() && root[key].IsScalar() ? root[key].as<std::string>() : "";
-  };
-  if (top_string("format") != kFormat) {
-    throw ConfigError(source + ": 'format' must be '" + kFormat + "', found '" +
-                      top_string("format") + "'");
-  }
-  int version = 0;
-  try {
-    version = root["version"].as<int>();
-  } catch (const YAML::Exception&) {
-    throw ConfigError(source + ": 'version' is missing or not an integer");
-  }
-  if (version != kVersion) {
-    throw ConfigError(source + ": config version " + std::to_string(version) +
-                      " is not supported; this build reads version " + std::to_string(kVersion));
-  }
+  const Config config = Config::Parse(yaml_text, source);
+  config.CheckKnownKeys("", {"format", "version", "name", "tae", "transformer", "head", "diffusion",
+                             "precision", "files", "text_encoder", "sampling"});
+  CheckFormat(config);
   ModelBundle bundle;
   ModelConfig& c = bundle.config;
-  c.name = top_string("name");
-  const std::set<std::string> sections = {"format",      "version",      "name",      "tae",
-                                          "transformer", "head",         "diffusion", "precision",
-                                          "files",       "text_encoder", "sampling"};
-  for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
-    if (!sections.count(key)) throw ConfigError(source + ": '" + key + "' is not a known section");
-  }
-
-  Section tae(root, "tae", source, true,
-              {"frame_dim", "width", "down_t", "stride_t", "depth", "dilation_growth_rate",
-               "latent_dim", "logvar_clamp"});
-  tae.Get("frame_dim", &c.tae.frame_dim, true);
-  tae.Get("width", &c.tae.width, true);
-  tae.Get("down_t", &c.tae.down_t, true);
-  tae.Get("stride_t", &c.tae.stride_t, true);
-  tae.Get("depth", &c.tae.depth, true);
-  tae.Get("dilation_growth_rate", &c.tae.dilation_growth_rate, true);
-  tae.Get("latent_dim", &c.tae.latent_dim, true);
-  tae.GetRange("logvar_clamp", &c.tae.logvar_min, &c.tae.logvar_max);
-
-  Section t(root, "transformer", source, true,
-            {"block_size", "layers", "heads", "embed_dim", "text_dim", "mlp_hidden", "rope_base",
-             "norm_eps", "window_latents", "append_context_latents"});
-  t.Get("block_size", &c.transformer.block_size, true);
-  t.Get("layers", &c.transformer.layers, true);
-  t.Get("heads", &c.transformer.heads, true);
-  t.Get("embed_dim", &c.transformer.embed_dim, true);
-  t.Get("text_dim", &c.transformer.text_dim, true);
-  t.Get("mlp_hidden", &c.transformer.mlp_hidden, false);
-  t.Get("rope_base", &c.transformer.rope_base, false);
-  t.Get("norm_eps", &c.transformer.norm_eps, false);
-  t.Get("window_latents", &c.transformer.window_latents, false);
-  t.Get("append_context_latents", &c.transformer.append_context_latents, false);
-
-  Section head(root, "head", source, true, {"width", "blocks", "frequency_dim"});
-  head.Get("width", &c.head.width, true);
-  head.Get("blocks", &c.head.blocks, true);
-  head.Get("frequency_dim", &c.head.frequency_dim, false);
-
-  Section diffusion(root, "diffusion", source, true,
-                    {"train_steps", "sampling_steps", "sampler", "schedule", "clip_x0"});
-  diffusion.Get("train_steps", &c.diffusion.train_steps, true);
-  c.diffusion.sampling_steps = c.diffusion.train_steps;
-  diffusion.Get("sampling_steps", &c.diffusion.sampling_steps, false);
-  diffusion.Get("schedule", &c.diffusion.schedule, false);
-  std::string sampler = SamplingMethodName(c.diffusion.sampler);
-  diffusion.Get("sampler", &sampler, false);
-  try {
-    c.diffusion.sampler = ParseSamplingMethod(sampler);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(source + ": diffusion.sampler: " + std::string(e.what()));
-  }
-  diffusion.Get("clip_x0", &c.diffusion.clip_x0, false);
-
-  Section precision(root, "precision", source, false, {"transformer", "head", "head_modulation"});
-  for (const auto& [key, field] :
-       {std::pair{"transformer", &c.precision.transformer}, std::pair{"head", &c.precision.head},
-        std::pair{"head_modulation", &c.precision.head_modulation}}) {
-    std::string name = kernels::WeightPrecisionName(*field);
-    precision.Get(key, &name, false);
-    try {
-      *field = kernels::ParseWeightPrecision(name);
-    } catch (const std::invalid_argument& e) {
-      throw ConfigError(source + ": precision." + key + ": " + e.what());
-    }
-  }
-
-  Section sampling(root, "sampling", source, false,
-                   {"cfg_scale", "temperature", "end_threshold", "max_latents",
-                    "append_contrast_latents", "append_min_latents"});
-  sampling.Get("cfg_scale", &c.sampling.cfg_scale, false);
-  sampling.Get("temperature", &c.sampling.temperature, false);
-  sampling.Get("end_threshold", &c.sampling.end_threshold, false);
-  sampling.Get("max_latents", &c.sampling.max_latents, false);
-  sampling.Get("append_contrast_latents", &c.sampling.append_contrast_latents, false);
-  sampling.Get("append_min_latents", &c.sampling.append_min_latents, false);
-
-  Section files(root, "files", source, false,
-                {"tae_weights", "transformer_weights", "mean", "std", "end_latent"});
-  files.Get("tae_weights", &bundle.files.tae_weights, false);
-  files.Get("transformer_weights", &bundle.files.transformer_weights, false);
-  files.Get("mean", &bundle.files.mean, false);
-  files.Get("std", &bundle.files.std, false);
-  files.Get("end_latent", &bundle.files.end_latent, false);
-
-  Section text(root, "text_encoder", source, false, {"kind", "path"});
-  text.Get("kind", &bundle.text_encoder.kind, false);
-  text.Get("path", &bundle.text_encoder.path, false);
-
+  c.name = config.GetString("name", "");
+  c.tae = ReadTae(config);
+  c.transformer = ReadTransformer(config);
+  c.head = ReadHead(config);
+  c.diffusion = ReadDiffusion(config);
+  c.precision = ReadPrecision(config);
+  c.sampling = ReadSampling(config);
+  bundle.files = ReadFiles(config);
+  bundle.text_encoder = ReadTextEncoder(config);
   try {
     c.Validate();
   } catch (const ConfigError& e) {

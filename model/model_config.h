@@ -12,15 +12,9 @@
 
 #include "model/kernels/packed_linear.h"
 #include "model/sampling/sampling_method.h"
+#include "msgs/runtime/config.h"
 
 namespace kinema::model {
-
-// A config file or struct with a bad or inconsistent value. The message names the field, the
-// value found and what is allowed.
-class ConfigError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
 
 // Causal temporal autoencoder (Causal_HumanTAE).
 struct TaeConfig {
@@ -123,7 +117,7 @@ struct ModelConfig {
   SamplingConfig sampling;
   PrecisionConfig precision;
 
-  // Throws ConfigError for any non-positive size, a width not divisible by the heads, an odd
+  // Throws msgs::ConfigError for any non-positive size, a width not divisible by the heads, an odd
   // head size (RoPE rotates pairs), an unsupported schedule or stride, and the like.
   void Validate() const;
 };
@@ -154,11 +148,11 @@ struct ModelBundle {
 };
 
 // Parses the YAML text of a config file. Unknown keys are errors (they are usually typos).
-// `source` names the text in messages. Throws ConfigError.
+// `source` names the text in messages. Throws msgs::ConfigError.
 ModelBundle ParseModelBundle(const std::string& yaml_text, const std::string& source);
 
 // Reads and parses a config file and resolves relative paths in it against its folder.
-// Throws ConfigError.
+// Throws msgs::ConfigError.
 ModelBundle LoadModelBundle(const std::string& path);
 
 }  // namespace kinema::model

@@ -13,6 +13,7 @@
 #include "model/sampling/noise.h"
 #include "model/text/text_encoder.h"
 #include "model/torch/motionstreamer.h"
+#include "msgs/strings.h"
 
 namespace kinema::model {
 namespace {
@@ -24,11 +25,6 @@ std::vector<float> Normal(size_t n, uint64_t seed, float scale) {
   return v;
 }
 
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 }  // namespace
 
 StateDict RandomWeights(const std::vector<ExpectedTensor>& expected, const ModelConfig& config,
@@ -37,7 +33,7 @@ StateDict RandomWeights(const std::vector<ExpectedTensor>& expected, const Model
   for (const ExpectedTensor& e : expected) {
     int64_t numel = 1;
     for (int64_t d : e.shape) numel *= d;
-    if (EndsWith(e.name, "attn.scale")) {  // a float64 scalar, initialised to log2(b^2 - b)
+    if (msgs::EndsWith(e.name, "attn.scale")) {  // a float64 scalar, initialised to log2(b^2 - b)
       const double b = config.transformer.block_size;
       const double scale = std::log2(b * b - b);
       std::vector<uint8_t> bytes(sizeof(scale));
@@ -46,7 +42,7 @@ StateDict RandomWeights(const std::vector<ExpectedTensor>& expected, const Model
       continue;
     }
     std::vector<float> v;
-    if (EndsWith(e.name, ".scale") || EndsWith(e.name, "in_ln.weight")) {
+    if (msgs::EndsWith(e.name, ".scale") || msgs::EndsWith(e.name, "in_ln.weight")) {
       v = Normal(numel, ++seed, 0.1f);
       for (float& x : v) x += 1.0f;
     } else if (e.shape.size() == 1) {

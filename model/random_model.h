@@ -32,8 +32,8 @@ struct RandomModelOptions {
 
 // Writes a complete model to `dir` (created if needed): model.safetensors (TAE and AR weights),
 // mean.npy, std.npy, end_latent.npy, text_embeddings.json and model.yaml, a config file that
-// LoadModelBundle reads. Returns the path of model.yaml. Throws ConfigError for a bad config and
-// std::runtime_error on I/O failure.
+// LoadModelBundle reads. Returns the path of model.yaml. Throws msgs::ConfigError for a bad config
+// and std::runtime_error on I/O failure.
 std::string WriteRandomModel(const ModelConfig& config, const std::string& dir,
                              const RandomModelOptions& options);
 

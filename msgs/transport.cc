@@ -3,19 +3,13 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "msgs/clock.h"
+#include "msgs/strings.h"
+
 namespace kinema::msgs {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-      .count();
-}
-
-bool StartsWith(std::string_view s, std::string_view prefix) {
-  return s.substr(0, prefix.size()) == prefix;
-}
 
 // For "ipc:///tmp/kinema/x.pub" creates /tmp/kinema, so a fresh machine needs no setup.
 void CreateIpcDirectory(const std::string& endpoint) {
@@ -169,7 +163,7 @@ std::optional<ReceivedMessage> Subscriber::TakeOne() {
     zmq::message_t topic;
     if (!socket_.recv(topic, zmq::recv_flags::dontwait)) return std::nullopt;
     ReceivedMessage message;
-    message.receive_mono_ns = NowNs();
+    message.receive_mono_ns = MonotonicNs();
     message.topic.assign(static_cast<const char*>(topic.data()), topic.size());
     int parts = 1;
     bool more = topic.more();

@@ -10,5 +10,5 @@ kinema_library(sim
           render/renderer.cc render/video_writer.cc
           report/report.cc report/report_writer.cc
   PUBLIC_DEPS kinema::msgs kinema::runtime kinema::retarget mujoco::mujoco
-  PRIVATE_DEPS PNG::PNG OpenGL::EGL OpenGL::OpenGL yaml-cpp nlohmann_json::nlohmann_json
+  PRIVATE_DEPS PNG::PNG OpenGL::EGL OpenGL::OpenGL nlohmann_json::nlohmann_json
                Threads::Threads)

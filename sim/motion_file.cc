@@ -10,6 +10,7 @@
 
 #include "msgs/decode_error.h"
 #include "msgs/recording.h"
+#include "msgs/strings.h"
 #include "msgs/topics.h"
 
 namespace kinema::sim {
@@ -19,18 +20,11 @@ constexpr const char* kFixedColumns[] = {"time",    "root_x",  "root_y",  "root_
                                          "root_qw", "root_qx", "root_qy", "root_qz"};
 constexpr size_t kFixed = 8;
 
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t\r");
-  if (a == std::string::npos) return "";
-  const size_t b = s.find_last_not_of(" \t\r");
-  return s.substr(a, b - a + 1);
-}
-
 std::vector<std::string> Split(const std::string& line) {
   std::vector<std::string> fields;
   std::string field;
   std::istringstream in(line);
-  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
+  while (std::getline(in, field, ',')) fields.push_back(msgs::Trim(field));
   if (!line.empty() && line.back() == ',') fields.push_back("");
   return fields;
 }
@@ -41,12 +35,6 @@ bool ParseNumber(const std::string& text, double* value) {
   errno = 0;
   *value = std::strtod(text.c_str(), &end);
   return end == text.c_str() + text.size() && errno != ERANGE;
-}
-
-std::string Join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const std::string& n : names) out += (out.empty() ? "" : ", ") + n;
-  return out;
 }
 
 }  // namespace
@@ -149,7 +137,7 @@ FeedSummary FeedCsv(const std::string& path, const SimRobot& robot, Validation* 
   uint64_t line_number = 0;
   while (std::getline(in, line)) {
     ++line_number;
-    const std::string trimmed = Trim(line);
+    const std::string trimmed = msgs::Trim(line);
     if (trimmed.empty() || trimmed[0] == '#') continue;
     const std::vector<std::string> fields = Split(trimmed);
     if (!header) {
@@ -183,9 +171,9 @@ FeedSummary FeedCsv(const std::string& path, const SimRobot& robot, Validation* 
       if (!unknown.empty() || !missing.empty()) {
         throw MotionFileError(
             where + ": does not fit robot " + robot.robot().name() +
-            (unknown.empty() ? "" : "; not its joints: " + Join(unknown)) +
-            (missing.empty() ? "" : "; its joints without a column: " + Join(missing)) +
-            " (its joints: " + Join(valid) + ")");
+            (unknown.empty() ? "" : "; not its joints: " + msgs::Join(unknown)) +
+            (missing.empty() ? "" : "; its joints without a column: " + msgs::Join(missing)) +
+            " (its joints: " + msgs::Join(valid) + ")");
       }
       columns = fields.size();
       header = true;

@@ -5,17 +5,13 @@
 #include <limits>
 #include <sstream>
 
+#include "msgs/strings.h"
+
 namespace kinema::sim {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr int kMinContacts = 1000;  // contact list size of the kinematic collision model
-
-std::string Join(const std::vector<std::string>& names) {
-  std::ostringstream out;
-  for (size_t i = 0; i < names.size(); ++i) out << (i ? ", " : "") << names[i];
-  return out.str();
-}
 
 // The value of the most specific entry matching `name`: the exact name, else the longest
 // matching glob pattern. nullptr when none matches.
@@ -182,22 +178,22 @@ SimRobot SimRobot::Make(retarget::RobotModel robot, retarget::RobotModel scene,
     r.joints_.push_back(joint);
   }
   if (!undriven.empty() && (physics.free || physics.assisted)) {
-    throw SimSetupError(
-        where + ": joints without a position actuator and without PD gains: " + Join(undriven) +
-        " (set physics.pd_kp and physics.pd_kd, or physics.pd_gains per joint)");
+    throw SimSetupError(where + ": joints without a position actuator and without PD gains: " +
+                        msgs::Join(undriven) +
+                        " (set physics.pd_kp and physics.pd_kd, or physics.pd_gains per joint)");
   }
 
   // Feet.
   if (settings.robot.feet.empty()) {
     throw SimSetupError("robot.feet is empty: name the robot's foot bodies (one of: " +
-                        Join(robot_body_names) + ")");
+                        msgs::Join(robot_body_names) + ")");
   }
   r.foot_index_.assign(m.nbody, -1);
   for (const std::string& name : settings.robot.feet) {
     const int body = mj_name2id(&m, mjOBJ_BODY, name.c_str());
     if (body < 0 || !r.is_robot_body_[body]) {
       throw SimSetupError("robot.feet: \"" + name + "\" is not a body of robot " + wire.name() +
-                          " (bodies: " + Join(robot_body_names) + ")");
+                          " (bodies: " + msgs::Join(robot_body_names) + ")");
     }
     r.foot_index_[body] = static_cast<int>(r.feet_.size());
     r.feet_.push_back(body);
@@ -248,8 +244,8 @@ SimRobot SimRobot::Make(retarget::RobotModel robot, retarget::RobotModel scene,
     const int b = mj_name2id(&m, mjOBJ_BODY, second.c_str());
     if (a < 0 || b < 0) {
       throw SimSetupError("kinematic.self_collision_exclude: \"" + (a < 0 ? first : second) +
-                          "\" is not a body of " + where + " (bodies: " + Join(robot_body_names) +
-                          ")");
+                          "\" is not a body of " + where +
+                          " (bodies: " + msgs::Join(robot_body_names) + ")");
     }
     r.self_pair_[static_cast<size_t>(a) * nb + b] = 0;
     r.self_pair_[static_cast<size_t>(b) * nb + a] = 0;

@@ -1,11 +1,11 @@
 #include "sim/sim_settings.h"
 
 #include <fnmatch.h>
-#include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <cmath>
 
+#include "msgs/strings.h"
 #include "msgs/topics.h"
 
 namespace kinema::sim {
@@ -13,75 +13,6 @@ namespace {
 
 using msgs::Config;
 using msgs::ConfigError;
-
-// The node at a dotted key of the configuration's YAML (for the mapping-valued keys, which
-// msgs::Config has no getter for).
-YAML::Node Find(const YAML::Node& root, const std::string& key) {
-  YAML::Node node = YAML::Clone(root);
-  size_t start = 0;
-  while (start <= key.size()) {
-    const size_t dot = key.find('.', start);
-    const std::string part = key.substr(start, dot == std::string::npos ? dot : dot - start);
-    if (!node.IsMap() || !node[part]) return YAML::Node(YAML::NodeType::Undefined);
-    node = node[part];
-    if (dot == std::string::npos) break;
-    start = dot + 1;
-  }
-  return node;
-}
-
-double Number(const YAML::Node& node, const std::string& where) {
-  try {
-    if (node.IsScalar()) return node.as<double>();
-  } catch (const YAML::Exception&) {
-  }
-  throw ConfigError(where + ": expected a number");
-}
-
-std::map<std::string, double> NumberMap(const YAML::Node& root, const std::string& key) {
-  std::map<std::string, double> values;
-  const YAML::Node node = Find(root, key);
-  if (!node.IsDefined() || node.IsNull()) return values;
-  if (!node.IsMap()) throw ConfigError(key + ": expected a mapping of joint name -> number");
-  for (const auto& entry : node) {
-    const std::string name = entry.first.as<std::string>();
-    values[name] = Number(entry.second, key + "." + name);
-  }
-  return values;
-}
-
-std::map<std::string, std::pair<double, double>> GainMap(const YAML::Node& root,
-                                                         const std::string& key) {
-  std::map<std::string, std::pair<double, double>> values;
-  const YAML::Node node = Find(root, key);
-  if (!node.IsDefined() || node.IsNull()) return values;
-  if (!node.IsMap()) throw ConfigError(key + ": expected a mapping of joint name -> [kp, kd]");
-  for (const auto& entry : node) {
-    const std::string name = entry.first.as<std::string>();
-    const YAML::Node& v = entry.second;
-    if (!v.IsSequence() || v.size() != 2) {
-      throw ConfigError(key + "." + name + ": expected [kp, kd]");
-    }
-    values[name] = {Number(v[0], key + "." + name + "[0]"), Number(v[1], key + "." + name + "[1]")};
-  }
-  return values;
-}
-
-std::vector<std::pair<std::string, std::string>> PairList(const YAML::Node& root,
-                                                          const std::string& key) {
-  std::vector<std::pair<std::string, std::string>> pairs;
-  const YAML::Node node = Find(root, key);
-  if (!node.IsDefined() || node.IsNull()) return pairs;
-  if (!node.IsSequence()) throw ConfigError(key + ": expected a list of [body_a, body_b]");
-  for (size_t i = 0; i < node.size(); ++i) {
-    const YAML::Node& p = node[i];
-    if (!p.IsSequence() || p.size() != 2 || !p[0].IsScalar() || !p[1].IsScalar()) {
-      throw ConfigError(key + "[" + std::to_string(i) + "]: expected [body_a, body_b]");
-    }
-    pairs.emplace_back(p[0].as<std::string>(), p[1].as<std::string>());
-  }
-  return pairs;
-}
 
 void RequirePositive(double value, const std::string& key) {
   if (!(value > 0.0)) {
@@ -129,57 +60,39 @@ bool MatchesPattern(const std::string& pattern, const std::string& name) {
   return fnmatch(pattern.c_str(), name.c_str(), 0) == 0;
 }
 
-SimSettings LoadSimSettings(const Config& config) {
-  config.CheckKnownKeys("", {"robot", "kinematic", "dynamics", "physics", "checks", "render",
-                             "stream", "network", "output_dir", "threads"});
+namespace {
+
+RobotSettings ReadRobot(const Config& config) {
   config.CheckKnownKeys("robot", {"mjcf", "scene", "feet", "fps"});
-  config.CheckKnownKeys("kinematic", {"foot_contact_distance_m", "self_collision_min_tree_distance",
-                                      "self_collision_exclude"});
-  config.CheckKnownKeys("dynamics", {"enabled", "smoothing_frames", "contact_tolerance_frames",
-                                     "friction_coefficient", "zmp_margin_m"});
-  config.CheckKnownKeys("physics",
-                        {"free", "assisted", "fall_min_root_height_m", "fall_max_tilt_rad",
-                         "reset_after_fall", "saturation_ratio", "assist_frequency_hz",
-                         "assist_damping_ratio", "pd_kp", "pd_kd", "pd_gains", "torque_limits"});
-  config.CheckKnownKeys(
-      "checks", {"max_penetration_m", "min_body_height_m", "max_body_speed_mps",
-                 "max_joint_speed_radps", "joint_speed_limits", "max_joint_accel_radps2",
-                 "joint_limit_tolerance_rad", "max_self_penetration_m", "max_foot_slide_mps",
-                 "max_tracking_rms_rad", "max_torque_saturation_fraction", "max_falls",
-                 "max_assist_force_ratio", "max_input_loss_fraction", "max_unsupported_force_ratio",
-                 "max_zmp_outside_fraction", "advisory"});
-  // In two parts: clang-format puts a braced list of more than 20 strings one per line.
-  std::vector<std::string> render_keys = {
-      "enabled", "width",  "height",    "shadows",          "reflections",  "msaa_samples",
-      "video",   "ffmpeg", "video_fps", "max_video_frames", "sheet_columns"};
-  render_keys.insert(
-      render_keys.end(),
-      {"sheet_rows", "tile_width", "tile_height", "camera_distance_m", "camera_azimuth_deg",
-       "camera_elevation_deg", "camera_height_m", "show_physics", "physics_offset_m"});
-  config.CheckKnownKeys("render", render_keys);
-  config.CheckKnownKeys(
-      "stream", {"realtime", "buffer_frames", "delay_s", "idle_timeout_s", "report_period_s"});
-  config.CheckKnownKeys("network", {"retarget_endpoint", "pub_endpoint", "allow_remote"});
-
-  const YAML::Node root = YAML::Load(config.Dump());
-  SimSettings s;
-
-  RobotSettings& r = s.robot;
+  RobotSettings r;
   r.mjcf = config.GetString("robot.mjcf", r.mjcf);
   r.scene = config.GetString("robot.scene", r.scene);
   r.feet = config.GetStringList("robot.feet", r.feet);
   r.fps = config.GetDouble("robot.fps", r.fps);
   RequirePositive(r.fps, "robot.fps");
+  return r;
+}
 
-  KinematicSettings& k = s.kinematic;
+KinematicSettings ReadKinematic(const Config& config) {
+  config.CheckKnownKeys("kinematic", {"foot_contact_distance_m", "self_collision_min_tree_distance",
+                                      "self_collision_exclude"});
+  KinematicSettings k;
   k.foot_contact_distance_m =
       config.GetDouble("kinematic.foot_contact_distance_m", k.foot_contact_distance_m);
   RequireNonNegative(k.foot_contact_distance_m, "kinematic.foot_contact_distance_m");
   k.self_collision_min_tree_distance = IntIn(config, "kinematic.self_collision_min_tree_distance",
                                              k.self_collision_min_tree_distance, 1, 1000);
-  k.self_collision_exclude = PairList(root, "kinematic.self_collision_exclude");
+  for (const std::vector<std::string>& pair :
+       config.GetStringListList("kinematic.self_collision_exclude", 2)) {
+    k.self_collision_exclude.emplace_back(pair[0], pair[1]);
+  }
+  return k;
+}
 
-  DynamicsSettings& dy = s.dynamics;
+DynamicsSettings ReadDynamics(const Config& config) {
+  config.CheckKnownKeys("dynamics", {"enabled", "smoothing_frames", "contact_tolerance_frames",
+                                     "friction_coefficient", "zmp_margin_m"});
+  DynamicsSettings dy;
   dy.enabled = config.GetBool("dynamics.enabled", dy.enabled);
   dy.smoothing_frames = IntIn(config, "dynamics.smoothing_frames", dy.smoothing_frames, 1, 61);
   if (dy.smoothing_frames % 2 == 0) {
@@ -195,8 +108,15 @@ SimSettings LoadSimSettings(const Config& config) {
   RequirePositive(dy.friction_coefficient, "dynamics.friction_coefficient");
   dy.zmp_margin_m = config.GetDouble("dynamics.zmp_margin_m", dy.zmp_margin_m);
   RequireNonNegative(dy.zmp_margin_m, "dynamics.zmp_margin_m");
+  return dy;
+}
 
-  PhysicsSettings& p = s.physics;
+PhysicsSettings ReadPhysics(const Config& config) {
+  config.CheckKnownKeys("physics",
+                        {"free", "assisted", "fall_min_root_height_m", "fall_max_tilt_rad",
+                         "reset_after_fall", "saturation_ratio", "assist_frequency_hz",
+                         "assist_damping_ratio", "pd_kp", "pd_kd", "pd_gains", "torque_limits"});
+  PhysicsSettings p;
   p.free = config.GetBool("physics.free", p.free);
   p.assisted = config.GetBool("physics.assisted", p.assisted);
   p.fall_min_root_height_m =
@@ -214,17 +134,37 @@ SimSettings LoadSimSettings(const Config& config) {
   p.pd_kd = config.GetDouble("physics.pd_kd", p.pd_kd);
   RequireNonNegative(p.pd_kp, "physics.pd_kp");
   RequireNonNegative(p.pd_kd, "physics.pd_kd");
-  p.pd_gains = GainMap(root, "physics.pd_gains");
-  p.torque_limits = NumberMap(root, "physics.torque_limits");
-  for (const auto& [name, gains] : p.pd_gains) {
-    RequireNonNegative(gains.first, "physics.pd_gains." + name + "[0]");
-    RequireNonNegative(gains.second, "physics.pd_gains." + name + "[1]");
+  for (const auto& [name, gains] : config.GetDoubleListMap("physics.pd_gains", 2)) {
+    RequireNonNegative(gains[0], "physics.pd_gains." + name + "[0]");
+    RequireNonNegative(gains[1], "physics.pd_gains." + name + "[1]");
+    p.pd_gains[name] = {gains[0], gains[1]};
   }
+  p.torque_limits = config.GetDoubleMap("physics.torque_limits");
   for (const auto& [name, limit] : p.torque_limits) {
     RequirePositive(limit, "physics.torque_limits." + name);
   }
+  return p;
+}
 
-  CheckThresholds& c = s.checks;
+void CheckAdvisory(const std::vector<std::string>& advisory) {
+  const std::vector<std::string> names = CheckNames();
+  for (const std::string& name : advisory) {
+    if (std::find(names.begin(), names.end(), name) == names.end()) {
+      throw ConfigError("checks.advisory: unknown check \"" + name +
+                        "\" (checks: " + msgs::Join(names) + ")");
+    }
+  }
+}
+
+CheckThresholds ReadChecks(const Config& config) {
+  config.CheckKnownKeys(
+      "checks", {"max_penetration_m", "min_body_height_m", "max_body_speed_mps",
+                 "max_joint_speed_radps", "joint_speed_limits", "max_joint_accel_radps2",
+                 "joint_limit_tolerance_rad", "max_self_penetration_m", "max_foot_slide_mps",
+                 "max_tracking_rms_rad", "max_torque_saturation_fraction", "max_falls",
+                 "max_assist_force_ratio", "max_input_loss_fraction", "max_unsupported_force_ratio",
+                 "max_zmp_outside_fraction", "advisory"});
+  CheckThresholds c;
   const auto threshold = [&](const char* key, double* value) {
     *value = config.GetDouble(std::string("checks.") + key, *value);
     if (std::isnan(*value)) throw ConfigError(std::string("checks.") + key + ": NaN");
@@ -245,21 +185,25 @@ SimSettings LoadSimSettings(const Config& config) {
   threshold("max_unsupported_force_ratio", &c.max_unsupported_force_ratio);
   threshold("max_zmp_outside_fraction", &c.max_zmp_outside_fraction);
   c.advisory = config.GetStringList("checks.advisory", c.advisory);
-  const std::vector<std::string> names = CheckNames();
-  for (const std::string& name : c.advisory) {
-    if (std::find(names.begin(), names.end(), name) == names.end()) {
-      std::string valid;
-      for (const std::string& n : names) valid += (valid.empty() ? "" : ", ") + n;
-      throw ConfigError("checks.advisory: unknown check \"" + name + "\" (checks: " + valid + ")");
-    }
-  }
-  c.joint_speed_limits = NumberMap(root, "checks.joint_speed_limits");
+  CheckAdvisory(c.advisory);
+  c.joint_speed_limits = config.GetDoubleMap("checks.joint_speed_limits");
   RequirePositive(c.max_joint_speed_radps, "checks.max_joint_speed_radps");
   for (const auto& [name, limit] : c.joint_speed_limits) {
     RequirePositive(limit, "checks.joint_speed_limits." + name);
   }
+  return c;
+}
 
-  RenderSettings& v = s.render;
+RenderSettings ReadRender(const Config& config) {
+  // In two parts: clang-format puts a braced list of more than 20 strings one per line.
+  std::vector<std::string> keys = {
+      "enabled", "width",  "height",    "shadows",          "reflections",  "msaa_samples",
+      "video",   "ffmpeg", "video_fps", "max_video_frames", "sheet_columns"};
+  keys.insert(keys.end(),
+              {"sheet_rows", "tile_width", "tile_height", "camera_distance_m", "camera_azimuth_deg",
+               "camera_elevation_deg", "camera_height_m", "show_physics", "physics_offset_m"});
+  config.CheckKnownKeys("render", keys);
+  RenderSettings v;
   v.enabled = config.GetBool("render.enabled", v.enabled);
   v.width = IntIn(config, "render.width", v.width, 16, 4096);
   v.height = IntIn(config, "render.height", v.height, 16, 4096);
@@ -286,8 +230,13 @@ SimSettings LoadSimSettings(const Config& config) {
   v.show_physics = config.GetBool("render.show_physics", v.show_physics);
   v.physics_offset_m = config.GetDouble("render.physics_offset_m", v.physics_offset_m);
   RequireNonNegative(v.physics_offset_m, "render.physics_offset_m");
+  return v;
+}
 
-  StreamSettings& t = s.stream;
+StreamSettings ReadStream(const Config& config) {
+  config.CheckKnownKeys(
+      "stream", {"realtime", "buffer_frames", "delay_s", "idle_timeout_s", "report_period_s"});
+  StreamSettings t;
   t.realtime = config.GetBool("stream.realtime", t.realtime);
   t.buffer_frames = IntIn(config, "stream.buffer_frames", t.buffer_frames, 1, 100000);
   t.delay_s = config.GetDouble("stream.delay_s", t.delay_s);
@@ -296,12 +245,32 @@ SimSettings LoadSimSettings(const Config& config) {
   RequirePositive(t.idle_timeout_s, "stream.idle_timeout_s");
   t.report_period_s = config.GetDouble("stream.report_period_s", t.report_period_s);
   RequirePositive(t.report_period_s, "stream.report_period_s");
+  return t;
+}
 
-  NetworkSettings& n = s.network;
+NetworkSettings ReadNetwork(const Config& config) {
+  config.CheckKnownKeys("network", {"retarget_endpoint", "pub_endpoint", "allow_remote"});
+  NetworkSettings n;
   n.retarget_endpoint = config.GetString("network.retarget_endpoint", msgs::kRetargetPubEndpoint);
   n.pub_endpoint = config.GetString("network.pub_endpoint", msgs::kSimPubEndpoint);
   n.allow_remote = config.GetBool("network.allow_remote", n.allow_remote);
+  return n;
+}
 
+}  // namespace
+
+SimSettings LoadSimSettings(const Config& config) {
+  config.CheckKnownKeys("", {"robot", "kinematic", "dynamics", "physics", "checks", "render",
+                             "stream", "network", "output_dir", "threads"});
+  SimSettings s;
+  s.robot = ReadRobot(config);
+  s.kinematic = ReadKinematic(config);
+  s.dynamics = ReadDynamics(config);
+  s.physics = ReadPhysics(config);
+  s.checks = ReadChecks(config);
+  s.render = ReadRender(config);
+  s.stream = ReadStream(config);
+  s.network = ReadNetwork(config);
   s.output_dir = config.GetString("output_dir", s.output_dir);
   s.threads = IntIn(config, "threads", s.threads, 1, 16);
   return s;

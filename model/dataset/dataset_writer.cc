@@ -156,14 +156,15 @@ std::string IdOf(int64_t index) {
   return buffer;
 }
 
-std::string Seconds(double s) {
+// A time of a caption line, s, as HumanML3D writes it ("2.500").
+std::string TimeField(double s) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%.3f", s);
   return buffer;
 }
 
 std::string TextLine(const std::string& caption, double from, double to) {
-  return caption + "#" + CaptionTokens(caption) + "#" + Seconds(from) + "#" + Seconds(to);
+  return caption + "#" + CaptionTokens(caption) + "#" + TimeField(from) + "#" + TimeField(to);
 }
 
 void WriteText(const fs::path& path, const std::vector<std::string>& lines) {

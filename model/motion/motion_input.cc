@@ -12,15 +12,11 @@
 #include "model/motion/smpl_frame_conversion.h"
 #include "msgs/decode_error.h"
 #include "msgs/recording.h"
+#include "msgs/strings.h"
 #include "msgs/topics.h"
 
 namespace kinema::model {
 namespace {
-
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
 
 std::string Rate(double fps) {
   char text[32];
@@ -64,19 +60,19 @@ MotionInput LoadMotion(const std::string& path, const MotionInputOptions& option
   if (!(options.fps > 0.0) || !(options.npy_fps > 0.0)) {
     throw std::invalid_argument("frame rates must be > 0");
   }
-  if (EndsWith(path, ".npy")) {
+  if (msgs::EndsWith(path, ".npy")) {
     DecoderConfig config;
     config.forward_kinematics = false;
     const std::vector<SmplPose> poses = DecodeSequence(ReadFeatures(path), config);
     return FromPoses(poses, options.npy_fps, options, path);
   }
-  if (EndsWith(path, ".npz")) {
+  if (msgs::EndsWith(path, ".npz")) {
     AmassImportOptions amass;
     amass.target_fps = options.fps;
     const AmassMotion motion = ImportAmass(path, amass);
     return FromPoses(motion.poses, motion.fps, options, path);
   }
-  if (EndsWith(path, ".kbag")) {
+  if (msgs::EndsWith(path, ".kbag")) {
     msgs::RecordingReader reader(path);
     MotionInput input;
     while (std::optional<msgs::Record> record = reader.Next()) {

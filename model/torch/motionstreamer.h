@@ -45,7 +45,7 @@ class LatentDecoder {
 class MotionStreamer final : public MotionGenerator {
  public:
   // Loads the model `config` describes from `files`, with `text_encoder` for prompts (it must
-  // encode the empty prompt: the unconditional branch). Throws ConfigError (bad config),
+  // encode the empty prompt: the unconditional branch). Throws msgs::ConfigError (bad config),
   // WeightsError (unreadable weights, or weights that do not match the config), NpyError
   // (statistics, end latent), TextEncoderError (the encoder's size differs from
   // config.transformer.text_dim, or it cannot encode '').

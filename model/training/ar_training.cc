@@ -26,6 +26,7 @@
 #include "model/training/trainable_ar.h"
 #include "model/training/training_data.h"
 #include "model/training/training_util.h"
+#include "msgs/clock.h"
 
 namespace kinema::model {
 namespace {
@@ -269,10 +270,6 @@ at::Tensor DiffusionLoss(const TrainableAr& model, const at::Tensor& c, const at
   return (squares.mean(1) * w).sum() / w.sum();
 }
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
 // The config the trained model ships with: its streams attend to no more latents than the
 // training windows held, and an appended prompt keeps the context the sizes file sets or, if it
 // sets none, as much as the context windows gave it (up to half a window).
@@ -431,7 +428,7 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
       p.iterations = options.iterations;
       p.losses = {{"diffusion", loss_sum / interval}, {"two_forward_share", replace}};
       p.learning_rate = lr;
-      p.iterations_per_second = interval / std::max(1e-9, Seconds(interval_start));
+      p.iterations_per_second = interval / std::max(1e-9, msgs::SecondsSince(interval_start));
       p.eta_seconds = (options.iterations - done) / p.iterations_per_second;
       progress(p);
       loss_sum = 0.0;

@@ -4,17 +4,10 @@
 
 #include "model/sampling/noise.h"
 #include "model/torch/motionstreamer.h"
+#include "msgs/strings.h"
 
 namespace kinema::model::training {
 namespace {
-
-bool EndsWith(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() &&
-         s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-bool Contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
 
 StateDict Initialise(const std::vector<ExpectedTensor>& expected, const ModelConfig& config,
                      uint64_t seed) {
@@ -24,13 +17,13 @@ StateDict Initialise(const std::vector<ExpectedTensor>& expected, const ModelCon
     int64_t numel = 1;
     for (int64_t d : e.shape) numel *= d;
     std::vector<float> v(static_cast<size_t>(numel), 0.0f);
-    if (EndsWith(e.name, "attn.scale")) {
+    if (msgs::EndsWith(e.name, "attn.scale")) {
       const double b = config.transformer.block_size;
       v[0] = static_cast<float>(std::log2(b * b - b));
-    } else if (EndsWith(e.name, ".scale") || EndsWith(e.name, "in_ln.weight")) {
+    } else if (msgs::EndsWith(e.name, ".scale") || msgs::EndsWith(e.name, "in_ln.weight")) {
       std::fill(v.begin(), v.end(), 1.0f);
-    } else if (e.shape.size() >= 2 && !Contains(e.name, "adaLN_modulation") &&
-               !Contains(e.name, "final_layer.linear")) {
+    } else if (e.shape.size() >= 2 && !msgs::Contains(e.name, "adaLN_modulation") &&
+               !msgs::Contains(e.name, "final_layer.linear")) {
       noise.Normal(v.data(), static_cast<int>(numel));
       const float gain = 1.0f / std::sqrt(static_cast<float>(numel / e.shape[0]));
       for (float& x : v) x *= gain;

@@ -22,6 +22,7 @@
 #include "model/training/real_clip_variants.h"
 #include "model/training/training_data.h"
 #include "model/training/training_util.h"
+#include "msgs/clock.h"
 
 namespace kinema::model {
 namespace {
@@ -221,10 +222,6 @@ ModelConfig TaeOnly(const TaeConfig& tae) {
   return config;
 }
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
-
 // The losses of the iterations since the last progress report, averaged into the next one.
 class ProgressInterval {
  public:
@@ -240,7 +237,7 @@ class ProgressInterval {
     p.iterations = iterations;
     for (const auto& [name, sum] : sums_) p.losses[name] = sum / count_;
     p.learning_rate = learning_rate;
-    p.iterations_per_second = count_ / std::max(1e-9, Seconds(start_));
+    p.iterations_per_second = count_ / std::max(1e-9, msgs::SecondsSince(start_));
     p.eta_seconds = (iterations - done) / p.iterations_per_second;
     progress(p);
     sums_.clear();

@@ -59,6 +59,10 @@ std::string Where(const std::string& source, const YAML::Node& node, std::string
   return where;
 }
 
+std::string Element(std::string_view key, size_t index) {
+  return std::string(key) + "[" + std::to_string(index) + "]";
+}
+
 template <typename T>
 T Convert(const YAML::Node& node, const std::string& source, std::string_view key,
           const char* expected) {
@@ -185,6 +189,92 @@ std::vector<double> Config::GetDoubleList(std::string_view key,
   for (size_t i = 0; i < node.size(); ++i) {
     values.push_back(Convert<double>(node[i], source_,
                                      std::string(key) + "[" + std::to_string(i) + "]", "a number"));
+  }
+  return values;
+}
+
+YAML::Node Config::Require(std::string_view key) const {
+  YAML::Node node = Lookup(*root_, key);
+  if (!node.IsDefined()) throw ConfigError(source_ + ": " + std::string(key) + " is required");
+  return node;
+}
+
+std::string Config::GetString(std::string_view key) const {
+  return Convert<std::string>(Require(key), source_, key, "a string");
+}
+
+int64_t Config::GetInt(std::string_view key) const {
+  return Convert<int64_t>(Require(key), source_, key, "an integer");
+}
+
+double Config::GetDouble(std::string_view key) const {
+  return Convert<double>(Require(key), source_, key, "a number");
+}
+
+std::map<std::string, double> Config::GetDoubleMap(std::string_view key) const {
+  const YAML::Node node = Lookup(*root_, key);
+  std::map<std::string, double> values;
+  if (!node.IsDefined() || node.IsNull()) return values;
+  if (!node.IsMap()) {
+    throw ConfigError(Where(source_, node, key) +
+                      ": expected a mapping of names to numbers, found " + Found(node));
+  }
+  for (const auto& entry : node) {
+    const std::string name = entry.first.as<std::string>();
+    values[name] =
+        Convert<double>(entry.second, source_, std::string(key) + "." + name, "a number");
+  }
+  return values;
+}
+
+std::map<std::string, std::vector<double>> Config::GetDoubleListMap(std::string_view key,
+                                                                    size_t size) const {
+  const YAML::Node node = Lookup(*root_, key);
+  std::map<std::string, std::vector<double>> values;
+  if (!node.IsDefined() || node.IsNull()) return values;
+  const std::string expected =
+      size > 0 ? "a list of " + std::to_string(size) + " numbers" : "a list of numbers";
+  if (!node.IsMap()) {
+    throw ConfigError(Where(source_, node, key) + ": expected a mapping of names to " + expected +
+                      ", found " + Found(node));
+  }
+  for (const auto& entry : node) {
+    const std::string name = std::string(key) + "." + entry.first.as<std::string>();
+    const YAML::Node& list = entry.second;
+    if (!list.IsSequence() || (size > 0 && list.size() != size)) {
+      throw ConfigError(Where(source_, list, name) + ": expected " + expected + ", found " +
+                        Found(list));
+    }
+    std::vector<double>& numbers = values[entry.first.as<std::string>()];
+    for (size_t i = 0; i < list.size(); ++i) {
+      numbers.push_back(Convert<double>(list[i], source_, Element(name, i), "a number"));
+    }
+  }
+  return values;
+}
+
+std::vector<std::vector<std::string>> Config::GetStringListList(std::string_view key,
+                                                                size_t size) const {
+  const YAML::Node node = Lookup(*root_, key);
+  std::vector<std::vector<std::string>> values;
+  if (!node.IsDefined() || node.IsNull()) return values;
+  const std::string expected =
+      size > 0 ? "a list of " + std::to_string(size) + " strings" : "a list of strings";
+  if (!node.IsSequence()) {
+    throw ConfigError(Where(source_, node, key) + ": expected a list, each " + expected +
+                      ", found " + Found(node));
+  }
+  for (size_t i = 0; i < node.size(); ++i) {
+    const YAML::Node& list = node[i];
+    if (!list.IsSequence() || (size > 0 && list.size() != size)) {
+      throw ConfigError(Where(source_, list, Element(key, i)) + ": expected " + expected +
+                        ", found " + Found(list));
+    }
+    std::vector<std::string>& strings = values.emplace_back();
+    for (size_t j = 0; j < list.size(); ++j) {
+      strings.push_back(
+          Convert<std::string>(list[j], source_, Element(Element(key, i), j), "a string"));
+    }
   }
   return values;
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -48,6 +49,23 @@ class Config {
   // the element that is not a number.
   std::vector<double> GetDoubleList(std::string_view key,
                                     const std::vector<double>& fallback) const;
+
+  // Required values: ConfigError "<source>: <key> is required" when the key is absent, as above
+  // when it has the wrong type.
+  std::string GetString(std::string_view key) const;
+  int64_t GetInt(std::string_view key) const;
+  double GetDouble(std::string_view key) const;
+
+  // A mapping of names to numbers ("torque_limits: {knee: 80, hip: 120}"), in name order; empty
+  // when the key is absent. The names are taken whole (a name may hold dots).
+  std::map<std::string, double> GetDoubleMap(std::string_view key) const;
+  // A mapping of names to lists of `size` numbers ("pd_gains: {knee: [100, 5]}"; size 0: any
+  // length); empty when the key is absent.
+  std::map<std::string, std::vector<double>> GetDoubleListMap(std::string_view key,
+                                                              size_t size) const;
+  // A list of lists of `size` strings ("[[pelvis, torso], [head, torso]]"; size 0: any length);
+  // empty when the key is absent.
+  std::vector<std::vector<std::string>> GetStringListList(std::string_view key, size_t size) const;
   // The keys of the mapping at `section` ("" = top level), in file order; empty when `section`
   // is absent or empty. Throws ConfigError when it is something else. For sections whose keys
   // are names (e.g. robot joints) that the reader checks itself.
@@ -57,9 +75,12 @@ class Config {
   void CheckKnownKeys(std::string_view section, const std::vector<std::string>& known) const;
   // The whole tree as YAML text (for --print-config).
   std::string Dump() const;
+  // The file (or other source) the configuration was read from, as errors name it.
+  const std::string& source() const { return source_; }
 
  private:
   Config(std::unique_ptr<YAML::Node> root, std::string source);
+  YAML::Node Require(std::string_view key) const;  // the node at `key`; throws when absent
   std::unique_ptr<YAML::Node> root_;
   std::string source_;
 };

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <thread>
 
+#include "msgs/clock.h"
 #include "msgs/recording.h"
 #include "msgs/transport.h"
 
@@ -17,12 +18,6 @@ bool MatchesAny(const std::string& topic, const std::vector<std::string>& prefix
     if (topic.compare(0, p.size(), p) == 0) return true;
   }
   return false;
-}
-
-int64_t WallNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 }  // namespace

@@ -9,12 +9,13 @@
 #include <cstring>
 
 #include "msgs/decode_error.h"
+#include "msgs/strings.h"
 #include "msgs/transport.h"
 
 namespace kinema::msgs {
 namespace {
 
-std::string Seconds(double s) {
+std::string SecondsText(double s) {
   char text[32];
   std::snprintf(text, sizeof(text), "%g s", s);
   return text;
@@ -36,7 +37,7 @@ Outcome Send(CommandClient& client, const PromptOptions& options, const MotionCo
   const std::optional<std::string> bytes = client.Request(Encode(command), timeout);
   if (!bytes) {
     err << "kinema_prompt: no reply from " << options.endpoint << " within "
-        << Seconds(options.timeout_s)
+        << SecondsText(options.timeout_s)
         << " (is kinema_generation running there? its command endpoint is "
            "node.command_endpoint; --timeout waits longer)\n";
     return Outcome::kNoReply;
@@ -101,12 +102,6 @@ class LineReader {
   std::string buffer_;
   bool eof_ = false;
 };
-
-std::string Trim(const std::string& s) {
-  const size_t a = s.find_first_not_of(" \t");
-  if (a == std::string::npos) return "";
-  return s.substr(a, s.find_last_not_of(" \t") - a + 1);
-}
 
 }  // namespace
 

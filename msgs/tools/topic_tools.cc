@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "msgs/clock.h"
 #include "msgs/decode_error.h"
 #include "msgs/message_types.h"
 #include "msgs/node_status.h"
@@ -22,11 +23,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr std::chrono::milliseconds kPollSlice(100);  // how often stop() is checked
 constexpr size_t kShortArray = 8;
-
-int64_t NowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-      .count();
-}
 
 Subscriber Listen(zmq::context_t& context, const std::vector<std::string>& endpoints,
                   std::vector<std::string> topics, int hwm) {
@@ -153,7 +149,7 @@ int RunTopicHz(zmq::context_t& context, const HzOptions& options, const StopRequ
     }
     if (Clock::now() >= next_report) {
       next_report += std::chrono::seconds(1);
-      const RateStats s = meter.Compute(NowNs());
+      const RateStats s = meter.Compute(MonotonicNs());
       char line[256];
       std::snprintf(line, sizeof(line),
                     "%s: %.2f Hz  interval %.2f ms (min %.2f, max %.2f, jitter %.2f)  window %llu"

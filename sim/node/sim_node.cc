@@ -8,6 +8,7 @@
 #include <mutex>
 #include <thread>
 
+#include "msgs/clock.h"
 #include "msgs/decode_error.h"
 #include "msgs/runtime/heartbeat.h"
 #include "msgs/topics.h"
@@ -22,16 +23,6 @@ namespace kinema::sim {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double Seconds(Clock::time_point t) {
-  return std::chrono::duration<double>(t.time_since_epoch()).count();
-}
-
-int64_t WallNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 // A stream id as a folder name: letters, digits, '-', '_' and '.' kept, the rest '_'.
 std::string FolderName(const std::string& stream) {
@@ -171,7 +162,7 @@ class SimNode {
               publisher_.endpoint(), settings_.network.retarget_endpoint);
     heartbeat_.PublishNow(publisher_, msgs::NodeState::kRunning, health_);
     while (!stop()) {
-      const double now = Seconds(Clock::now());
+      const double now = msgs::MonotonicSeconds(Clock::now());
       double wait = 0.05;
       if (stream_) {
         wait = std::min(wait, stream_->player.TimeToNext(now));
@@ -184,7 +175,7 @@ class SimNode {
                 std::chrono::milliseconds(static_cast<int>(wait * 1000.0)));
       publisher_.ProcessSubscriptions();
       Receive();
-      Play(Seconds(Clock::now()));
+      Play(msgs::MonotonicSeconds(Clock::now()));
       heartbeat_.MaybePublish(publisher_, msgs::NodeState::kRunning, health_);
     }
     if (stream_) Finish("shutdown");
@@ -199,7 +190,7 @@ class SimNode {
           subscriber_.Receive(std::chrono::milliseconds(0));
       if (!message) break;
       ++health_.counters.received;
-      const double now = Seconds(Clock::now());
+      const double now = msgs::MonotonicSeconds(Clock::now());
       if (message->topic == msgs::kRobotDescriptionTopic) {
         OnDescription(*message);
       } else if (message->topic == msgs::kRobotFrameTopic) {
@@ -310,7 +301,8 @@ class SimNode {
   void PublishReport(bool final) {
     const ValidationResult result = stream_->validation.Result();
     const Verdict verdict = Judge(result, settings_.checks);
-    const msgs::SimReport report = MakeSimReport(result, verdict, final, report_seq_++, WallNs());
+    const msgs::SimReport report =
+        MakeSimReport(result, verdict, final, report_seq_++, msgs::WallNs());
     publisher_.Publish(msgs::kSimReportTopic, msgs::Encode(report));
     ++health_.counters.published;
     if (final) {

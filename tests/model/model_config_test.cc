@@ -23,7 +23,7 @@ void ExpectConfigError(const std::string& yaml, const std::string& needle) {
   try {
     ParseModelBundle(yaml, "test.yaml");
     ADD_FAILURE() << "accepted; expected an error mentioning '" << needle << "'";
-  } catch (const ConfigError& e) {
+  } catch (const msgs::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("test.yaml"), std::string::npos) << e.what();
   }
@@ -100,9 +100,10 @@ TEST(ModelConfigTest, BadConfigsAreClearErrors) {
   ExpectConfigError("format: [", "not valid YAML");
   ExpectConfigError(Replace(ok, "format: kinema-model-config", "format: other"), "'format'");
   ExpectConfigError(Replace(ok, "version: 1", "version: 7"), "version 7 is not supported");
-  ExpectConfigError(Replace(ok, "width: 64,", "widht: 64,"), "tae.widht is not a known key");
+  ExpectConfigError(Replace(ok, "width: 64,", "widht: 64,"), "unknown key tae.widht");
   ExpectConfigError(Replace(ok, "width: 64,", ""), "tae.width is required");
-  ExpectConfigError(Replace(ok, "width: 64,", "width: many,"), "tae.width cannot be read");
+  ExpectConfigError(Replace(ok, "width: 64,", "width: many,"),
+                    "tae.width (line 4): expected an integer, found \"many\"");
   ExpectConfigError(Replace(ok, "heads: 4", "heads: 5"), "multiple of transformer.heads");
   ExpectConfigError(Replace(ok, "heads: 4", "heads: 64"), "must be even");
   ExpectConfigError(Replace(ok, "stride_t: 2", "stride_t: 3"), "tae.stride_t must be 2");
@@ -121,8 +122,8 @@ TEST(ModelConfigTest, BadConfigsAreClearErrors) {
                     "sampling.append_contrast_latents must be >= 0");
   ExpectConfigError(ok + "sampling: {append_min_latents: -2}\n",
                     "sampling.append_min_latents must be >= 0");
-  ExpectConfigError(ok + "extras: 1\n", "'extras' is not a known section");
-  ExpectConfigError(Replace(ok, "head: {width: 96, blocks: 3}", ""), "head the section is missing");
+  ExpectConfigError(ok + "extras: 1\n", "unknown key extras");
+  ExpectConfigError(Replace(ok, "head: {width: 96, blocks: 3}", ""), "head.width is required");
 }
 
 }  // namespace

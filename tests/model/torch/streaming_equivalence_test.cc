@@ -145,13 +145,13 @@ TEST(StreamingEquivalenceTest, ConfigWindowsOutsideTheBlockAreErrors) {
   ModelConfig config = parity::ConfigFromManifest();
   config.transformer.block_size = 16;
   config.transformer.window_latents = 16;
-  EXPECT_THROW(config.Validate(), ConfigError);
+  EXPECT_THROW(config.Validate(), msgs::ConfigError);
   config.transformer.window_latents = 6;
   config.transformer.append_context_latents = 7;
   try {
     config.Validate();
     ADD_FAILURE() << "an append context longer than the window was accepted";
-  } catch (const ConfigError& e) {
+  } catch (const msgs::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("append_context_latents"), std::string::npos) << e.what();
   }
 }
