@@ -3,8 +3,8 @@
 # -Werror), the benchmarks' build, every ctest test; then the message decoders' libFuzzer
 # targets (ASan + UBSan), built with clang in build-fuzz/ and run for a few seconds each.
 # With --sanitize, also the whole suite built with AddressSanitizer + UndefinedBehaviorSanitizer
-# in build-asan/ (a second full build: about 40 more minutes on 2 cores, so not part of CI's
-# 40-minute budget; run it before a release and after changes to parsers or memory handling).
+# in build-asan/ (a second full build, too long for CI's time budget: run it before a release
+# and after changes to parsers or memory handling).
 #
 # Usage: launch/test.sh [--sanitize] [--no-fuzz] [extra ctest arguments, e.g. -L unit]
 # (the extra arguments apply to build/ and build-asan/, not to the fuzz stage)

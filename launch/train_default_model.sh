@@ -1,23 +1,21 @@
 #!/usr/bin/env bash
-# Re-trains the project's default MotionStreamer from scratch on this machine (75 min to two hours
-# on 2 idle cores; measured on 2026-12-14: data sets 15 s, TAE 13 min, latents 1 min, AR 45 min,
-# decoder 13 min on 1 thread, evaluation 2 min): two data sets -> TAE -> latents -> AR -> the TAE
-# tuned on the TAE's data set and the first 60 % of the real clips in ../shared/data, played at five
-# speeds (the encoder anchored to the latents the AR stage learnt and to the end latent, with terms
-# on the joint positions and the root's path integrated over 128-frame windows; skipped without the
-# clips) -> the text encoder's WordNet synonym lexicon (seconds) -> evaluation report (the real
-# clips' TAE error on their last 40 %, the procedural clips' on the TAE draw's test split, as in the
-# shipped model's report).
+# Re-trains the project's default MotionStreamer from scratch on this machine (a couple of hours
+# on 2 idle cores): two data sets -> TAE -> latents -> AR -> the TAE tuned on the TAE's data set
+# and the first 60 % of the real clips in ../shared/data, played at five speeds (the encoder
+# anchored to the latents the AR stage learnt and to the end latent, with terms on the joint
+# positions and the root's path integrated over 128-frame windows; skipped without the clips) ->
+# the text encoder's WordNet synonym lexicon -> the evaluation report (the real clips' TAE error
+# on their last 40 %, the procedural clips' on the TAE draw's test split, as in the shipped
+# model's report).
 # Two draws of the procedural data set: the TAE learns the default draw (clips up to 10 s); the
 # AR stage learns the TAE's latents of a second draw, normalised with the first's statistics,
 # whose clips last at most 8 s (a motion's sampled length stays well inside the model's 77-latent
 # block) and 30 % of whose two-segment clips are locomotion followed by a turn, a spin, a wave or
-# standing, half of the turns and spins beginning mid-stride. The AR stage sees each caption's clip
-# whole (76-latent windows). The decoder stage runs on 1 thread, as the shipped tuning did: a run
-# is bit-identical only at the same thread count and on the same kind of CPU. Every choice here
-# was measured against the alternatives (TAE draw, follow-up mix, iterations, sampling noise,
-# family weights, transformer depth, real clips in the TAE): model/README.md, "What the default
-# recipe was measured against".
+# standing, half of the turns and spins beginning mid-stride, so that the model learns what an
+# appended prompt does. The AR stage sees each caption's clip whole (76-latent windows). The
+# decoder stage runs on 1 thread, as the shipped tuning did: a run is bit-identical only at the
+# same thread count and on the same kind of CPU. What each stage and option does:
+# model/README.md ("kinema_train"); the shipped model's figures: docs/results.md.
 #
 # Usage: launch/train_default_model.sh [WORK_DIR]     (default: /tmp/kinema_train_default)
 # Every stage resumes from its checkpoint when re-run with the same WORK_DIR, so an interrupted

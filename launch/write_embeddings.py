@@ -10,7 +10,7 @@ Hugging Face name (downloaded by sentence-transformers). The table always holds 
 prompt "" (the unconditional branch of classifier-free guidance), the generation node's idle
 prompt and launch/run.sh's default prompts, plus the prompts given: one per argument and one per
 non-empty line of --prompts-file. Kinema matches prompts byte for byte, so add every prompt you
-will send. Format: model/README.md, "Text embedding table".
+will send. Format: model/README.md, "Text encoders".
 
 Needs Python 3 with sentence-transformers (pip install sentence-transformers); nothing else in
 Kinema does.

@@ -15,7 +15,7 @@
 # clips); an appended prompt keeps 1 latent of context and its first 4 latents are guided
 # against the prompt before (append_contrast_latents) and cannot end the motion before 12
 # latents (append_min_latents; assets/configs/kinema_default.yaml says why for both).
-# Evaluation: evaluation.md beside this file.
+# Evaluation: evaluation.md and evaluation.json beside this file (the figures: docs/results.md).
 format: kinema-model-config
 version: 1
 name: kinema-default

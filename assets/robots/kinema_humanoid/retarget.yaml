@@ -52,7 +52,7 @@ targets:
 # toe_x, half_width, bottom_z; sole_y optional), in world-parallel axes as the robot stands in
 # its rest pose, relative to the body origin, m.
 feet:
-  left:  {body: left_foot}                  # measured: heel -0.06, toe 0.14, 0.09 wide, -0.06
+  left:  {body: left_foot}                  # the sole box: heel -0.06, toe 0.14, 0.09 wide, -0.06
   right: {body: right_foot, heel_x: -0.06, toe_x: 0.14, half_width: 0.045, bottom_z: -0.06}
 
 # rest_pose: the robot pose matching SMPL's rest pose (a T-pose facing +X), joint name ->
@@ -104,12 +104,12 @@ contact:
   plant_weight: 30.0     # 1/m, planted sole corners
   ground_weight: 30.0    # 1/m, sole corners below the ground
   swing_clearance: 0.04  # m, lowest sole corner of a foot in swing (ramped up after lift-off):
-                         # the scaled human swing skims the floor (a data-set walk slid 0.75 m/s
-                         # "in contact" at 0; 0.04 m/s at 0.04)
+                         # the scaled human swing skims the floor, and at 0 a swinging foot
+                         # brushing it counts as sliding in contact
   swing_ramp_s: 0.1      # s
   foot_separation: 0.12  # m, least distance between the feet's origins across the heading
-                         # (the soles are 0.09 wide: the demo's first step brushed them 1.4 cm);
-                         # a planted foot that lands or pivots closer is moved out, a swing held
+                         # (the soles are 0.09 wide, so narrower steps brush them); a planted
+                         # foot that lands or pivots closer is moved out, a swing held
   sole_clearance: 0.01   # m, least gap between the soles' footprints, kept the same way (a toe
                          # pivoting round next to the other foot meets it)
 
@@ -127,10 +127,10 @@ solver:
   qp_iterations: 30           # projected-Newton iterations of the box QP
 
 # balance: keeps the zero-moment point the motion needs inside the feet. This robot's legs are
-# 42 % of its mass (a human's: ~32 %), so a generated walk retargeted as it is needs a ZMP up to
-# 0.3 m outside the stance foot at each step (the sim's zmp check: 49 % of the demo's frames).
+# 42 % of its mass (a human's: ~32 %), so a generated walk retargeted as it is needs a ZMP well
+# outside the stance foot at each step, which the sim's zmp check fails.
 # Each frame is retargeted at once, and again preview_frames later with the pelvis and upper body
-# shifted by the linear inverted pendulum's correction (the demo: 49 % -> 14 %). The output is
+# shifted by the linear inverted pendulum's correction. The output is
 # preview_frames late; the launch files have the generation node publish that far ahead
 # (generation.publish_lead_frames) so that no delay shows.
 balance:

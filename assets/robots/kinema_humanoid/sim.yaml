@@ -48,7 +48,7 @@ physics:
   torque_limits: {}              # N·m, for joints whose actuator has no force range
 
 checks:                          # pass/fail thresholds (.inf disables an "at most" check)
-  max_penetration_m: 0.02        # deepest body-ground penetration (standing: 1.9 mm)
+  max_penetration_m: 0.02        # deepest body-ground penetration (standing touches ~2 mm)
   min_body_height_m: -0.05       # lowest body origin (ProtoMotions: -5 cm)
   max_body_speed_mps: 15.0       # fastest body origin (ProtoMotions: 15 m/s)
   max_joint_speed_radps: 40.0    # fastest joint (ProtoMotions: 40 rad/s)
@@ -62,7 +62,7 @@ checks:                          # pass/fail thresholds (.inf disables an "at mo
   max_falls: 0                   # falls, free physics
   max_assist_force_ratio: 0.25   # mean root support force / weight, assisted physics
   max_input_loss_fraction: 0.05  # (missing + late frames) / expected frames
-  # Dynamic feasibility; real motion capture (the hopping clip) gives 0.05-0.08 and 0.11-0.14.
+  # Dynamic feasibility, calibrated so that real motion capture (the hopping clip) passes.
   max_unsupported_force_ratio: 0.15  # mean force the contacts cannot give / weight
   max_zmp_outside_fraction: 0.2  # supported frames with the ZMP outside the support polygon
   # Reported but not judged: open-loop servo replay with no balance controller falls on real
