@@ -68,19 +68,6 @@ std::vector<double> LoadAverage() {
   return load;
 }
 
-ModelConfig SmallConfig() {
-  ModelConfig c;
-  c.name = "random-small";
-  c.tae.width = 64;
-  c.transformer.layers = 2;
-  c.transformer.heads = 4;
-  c.transformer.embed_dim = 64;
-  c.transformer.mlp_hidden = 256;
-  c.head.width = 96;
-  c.head.blocks = 3;
-  return c;
-}
-
 msgs::MotionCommand Start(const std::string& id, uint64_t seed) {
   msgs::MotionCommand c;
   c.stream = id;
@@ -369,7 +356,7 @@ int main(int argc, char** argv) {
       const std::string configs = std::string(KINEMA_SOURCE_DIR) + "/assets/configs/";
       ModelConfig config =
           random == "small"
-              ? SmallConfig()
+              ? SmallRandomModelConfig()
               : LoadModelBundle(configs + (random == "default" ? "kinema_default.yaml"
                                                                : "motionstreamer_published.yaml"))
                     .config;

@@ -27,6 +27,19 @@ std::vector<float> Normal(size_t n, uint64_t seed, float scale) {
 
 }  // namespace
 
+ModelConfig SmallRandomModelConfig() {
+  ModelConfig c;
+  c.name = "random-small";
+  c.tae.width = 64;
+  c.transformer.layers = 2;
+  c.transformer.heads = 4;
+  c.transformer.embed_dim = 64;
+  c.transformer.mlp_hidden = 256;
+  c.head.width = 96;
+  c.head.blocks = 3;
+  return c;
+}
+
 StateDict RandomWeights(const std::vector<ExpectedTensor>& expected, const ModelConfig& config,
                         uint64_t seed) {
   StateDict out;

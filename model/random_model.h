@@ -16,6 +16,10 @@
 
 namespace kinema::model {
 
+// The sizes of the parity fixtures (../shared/fixtures/parity_a), named "random-small": a model
+// that is written and runs in a moment (kinema_generation --write-random-model, benchmarks).
+ModelConfig SmallRandomModelConfig();
+
 // Random tensors for every entry of `expected`, deterministic in `seed`.
 StateDict RandomWeights(const std::vector<ExpectedTensor>& expected, const ModelConfig& config,
                         uint64_t seed);

@@ -1,7 +1,7 @@
 // kinema_bag: record topics to a file, play them back, summarise a recording (`ros2 bag`).
-#include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "msgs/runtime/program.h"
 #include "msgs/runtime/shutdown_signal.h"
 #include "msgs/tools/bag_tools.h"
 
@@ -37,19 +37,11 @@ int main(int argc, char** argv) {
   CLI::App* info_cmd = app.add_subcommand("info", "summarise a recording");
   info_cmd->add_option("file", info_path, "recording")->required()->check(CLI::ExistingFile);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
   const auto stop = [&] { return shutdown.Requested(); };
-  try {
+  return kinema::msgs::RunProgram("kinema_bag", app, argc, argv, [&] {
     zmq::context_t context;
     if (*record_cmd) return kinema::msgs::RunRecord(context, record, stop, std::cout, std::cerr);
     if (*play_cmd) return kinema::msgs::RunPlay(context, play, stop, std::cout, std::cerr);
     return kinema::msgs::RunBagInfo(info_path, std::cout, std::cerr);
-  } catch (const std::exception& e) {
-    std::cerr << "kinema_bag: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }

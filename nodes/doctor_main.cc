@@ -1,6 +1,5 @@
 // kinema_doctor: exercises every dependency the project uses and prints what it found.
 // Exit status 0 when every check passed, 1 when one failed, 2 on a bad command line.
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
 #include <nlohmann/json.hpp>
@@ -8,6 +7,7 @@
 
 #include "model/dependency_check.h"
 #include "msgs/runtime/dependency_check.h"
+#include "msgs/runtime/program.h"
 #include "retarget/dependency_check.h"
 #include "sim/dependency_check.h"
 
@@ -46,13 +46,8 @@ int main(int argc, char** argv) {
                  "LibTorch intra-op threads (0 = all cores)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--json", json, "print the report as JSON");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
 
-  try {
+  return kinema::msgs::RunProgram("kinema_doctor", app, argc, argv, [&] {
     zmq::context_t context;
     std::vector<DependencyCheck> checks;
     Append(&checks, kinema::model::CheckDependencies(torch_config));
@@ -64,8 +59,5 @@ int main(int argc, char** argv) {
       if (!c.ok) return 1;
     }
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "kinema_doctor: %s\n", e.what());
-    return 1;
-  }
+  });
 }

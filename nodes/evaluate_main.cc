@@ -1,10 +1,9 @@
-// kinema_evaluate: measures a trained MotionStreamer against issue 7's targets
+// kinema_evaluate: measures a trained MotionStreamer against the default model's targets
 // (model/evaluation/evaluation.h) and writes DIR/evaluation.json (every run) and DIR/evaluation.md
 // (the tables).
 //   kinema_evaluate --model assets/models/default/model.yaml --dataset D --out DIR
 //                   [--real-clip ../shared/data/clip_000000_272.npy]...
 // Exit status 0 when the report is written, 1 on failure, 2 on a bad command line.
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -13,6 +12,7 @@
 #include "model/evaluation/report.h"
 #include "model/model_config.h"
 #include "model/torch/motionstreamer.h"
+#include "msgs/runtime/program.h"
 
 int main(int argc, char** argv) {
   using namespace kinema::model;
@@ -57,12 +57,7 @@ int main(int argc, char** argv) {
   app.add_option("--threads", options.threads, "worker threads (default 2)")
       ->check(CLI::Range(1, 256));
   app.add_option("--seed", options.seed, "seed of captions and sampling (default 1)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  try {
+  return kinema::msgs::RunProgram("kinema_evaluate", app, argc, argv, [&] {
     LoadOptions load;
     load.intra_op_threads = options.threads;
     const std::unique_ptr<MotionStreamer> model =
@@ -74,9 +69,6 @@ int main(int argc, char** argv) {
     const std::string markdown = EvaluationReportMarkdown(report);
     WriteReportFile(out + "/evaluation.md", markdown);
     std::fputs(markdown.c_str(), stdout);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "kinema_evaluate: error: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return 0;
+  });
 }

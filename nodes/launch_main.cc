@@ -7,13 +7,12 @@
 // or launch file.
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <filesystem>
 
 #include "msgs/launch/supervisor.h"
-#include "msgs/runtime/command_line.h"
 #include "msgs/runtime/logging.h"
+#include "msgs/runtime/program.h"
 
 int main(int argc, char** argv) {
   kinema::msgs::ShutdownSignal shutdown;  // first: blocks SIGINT/SIGTERM for its signalfd
@@ -35,39 +34,24 @@ int main(int argc, char** argv) {
       "Examples:\n  kinema_launch launch/pipeline.yaml\n"
       "  kinema_launch launch/pipeline.yaml --set run_dir=/tmp/kinema2 --only retarget\n"
       "Exit status: 0 clean, 1 a node failed (or needed SIGKILL), 2 bad command line or file.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-
-  kinema::msgs::LaunchFile file;
-  try {
+  return kinema::msgs::RunProgram("kinema_launch", app, argc, argv, [&] {
+    using namespace kinema::msgs;  // NOLINT: a main
     const std::string bin_dir = std::filesystem::read_symlink("/proc/self/exe").parent_path();
-    file = kinema::msgs::LoadLaunchFile(path, sets, bin_dir);
-    if (!only.empty()) kinema::msgs::KeepOnlyNode(&file, only);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "kinema_launch: error: %s\n", e.what());
-    return 2;
-  }
-  if (print) {
-    for (const kinema::msgs::LaunchNode& node : file.nodes) {
-      if (!node.prepare.empty()) {
-        std::printf("# %s, prepare:\n%s\n", node.name.c_str(),
-                    kinema::msgs::CommandLine(node.prepare[0],
-                                              {node.prepare.begin() + 1, node.prepare.end()})
-                        .c_str());
+    LaunchFile file = LoadLaunchFile(path, sets, bin_dir);  // throws ConfigError: status 2
+    if (!only.empty()) KeepOnlyNode(&file, only);
+    if (print) {
+      for (const LaunchNode& node : file.nodes) {
+        if (!node.prepare.empty()) {
+          std::printf(
+              "# %s, prepare:\n%s\n", node.name.c_str(),
+              CommandLine(node.prepare[0], {node.prepare.begin() + 1, node.prepare.end()}).c_str());
+        }
+        std::printf("# %s:\n%s\n", node.name.c_str(),
+                    CommandLine(node.executable, node.args).c_str());
       }
-      std::printf("# %s:\n%s\n", node.name.c_str(),
-                  kinema::msgs::CommandLine(node.executable, node.args).c_str());
+      return 0;
     }
-    return 0;
-  }
-  try {
-    const auto log = kinema::msgs::MakeLogger("launch", log_level);
-    return kinema::msgs::RunLaunch(file, shutdown, *log, STDOUT_FILENO, STDERR_FILENO);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "kinema_launch: error: %s\n", e.what());
-    return 1;
-  }
+    const auto log = MakeLogger("launch", log_level);
+    return RunLaunch(file, shutdown, *log, STDOUT_FILENO, STDERR_FILENO);
+  });
 }

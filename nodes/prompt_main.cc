@@ -1,9 +1,9 @@
 // kinema_prompt: sends prompts to the generation node (start / append / stop, or interactive).
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "msgs/runtime/program.h"
 #include "msgs/runtime/shutdown_signal.h"
 #include "msgs/tools/prompt_tool.h"
 
@@ -53,18 +53,13 @@ int main(int argc, char** argv) {
   app.footer(
       "Options go before or after the subcommand. Exit status: 0 accepted, 1 rejected or no "
       "reply, 2 bad command line.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  if (*seed_opt) options.seed = seed;
-  if (*duration_opt) options.max_duration_s = max_duration;
-  if (*guidance_opt) options.guidance_scale = guidance;
-  if (*steps_opt) options.sampling_steps = steps;
-  if (*sampler_opt) options.sampler = sampler;
-  try {
+  return kinema::msgs::RunProgram("kinema_prompt", app, argc, argv, [&] {
     using kinema::msgs::CommandAction;
+    if (*seed_opt) options.seed = seed;
+    if (*duration_opt) options.max_duration_s = max_duration;
+    if (*guidance_opt) options.guidance_scale = guidance;
+    if (*steps_opt) options.sampling_steps = steps;
+    if (*sampler_opt) options.sampler = sampler;
     zmq::context_t context;
     if (*interactive) {
       return kinema::msgs::RunPromptInteractive(
@@ -75,8 +70,5 @@ int main(int argc, char** argv) {
                                  : *append ? CommandAction::kAppend
                                            : CommandAction::kStop;
     return kinema::msgs::RunPrompt(context, options, action, text, std::cout, std::cerr);
-  } catch (const std::exception& e) {
-    std::cerr << "kinema_prompt: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }

@@ -3,7 +3,6 @@
 // DIR/quality_guard.md.
 //   kinema_quality_guard --model assets/models/default/model.yaml --out DIR [--presets ...]
 // Exit status 0 when the report is written, 1 on failure, 2 on a bad command line.
-#include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -12,6 +11,7 @@
 #include "model/evaluation/quality_guard.h"
 #include "model/evaluation/report.h"
 #include "model/model_config.h"
+#include "msgs/runtime/program.h"
 
 int main(int argc, char** argv) {
   using namespace kinema::model;
@@ -47,12 +47,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 256));
   app.add_option("--seed", options.seed, "seed of captions and sampling")->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  try {
+  return kinema::msgs::RunProgram("kinema_quality_guard", app, argc, argv, [&] {
     const QualityGuardReport report = RunQualityGuard(
         LoadModelBundle(model_path), model_path, options, [](const std::string& line) {
           std::fprintf(stderr, "[quality-guard] %s\n", line.c_str());
@@ -61,8 +56,5 @@ int main(int argc, char** argv) {
     WriteReportFile(out + "/quality_guard.md", QualityGuardMarkdown(report));
     std::printf("%s", QualityGuardMarkdown(report).c_str());
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "kinema_quality_guard: %s\n", e.what());
-    return 1;
-  }
+  });
 }

@@ -1,21 +1,19 @@
 // kinema_sim: the sim node (`run`, streaming) and the batch validator (`validate FILE`).
-#include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "msgs/runtime/command_line.h"
-#include "msgs/runtime/config.h"
 #include "msgs/runtime/logging.h"
-#include "msgs/runtime/shutdown_signal.h"
+#include "msgs/runtime/program.h"
 #include "sim/node/sim_node.h"
 #include "sim/sim_settings.h"
 
 int main(int argc, char** argv) {
-  kinema::msgs::ShutdownSignal shutdown;  // first: threads inherit the blocked signals
+  using namespace kinema;         // NOLINT: a main
+  msgs::ShutdownSignal shutdown;  // first: threads inherit the blocked signals
   CLI::App app(
       "Validate robot motion in MuJoCo: kinematic checks, physics tracking, report with "
       "pictures.");
-  kinema::msgs::CommonOptions common;
-  kinema::msgs::AddCommonOptions(app, &common);
+  msgs::CommonOptions common;
+  msgs::AddCommonOptions(app, &common);
   std::string robot_mjcf, scene_mjcf;
   app.add_option("--robot", robot_mjcf, "robot MJCF the frames are for (robot.mjcf)")
       ->check(CLI::ExistingFile);
@@ -25,7 +23,7 @@ int main(int argc, char** argv) {
   app.add_flag("--print-config", print_config, "print the merged configuration and exit");
 
   app.add_subcommand("run", "validate robot/frame streams as they arrive (the default)");
-  kinema::sim::ValidateOptions validate;
+  sim::ValidateOptions validate;
   int threads = 0;
   CLI::App* validate_cmd = app.add_subcommand(
       "validate", "validate a recording (.kbag) or a CSV file, as fast as possible");
@@ -40,32 +38,21 @@ int main(int argc, char** argv) {
       "Example:\n  kinema_sim --config assets/robots/unitree_g1/sim.yaml --robot g1.xml "
       "--scene scene.xml validate motion.csv --out report/\n"
       "Exit status: 0 success (validate: PASS), 3 validate: the verdict is FAIL, 1 error, "
-      "2 bad command line. Every option and config key: sim/README.md.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-
-  try {
-    const kinema::msgs::Config config =
-        kinema::msgs::Config::Load(common.config_path, common.overrides);
+      "2 bad command line or configuration. Every option and config key: sim/README.md.");
+  return msgs::RunProgram("kinema_sim", app, argc, argv, [&] {
+    const msgs::Config config = msgs::Config::Load(common.config_path, common.overrides);
     if (print_config) {
       std::cout << config.Dump() << "\n";
       return 0;
     }
-    kinema::sim::SimSettings settings = kinema::sim::LoadSimSettings(config);
+    sim::SimSettings settings = sim::LoadSimSettings(config);
     if (!robot_mjcf.empty()) settings.robot.mjcf = robot_mjcf;
     if (!scene_mjcf.empty()) settings.robot.scene = scene_mjcf;
     if (threads > 0) settings.threads = threads;
-    auto log = kinema::msgs::MakeLogger("sim", common.log_level);
-    const kinema::sim::SimRobot robot = kinema::sim::SimRobot::Load(settings);
-    if (*validate_cmd) return kinema::sim::RunValidate(robot, validate, std::cout, std::cerr, *log);
+    const auto log = msgs::MakeLogger("sim", common.log_level);
+    const sim::SimRobot robot = sim::SimRobot::Load(settings);
+    if (*validate_cmd) return sim::RunValidate(robot, validate, std::cout, std::cerr, *log);
     zmq::context_t context;
-    return kinema::sim::RunSimNode(
-        context, robot, [&] { return shutdown.Requested(); }, shutdown.fd(), *log);
-  } catch (const std::exception& e) {
-    std::cerr << "kinema_sim: " << e.what() << "\n";
-    return 1;
-  }
+    return sim::RunSimNode({context, shutdown, log}, robot);
+  });
 }

@@ -1,7 +1,7 @@
 // kinema_topic: list, echo and measure the rate of topics, like `ros2 topic`.
-#include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "msgs/runtime/program.h"
 #include "msgs/runtime/shutdown_signal.h"
 #include "msgs/tools/topic_tools.h"
 
@@ -41,20 +41,12 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   hz_cmd->add_option("-d,--duration", hz.duration_s, "stop after this many seconds");
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
   const auto stop = [&] { return shutdown.Requested(); };
-  try {
+  return kinema::msgs::RunProgram("kinema_topic", app, argc, argv, [&] {
     zmq::context_t context;
     if (!endpoints.empty()) list.endpoints = echo.endpoints = hz.endpoints = endpoints;
     if (*list_cmd) return kinema::msgs::RunTopicList(context, list, stop, std::cout, std::cerr);
     if (*echo_cmd) return kinema::msgs::RunTopicEcho(context, echo, stop, std::cout, std::cerr);
     return kinema::msgs::RunTopicHz(context, hz, stop, std::cout, std::cerr);
-  } catch (const std::exception& e) {
-    std::cerr << "kinema_topic: " << e.what() << "\n";
-    return 1;
-  }
+  });
 }

@@ -75,29 +75,78 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   return c;
 }
 
-int RunGenerationNode(zmq::context_t& context, GenerationService& service,
-                      const GenerationNodeConfig& config, std::shared_ptr<spdlog::logger> logger,
-                      msgs::ShutdownSignal& shutdown) {
-  msgs::Publisher publisher(context, {config.pub_endpoint, config.allow_remote, config.send_hwm});
-  msgs::CommandServer server(context, config.command_endpoint, config.allow_remote);
-  const std::string status_topic = msgs::StatusTopic("generation");
-  msgs::Heartbeat heartbeat(
-      "generation", {std::string(msgs::kSmplFrameTopic), status_topic},
-      std::chrono::milliseconds(static_cast<int64_t>(config.heartbeat_period_s * 1000)));
-  logger->info("publishing {} on {}; commands on {}; pacing {}", msgs::kSmplFrameTopic,
-               publisher.endpoint(), server.endpoint(),
-               config.generation.pacing == Pacing::kRealTime ? "realtime" : "batch");
+namespace {
 
-  uint64_t seq = 0;
-  const auto sink = [&](msgs::SmplFrame& frame) {
-    frame.seq = seq++;
-    publisher.Publish(msgs::kSmplFrameTopic, msgs::Encode(frame));
-  };
-  const auto health = [&](uint64_t* last_underruns, uint64_t* last_failures) {
-    const GenerationCounters c = service.counters();
+// The node's sockets and heartbeat around a GenerationService, one thread: commands are
+// served, frames published when due and the heartbeat sent from Run's loop.
+class GenerationNode {
+ public:
+  GenerationNode(const msgs::NodeContext& node, GenerationService& service,
+                 const GenerationNodeConfig& config)
+      : node_(node),
+        service_(service),
+        config_(config),
+        publisher_(node.zmq, {config.pub_endpoint, config.allow_remote, config.send_hwm}),
+        server_(node.zmq, config.command_endpoint, config.allow_remote),
+        heartbeat_(
+            "generation", {std::string(msgs::kSmplFrameTopic), msgs::StatusTopic("generation")},
+            std::chrono::milliseconds(static_cast<int64_t>(config.heartbeat_period_s * 1000))),
+        period_(std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double>(config.heartbeat_period_s))) {}
+
+  int Run() {
+    node_.log->info("publishing {} on {}; commands on {}; pacing {}", msgs::kSmplFrameTopic,
+                    publisher_.endpoint(), server_.endpoint(),
+                    config_.generation.pacing == Pacing::kRealTime ? "realtime" : "batch");
+    Beat(/*running=*/true);
+    const auto sink = [&](msgs::SmplFrame& frame) {
+      frame.seq = seq_++;
+      publisher_.Publish(msgs::kSmplFrameTopic, msgs::Encode(frame));
+    };
+    while (true) {
+      const Clock::time_point next_due = service_.PumpFrames(Clock::now(), sink);
+      const auto timeout =
+          std::clamp(std::chrono::duration_cast<std::chrono::milliseconds>(next_due - Clock::now()),
+                     std::chrono::milliseconds(0), std::chrono::milliseconds(10));
+      zmq::pollitem_t items[] = {{server_.socket().handle(), 0, ZMQ_POLLIN, 0},
+                                 {publisher_.socket().handle(), 0, ZMQ_POLLIN, 0},
+                                 {nullptr, node_.shutdown.fd(), ZMQ_POLLIN, 0}};
+      zmq::poll(items, 3, timeout);
+      if (node_.shutdown.Requested()) break;
+      if (items[0].revents & ZMQ_POLLIN) ServeCommand();
+      publisher_.ProcessSubscriptions();
+      if (Clock::now() - last_beat_ >= period_) Beat(/*running=*/true);
+    }
+    node_.log->info("stopping (signal {})", node_.shutdown.signal_number());
+    Beat(/*running=*/false);
+    return 0;
+  }
+
+ private:
+  void ServeCommand() {
+    server_.ServeOne(
+        std::chrono::milliseconds(0),
+        [&](std::string_view request) {
+          const msgs::CommandReply reply = service_.HandleCommand(request);
+          if (reply.accepted) {
+            node_.log->info("stream '{}': {}", reply.stream, reply.reason);
+          } else {
+            node_.log->warn("command rejected (stream '{}'): {}", reply.stream, reply.reason);
+          }
+          return msgs::Encode(reply);
+        },
+        [&](const std::string& what) {
+          return msgs::Encode(msgs::CommandReply{false, "internal error: " + what, ""});
+        });
+  }
+
+  // Publishes the status: running (degraded while underruns or failed streams grew since the
+  // last one) or, at the end, stopping.
+  void Beat(bool running) {
+    const GenerationCounters c = service_.counters();
     msgs::NodeHealth h;
     h.counters.received = c.commands_accepted + c.commands_rejected;
-    h.counters.published = publisher.published();
+    h.counters.published = publisher_.published();
     h.counters.dropped = c.frames_discarded;
     h.counters.decode_errors = c.commands_malformed;
     h.counters.extra = {{"underruns", c.underruns},
@@ -108,61 +157,34 @@ int RunGenerationNode(zmq::context_t& context, GenerationService& service,
                         {"latents", c.latents},
                         {"frames_published", c.frames_published},
                         {"commands_rejected", c.commands_rejected}};
-    h.last_errors = service.errors();
-    const bool degraded = c.underruns > *last_underruns || c.streams_failed > *last_failures;
-    *last_underruns = c.underruns;
-    *last_failures = c.streams_failed;
-    return std::make_pair(h, degraded);
-  };
-
-  uint64_t underruns = 0, failures = 0;
-  auto [initial, unused] = health(&underruns, &failures);
-  (void)unused;
-  heartbeat.PublishNow(publisher, msgs::NodeState::kRunning, initial);
-  Clock::time_point last_beat = Clock::now();
-  const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(config.heartbeat_period_s));
-
-  while (true) {
-    const Clock::time_point now = Clock::now();
-    const Clock::time_point next_due = service.PumpFrames(now, sink);
-    const auto timeout =
-        std::clamp(std::chrono::duration_cast<std::chrono::milliseconds>(next_due - Clock::now()),
-                   std::chrono::milliseconds(0), std::chrono::milliseconds(10));
-    zmq::pollitem_t items[] = {{server.socket().handle(), 0, ZMQ_POLLIN, 0},
-                               {publisher.socket().handle(), 0, ZMQ_POLLIN, 0},
-                               {nullptr, shutdown.fd(), ZMQ_POLLIN, 0}};
-    zmq::poll(items, 3, timeout);
-    if (shutdown.Requested()) break;
-    if (items[0].revents & ZMQ_POLLIN) {
-      server.ServeOne(
-          std::chrono::milliseconds(0),
-          [&](std::string_view request) {
-            const msgs::CommandReply reply = service.HandleCommand(request);
-            if (reply.accepted) {
-              logger->info("stream '{}': {}", reply.stream, reply.reason);
-            } else {
-              logger->warn("command rejected (stream '{}'): {}", reply.stream, reply.reason);
-            }
-            return msgs::Encode(reply);
-          },
-          [&](const std::string& what) {
-            return msgs::Encode(msgs::CommandReply{false, "internal error: " + what, ""});
-          });
-    }
-    publisher.ProcessSubscriptions();
-    if (Clock::now() - last_beat >= period) {
-      auto [h, degraded] = health(&underruns, &failures);
-      heartbeat.PublishNow(publisher,
-                           degraded ? msgs::NodeState::kDegraded : msgs::NodeState::kRunning, h);
-      last_beat = Clock::now();
-    }
+    h.last_errors = service_.errors();
+    const bool degraded = c.underruns > underruns_ || c.streams_failed > failures_;
+    underruns_ = c.underruns;
+    failures_ = c.streams_failed;
+    const msgs::NodeState state = !running   ? msgs::NodeState::kStopping
+                                  : degraded ? msgs::NodeState::kDegraded
+                                             : msgs::NodeState::kRunning;
+    heartbeat_.PublishNow(publisher_, state, h);
+    last_beat_ = Clock::now();
   }
-  logger->info("stopping (signal {})", shutdown.signal_number());
-  auto [final_health, unused_final] = health(&underruns, &failures);
-  (void)unused_final;
-  heartbeat.PublishNow(publisher, msgs::NodeState::kStopping, final_health);
-  return 0;
+
+  const msgs::NodeContext& node_;
+  GenerationService& service_;
+  const GenerationNodeConfig& config_;
+  msgs::Publisher publisher_;
+  msgs::CommandServer server_;
+  msgs::Heartbeat heartbeat_;
+  const Clock::duration period_;
+  Clock::time_point last_beat_;
+  uint64_t seq_ = 0;
+  uint64_t underruns_ = 0, failures_ = 0;  // at the last heartbeat
+};
+
+}  // namespace
+
+int RunGenerationNode(const msgs::NodeContext& node, GenerationService& service,
+                      const GenerationNodeConfig& config) {
+  return GenerationNode(node, service, config).Run();
 }
 
 }  // namespace kinema::model

@@ -13,15 +13,11 @@
 // heartbeat period.
 #pragma once
 
-#include <spdlog/logger.h>
-
-#include <memory>
 #include <string>
-#include <zmq.hpp>
 
 #include "model/generation/generation_service.h"
 #include "msgs/runtime/config.h"
-#include "msgs/runtime/shutdown_signal.h"
+#include "msgs/runtime/node_context.h"
 #include "msgs/topics.h"
 
 namespace kinema::model {
@@ -49,11 +45,10 @@ struct GenerationNodeConfig {
 GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
                                                const std::string& source);
 
-// Serves until `shutdown` is requested, then publishes a final "stopping" status. Returns the
-// process exit status (0). Throws std::runtime_error / std::invalid_argument when an endpoint
-// cannot be bound or is not allowed.
-int RunGenerationNode(zmq::context_t& context, GenerationService& service,
-                      const GenerationNodeConfig& config, std::shared_ptr<spdlog::logger> logger,
-                      msgs::ShutdownSignal& shutdown);
+// Serves until node.shutdown is requested, then publishes a final "stopping" status. Returns
+// the process exit status (0). Throws std::runtime_error / std::invalid_argument when an
+// endpoint cannot be bound or is not allowed.
+int RunGenerationNode(const msgs::NodeContext& node, GenerationService& service,
+                      const GenerationNodeConfig& config);
 
 }  // namespace kinema::model

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "model/kernels/packed_linear.h"
+#include "msgs/strings.h"
 
 namespace kinema::model {
 namespace {
@@ -89,6 +90,30 @@ const SamplingPreset& FindSamplingPreset(const std::string& name) {
     known += (known.empty() ? "" : ", ") + p.name;
   }
   throw std::invalid_argument("unknown sampling preset '" + name + "' (known: " + known + ")");
+}
+
+std::string OfferedPresetNames() {
+  std::vector<std::string> names;
+  for (const SamplingPreset& p : SamplingPresets()) {
+    if (p.offered) names.push_back(p.name);
+  }
+  return msgs::Join(names);
+}
+
+const SamplingPreset& FindOfferedPreset(const std::string& name) {
+  const std::vector<SamplingPreset>& presets = SamplingPresets();
+  const auto p = std::find_if(presets.begin(), presets.end(), [&](const SamplingPreset& candidate) {
+    return candidate.name == name;
+  });
+  if (p == presets.end() || !p->offered) {
+    throw std::invalid_argument("sampling preset '" + name + "' is " +
+                                (p == presets.end()
+                                     ? "unknown"
+                                     : "not offered: it did not pass the quality guard "
+                                       "(docs/fast_sampling/quality_guard.md)") +
+                                "; offered: " + OfferedPresetNames());
+  }
+  return *p;
 }
 
 ModelConfig WithPreset(ModelConfig config, const SamplingPreset& preset) {

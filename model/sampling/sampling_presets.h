@@ -1,7 +1,7 @@
 // Named speed/quality trade-offs of sampling: a sampler, its steps and the weight precision of
 // the linear layers. "exact" is the published implementation (the parity suite's mode); the
-// others are measured against it by kinema_quality_guard (report: docs/fast_sampling/README.md,
-// with the bench numbers) and by bench/fast_sampling_bench at the published sizes.
+// others are measured against it by kinema_quality_guard and bench/fast_sampling_bench
+// (docs/fast_sampling/README.md; the figures are in docs/results.md).
 //
 // The sampler and steps can be chosen per stream (StreamOptions, MotionCommand); the precision
 // is a property of the loaded model (PrecisionConfig), so a preset applies to a whole model.
@@ -32,6 +32,11 @@ struct SamplingPreset {
 const std::vector<SamplingPreset>& SamplingPresets();
 // The preset `name`; throws std::invalid_argument naming it and listing the known ones.
 const SamplingPreset& FindSamplingPreset(const std::string& name);
+// The preset `name` if it is offered; throws std::invalid_argument saying whether it is unknown
+// or did not pass the quality guard, and listing the offered ones.
+const SamplingPreset& FindOfferedPreset(const std::string& name);
+// The offered presets' names, comma-separated ("exact, ddpm25-bf16").
+std::string OfferedPresetNames();
 // `config` with the preset applied: its precision, and its sampler and steps as the streams'
 // default (steps clamped to diffusion.train_steps).
 ModelConfig WithPreset(ModelConfig config, const SamplingPreset& preset);

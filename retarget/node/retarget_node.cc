@@ -4,9 +4,11 @@
 
 #include <cmath>
 
+#include "msgs/clock.h"
 #include "msgs/decode_error.h"
 #include "msgs/robot_description.h"
 #include "msgs/smpl_frame.h"
+#include "msgs/strings.h"
 
 namespace kinema::retarget {
 namespace {
@@ -17,12 +19,6 @@ constexpr int kMaxMessagesPerPoll = 1024;  // then publish, heartbeat, and come 
 
 int64_t Nanoseconds(Clock::time_point t) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
-}
-
-int64_t WallNanoseconds() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 std::chrono::milliseconds Milliseconds(double seconds) {
@@ -207,9 +203,11 @@ void RetargetNode::ExpireStreams(Clock::time_point now, msgs::Publisher& publish
   }
 }
 
-int RunRetargetNode(zmq::context_t& context, const RetargetModel& model,
-                    const RetargetNodeConfig& config, std::shared_ptr<spdlog::logger> logger,
-                    msgs::ShutdownSignal& shutdown) {
+int RunRetargetNode(const msgs::NodeContext& node_context, const RetargetModel& model,
+                    const RetargetNodeConfig& config) {
+  zmq::context_t& context = node_context.zmq;
+  msgs::ShutdownSignal& shutdown = node_context.shutdown;
+  const std::shared_ptr<spdlog::logger>& logger = node_context.log;
   msgs::PublisherOptions pub_options;
   pub_options.endpoint = config.pub_endpoint;
   pub_options.allow_remote = config.allow_remote;
@@ -223,7 +221,7 @@ int RunRetargetNode(zmq::context_t& context, const RetargetModel& model,
 
   msgs::RobotDescription description = model.robot().Describe();
   const auto publish_description = [&] {
-    description.t_wall_ns = WallNanoseconds();
+    description.t_wall_ns = msgs::WallNs();
     publisher.PublishLatched(msgs::kRobotDescriptionTopic, msgs::Encode(description));
     ++description.seq;
   };
@@ -232,11 +230,10 @@ int RunRetargetNode(zmq::context_t& context, const RetargetModel& model,
       "retarget", {std::string(msgs::kRobotDescriptionTopic), std::string(msgs::kRobotFrameTopic)},
       Milliseconds(config.heartbeat_period_s));
   RetargetNode node(model, config, logger);
-  std::string inputs;
-  for (const std::string& e : config.input_endpoints) inputs += (inputs.empty() ? "" : ", ") + e;
   logger->info("robot {} ({} joints, hash {}) on {}; motion/smpl from {}; mode {}",
                model.robot().name(), model.robot().joints().size(), model.robot().hash(),
-               publisher.endpoint(), inputs, config.latest_only ? "latest" : "reliable");
+               publisher.endpoint(), msgs::Join(config.input_endpoints),
+               config.latest_only ? "latest" : "reliable");
   auto last_description = Clock::now();
   while (!shutdown.Requested()) {
     zmq::pollitem_t items[] = {{subscriber.socket().handle(), 0, ZMQ_POLLIN, 0},

@@ -38,7 +38,7 @@
 
 #include "msgs/runtime/config.h"
 #include "msgs/runtime/heartbeat.h"
-#include "msgs/runtime/shutdown_signal.h"
+#include "msgs/runtime/node_context.h"
 #include "msgs/topics.h"
 #include "retarget/ik/retarget.h"
 #include "retarget/ik/stream_retargeter.h"
@@ -114,12 +114,11 @@ class RetargetNode {
   uint64_t seq_lost_counted_ = 0;  // sequence_.lost() already counted
 };
 
-// Runs the node until `shutdown` is requested: binds config.pub_endpoint, publishes the latched
-// description, connects to the inputs, serves, and publishes a final "stopping" status. Returns
-// the process exit status (0). Throws std::runtime_error / std::invalid_argument when an
+// Runs the node until node.shutdown is requested: binds config.pub_endpoint, publishes the
+// latched description, connects to the inputs, serves, and publishes a final "stopping" status.
+// Returns the process exit status (0). Throws std::runtime_error / std::invalid_argument when an
 // endpoint cannot be bound or is not allowed.
-int RunRetargetNode(zmq::context_t& context, const RetargetModel& model,
-                    const RetargetNodeConfig& config, std::shared_ptr<spdlog::logger> logger,
-                    msgs::ShutdownSignal& shutdown);
+int RunRetargetNode(const msgs::NodeContext& node, const RetargetModel& model,
+                    const RetargetNodeConfig& config);
 
 }  // namespace kinema::retarget

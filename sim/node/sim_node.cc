@@ -156,12 +156,12 @@ class SimNode {
     if (!settings_.output_dir.empty()) worker_ = std::make_unique<ReportWorker>(robot, log);
   }
 
-  void Run(const StopRequested& stop, int wake_fd) {
+  void Run(msgs::ShutdownSignal& shutdown) {
     log_.info("robot {} ({} joints, model {}), publishing on {}, listening to {}",
               robot_.robot().name(), robot_.joints().size(), robot_.robot().hash(),
               publisher_.endpoint(), settings_.network.retarget_endpoint);
     heartbeat_.PublishNow(publisher_, msgs::NodeState::kRunning, health_);
-    while (!stop()) {
+    while (!shutdown.Requested()) {
       const double now = msgs::MonotonicSeconds(Clock::now());
       double wait = 0.05;
       if (stream_) {
@@ -170,9 +170,8 @@ class SimNode {
       }
       zmq::pollitem_t items[3] = {{subscriber_.socket().handle(), 0, ZMQ_POLLIN, 0},
                                   {publisher_.socket().handle(), 0, ZMQ_POLLIN, 0},
-                                  {nullptr, wake_fd, ZMQ_POLLIN, 0}};
-      zmq::poll(items, wake_fd >= 0 ? 3 : 2,
-                std::chrono::milliseconds(static_cast<int>(wait * 1000.0)));
+                                  {nullptr, shutdown.fd(), ZMQ_POLLIN, 0}};
+      zmq::poll(items, 3, std::chrono::milliseconds(static_cast<int>(wait * 1000.0)));
       publisher_.ProcessSubscriptions();
       Receive();
       Play(msgs::MonotonicSeconds(Clock::now()));
@@ -397,16 +396,15 @@ int RunValidate(const SimRobot& robot, const ValidateOptions& options, std::ostr
   return verdict.passed ? 0 : kExitVerdictFailed;
 }
 
-int RunSimNode(zmq::context_t& context, const SimRobot& robot, const StopRequested& stop,
-               int wake_fd, spdlog::logger& log) {
-  std::unique_ptr<SimNode> node;
+int RunSimNode(const msgs::NodeContext& node, const SimRobot& robot) {
+  std::unique_ptr<SimNode> sim;
   try {
-    node = std::make_unique<SimNode>(context, robot, log);
+    sim = std::make_unique<SimNode>(node.zmq, robot, *node.log);
   } catch (const std::exception& e) {
-    log.error("cannot start: {}", e.what());
+    node.log->error("cannot start: {}", e.what());
     return 1;
   }
-  node->Run(stop, wake_fd);
+  sim->Run(node.shutdown);
   return 0;
 }
 

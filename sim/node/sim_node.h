@@ -19,18 +19,16 @@
 
 #include <spdlog/logger.h>
 
-#include <functional>
 #include <ostream>
 #include <string>
 #include <zmq.hpp>
 
+#include "msgs/runtime/node_context.h"
 #include "sim/sim_robot.h"
 
 namespace kinema::sim {
 
 inline constexpr int kExitVerdictFailed = 3;
-
-using StopRequested = std::function<bool()>;
 
 struct ValidateOptions {
   std::string path;     // .kbag recording or .csv
@@ -41,10 +39,8 @@ struct ValidateOptions {
 int RunValidate(const SimRobot& robot, const ValidateOptions& options, std::ostream& out,
                 std::ostream& err, spdlog::logger& log);
 
-// Runs until stop() returns true (checked at least every 50 ms, and whenever `wake_fd`, e.g.
-// a signalfd, becomes readable; -1 for none). Returns 0 after a clean stop, 1 if the
-// endpoints cannot be bound or connected.
-int RunSimNode(zmq::context_t& context, const SimRobot& robot, const StopRequested& stop,
-               int wake_fd, spdlog::logger& log);
+// Runs until node.shutdown is requested. Returns 0 after a clean stop, 1 if the endpoints
+// cannot be bound or connected.
+int RunSimNode(const msgs::NodeContext& node, const SimRobot& robot);
 
 }  // namespace kinema::sim
