@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "model/generation/generation_loop.h"
+#include "msgs/clock.h"
 #include "msgs/decode_error.h"
 
 namespace kinema::model {
@@ -15,12 +16,6 @@ using Clock = std::chrono::steady_clock;
 
 msgs::CommandReply Reject(const std::string& stream, const std::string& reason) {
   return {false, reason, stream};
-}
-
-int64_t WallNowNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
 }
 
 int64_t MonoNs(Clock::time_point t) {
@@ -101,237 +96,295 @@ msgs::CommandReply GenerationService::HandleCommand(std::string_view bytes) {
   return HandleCommand(command);
 }
 
-msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& command) {
-  const ModelConfig& model = state_->generator.config();
-  const std::string& id = command.stream;
-  const auto reject = [&](const std::string& reason) {
-    std::lock_guard<std::mutex> lock(state_->mutex);
-    ++state_->counters.commands_rejected;
-    state_->errors["command"] = "stream '" + id + "': " + reason;
-    return Reject(id, reason);
-  };
+namespace {
 
-  // Everything that can be checked without the lock: text, embedding, options.
-  PromptChange change;
-  if (command.action != msgs::CommandAction::kStop) {
-    if (command.text.size() > settings_.max_text_bytes) {
-      return reject("the text has " + std::to_string(command.text.size()) +
-                    " bytes; this node accepts at most " +
-                    std::to_string(settings_.max_text_bytes));
-    }
-    if (command.embedding) {
-      if (static_cast<int>(command.embedding->size()) != model.transformer.text_dim) {
-        return reject("the embedding has " + std::to_string(command.embedding->size()) +
-                      " values; the model's text feature has " +
-                      std::to_string(model.transformer.text_dim));
-      }
-      change.feature = *command.embedding;
-    } else {
-      try {
-        change.feature = state_->text_encoder.Encode(command.text);
-      } catch (const std::exception& e) {
-        return reject(e.what());
-      }
-    }
-    if (command.sampling_steps &&
-        static_cast<int>(*command.sampling_steps) > model.diffusion.train_steps) {
-      return reject("sampling_steps " + std::to_string(*command.sampling_steps) +
-                    " is not available: this model has " +
-                    std::to_string(model.diffusion.train_steps) + " diffusion steps");
-    }
-    if (command.sampler) {
-      try {
-        ParseSamplingMethod(*command.sampler);
-      } catch (const std::invalid_argument& e) {
-        return reject(e.what());
-      }
-    }
-    double duration = settings_.default_duration_s;
-    if (command.max_duration) {
-      if (*command.max_duration > settings_.max_duration_s) {
-        return reject("max_duration " + std::to_string(*command.max_duration) +
-                      " s is beyond this node's limit of " +
-                      std::to_string(settings_.max_duration_s) + " s");
-      }
-      duration = *command.max_duration;
-    }
-    const double latent_seconds = model.tae.frames_per_latent() / settings_.fps;
-    // (The tolerance keeps e.g. 1.2 s = 9 latents from becoming 10 through float rounding.)
-    change.latent_limit =
-        duration > 0 ? std::max<int64_t>(
-                           1, static_cast<int64_t>(std::ceil(duration / latent_seconds - 1e-4)))
-                     : 0;
-  }
-  if (command.action != msgs::CommandAction::kStart && (command.guidance_scale || command.seed)) {
-    return reject("guidance_scale and seed are set per stream, at start");
-  }
+using State = GenerationService::State;
 
-  std::lock_guard<std::mutex> lock(state_->mutex);
-  State& s = *state_;
-  const auto rejected = [&](const std::string& reason) {
-    ++s.counters.commands_rejected;
-    s.errors["command"] = "stream '" + id + "': " + reason;
-    return Reject(id, reason);
-  };
-  const auto it = s.streams.find(id);
-  switch (command.action) {
-    case msgs::CommandAction::kStart: {
-      StreamOptions options = s.generator.DefaultStreamOptions();
-      options.max_latents = 0;  // the service counts latents per prompt itself
-      if (command.guidance_scale) {
-        if (*command.guidance_scale > settings_.max_guidance_scale) {
-          return rejected("guidance_scale " + std::to_string(*command.guidance_scale) +
-                          " is beyond this node's limit of " +
-                          std::to_string(settings_.max_guidance_scale));
-        }
-        options.cfg_scale = *command.guidance_scale;
-      }
-      options.seed = command.seed ? *command.seed : std::random_device{}();
-      if (command.sampler) options.sampler = ParseSamplingMethod(*command.sampler);
-      if (command.sampling_steps)
-        options.sampling_steps = static_cast<int>(*command.sampling_steps);
-      const bool replaces = it != s.streams.end();
-      if (!replaces && static_cast<int>(s.streams.size()) >= settings_.max_streams) {
-        return rejected("the node is at capacity (" + std::to_string(settings_.max_streams) +
-                        " streams); stop one first");
-      }
-      std::string note = "started";
-      if (replaces) {
-        it->second->retired = true;
-        s.counters.frames_discarded += it->second->buffer.size();
-        s.streams.erase(it);
-        note = "started; replaced the running stream of this id";
-      }
-      auto slot = std::make_shared<StreamSlot>(DecoderConfig{NeutralSkeleton(), false});
-      slot->id = id;
-      slot->options = options;
-      change.starts_stream = true;
-      slot->changes.push_back(std::move(change));
-      s.streams.emplace(id, std::move(slot));
-      ++s.counters.streams_started;
-      ++s.counters.commands_accepted;
-      s.work.notify_all();
-      return {true, note, id};
-    }
-    case msgs::CommandAction::kAppend: {
-      if (it == s.streams.end()) return rejected("no such stream; start it first");
-      StreamSlot& slot = *it->second;
-      if (slot.stop_requested || slot.generation_done) {
-        return rejected("the stream has ended; start a new one");
-      }
-      if ((command.sampler && ParseSamplingMethod(*command.sampler) != slot.options.sampler) ||
-          (command.sampling_steps &&
-           static_cast<int>(*command.sampling_steps) != slot.options.sampling_steps)) {
-        return rejected("the sampler and sampling_steps are set per stream, at start");
-      }
-      slot.changes.push_back(std::move(change));
-      ++s.counters.commands_accepted;
-      s.work.notify_all();
-      return {true, "appended", id};
-    }
-    case msgs::CommandAction::kStop: {
-      if (it == s.streams.end()) return rejected("no such stream");
-      if (it->second->stop_requested) return rejected("the stream is already stopping");
-      it->second->stop_requested = true;
-      ++s.counters.commands_accepted;
-      return {true, "stopping", id};
-    }
-  }
-  return rejected("unknown action");
+// A refused command, counted and kept as the node's last command error. Call with the mutex held.
+msgs::CommandReply Refuse(State& s, const std::string& id, const std::string& reason) {
+  ++s.counters.commands_rejected;
+  s.errors["command"] = "stream '" + id + "': " + reason;
+  return Reject(id, reason);
 }
+
+// The latents a prompt may run for before its motion ends: its max_duration (else the
+// settings' default) in whole latents; 0 for no limit.
+int64_t LatentLimit(const msgs::MotionCommand& command, const GenerationSettings& settings,
+                    const ModelConfig& model) {
+  const double duration =
+      command.max_duration ? *command.max_duration : settings.default_duration_s;
+  const double latent_seconds = model.tae.frames_per_latent() / settings.fps;
+  // (The tolerance keeps e.g. 1.2 s = 9 latents from becoming 10 through float rounding.)
+  return duration > 0 ? std::max<int64_t>(
+                            1, static_cast<int64_t>(std::ceil(duration / latent_seconds - 1e-4)))
+                      : 0;
+}
+
+// Everything about a start's or an append's prompt that is checked without the lock: the
+// text's size, the embedding or the text's encoding, the sampler, steps and duration. Fills
+// `change`; returns why the command is refused, or "" when it is not.
+std::string PreparePrompt(const msgs::MotionCommand& command, const GenerationSettings& settings,
+                          const State& s, PromptChange* change) {
+  const ModelConfig& model = s.generator.config();
+  if (command.text.size() > settings.max_text_bytes) {
+    return "the text has " + std::to_string(command.text.size()) +
+           " bytes; this node accepts at most " + std::to_string(settings.max_text_bytes);
+  }
+  if (command.embedding) {
+    if (static_cast<int>(command.embedding->size()) != model.transformer.text_dim) {
+      return "the embedding has " + std::to_string(command.embedding->size()) +
+             " values; the model's text feature has " + std::to_string(model.transformer.text_dim);
+    }
+    change->feature = *command.embedding;
+  } else {
+    try {
+      change->feature = s.text_encoder.Encode(command.text);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+  }
+  if (command.sampling_steps &&
+      static_cast<int>(*command.sampling_steps) > model.diffusion.train_steps) {
+    return "sampling_steps " + std::to_string(*command.sampling_steps) +
+           " is not available: this model has " + std::to_string(model.diffusion.train_steps) +
+           " diffusion steps";
+  }
+  if (command.sampler) {
+    try {
+      ParseSamplingMethod(*command.sampler);
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+  }
+  if (command.max_duration && *command.max_duration > settings.max_duration_s) {
+    return "max_duration " + std::to_string(*command.max_duration) +
+           " s is beyond this node's limit of " + std::to_string(settings.max_duration_s) + " s";
+  }
+  change->latent_limit = LatentLimit(command, settings, model);
+  return "";
+}
+
+// Starts (or replaces) the stream `command.stream` with its first prompt. Mutex held.
+msgs::CommandReply StartStream(State& s, const GenerationSettings& settings,
+                               const msgs::MotionCommand& command, PromptChange change) {
+  const std::string& id = command.stream;
+  StreamOptions options = s.generator.DefaultStreamOptions();
+  options.max_latents = 0;  // the service counts latents per prompt itself
+  if (command.guidance_scale) {
+    if (*command.guidance_scale > settings.max_guidance_scale) {
+      return Refuse(s, id,
+                    "guidance_scale " + std::to_string(*command.guidance_scale) +
+                        " is beyond this node's limit of " +
+                        std::to_string(settings.max_guidance_scale));
+    }
+    options.cfg_scale = *command.guidance_scale;
+  }
+  options.seed = command.seed ? *command.seed : std::random_device{}();
+  if (command.sampler) options.sampler = ParseSamplingMethod(*command.sampler);
+  if (command.sampling_steps) options.sampling_steps = static_cast<int>(*command.sampling_steps);
+  const auto it = s.streams.find(id);
+  const bool replaces = it != s.streams.end();
+  if (!replaces && static_cast<int>(s.streams.size()) >= settings.max_streams) {
+    return Refuse(s, id,
+                  "the node is at capacity (" + std::to_string(settings.max_streams) +
+                      " streams); stop one first");
+  }
+  std::string note = "started";
+  if (replaces) {
+    it->second->retired = true;
+    s.counters.frames_discarded += it->second->buffer.size();
+    s.streams.erase(it);
+    note = "started; replaced the running stream of this id";
+  }
+  auto slot = std::make_shared<StreamSlot>(DecoderConfig{NeutralSkeleton(), false});
+  slot->id = id;
+  slot->options = options;
+  change.starts_stream = true;
+  slot->changes.push_back(std::move(change));
+  s.streams.emplace(id, std::move(slot));
+  ++s.counters.streams_started;
+  ++s.counters.commands_accepted;
+  s.work.notify_all();
+  return {true, note, id};
+}
+
+// Queues the next prompt of a running stream. Mutex held.
+msgs::CommandReply AppendPrompt(State& s, const msgs::MotionCommand& command, PromptChange change) {
+  const std::string& id = command.stream;
+  const auto it = s.streams.find(id);
+  if (it == s.streams.end()) return Refuse(s, id, "no such stream; start it first");
+  StreamSlot& slot = *it->second;
+  if (slot.stop_requested || slot.generation_done) {
+    return Refuse(s, id, "the stream has ended; start a new one");
+  }
+  if ((command.sampler && ParseSamplingMethod(*command.sampler) != slot.options.sampler) ||
+      (command.sampling_steps &&
+       static_cast<int>(*command.sampling_steps) != slot.options.sampling_steps)) {
+    return Refuse(s, id, "the sampler and sampling_steps are set per stream, at start");
+  }
+  slot.changes.push_back(std::move(change));
+  ++s.counters.commands_accepted;
+  s.work.notify_all();
+  return {true, "appended", id};
+}
+
+// Makes the stream's next published frame its last. Mutex held.
+msgs::CommandReply StopStream(State& s, const std::string& id) {
+  const auto it = s.streams.find(id);
+  if (it == s.streams.end()) return Refuse(s, id, "no such stream");
+  if (it->second->stop_requested) return Refuse(s, id, "the stream is already stopping");
+  it->second->stop_requested = true;
+  ++s.counters.commands_accepted;
+  return {true, "stopping", id};
+}
+
+}  // namespace
+
+msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& command) {
+  PromptChange change;
+  std::string refusal;
+  if (command.action != msgs::CommandAction::kStop) {
+    refusal = PreparePrompt(command, settings_, *state_, &change);
+  }
+  if (refusal.empty() && command.action != msgs::CommandAction::kStart &&
+      (command.guidance_scale || command.seed)) {
+    refusal = "guidance_scale and seed are set per stream, at start";
+  }
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  if (!refusal.empty()) return Refuse(*state_, command.stream, refusal);
+  switch (command.action) {
+    case msgs::CommandAction::kStart:
+      return StartStream(*state_, settings_, command, std::move(change));
+    case msgs::CommandAction::kAppend:
+      return AppendPrompt(*state_, command, std::move(change));
+    case msgs::CommandAction::kStop:
+      return StopStream(*state_, command.stream);
+  }
+  return Refuse(*state_, command.stream, "unknown action");
+}
+
+namespace {
+
+// One PumpFrames call: publishes what is due of each stream by `now` into `out`, anchoring each
+// stream's timestamps and counting late frames. Mutex held.
+class FramePump {
+ public:
+  FramePump(State& s, const GenerationSettings& settings, Clock::time_point now)
+      : s_(s),
+        settings_(settings),
+        now_(now),
+        frame_period_(std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double>(1.0 / settings.fps))),
+        next_due_(now + std::chrono::milliseconds(10)) {}
+
+  // Publishes the slot's due frames; returns whether the stream has ended.
+  bool Pump(StreamSlot& slot) {
+    if (slot.stop_requested) return PumpStopping(slot);
+    while (!slot.buffer.empty()) {
+      // Batch: the newest frame waits for the next latent, so that when the motion ends it is
+      // known to be the last and carries end_of_stream (instead of a repeated pose).
+      if (settings_.pacing == Pacing::kBatch && !slot.generation_done && slot.buffer.size() == 1) {
+        break;
+      }
+      if (settings_.pacing == Pacing::kRealTime && slot.published_any) {
+        const Clock::time_point due = DueOf(slot, slot.buffer.front().frame.frame) -
+                                      settings_.publish_lead_frames * frame_period_;
+        if (due > now_) {
+          next_due_ = std::min(next_due_, due);
+          break;
+        }
+      }
+      const bool last = slot.generation_done && slot.buffer.size() == 1;
+      Publish(slot, std::move(slot.buffer.front().frame), slot.buffer.front().ready, last);
+      slot.buffer.pop_front();
+      if (last) return true;
+    }
+    if (slot.generation_done && slot.buffer.empty() && !slot.busy) {
+      RepeatLastPose(slot);  // everything went out before the end was known
+      return true;
+    }
+    return false;
+  }
+
+  std::vector<msgs::SmplFrame>& frames() { return out_; }
+  Clock::time_point next_due() const { return next_due_; }
+
+ private:
+  // A stream asked to stop: its next frame, flagged end_of_stream, is its last.
+  bool PumpStopping(StreamSlot& slot) {
+    if (!slot.buffer.empty()) {
+      Publish(slot, std::move(slot.buffer.front().frame), slot.buffer.front().ready, true);
+      s_.counters.frames_discarded += slot.buffer.size() - 1;
+      return true;
+    }
+    if (slot.busy) return false;
+    RepeatLastPose(slot);  // nothing buffered or coming
+    return true;
+  }
+
+  // The last published pose once more, flagged end_of_stream (nothing when none was published).
+  void RepeatLastPose(StreamSlot& slot) {
+    if (!slot.published_any) return;
+    msgs::SmplFrame frame = slot.last_published;
+    ++frame.frame;
+    Publish(slot, std::move(frame), now_, true);
+  }
+
+  Clock::time_point DueOf(const StreamSlot& slot, uint64_t k) const {
+    return slot.anchor + static_cast<int64_t>(k - slot.anchor_frame) * frame_period_;
+  }
+
+  void Anchor(StreamSlot& slot, uint64_t k) {
+    slot.anchor = now_;
+    slot.anchor_frame = k;
+    slot.wall_anchor_ns = msgs::WallNs();
+  }
+
+  // `ready`: when the frame was generated (a repeated last pose is ready at once).
+  void Publish(StreamSlot& slot, msgs::SmplFrame frame, Clock::time_point ready, bool last) {
+    const uint64_t k = frame.frame;
+    if (!slot.published_any || settings_.pacing == Pacing::kBatch) {
+      Anchor(slot, k);
+    } else {
+      const Clock::time_point due = DueOf(slot, k);
+      if (now_ - due > settings_.underrun_tolerance) {  // late: count why, and re-anchor
+        if (ready - due > settings_.underrun_tolerance) {
+          ++s_.counters.underruns;  // generation was behind
+        } else {
+          ++s_.counters.late_publishes;  // the frame was ready; publishing was delayed
+        }
+        Anchor(slot, k);
+      }
+    }
+    frame.t_mono_ns = MonoNs(now_);
+    frame.t_wall_ns =
+        slot.wall_anchor_ns +
+        std::chrono::duration_cast<std::chrono::nanoseconds>(DueOf(slot, k) - slot.anchor).count();
+    frame.end_of_stream = last;
+    slot.published_any = true;
+    slot.last_published = frame;
+    ++s_.counters.frames_published;
+    out_.push_back(std::move(frame));
+  }
+
+  State& s_;
+  const GenerationSettings& settings_;
+  const Clock::time_point now_;
+  const Clock::duration frame_period_;
+  Clock::time_point next_due_;
+  std::vector<msgs::SmplFrame> out_;  // published after the lock is released
+};
+
+}  // namespace
 
 Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const FrameSink& sink) {
   State& s = *state_;
-  const auto frame_period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(1.0 / settings_.fps));
-  Clock::time_point next_due = now + std::chrono::milliseconds(10);
-  const auto due_of = [&](const StreamSlot& slot, uint64_t k) {
-    return slot.anchor + static_cast<int64_t>(k - slot.anchor_frame) * frame_period;
-  };
-  std::vector<msgs::SmplFrame> out;  // published after the lock is released
-
+  FramePump pump(s, settings_, now);
   {
     std::lock_guard<std::mutex> lock(s.mutex);
     for (auto it = s.streams.begin(); it != s.streams.end();) {
       StreamSlot& slot = *it->second;
-      bool finished = false;
-      // `ready`: when the frame was generated (a repeated last pose is ready at once).
-      const auto publish = [&](msgs::SmplFrame frame, Clock::time_point ready, bool last) {
-        const uint64_t k = frame.frame;
-        if (!slot.published_any || settings_.pacing == Pacing::kBatch) {
-          slot.anchor = now;
-          slot.anchor_frame = k;
-          slot.wall_anchor_ns = WallNowNs();
-        } else {
-          const Clock::time_point due = due_of(slot, k);
-          if (now - due > settings_.underrun_tolerance) {  // late: count why, and re-anchor
-            if (ready - due > settings_.underrun_tolerance) {
-              ++s.counters.underruns;  // generation was behind
-            } else {
-              ++s.counters.late_publishes;  // the frame was ready; publishing was delayed
-            }
-            slot.anchor = now;
-            slot.anchor_frame = k;
-            slot.wall_anchor_ns = WallNowNs();
-          }
-        }
-        frame.t_mono_ns = MonoNs(now);
-        frame.t_wall_ns =
-            slot.wall_anchor_ns +
-            std::chrono::duration_cast<std::chrono::nanoseconds>(due_of(slot, k) - slot.anchor)
-                .count();
-        frame.end_of_stream = last;
-        slot.published_any = true;
-        slot.last_published = frame;
-        ++s.counters.frames_published;
-        out.push_back(std::move(frame));
-      };
-
-      if (slot.stop_requested) {
-        if (!slot.buffer.empty()) {
-          publish(std::move(slot.buffer.front().frame), slot.buffer.front().ready, true);
-          s.counters.frames_discarded += slot.buffer.size() - 1;
-          finished = true;
-        } else if (!slot.busy) {
-          if (slot.published_any) {  // nothing buffered or coming: the last pose, once more
-            msgs::SmplFrame frame = slot.last_published;
-            ++frame.frame;
-            publish(std::move(frame), now, true);
-          }
-          finished = true;
-        }
-      } else {
-        while (!slot.buffer.empty()) {
-          const uint64_t k = slot.buffer.front().frame.frame;
-          // Batch: the newest frame waits for the next latent, so that when the motion ends it
-          // is known to be the last and carries end_of_stream (instead of a repeated pose).
-          if (settings_.pacing == Pacing::kBatch && !slot.generation_done &&
-              slot.buffer.size() == 1) {
-            break;
-          }
-          if (settings_.pacing == Pacing::kRealTime && slot.published_any) {
-            const Clock::time_point due =
-                due_of(slot, k) - settings_.publish_lead_frames * frame_period;
-            if (due > now) {
-              next_due = std::min(next_due, due);
-              break;
-            }
-          }
-          const bool last = slot.generation_done && slot.buffer.size() == 1;
-          publish(std::move(slot.buffer.front().frame), slot.buffer.front().ready, last);
-          slot.buffer.pop_front();
-          if (last) finished = true;
-        }
-        if (slot.generation_done && slot.buffer.empty() && !finished && !slot.busy) {
-          if (slot.published_any) {  // everything went out before the end was known
-            msgs::SmplFrame frame = slot.last_published;
-            ++frame.frame;
-            publish(std::move(frame), now, true);
-          }
-          finished = true;
-        }
-      }
-      if (finished) {
+      if (pump.Pump(slot)) {
         slot.retired = true;
         slot.buffer.clear();
         it = s.streams.erase(it);
@@ -341,8 +394,8 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
     }
     s.work.notify_all();  // buffers have room again
   }
-  for (msgs::SmplFrame& frame : out) sink(frame);
-  return next_due;
+  for (msgs::SmplFrame& frame : pump.frames()) sink(frame);
+  return pump.next_due();
 }
 
 GenerationCounters GenerationService::counters() const {
