@@ -34,7 +34,7 @@ end_weight="${END_WEIGHT:-1}"
 decoder_iterations="${DECODER_ITERATIONS:-1500}"
 real_train_fraction=0.6
 # OpenMP workers sleep instead of spinning at barriers: on a shared 2-core machine spinning
-# made training 5x slower whenever anything else ran (measured: 0.3 vs 1.5 TAE it/s).
+# workers make training several times slower whenever anything else runs.
 export OMP_WAIT_POLICY="${OMP_WAIT_POLICY:-PASSIVE}"
 config="$root/assets/configs/kinema_default.yaml"
 bin="$root/build/nodes"

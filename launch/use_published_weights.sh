@@ -132,9 +132,9 @@ cat <<EOF
 The model is ready; every prompt must be in the table. The demo (the three nodes, a recording,
 the sim report and the exports in ./out):
   $run_sh --model $model_arg "a person walks forward" "a person turns left and waves"
-In exact mode (the published 50-step DDPM, the default) a latent (4 frames) takes about 0.3 s on
-2 cores, 0.47x real time; add --preset ddpm25-bf16 (1.3x real time) or another offered preset
-(docs/fast_sampling/) to keep up live. The generation node alone:
+In exact mode (the published 50-step DDPM, the default) it runs slower than real time on two
+cores; add --preset ddpm25-bf16 or another offered preset (docs/fast_sampling/; speeds in
+docs/results.md) to keep up live. The generation node alone:
   $(printf '%q' "$generation") --model $model_arg --preset ddpm25-bf16
   $(printf '%q' "$build_dir/nodes/kinema_prompt") start "a person walks forward"   # another shell
 EOF

@@ -5,7 +5,7 @@
 // are move-only, and must be used from one thread at a time (ZeroMQ sockets are not
 // thread-safe); the zmq::context_t they are created with must outlive them.
 //
-// Loss and back-pressure, as ZeroMQ behaves (measured here):
+// Loss and back-pressure, as ZeroMQ behaves (the transport tests show each):
 //  * A publisher never blocks: when a subscriber's queue (send HWM + receive HWM, plus kernel
 //    buffers on tcp) is full, that subscriber loses messages; others are unaffected. Losses are
 //    counted by the subscriber from sequence numbers (SequenceTracker).
@@ -177,7 +177,7 @@ class CommandServer {
 
 // Request/reply client (a REQ socket). After a timed-out request the socket is replaced by a new
 // one before the next request (ZeroMQ's "lazy pirate" pattern): reusing it, even set to relaxed
-// + correlated, was measured to lose the next request now and then (it went into the pipe that
+// + correlated, loses the next request now and then (it goes into the pipe that
 // ZeroMQ tears down for the unanswered one), and a late reply to the old request dies with the
 // old socket.
 class CommandClient {
