@@ -11,21 +11,9 @@ namespace {
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
-// Orthonormal frame [e1 e2 e3] with e1 along `primary` and e2 the part of `secondary`
-// perpendicular to it (any perpendicular when the two are parallel).
-Matrix3d FrameOf(const Vector3d& primary, const Vector3d& secondary) {
-  const Vector3d e1 = primary.normalized();
-  Vector3d e2 = secondary - secondary.dot(e1) * e1;
-  if (e2.norm() < 1e-9) {
-    e2 = std::abs(e1.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY();
-    e2 -= e2.dot(e1) * e1;
-  }
-  e2.normalize();
-  Matrix3d frame;
-  frame.col(0) = e1;
-  frame.col(1) = e2;
-  frame.col(2) = e1.cross(e2);
-  return frame;
+// A vector perpendicular to the unit `e1`: from the x axis, or the y axis when e1 is close to x.
+Vector3d AnyPerpendicular(const Vector3d& e1) {
+  return PerpendicularPart(std::abs(e1.x()) < 0.9 ? Vector3d::UnitX() : Vector3d::UnitY(), e1);
 }
 
 // The upper-body joints whose local rotations come from BodyFrame::upper.
@@ -45,18 +33,6 @@ std::vector<double> BoxFilter(const std::vector<double>& x, int radius) {
 }
 
 }  // namespace
-
-Matrix3d RotX(double angle) {
-  return Eigen::AngleAxisd(angle, Vector3d::UnitX()).toRotationMatrix();
-}
-Matrix3d RotZ(double angle) {
-  return Eigen::AngleAxisd(angle, Vector3d::UnitZ()).toRotationMatrix();
-}
-
-double YawOf(const Matrix3d& rotation) {
-  const Vector3d forward = rotation.col(2);
-  return std::atan2(forward.x(), forward.z());
-}
 
 BodyGeometry::BodyGeometry(const Skeleton& skeleton_in) : skeleton(skeleton_in) {
   const auto& o = skeleton.offsets;
@@ -80,7 +56,7 @@ BodyGeometry::BodyGeometry(const Skeleton& skeleton_in) : skeleton(skeleton_in) 
 }
 
 double BodyGeometry::LegLength(int side, double flexion) const {
-  return (thigh[side] + RotX(flexion) * shin[side]).norm();
+  return (thigh[side] + RotationX(flexion) * shin[side]).norm();
 }
 
 FootPose PlantedFoot(const BodyGeometry& geometry, int side, const FootPlacement& placement,
@@ -88,7 +64,7 @@ FootPose PlantedFoot(const BodyGeometry& geometry, int side, const FootPlacement
   const Matrix3d flat = RotationY(yaw);
   FootPose pose;
   pose.yaw = yaw;
-  pose.rotation = flat * RotX(pitch);
+  pose.rotation = flat * RotationX(pitch);
   if (pitch >= 0.0) {
     pose.ankle = placement.toe - pose.rotation * geometry.foot[side];
   } else {
@@ -146,8 +122,8 @@ TwoBoneSolution SolveTwoBone(const Vector3d& bone1, const Vector3d& bone2, const
   solution.flexion = flexion;
   solution.lower_local = Eigen::AngleAxisd(flexion, axis).toRotationMatrix();
   const Vector3d reach = bone1 + solution.lower_local * bone2;
-  const Matrix3d local_frame = FrameOf(reach, axis);
-  const Matrix3d world_frame = FrameOf(to_target, hinge_world);
+  const Matrix3d local_frame = FrameOf(reach, axis, AnyPerpendicular);
+  const Matrix3d world_frame = FrameOf(to_target, hinge_world, AnyPerpendicular);
   solution.upper_local = parent.transpose() * world_frame * local_frame.transpose();
   return solution;
 }
@@ -175,7 +151,7 @@ void SolveBody(const BodyGeometry& geometry, const BodyFrame& frame, SmplPose* p
           hip_position + frame.pelvis_rotation * leg.upper_local *
                              (offsets[knee] + leg.lower_local * offsets[ankle]);
       const Eigen::Quaterniond world = QuaternionFromMatrix(pose->local_rotations[ankle]);
-      const Eigen::Quaterniond shank = QuaternionFromMatrix(RotX(target.ankle_flexion));
+      const Eigen::Quaterniond shank = QuaternionFromMatrix(RotationX(target.ankle_flexion));
       for (double w = std::min(target.shank_weight, 1.0); w > 0.0; w -= 0.1) {
         const Matrix3d local = Slerp(world, shank, w).toRotationMatrix();
         if ((ankle_position + knee_global * local * offsets[toe]).y() >= 0.0) {

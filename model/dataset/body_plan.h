@@ -3,7 +3,7 @@
 //
 // Frames: world Y up, floor y = 0, rotations act on column vectors (model/motion/rotation.h). A
 // foot's "pose" is the position of its ankle joint and the ankle's global rotation; with the
-// rotation RotY(yaw) the foot is flat and its foot (toe) joint is |foot.y| below the ankle.
+// rotation RotationY(yaw) the foot is flat and its foot (toe) joint is |foot.y| below the ankle.
 #pragma once
 
 #include <Eigen/Core>
@@ -77,7 +77,7 @@ struct FootTarget {
   FootPose pose;
   FootContact contact = FootContact::kFlat;
   // For a foot in the air: how much its orientation follows the shank instead of pose.rotation
-  // ([0, 1]); at 1 the ankle's local rotation is RotX(ankle_flexion) (+ = toes pointed).
+  // ([0, 1]); at 1 the ankle's local rotation is RotationX(ankle_flexion) (+ = toes pointed).
   double shank_weight = 0.0;
   double ankle_flexion = 0.0;  // rad
 };
@@ -96,10 +96,28 @@ struct BodyFrame {
 };
 using BodyPlan = std::vector<BodyFrame>;
 
-// Heading (yaw about +Y, rad, + = left) of a rotation's forward (+Z) axis.
-double YawOf(const Eigen::Matrix3d& rotation);
-Eigen::Matrix3d RotX(double angle);
-Eigen::Matrix3d RotZ(double angle);
+// The part of `v` perpendicular to the unit vector `unit`.
+inline Eigen::Vector3d PerpendicularPart(const Eigen::Vector3d& v, const Eigen::Vector3d& unit) {
+  return v - v.dot(unit) * unit;
+}
+
+// The orthonormal frame [e1 e2 e3] (columns) with e1 along `primary` and e2 the part of
+// `secondary` perpendicular to it. When the two are parallel (that part shorter than 1e-9),
+// `fallback(e1)` gives the perpendicular vector to normalise instead: each chain knows which
+// axis it cannot point along.
+template <typename Fallback>
+Eigen::Matrix3d FrameOf(const Eigen::Vector3d& primary, const Eigen::Vector3d& secondary,
+                        Fallback fallback) {
+  const Eigen::Vector3d e1 = primary.normalized();
+  Eigen::Vector3d e2 = PerpendicularPart(secondary, e1);
+  if (e2.norm() < 1e-9) e2 = fallback(e1);
+  e2.normalize();
+  Eigen::Matrix3d frame;
+  frame.col(0) = e1;
+  frame.col(1) = e2;
+  frame.col(2) = e1.cross(e2);
+  return frame;
+}
 
 // Two-bone IK. A chain root A (world position `root`, parent global rotation `parent`) ->
 // middle joint B (rest offset `bone1` from A, in A's frame) -> end C (rest offset `bone2` from B).

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "model/dataset/curves.h"
 
@@ -386,6 +387,133 @@ std::string Subject(Rng& rng, bool train) {
   return rng.Choice(train ? kTrainSubjects : kHeldOutSubjects);
 }
 
+// The part of speech of every word a caption can hold but the verbs.
+const std::map<std::string, std::string>& Lexicon() {
+  static const std::map<std::string, std::string> kLexicon = [] {
+    std::map<std::string, std::string> m;
+    for (const char* w : {"a", "an", "the", "their", "both"}) m[w] = "DET";
+    for (const char* w : {"someone", "something"}) m[w] = "PRON";
+    for (const char* w :
+         {"person", "man",    "woman",    "individual", "human",    "figure", "hand",  "hands",
+          "arm",    "arms",   "leg",      "foot",       "feet",     "fist",   "fists", "knee",
+          "knees",  "head",   "body",     "chest",      "circle",   "curve",  "arc",   "loop",
+          "squat",  "squats", "punch",    "punches",    "jump",     "step",   "steps", "kick",
+          "spin",   "turn",   "turns",    "wave",       "degrees",  "times",  "pace",  "side",
+          "place",  "spot",   "position", "height",     "shoulder", "air",    "jog",   "applause",
+          "round",  "weight", "moment",   "object",     "front"}) {
+      m[w] = "NOUN";
+    }
+    for (const char* w : {"left", "right", "slow", "normal", "fast", "steady", "full", "high",
+                          "low", "quarter", "light", "clockwise", "counter-clockwise", "ordinary",
+                          "leisurely", "alternating", "wide", "level"}) {
+      m[w] = "ADJ";
+    }
+    for (const char* w :
+         {"forward",     "backward",  "backwards",  "sideways", "slowly",    "quickly",  "straight",
+          "ahead",       "back",      "up",         "down",     "around",    "once",     "twice",
+          "briskly",     "laterally", "still",      "then",     "gradually", "overhead", "halfway",
+          "unhurriedly", "hurriedly", "afterwards", "out",      "over",      "together", "again",
+          "relaxed",     "idle",      "hello"}) {
+      m[w] = "ADV";
+    }
+    for (const char* w : {"to", "with", "in", "on", "at", "of", "above", "into", "along", "before",
+                          "while", "for", "toward", "without", "after"}) {
+      m[w] = "ADP";
+    }
+    m["and"] = "CCONJ";
+    for (const char* w :
+         {"one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven",
+          "twelve", "forty-five", "ninety", "hundred", "thirty-five", "eighty", "half"}) {
+      m[w] = "NUM";
+    }
+    return m;
+  }();
+  return kLexicon;
+}
+
+// The lemma of every verb form a caption can hold.
+const std::map<std::string, std::string>& VerbLemmas() {
+  static const std::map<std::string, std::string> kVerbs = [] {
+    // Training phrasings: standing, travelling and turning.
+    const std::pair<const char*, const char*> training_moves[] = {
+        {"walks", "walk"},     {"walking", "walk"}, {"is", "be"},      {"stands", "stand"},
+        {"standing", "stand"}, {"shifts", "shift"}, {"looks", "look"}, {"moves", "move"},
+        {"jogs", "jog"},       {"jogging", "jog"},  {"runs", "run"},   {"running", "run"},
+        {"curves", "curve"},   {"turning", "turn"}, {"turns", "turn"}, {"makes", "make"},
+        {"spins", "spin"},     {"does", "do"}};
+    // Training phrasings: the actions.
+    const std::pair<const char*, const char*> training_actions[] = {
+        {"jumps", "jump"},           {"hops", "hop"},
+        {"squats", "squat"},         {"bends", "bend"},
+        {"crouches", "crouch"},      {"holds", "hold"},
+        {"waves", "wave"},           {"raises", "raise"},
+        {"lifts", "lift"},           {"puts", "put"},
+        {"reaches", "reach"},        {"extends", "extend"},
+        {"kicks", "kick"},           {"throws", "throw"},
+        {"claps", "clap"},           {"takes", "take"},
+        {"side-steps", "side-step"}, {"stops", "stop"}};
+    // Held-out phrasings: standing, travelling and turning.
+    const std::pair<const char*, const char*> held_out_moves[] = {
+        {"remains", "remain"},   {"waits", "wait"},       {"idles", "idle"},
+        {"strolls", "stroll"},   {"advances", "advance"}, {"paces", "pace"},
+        {"retreats", "retreat"}, {"backs", "back"},       {"shuffles", "shuffle"},
+        {"travels", "travel"},   {"trots", "trot"},       {"goes", "go"},
+        {"dashes", "dash"},      {"races", "race"},       {"veers", "veer"},
+        {"circles", "circle"},   {"twirls", "twirl"},     {"pirouettes", "pirouette"},
+        {"rotates", "rotate"},   {"pivots", "pivot"},     {"swivels", "swivel"}};
+    // Held-out phrasings: the actions.
+    const std::pair<const char*, const char*> held_out_actions[] = {
+        {"leaps", "leap"},       {"bounces", "bounce"},   {"bounds", "bound"},
+        {"performs", "perform"}, {"drops", "drop"},       {"hunkers", "hunker"},
+        {"ducks", "duck"},       {"rises", "rise"},       {"greets", "greet"},
+        {"signals", "signal"},   {"elevates", "elevate"}, {"brings", "bring"},
+        {"spreads", "spread"},   {"thrusts", "thrust"},   {"stretches", "stretch"},
+        {"grab", "grab"},        {"grasp", "grasp"},      {"boots", "boot"},
+        {"delivers", "deliver"}, {"jabs", "jab"},         {"strikes", "strike"},
+        {"applauds", "applaud"}, {"gives", "give"},       {"slides", "slide"},
+        {"scoots", "scoot"},     {"halting", "halt"}};
+    std::map<std::string, std::string> m;
+    for (const auto& [form, lemma] : training_moves) m.emplace(form, lemma);
+    for (const auto& [form, lemma] : training_actions) m.emplace(form, lemma);
+    for (const auto& [form, lemma] : held_out_moves) m.emplace(form, lemma);
+    for (const auto& [form, lemma] : held_out_actions) m.emplace(form, lemma);
+    return m;
+  }();
+  return kVerbs;
+}
+
+// A subject noun: the word after it is a verb.
+bool IsSubject(const std::string& word) {
+  static const std::vector<std::string> kSubjects = {"person",     "man",   "woman", "someone",
+                                                     "individual", "human", "figure"};
+  return std::find(kSubjects.begin(), kSubjects.end(), word) != kSubjects.end();
+}
+
+// The word without commas and periods.
+std::string WithoutPunctuation(const std::string& word) {
+  std::string clean;
+  for (char c : word) {
+    if (c != ',' && c != '.') clean += c;
+  }
+  return clean;
+}
+
+// "word/TAG" of one cleaned word. `verb_slot`: it follows a subject or a conjunction, so a word
+// ending in s that the lexicon does not know as a verb is one ("punches" -> "punch/VERB").
+std::string TagWord(const std::string& clean, bool verb_slot) {
+  if (const auto verb = VerbLemmas().find(clean); verb != VerbLemmas().end()) {
+    return verb->second + "/VERB";
+  }
+  if (verb_slot && clean.size() > 3 && clean.back() == 's') {
+    const bool es = clean.size() > 4 && clean.compare(clean.size() - 3, 3, "hes") == 0;
+    return clean.substr(0, clean.size() - (es ? 2 : 1)) + "/VERB";
+  }
+  if (const auto entry = Lexicon().find(clean); entry != Lexicon().end()) {
+    return clean + "/" + entry->second;
+  }
+  return clean + "/OTHER";
+}
+
 }  // namespace
 
 std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
@@ -489,156 +617,16 @@ int CaptionTemplateCount(const MotionParams& params, CaptionPool pool) {
 }
 
 std::string CaptionTokens(const std::string& caption) {
-  static const std::map<std::string, std::string> kLexicon = [] {
-    std::map<std::string, std::string> m;
-    for (const char* w : {"a", "an", "the", "their", "both"}) m[w] = "DET";
-    for (const char* w : {"someone", "something"}) m[w] = "PRON";
-    for (const char* w :
-         {"person", "man",    "woman",    "individual", "human",    "figure", "hand",  "hands",
-          "arm",    "arms",   "leg",      "foot",       "feet",     "fist",   "fists", "knee",
-          "knees",  "head",   "body",     "chest",      "circle",   "curve",  "arc",   "loop",
-          "squat",  "squats", "punch",    "punches",    "jump",     "step",   "steps", "kick",
-          "spin",   "turn",   "turns",    "wave",       "degrees",  "times",  "pace",  "side",
-          "place",  "spot",   "position", "height",     "shoulder", "air",    "jog",   "applause",
-          "round",  "weight", "moment",   "object",     "front"}) {
-      m[w] = "NOUN";
-    }
-    for (const char* w : {"left", "right", "slow", "normal", "fast", "steady", "full", "high",
-                          "low", "quarter", "light", "clockwise", "counter-clockwise", "ordinary",
-                          "leisurely", "alternating", "wide", "level"}) {
-      m[w] = "ADJ";
-    }
-    for (const char* w :
-         {"forward",     "backward",  "backwards",  "sideways", "slowly",    "quickly",  "straight",
-          "ahead",       "back",      "up",         "down",     "around",    "once",     "twice",
-          "briskly",     "laterally", "still",      "then",     "gradually", "overhead", "halfway",
-          "unhurriedly", "hurriedly", "afterwards", "out",      "over",      "together", "again",
-          "relaxed",     "idle",      "hello"}) {
-      m[w] = "ADV";
-    }
-    for (const char* w : {"to", "with", "in", "on", "at", "of", "above", "into", "along", "before",
-                          "while", "for", "toward", "without", "after"}) {
-      m[w] = "ADP";
-    }
-    m["and"] = "CCONJ";
-    for (const char* w :
-         {"one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven",
-          "twelve", "forty-five", "ninety", "hundred", "thirty-five", "eighty", "half"}) {
-      m[w] = "NUM";
-    }
-    return m;
-  }();
-  static const std::map<std::string, std::string> kVerbs = {{"walks", "walk"},
-                                                            {"walking", "walk"},
-                                                            {"is", "be"},
-                                                            {"stands", "stand"},
-                                                            {"standing", "stand"},
-                                                            {"shifts", "shift"},
-                                                            {"looks", "look"},
-                                                            {"moves", "move"},
-                                                            {"jogs", "jog"},
-                                                            {"jogging", "jog"},
-                                                            {"runs", "run"},
-                                                            {"running", "run"},
-                                                            {"curves", "curve"},
-                                                            {"turning", "turn"},
-                                                            {"turns", "turn"},
-                                                            {"makes", "make"},
-                                                            {"spins", "spin"},
-                                                            {"does", "do"},
-                                                            {"jumps", "jump"},
-                                                            {"hops", "hop"},
-                                                            {"squats", "squat"},
-                                                            {"bends", "bend"},
-                                                            {"crouches", "crouch"},
-                                                            {"holds", "hold"},
-                                                            {"waves", "wave"},
-                                                            {"raises", "raise"},
-                                                            {"lifts", "lift"},
-                                                            {"puts", "put"},
-                                                            {"reaches", "reach"},
-                                                            {"extends", "extend"},
-                                                            {"kicks", "kick"},
-                                                            {"throws", "throw"},
-                                                            {"claps", "clap"},
-                                                            {"takes", "take"},
-                                                            {"side-steps", "side-step"},
-                                                            {"stops", "stop"},
-                                                            {"remains", "remain"},
-                                                            {"waits", "wait"},
-                                                            {"idles", "idle"},
-                                                            {"strolls", "stroll"},
-                                                            {"advances", "advance"},
-                                                            {"paces", "pace"},
-                                                            {"retreats", "retreat"},
-                                                            {"backs", "back"},
-                                                            {"shuffles", "shuffle"},
-                                                            {"travels", "travel"},
-                                                            {"trots", "trot"},
-                                                            {"goes", "go"},
-                                                            {"dashes", "dash"},
-                                                            {"races", "race"},
-                                                            {"veers", "veer"},
-                                                            {"circles", "circle"},
-                                                            {"twirls", "twirl"},
-                                                            {"pirouettes", "pirouette"},
-                                                            {"rotates", "rotate"},
-                                                            {"pivots", "pivot"},
-                                                            {"swivels", "swivel"},
-                                                            {"leaps", "leap"},
-                                                            {"bounces", "bounce"},
-                                                            {"bounds", "bound"},
-                                                            {"performs", "perform"},
-                                                            {"drops", "drop"},
-                                                            {"hunkers", "hunker"},
-                                                            {"ducks", "duck"},
-                                                            {"rises", "rise"},
-                                                            {"greets", "greet"},
-                                                            {"signals", "signal"},
-                                                            {"elevates", "elevate"},
-                                                            {"brings", "bring"},
-                                                            {"spreads", "spread"},
-                                                            {"thrusts", "thrust"},
-                                                            {"stretches", "stretch"},
-                                                            {"grab", "grab"},
-                                                            {"grasp", "grasp"},
-                                                            {"boots", "boot"},
-                                                            {"delivers", "deliver"},
-                                                            {"jabs", "jab"},
-                                                            {"strikes", "strike"},
-                                                            {"applauds", "applaud"},
-                                                            {"gives", "give"},
-                                                            {"slides", "slide"},
-                                                            {"scoots", "scoot"},
-                                                            {"halting", "halt"},
-                                                            {"stands", "stand"}};
-  static const std::vector<std::string> kSubjects = {"person",     "man",   "woman", "someone",
-                                                     "individual", "human", "figure"};
   std::istringstream words(caption);
   std::string word, out;
   bool expect_verb = false;  // right after the subject or a conjunction: "punches" is a verb
   while (words >> word) {
-    std::string clean;
-    for (char c : word) {
-      if (c != ',' && c != '.') clean += c;
-    }
+    const std::string clean = WithoutPunctuation(word);
     if (clean.empty()) continue;
-    std::string token;
     const bool verb_slot = expect_verb;
-    expect_verb = std::find(kSubjects.begin(), kSubjects.end(), clean) != kSubjects.end() ||
-                  clean == "then" || clean == "and" || clean == "afterwards";
-    if (const auto verb = kVerbs.find(clean); verb != kVerbs.end()) {
-      token = verb->second + "/VERB";
-    } else if (verb_slot && clean.size() > 3 && clean.back() == 's') {
-      const bool es = clean.size() > 4 && clean.compare(clean.size() - 3, 3, "hes") == 0;
-      token = clean.substr(0, clean.size() - (es ? 2 : 1)) + "/VERB";
-    } else if (const auto entry = kLexicon.find(clean); entry != kLexicon.end()) {
-      token = clean + "/" + entry->second;
-    } else {
-      token = clean + "/OTHER";
-    }
+    expect_verb = IsSubject(clean) || clean == "then" || clean == "and" || clean == "afterwards";
     if (!out.empty()) out += ' ';
-    out += token;
+    out += TagWord(clean, verb_slot);
   }
   return out;
 }

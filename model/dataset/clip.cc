@@ -184,6 +184,251 @@ void Reorigin(BodyPlan* plan) {
   }
 }
 
+// Throws std::invalid_argument naming the field of `spec` (or the frame rate) out of range.
+void ValidateClipSpec(const ClipSpec& spec, double fps) {
+  if (spec.segments.empty() || spec.segments.size() > 2) {
+    throw std::invalid_argument("SynthesizeClip: expected 1 or 2 segments, got " +
+                                std::to_string(spec.segments.size()));
+  }
+  if (!(fps >= 10.0 && fps <= 240.0)) {
+    throw std::invalid_argument("SynthesizeClip: fps must be in [10, 240], got " +
+                                std::to_string(fps));
+  }
+  if (!(spec.style.body_scale >= 0.8 && spec.style.body_scale <= 1.2)) {
+    throw std::invalid_argument("SynthesizeClip: style.body_scale must be in [0.8, 1.2], got " +
+                                std::to_string(spec.style.body_scale));
+  }
+  for (const SegmentSpec& segment : spec.segments) {
+    const double d = MotionDuration(segment.params);
+    if (!(d > 0.0 && d <= 30.0)) {
+      throw std::invalid_argument("SynthesizeClip: segment '" + segment.family + "' lasts " +
+                                  std::to_string(d) + " s; expected (0, 30]");
+    }
+  }
+}
+
+// The frames generated before frame 0: the pre-roll of a first segment that starts moving.
+int PreRollFrames(const ClipSpec& spec, double fps) {
+  const auto* first_loco = std::get_if<LocomotionParams>(&spec.segments[0].params);
+  return (first_loco != nullptr && first_loco->start_moving)
+             ? static_cast<int>(std::lround(spec.pre_roll_seconds * fps))
+             : 0;
+}
+
+// The plan of a clip whose segments are all gait: one gait run, the pre-roll dropped.
+BodyPlan PlanGaitClip(const BodyGeometry& geometry, const ClipSpec& spec, const StartState& start,
+                      const std::vector<int>& frames, int pre_roll, double fps) {
+  std::vector<const MotionParams*> params;
+  for (const SegmentSpec& segment : spec.segments) params.push_back(&segment.params);
+  BodyPlan plan = GaitSegments(geometry, spec.style, start, params, frames, pre_roll,
+                               spec.transition_seconds, fps);
+  plan.erase(plan.begin(), plan.begin() + pre_roll);
+  return plan;
+}
+
+// The plan of a clip one segment after the other, each from the state the previous one left;
+// the second blends out of the first over the transition.
+BodyPlan PlanSegmentBySegment(const BodyGeometry& geometry, const ClipSpec& spec,
+                              const StartState& start, const std::vector<int>& frames, int pre_roll,
+                              double fps) {
+  const BodyStyle& style = spec.style;
+  const int transition = static_cast<int>(std::lround(spec.transition_seconds * fps));
+  BodyPlan plan;
+  StartState state = start;
+  for (size_t k = 0; k < spec.segments.size(); ++k) {
+    const MotionParams& params = spec.segments[k].params;
+    BodyPlan part;
+    if (IsGait(params)) {
+      const int extra = k == 0 ? pre_roll : 0;
+      part = GaitSegments(geometry, style, state, {&params}, {frames[k]}, extra,
+                          spec.transition_seconds, fps);
+      part.erase(part.begin(), part.begin() + extra);
+    } else {
+      const synthesis::SegmentContext context{geometry, style, state, fps};
+      part = GenerateNonGait(context, params, frames[k]);
+    }
+    if (k > 0) BlendContinuation(plan.back(), transition, &part);
+    plan.insert(plan.end(), part.begin(), part.end());
+    state = synthesis::EndState(geometry, plan);
+  }
+  return plan;
+}
+
+// The plan of the whole clip from standing, frame 0 first, moved to the origin facing +Z.
+BodyPlan PlanClip(const BodyGeometry& geometry, const ClipSpec& spec,
+                  const std::vector<int>& frames, double fps) {
+  const StartState start = synthesis::StandingStart(geometry, spec.style);
+  const int pre_roll = PreRollFrames(spec, fps);
+  const bool all_gait = IsGait(spec.segments[0].params) &&
+                        (spec.segments.size() == 1 || IsGait(spec.segments[1].params));
+  BodyPlan plan = all_gait ? PlanGaitClip(geometry, spec, start, frames, pre_roll, fps)
+                           : PlanSegmentBySegment(geometry, spec, start, frames, pre_roll, fps);
+  Reorigin(&plan);
+  return plan;
+}
+
+// The segments of the clip, back to back from frame 0.
+std::vector<SynthesizedSegment> SegmentsOf(const ClipSpec& spec, const std::vector<int>& frames) {
+  std::vector<SynthesizedSegment> segments;
+  int begin = 0;
+  for (size_t k = 0; k < spec.segments.size(); ++k) {
+    SynthesizedSegment segment;
+    segment.family = spec.segments[k].family;
+    segment.params = spec.segments[k].params;
+    segment.begin_frame = begin;
+    segment.end_frame = begin + frames[k];
+    begin = segment.end_frame;
+    segments.push_back(segment);
+  }
+  return segments;
+}
+
+// Solves every frame of the plan into the clip's poses and contact labels.
+void SolvePlan(const BodyGeometry& geometry, const BodyPlan& plan, SynthesizedClip* clip) {
+  clip->poses.resize(plan.size());
+  clip->contacts.resize(plan.size());
+  for (size_t i = 0; i < plan.size(); ++i) {
+    synthesis::SolveBody(geometry, plan[i], &clip->poses[i]);
+    clip->contacts[i] = {plan[i].feet[0].contact, plan[i].feet[1].contact};
+  }
+}
+
+// Throws std::invalid_argument unless 1.4 <= min_seconds <= max_seconds <= 10.
+void ValidateDurations(const ClipSamplerConfig& config) {
+  if (!(config.min_seconds >= 1.4 && config.max_seconds <= 10.0 &&
+        config.min_seconds <= config.max_seconds)) {
+    std::ostringstream message;
+    message << "clip durations: expected 1.4 <= min_seconds <= max_seconds <= 10 s, got "
+            << "min_seconds " << config.min_seconds << " and max_seconds " << config.max_seconds;
+    throw std::invalid_argument(message.str());
+  }
+}
+
+// The error for a name that is not in the registry, listing the valid names.
+std::invalid_argument UnknownFamily(const std::vector<MotionFamily>& all, const std::string& what,
+                                    const std::string& name) {
+  std::string valid;
+  for (const MotionFamily& f : all) valid += (valid.empty() ? "" : ", ") + std::string(f.name);
+  return std::invalid_argument(what + "unknown motion family '" + name + "'; valid: " + valid);
+}
+
+// The kind of parameters a family's sampler returns (always the same kind), drawn from a
+// throw-away generator so that no caller's stream is touched.
+MotionParams KindOf(const MotionFamily& family) {
+  Rng probe(0);
+  return family.sample(probe, {2.0, 4.0, false, false});
+}
+
+// The families a clip draws from, each with its sampling weight: the registry's times the
+// config's factor, looked up once rather than per draw.
+struct WeightedFamilies {
+  std::vector<const MotionFamily*> pool;
+  std::vector<double> weights;
+  double total_weight = 0.0;
+
+  // One family, with probability proportional to its weight (one Uniform draw).
+  const MotionFamily* Draw(Rng& rng) const {
+    double u = rng.Uniform() * total_weight;
+    for (size_t i = 0; i < pool.size(); ++i) {
+      u -= weights[i];
+      if (u < 0.0) return pool[i];
+    }
+    return pool.back();
+  }
+};
+
+// The config's families (all of the registry when it names none) and their weights. Throws
+// std::invalid_argument for an unknown name or a factor that is not finite and > 0.
+WeightedFamilies WeighFamilies(const std::vector<MotionFamily>& all,
+                               const ClipSamplerConfig& config) {
+  WeightedFamilies out;
+  if (config.families.empty()) {
+    for (const MotionFamily& family : all) out.pool.push_back(&family);
+  } else {
+    for (const std::string& name : config.families) {
+      const MotionFamily* family = FindMotionFamily(all, name);
+      if (family == nullptr) throw UnknownFamily(all, "", name);
+      out.pool.push_back(family);
+    }
+  }
+  for (const auto& [name, factor] : config.family_weights) {
+    if (FindMotionFamily(all, name) == nullptr) throw UnknownFamily(all, "family weight: ", name);
+    if (!(std::isfinite(factor) && factor > 0.0)) {
+      std::ostringstream message;
+      message << "family weight of '" << name << "': expected a factor > 0, got " << factor;
+      throw std::invalid_argument(message.str());
+    }
+  }
+  for (const MotionFamily* family : out.pool) {
+    const auto factor = config.family_weights.find(std::string(family->name));
+    out.weights.push_back(family->weight *
+                          (factor == config.family_weights.end() ? 1.0 : factor->second));
+    out.total_weight += out.weights.back();
+  }
+  return out;
+}
+
+// With probability follow_locomotion_share, replaces the pair (a, b) by a follow-up: a
+// locomotion family of the pool, then one of follow_locomotion_families. Returns whether it did.
+// Throws std::invalid_argument for an unknown follow-up name.
+bool DrawFollowUp(Rng& rng, const ClipSamplerConfig& config, const std::vector<MotionFamily>& all,
+                  const std::vector<const MotionFamily*>& pool, const MotionFamily** a,
+                  const MotionFamily** b) {
+  if (!(config.follow_locomotion_share > 0.0 && rng.Bernoulli(config.follow_locomotion_share))) {
+    return false;
+  }
+  std::vector<const MotionFamily*> walks, follow;
+  for (const MotionFamily* family : pool) {
+    if (IsLocomotion(KindOf(*family))) walks.push_back(family);
+  }
+  for (const std::string& name : config.follow_locomotion_families) {
+    const MotionFamily* family = FindMotionFamily(all, name);
+    if (family == nullptr) {
+      throw std::invalid_argument("follow_locomotion_families: unknown motion family '" + name +
+                                  "'");
+    }
+    follow.push_back(family);
+  }
+  if (walks.empty() || follow.empty()) return false;
+  *a = walks[static_cast<size_t>(rng.Uniform() * walks.size()) % walks.size()];
+  *b = follow[static_cast<size_t>(rng.Uniform() * follow.size()) % follow.size()];
+  return true;
+}
+
+// Appends a segment of family `a` and one of `b` to `spec`, together within the clip length; `a`
+// alone when no draw of `b` fits after it. `followed`: the pair is a follow-up (DrawFollowUp).
+void SampleSegmentPair(Rng& rng, const ClipSamplerConfig& config, const MotionFamily& a,
+                       const MotionFamily& b, bool followed, ClipSpec* spec) {
+  // Locomotion followed by locomotion keeps moving through the switch, and so does a follow-up
+  // turn drawn moving; any other pair meets standing still, so the first segment must end at
+  // rest.
+  const bool a_moves = IsLocomotion(KindOf(a));
+  const MotionParams b_kind = KindOf(b);
+  const bool follow_moving = followed && config.follow_moving_share > 0.0 && IsTurn(b_kind) &&
+                             rng.Bernoulli(config.follow_moving_share);
+  const bool keep_moving = a_moves && (IsLocomotion(b_kind) || follow_moving);
+  const SegmentBudget budget_a{1.5, config.max_seconds - 2.0, !keep_moving, true};
+  MotionParams pa = a.sample(rng, budget_a);
+  if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = !keep_moving;
+  const double used = MotionDuration(pa);
+  const SegmentBudget budget_b{std::max(1.5, config.min_seconds - used),
+                               std::max(1.5, config.max_seconds - used), false, false};
+  MotionParams pb = b.sample(rng, budget_b);
+  // Some motions cannot be shorter than a few seconds (a full crouch, three claps): redraw, and
+  // fall back to the first segment alone rather than exceed the clip length.
+  for (int attempt = 0; attempt < 4 && used + MotionDuration(pb) > config.max_seconds + 1e-9;
+       ++attempt) {
+    pb = b.sample(rng, budget_b);
+  }
+  if (used + MotionDuration(pb) > config.max_seconds + 1e-9) {
+    if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = false;
+    spec->segments.push_back({std::string(a.name), pa});
+    return;
+  }
+  if (auto* loco = std::get_if<LocomotionParams>(&pb)) loco->start_moving = false;
+  spec->segments.push_back({std::string(a.name), pa});
+  spec->segments.push_back({std::string(b.name), pb});
+}
 }  // namespace
 
 BodyStyle SampleBodyStyle(Rng& rng) {
@@ -208,204 +453,38 @@ Skeleton ScaledSkeleton(double scale) {
 }
 
 SynthesizedClip SynthesizeClip(const ClipSpec& spec, double fps) {
-  if (spec.segments.empty() || spec.segments.size() > 2) {
-    throw std::invalid_argument("SynthesizeClip: expected 1 or 2 segments, got " +
-                                std::to_string(spec.segments.size()));
-  }
-  if (!(fps >= 10.0 && fps <= 240.0)) {
-    throw std::invalid_argument("SynthesizeClip: fps must be in [10, 240], got " +
-                                std::to_string(fps));
-  }
-  if (!(spec.style.body_scale >= 0.8 && spec.style.body_scale <= 1.2)) {
-    throw std::invalid_argument("SynthesizeClip: style.body_scale must be in [0.8, 1.2], got " +
-                                std::to_string(spec.style.body_scale));
-  }
-  for (const SegmentSpec& segment : spec.segments) {
-    const double d = MotionDuration(segment.params);
-    if (!(d > 0.0 && d <= 30.0)) {
-      throw std::invalid_argument("SynthesizeClip: segment '" + segment.family + "' lasts " +
-                                  std::to_string(d) + " s; expected (0, 30]");
-    }
-  }
+  ValidateClipSpec(spec, fps);
   SynthesizedClip clip;
   clip.fps = fps;
   clip.skeleton = ScaledSkeleton(spec.style.body_scale);
   const BodyGeometry geometry(clip.skeleton);
-  const BodyStyle& style = spec.style;
-  const StartState start = synthesis::StandingStart(geometry, style);
-  const size_t count = spec.segments.size();
   std::vector<int> frames;
   for (const SegmentSpec& segment : spec.segments) frames.push_back(FramesOf(segment.params, fps));
-
-  const MotionParams& first = spec.segments[0].params;
-  const auto* first_loco = std::get_if<LocomotionParams>(&first);
-  const int pre_roll = (first_loco != nullptr && first_loco->start_moving)
-                           ? static_cast<int>(std::lround(spec.pre_roll_seconds * fps))
-                           : 0;
-  const int transition = static_cast<int>(std::lround(spec.transition_seconds * fps));
-  BodyPlan plan;
-  const bool all_gait = IsGait(first) && (count == 1 || IsGait(spec.segments[1].params));
-  if (all_gait) {
-    std::vector<const MotionParams*> params;
-    for (const SegmentSpec& segment : spec.segments) params.push_back(&segment.params);
-    plan = GaitSegments(geometry, style, start, params, frames, pre_roll, spec.transition_seconds,
-                        fps);
-    plan.erase(plan.begin(), plan.begin() + pre_roll);
-  } else {
-    StartState state = start;
-    for (size_t k = 0; k < count; ++k) {
-      const MotionParams& params = spec.segments[k].params;
-      BodyPlan part;
-      if (IsGait(params)) {
-        const int extra = k == 0 ? pre_roll : 0;
-        part = GaitSegments(geometry, style, state, {&params}, {frames[k]}, extra,
-                            spec.transition_seconds, fps);
-        part.erase(part.begin(), part.begin() + extra);
-      } else {
-        const synthesis::SegmentContext context{geometry, style, state, fps};
-        part = GenerateNonGait(context, params, frames[k]);
-      }
-      if (k > 0) BlendContinuation(plan.back(), transition, &part);
-      plan.insert(plan.end(), part.begin(), part.end());
-      state = synthesis::EndState(geometry, plan);
-    }
-  }
-  Reorigin(&plan);
-
-  int begin = 0;
-  for (size_t k = 0; k < count; ++k) {
-    SynthesizedSegment segment;
-    segment.family = spec.segments[k].family;
-    segment.params = spec.segments[k].params;
-    segment.begin_frame = begin;
-    segment.end_frame = begin + frames[k];
-    begin = segment.end_frame;
-    clip.segments.push_back(segment);
-  }
-  clip.switch_frame = count == 2 ? clip.segments[1].begin_frame : -1;
-  clip.poses.resize(plan.size());
-  clip.contacts.resize(plan.size());
-  for (size_t i = 0; i < plan.size(); ++i) {
-    synthesis::SolveBody(geometry, plan[i], &clip.poses[i]);
-    clip.contacts[i] = {plan[i].feet[0].contact, plan[i].feet[1].contact};
-  }
+  const BodyPlan plan = PlanClip(geometry, spec, frames, fps);
+  clip.segments = SegmentsOf(spec, frames);
+  clip.switch_frame = spec.segments.size() == 2 ? clip.segments[1].begin_frame : -1;
+  SolvePlan(geometry, plan, &clip);
   return clip;
 }
 
 ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
-  if (!(config.min_seconds >= 1.4 && config.max_seconds <= 10.0 &&
-        config.min_seconds <= config.max_seconds)) {
-    std::ostringstream message;
-    message << "clip durations: expected 1.4 <= min_seconds <= max_seconds <= 10 s, got "
-            << "min_seconds " << config.min_seconds << " and max_seconds " << config.max_seconds;
-    throw std::invalid_argument(message.str());
-  }
+  ValidateDurations(config);
   const std::vector<MotionFamily> all = MotionFamilies();
-  const auto unknown = [&all](const std::string& what, const std::string& name) {
-    std::string valid;
-    for (const MotionFamily& f : all) valid += (valid.empty() ? "" : ", ") + std::string(f.name);
-    return std::invalid_argument(what + "unknown motion family '" + name + "'; valid: " + valid);
-  };
-  std::vector<const MotionFamily*> pool;
-  if (config.families.empty()) {
-    for (const MotionFamily& family : all) pool.push_back(&family);
-  } else {
-    for (const std::string& name : config.families) {
-      const MotionFamily* family = FindMotionFamily(all, name);
-      if (family == nullptr) throw unknown("", name);
-      pool.push_back(family);
-    }
-  }
-  for (const auto& [name, factor] : config.family_weights) {
-    if (FindMotionFamily(all, name) == nullptr) throw unknown("family weight: ", name);
-    if (!(std::isfinite(factor) && factor > 0.0)) {
-      std::ostringstream message;
-      message << "family weight of '" << name << "': expected a factor > 0, got " << factor;
-      throw std::invalid_argument(message.str());
-    }
-  }
-  // Each pool entry's sampling weight, with its factor: looked up once, not per draw.
-  std::vector<double> weights;
-  double total_weight = 0.0;
-  for (const MotionFamily* family : pool) {
-    const auto factor = config.family_weights.find(std::string(family->name));
-    weights.push_back(family->weight *
-                      (factor == config.family_weights.end() ? 1.0 : factor->second));
-    total_weight += weights.back();
-  }
-  const auto draw_family = [&]() -> const MotionFamily* {
-    double u = rng.Uniform() * total_weight;
-    for (size_t i = 0; i < pool.size(); ++i) {
-      u -= weights[i];
-      if (u < 0.0) return pool[i];
-    }
-    return pool.back();
-  };
-
+  const WeightedFamilies families = WeighFamilies(all, config);
   ClipSpec spec;
   spec.style = SampleBodyStyle(rng);
   spec.transition_seconds = config.transition_seconds;
   const bool two = config.max_seconds >= 3.2 && rng.Bernoulli(config.two_segment_fraction);
   if (!two) {
-    const MotionFamily* family = draw_family();
+    const MotionFamily* family = families.Draw(rng);
     SegmentBudget budget{config.min_seconds, config.max_seconds, false, true};
     spec.segments.push_back({std::string(family->name), family->sample(rng, budget)});
     return spec;
   }
-  const MotionFamily* a = draw_family();
-  const MotionFamily* b = draw_family();
-  // (A sampler always returns the same kind of parameters; a throw-away generator tells which
-  // without touching `rng`.)
-  Rng probe(0);
-  bool followed = false;  // a follow-up: locomotion, then one of follow_locomotion_families
-  if (config.follow_locomotion_share > 0.0 && rng.Bernoulli(config.follow_locomotion_share)) {
-    std::vector<const MotionFamily*> walks, follow;
-    for (const MotionFamily* family : pool) {
-      if (IsLocomotion(family->sample(probe, {2.0, 4.0, false, false}))) walks.push_back(family);
-    }
-    for (const std::string& name : config.follow_locomotion_families) {
-      const MotionFamily* family = FindMotionFamily(all, name);
-      if (family == nullptr) {
-        throw std::invalid_argument("follow_locomotion_families: unknown motion family '" + name +
-                                    "'");
-      }
-      follow.push_back(family);
-    }
-    if (!walks.empty() && !follow.empty()) {
-      a = walks[static_cast<size_t>(rng.Uniform() * walks.size()) % walks.size()];
-      b = follow[static_cast<size_t>(rng.Uniform() * follow.size()) % follow.size()];
-      followed = true;
-    }
-  }
-  // Locomotion followed by locomotion keeps moving through the switch, and so does a follow-up
-  // turn drawn moving; any other pair meets standing still, so the first segment must end at
-  // rest.
-  const bool a_moves = IsLocomotion(a->sample(probe, {2.0, 4.0, false, false}));
-  const MotionParams b_kind = b->sample(probe, {2.0, 4.0, false, false});
-  const bool follow_moving = followed && config.follow_moving_share > 0.0 && IsTurn(b_kind) &&
-                             rng.Bernoulli(config.follow_moving_share);
-  const bool keep_moving = a_moves && (IsLocomotion(b_kind) || follow_moving);
-  const SegmentBudget budget_a{1.5, config.max_seconds - 2.0, !keep_moving, true};
-  MotionParams pa = a->sample(rng, budget_a);
-  if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = !keep_moving;
-  const double used = MotionDuration(pa);
-  const SegmentBudget budget_b{std::max(1.5, config.min_seconds - used),
-                               std::max(1.5, config.max_seconds - used), false, false};
-  MotionParams pb = b->sample(rng, budget_b);
-  // Some motions cannot be shorter than a few seconds (a full crouch, three claps): redraw, and
-  // fall back to the first segment alone rather than exceed the clip length.
-  for (int attempt = 0; attempt < 4 && used + MotionDuration(pb) > config.max_seconds + 1e-9;
-       ++attempt) {
-    pb = b->sample(rng, budget_b);
-  }
-  if (used + MotionDuration(pb) > config.max_seconds + 1e-9) {
-    if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = false;
-    spec.segments.push_back({std::string(a->name), pa});
-    return spec;
-  }
-  if (auto* loco = std::get_if<LocomotionParams>(&pb)) loco->start_moving = false;
-  spec.segments.push_back({std::string(a->name), pa});
-  spec.segments.push_back({std::string(b->name), pb});
+  const MotionFamily* a = families.Draw(rng);
+  const MotionFamily* b = families.Draw(rng);
+  const bool followed = DrawFollowUp(rng, config, all, families.pool, &a, &b);
+  SampleSegmentPair(rng, config, *a, *b, followed, &spec);
   return spec;
 }
 

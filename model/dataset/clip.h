@@ -108,18 +108,18 @@ struct ClipSamplerConfig {
   double transition_seconds = 0.4;     // s
   std::vector<std::string> families;   // registry names to draw from; empty = all
   // Registry name -> factor on that family's sampling weight (absent: 1), e.g. to draw turns,
-  // whose angle the caption sets, more often (measured for the default model's AR stage and not
-  // used there: launch/train_default_model.sh). Empty draws exactly as before.
+  // whose angle the caption sets, more often. Empty: the registry's weights.
   std::map<std::string, double> family_weights;
   // Follow-ups: this share of the two-segment clips is a locomotion segment (walking, running,
   // any gait that travels) followed by one of follow_locomotion_families. Drawn uniformly,
   // such a pair is rare (~1 in 60 for a walk then a turn), yet it is what a stream does when a
-  // prompt is appended to a walk. 0 draws exactly as before.
+  // prompt is appended to a walk. 0: no follow-ups, and no random draw for them.
   double follow_locomotion_share = 0.0;
   std::vector<std::string> follow_locomotion_families = {"turn_in_place"};
   // Of the follow-ups that are a turn (turn_in_place, spin), this share does not stop first: the
   // locomotion's commands cross-fade into the turn's, so the turn begins mid-stride, as when a
-  // turn is asked for while walking. The others stop, then turn. 0 draws exactly as before.
+  // turn is asked for while walking. The others stop, then turn. 0: every follow-up stops first,
+  // and no random draw decides it.
   double follow_moving_share = 0.0;
 };
 

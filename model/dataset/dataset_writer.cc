@@ -20,6 +20,7 @@
 #include "model/dataset/captions.h"
 #include "model/motion/motion_codec.h"
 #include "model/motion/npy.h"
+#include "msgs/clock.h"
 
 namespace kinema::model {
 namespace {
@@ -44,110 +45,121 @@ const char* DirectionName(TravelDirection d) {
   return "?";
 }
 
+json ParamsJson(const IdleParams& p) {
+  return {{"duration", p.duration},
+          {"sway_amplitude", p.sway_amplitude},
+          {"sway_period", p.sway_period},
+          {"look_amplitude", p.look_amplitude},
+          {"look_period", p.look_period},
+          {"breathing", p.breathing},
+          {"phase", p.phase}};
+}
+
+json ParamsJson(const LocomotionParams& p) {
+  static const char* kGaits[] = {"walk", "jog", "run"};
+  static const char* kPaths[] = {"straight", "curve", "circle"};
+  return {{"gait", kGaits[static_cast<int>(p.gait)]},
+          {"direction", DirectionName(p.direction)},
+          {"path", kPaths[static_cast<int>(p.path)]},
+          {"speed", p.speed},
+          {"cadence", p.cadence},
+          {"stride_scale", p.stride_scale},
+          {"turn_rate", p.turn_rate},
+          {"step_width", p.step_width},
+          {"arm_swing", p.arm_swing},
+          {"lean", p.lean},
+          {"bounce", p.bounce},
+          {"duration", p.duration},
+          {"start_moving", p.start_moving},
+          {"stop_at_end", p.stop_at_end}};
+}
+
+json ParamsJson(const TurnParams& p) {
+  return {{"angle", p.angle}, {"duration", p.duration}, {"spin", p.spin}, {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const JumpParams& p) {
+  return {{"count", p.count},
+          {"distance", p.distance},
+          {"direction", p.direction},
+          {"height", p.height},
+          {"crouch_depth", p.crouch_depth},
+          {"landing_depth", p.landing_depth},
+          {"turn", p.turn},
+          {"rest", p.rest},
+          {"tempo", p.tempo},
+          {"arm_swing", p.arm_swing},
+          {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const SquatParams& p) {
+  return {{"count", p.count},
+          {"depth", p.depth},
+          {"down_time", p.down_time},
+          {"hold", p.hold},
+          {"up_time", p.up_time},
+          {"rest", p.rest},
+          {"arms_forward", p.arms_forward},
+          {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const CrouchParams& p) {
+  return {{"depth", p.depth},     {"down_time", p.down_time},           {"hold", p.hold},
+          {"up_time", p.up_time}, {"hands_on_knees", p.hands_on_knees}, {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const WaveParams& p) {
+  return {{"hand", SideName(p.hand)}, {"waves", p.waves},       {"frequency", p.frequency},
+          {"amplitude", p.amplitude}, {"overhead", p.overhead}, {"raise_time", p.raise_time},
+          {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const RaiseArmsParams& p) {
+  static const char* kStyles[] = {"forward", "sideways", "overhead"};
+  return {{"arms", SideName(p.arms)}, {"style", kStyles[static_cast<int>(p.style)]},
+          {"count", p.count},         {"raise_time", p.raise_time},
+          {"hold", p.hold},           {"lower_time", p.lower_time},
+          {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const ReachParams& p) {
+  return {{"hand", SideName(p.hand)},     {"height", p.height},
+          {"distance", p.distance},       {"lean", p.lean},
+          {"reach_time", p.reach_time},   {"hold", p.hold},
+          {"return_time", p.return_time}, {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const KickParams& p) {
+  return {{"leg", SideName(p.leg)}, {"count", p.count}, {"height", p.height},
+          {"speed", p.speed},       {"rest", p.rest},   {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const PunchParams& p) {
+  return {{"hand", SideName(p.hand)},
+          {"count", p.count},
+          {"interval", p.interval},
+          {"height", p.height},
+          {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const ClapParams& p) {
+  return {{"count", p.count},
+          {"frequency", p.frequency},
+          {"overhead", p.overhead},
+          {"lead_in", p.lead_in}};
+}
+
+json ParamsJson(const SidestepParams& p) {
+  return {{"direction", DirectionName(p.direction)},
+          {"count", p.count},
+          {"step_length", p.step_length},
+          {"step_time", p.step_time},
+          {"lead_in", p.lead_in}};
+}
+
+// Every field of the parameters, by name.
 json ParamsJson(const MotionParams& params) {
-  struct Visitor {
-    json operator()(const IdleParams& p) const {
-      return {{"duration", p.duration},
-              {"sway_amplitude", p.sway_amplitude},
-              {"sway_period", p.sway_period},
-              {"look_amplitude", p.look_amplitude},
-              {"look_period", p.look_period},
-              {"breathing", p.breathing},
-              {"phase", p.phase}};
-    }
-    json operator()(const LocomotionParams& p) const {
-      static const char* kGaits[] = {"walk", "jog", "run"};
-      static const char* kPaths[] = {"straight", "curve", "circle"};
-      return {{"gait", kGaits[static_cast<int>(p.gait)]},
-              {"direction", DirectionName(p.direction)},
-              {"path", kPaths[static_cast<int>(p.path)]},
-              {"speed", p.speed},
-              {"cadence", p.cadence},
-              {"stride_scale", p.stride_scale},
-              {"turn_rate", p.turn_rate},
-              {"step_width", p.step_width},
-              {"arm_swing", p.arm_swing},
-              {"lean", p.lean},
-              {"bounce", p.bounce},
-              {"duration", p.duration},
-              {"start_moving", p.start_moving},
-              {"stop_at_end", p.stop_at_end}};
-    }
-    json operator()(const TurnParams& p) const {
-      return {
-          {"angle", p.angle}, {"duration", p.duration}, {"spin", p.spin}, {"lead_in", p.lead_in}};
-    }
-    json operator()(const JumpParams& p) const {
-      return {{"count", p.count},
-              {"distance", p.distance},
-              {"direction", p.direction},
-              {"height", p.height},
-              {"crouch_depth", p.crouch_depth},
-              {"landing_depth", p.landing_depth},
-              {"turn", p.turn},
-              {"rest", p.rest},
-              {"tempo", p.tempo},
-              {"arm_swing", p.arm_swing},
-              {"lead_in", p.lead_in}};
-    }
-    json operator()(const SquatParams& p) const {
-      return {{"count", p.count},
-              {"depth", p.depth},
-              {"down_time", p.down_time},
-              {"hold", p.hold},
-              {"up_time", p.up_time},
-              {"rest", p.rest},
-              {"arms_forward", p.arms_forward},
-              {"lead_in", p.lead_in}};
-    }
-    json operator()(const CrouchParams& p) const {
-      return {{"depth", p.depth},     {"down_time", p.down_time},           {"hold", p.hold},
-              {"up_time", p.up_time}, {"hands_on_knees", p.hands_on_knees}, {"lead_in", p.lead_in}};
-    }
-    json operator()(const WaveParams& p) const {
-      return {{"hand", SideName(p.hand)}, {"waves", p.waves},       {"frequency", p.frequency},
-              {"amplitude", p.amplitude}, {"overhead", p.overhead}, {"raise_time", p.raise_time},
-              {"lead_in", p.lead_in}};
-    }
-    json operator()(const RaiseArmsParams& p) const {
-      static const char* kStyles[] = {"forward", "sideways", "overhead"};
-      return {{"arms", SideName(p.arms)}, {"style", kStyles[static_cast<int>(p.style)]},
-              {"count", p.count},         {"raise_time", p.raise_time},
-              {"hold", p.hold},           {"lower_time", p.lower_time},
-              {"lead_in", p.lead_in}};
-    }
-    json operator()(const ReachParams& p) const {
-      return {{"hand", SideName(p.hand)},     {"height", p.height},
-              {"distance", p.distance},       {"lean", p.lean},
-              {"reach_time", p.reach_time},   {"hold", p.hold},
-              {"return_time", p.return_time}, {"lead_in", p.lead_in}};
-    }
-    json operator()(const KickParams& p) const {
-      return {{"leg", SideName(p.leg)}, {"count", p.count}, {"height", p.height},
-              {"speed", p.speed},       {"rest", p.rest},   {"lead_in", p.lead_in}};
-    }
-    json operator()(const PunchParams& p) const {
-      return {{"hand", SideName(p.hand)},
-              {"count", p.count},
-              {"interval", p.interval},
-              {"height", p.height},
-              {"lead_in", p.lead_in}};
-    }
-    json operator()(const ClapParams& p) const {
-      return {{"count", p.count},
-              {"frequency", p.frequency},
-              {"overhead", p.overhead},
-              {"lead_in", p.lead_in}};
-    }
-    json operator()(const SidestepParams& p) const {
-      return {{"direction", DirectionName(p.direction)},
-              {"count", p.count},
-              {"step_length", p.step_length},
-              {"step_time", p.step_time},
-              {"lead_in", p.lead_in}};
-    }
-  };
-  return std::visit(Visitor{}, params);
+  return std::visit([](const auto& p) { return ParamsJson(p); }, params);
 }
 
 std::string IdOf(int64_t index) {
@@ -261,6 +273,197 @@ const char* SplitName(Split s) {
   return s == Split::kTrain ? "train" : s == Split::kVal ? "val" : "test";
 }
 
+// Creates the layout's folders in `root`, after removing a previous data set's files.
+void PrepareFolder(const fs::path& root) {
+  RemovePreviousDataset(root);
+  for (const char* sub : kLayoutFolders) {
+    std::error_code error;
+    fs::create_directories(root / sub, error);
+    if (error) {
+      throw std::runtime_error((root / sub).string() + ": cannot create: " + error.message());
+    }
+  }
+}
+
+// What the reductions need of one clip, kept from its worker until every clip is written.
+struct ClipRecord {
+  Moments moments;  // of the stored features; training clips only
+  Split split = Split::kTrain;
+  int64_t frames = 0;
+  std::vector<std::string> families;  // per segment
+  std::vector<std::string> heldout;   // held-out captions
+};
+
+// The features as motions/<id>.npy stores them: float32, row-major [T * 272].
+std::vector<float> StoredFeatures(const FeatureMatrix& features) {
+  std::vector<float> data(static_cast<size_t>(features.rows()) * kFeatureDim);
+  for (Eigen::Index r = 0; r < features.rows(); ++r) {
+    for (int c = 0; c < kFeatureDim; ++c) {
+      data[static_cast<size_t>(r) * kFeatureDim + c] = static_cast<float>(features(r, c));
+    }
+  }
+  return data;
+}
+
+// Writes the files of one clip and returns its record.
+ClipRecord WriteClip(const fs::path& root, const DatasetClip& clip) {
+  const int64_t t = clip.features.rows();
+  const std::vector<float> data = StoredFeatures(clip.features);
+  WriteNpy((root / "motions" / (clip.id + ".npy")).string(), {t, kFeatureDim}, data);
+  WriteText(root / "texts" / (clip.id + ".txt"), clip.text_lines);
+  if (!clip.segments_json.empty()) {
+    WriteString(root / "segments" / (clip.id + ".json"), clip.segments_json);
+    WriteText(root / "stream_texts" / (clip.id + ".txt"), {clip.stream_line});
+  }
+  ClipRecord record;
+  if (clip.split == Split::kTrain) {
+    // Statistics of what is stored: the float32 values.
+    FeatureMatrix stored(t, kFeatureDim);
+    for (Eigen::Index r = 0; r < t; ++r) {
+      for (int c = 0; c < kFeatureDim; ++c) {
+        stored(r, c) = data[static_cast<size_t>(r) * kFeatureDim + c];
+      }
+    }
+    record.moments.Add(stored);
+  }
+  record.split = clip.split;
+  record.frames = t;
+  for (const auto& segment : clip.clip.segments) record.families.push_back(segment.family);
+  record.heldout = clip.heldout;
+  return record;
+}
+
+// Generates and writes clips [0, config.count) on config.threads workers, calling `progress`
+// (may be empty) from this thread about four times a second. A worker's exception stops the
+// others and is re-thrown here once they have stopped.
+std::vector<ClipRecord> WriteClips(const fs::path& root, const DatasetConfig& config,
+                                   const std::function<void(const DatasetProgress&)>& progress,
+                                   std::chrono::steady_clock::time_point start) {
+  const int64_t n = config.count;
+  std::vector<ClipRecord> records(static_cast<size_t>(n));
+  std::atomic<int64_t> next{0}, done{0}, frame_total{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto worker = [&]() {
+    try {
+      for (int64_t i = next++; i < n && !failed; i = next++) {
+        ClipRecord& record = records[static_cast<size_t>(i)];
+        record = WriteClip(root, GenerateDatasetClip(config, i));
+        frame_total += record.frames;
+        ++done;
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (!error) error = std::current_exception();
+      failed = true;
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < config.threads; ++t) threads.emplace_back(worker);
+  for (int tick = 1; done < n && !failed; ++tick) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (progress && tick % 5 == 0 && done < n) {
+      progress({done.load(), n, frame_total.load(), msgs::SecondsSince(start)});
+    }
+  }
+  for (std::thread& t : threads) t.join();
+  if (error) std::rethrow_exception(error);
+  return records;
+}
+
+// The records reduced in clip order, so that the result does not depend on the thread count.
+struct Reduction {
+  Moments train;  // over every frame of the training split
+  DatasetSummary summary;
+  std::map<std::string, std::vector<std::string>> split_ids;  // "train", "val", "test"
+  std::vector<std::string> heldout_lines;                     // "<id>\t<caption>"
+};
+
+Reduction ReduceInClipOrder(const std::vector<ClipRecord>& records) {
+  Reduction out;
+  for (size_t k = 0; k < records.size(); ++k) {
+    const ClipRecord& record = records[k];
+    out.train.Merge(record.moments);
+    const std::string id = IdOf(static_cast<int64_t>(k));
+    out.split_ids[SplitName(record.split)].push_back(id);
+    out.summary.frames += record.frames;
+    out.summary.two_segment_clips += record.families.size() == 2;
+    for (const std::string& family : record.families) ++out.summary.family_counts[family];
+    for (const std::string& caption : record.heldout) {
+      out.heldout_lines.push_back(id + "\t" + caption);
+    }
+  }
+  out.summary.clips = static_cast<int64_t>(records.size());
+  return out;
+}
+
+// Writes train.txt, val.txt and test.txt and counts them into the summary, and
+// heldout_captions.txt.
+void WriteSplitLists(const fs::path& root, Reduction* reduction) {
+  for (const char* name : {"train", "val", "test"}) {
+    WriteText(root / (std::string(name) + ".txt"), reduction->split_ids[name]);
+    reduction->summary.split_counts[name] = static_cast<int64_t>(reduction->split_ids[name].size());
+  }
+  WriteText(root / "heldout_captions.txt", reduction->heldout_lines);
+}
+
+// Writes mean.npy and std.npy: the per-dimension mean, and per feature group the mean of the
+// per-dimension population std, floored at `std_floor` (0 and 1 when there is no training frame).
+void WriteStatistics(const fs::path& root, const Moments& train, double std_floor) {
+  std::vector<float> mean(kFeatureDim, 0.0f), stddev(kFeatureDim, 1.0f);
+  for (const auto& [begin, end] : kFeatureGroups) {
+    if (train.n == 0) break;
+    double group_std = 0.0;
+    for (int c = begin; c < end; ++c) {
+      mean[c] = static_cast<float>(train.mean[c]);
+      group_std += std::sqrt(train.m2[c] / static_cast<double>(train.n)) / (end - begin);
+    }
+    for (int c = begin; c < end; ++c) {
+      stddev[c] = static_cast<float>(std::max(group_std, std_floor));
+    }
+  }
+  WriteNpy((root / "mean.npy").string(), {kFeatureDim}, mean);
+  WriteNpy((root / "std.npy").string(), {kFeatureDim}, stddev);
+}
+
+// dataset.json: the format, the counts and the settings the data set was generated with.
+json DatasetMetadata(const DatasetConfig& config, const DatasetSummary& summary,
+                     int64_t train_frames) {
+  json meta;
+  meta["format"] = "kinema-procedural-humanml3d-272";
+  meta["version"] = kDatasetFormatVersion;
+  meta["seed"] = config.seed;
+  meta["count"] = config.count;
+  meta["fps"] = kSynthesisFps;
+  meta["feature_dim"] = kFeatureDim;
+  meta["frames"] = summary.frames;
+  meta["hours"] = static_cast<double>(summary.frames) / kSynthesisFps / 3600.0;
+  meta["two_segment_clips"] = summary.two_segment_clips;
+  meta["splits"] = summary.split_counts;
+  meta["families"] = summary.family_counts;
+  meta["train_frames_for_statistics"] = train_frames;
+  meta["std_floor"] = config.std_floor;
+  meta["std"] = "mean of the per-dimension population std over each feature group";
+  meta["settings"] = {{"min_seconds", config.clips.min_seconds},
+                      {"max_seconds", config.clips.max_seconds},
+                      {"two_segment_fraction", config.clips.two_segment_fraction},
+                      {"follow_locomotion_share", config.clips.follow_locomotion_share},
+                      {"follow_locomotion_families", config.clips.follow_locomotion_families},
+                      {"follow_moving_share", config.clips.follow_moving_share},
+                      {"transition_seconds", config.clips.transition_seconds},
+                      {"families", config.clips.families},
+                      {"val_fraction", config.val_fraction},
+                      {"test_fraction", config.test_fraction},
+                      {"captions_per_clip", config.captions_per_clip},
+                      {"heldout_captions", config.heldout_captions}};
+  // Only when set: a data set drawn with the registry's weights keeps the metadata it had.
+  if (!config.clips.family_weights.empty()) {
+    meta["settings"]["family_weights"] = config.clips.family_weights;
+  }
+  return meta;
+}
+
 }  // namespace
 
 std::function<void(const DatasetProgress&)> ProgressPrinter(std::FILE* stream) {
@@ -358,154 +561,17 @@ DatasetSummary WriteDataset(const std::string& directory, const DatasetConfig& c
     SampleClipSpec(probe, config.clips);
   }
   const fs::path root(directory);
-  RemovePreviousDataset(root);
-  for (const char* sub : kLayoutFolders) {
-    std::error_code error;
-    fs::create_directories(root / sub, error);
-    if (error) {
-      throw std::runtime_error((root / sub).string() + ": cannot create: " + error.message());
-    }
-  }
-  const int64_t n = config.count;
-  std::vector<Moments> moments(static_cast<size_t>(n));
-  std::vector<Split> splits(static_cast<size_t>(n));
-  std::vector<int64_t> frames(static_cast<size_t>(n), 0);
-  std::vector<std::vector<std::string>> families(static_cast<size_t>(n));
-  std::vector<std::vector<std::string>> heldout(static_cast<size_t>(n));
-  std::atomic<int64_t> next{0}, done{0}, frame_total{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-
-  const auto worker = [&]() {
-    try {
-      for (int64_t i = next++; i < n && !failed; i = next++) {
-        DatasetClip clip = GenerateDatasetClip(config, i);
-        const size_t k = static_cast<size_t>(i);
-        const int64_t t = clip.features.rows();
-        std::vector<float> data(static_cast<size_t>(t) * kFeatureDim);
-        for (Eigen::Index r = 0; r < clip.features.rows(); ++r) {
-          for (int c = 0; c < kFeatureDim; ++c) {
-            data[static_cast<size_t>(r) * kFeatureDim + c] =
-                static_cast<float>(clip.features(r, c));
-          }
-        }
-        WriteNpy((root / "motions" / (clip.id + ".npy")).string(), {t, kFeatureDim}, data);
-        WriteText(root / "texts" / (clip.id + ".txt"), clip.text_lines);
-        if (!clip.segments_json.empty()) {
-          WriteString(root / "segments" / (clip.id + ".json"), clip.segments_json);
-          WriteText(root / "stream_texts" / (clip.id + ".txt"), {clip.stream_line});
-        }
-        if (clip.split == Split::kTrain) {
-          // Statistics of what is stored: the float32 values.
-          FeatureMatrix stored(t, kFeatureDim);
-          for (Eigen::Index r = 0; r < t; ++r) {
-            for (int c = 0; c < kFeatureDim; ++c) {
-              stored(r, c) = data[static_cast<size_t>(r) * kFeatureDim + c];
-            }
-          }
-          moments[k].Add(stored);
-        }
-        splits[k] = clip.split;
-        frames[k] = t;
-        for (const auto& segment : clip.clip.segments) families[k].push_back(segment.family);
-        heldout[k] = clip.heldout;
-        frame_total += t;
-        ++done;
-      }
-    } catch (...) {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (!error) error = std::current_exception();
-      failed = true;
-    }
-  };
-
+  PrepareFolder(root);
   const auto start = std::chrono::steady_clock::now();
-  const auto elapsed = [&]() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < config.threads; ++t) threads.emplace_back(worker);
-  for (int tick = 1; done < n && !failed; ++tick) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (progress && tick % 5 == 0 && done < n) {
-      progress({done.load(), n, frame_total.load(), elapsed()});
-    }
-  }
-  for (std::thread& t : threads) t.join();
-  if (error) std::rethrow_exception(error);
-
-  // Reductions in clip order: deterministic whatever the thread count.
-  Moments train;
-  DatasetSummary summary;
-  std::map<std::string, std::vector<std::string>> split_ids;
-  std::vector<std::string> heldout_lines;
-  for (int64_t i = 0; i < n; ++i) {
-    const size_t k = static_cast<size_t>(i);
-    train.Merge(moments[k]);
-    const std::string id = IdOf(i);
-    split_ids[SplitName(splits[k])].push_back(id);
-    summary.frames += frames[k];
-    summary.two_segment_clips += families[k].size() == 2;
-    for (const std::string& family : families[k]) ++summary.family_counts[family];
-    for (const std::string& caption : heldout[k]) heldout_lines.push_back(id + "\t" + caption);
-  }
-  summary.clips = n;
-  for (const char* name : {"train", "val", "test"}) {
-    WriteText(root / (std::string(name) + ".txt"), split_ids[name]);
-    summary.split_counts[name] = static_cast<int64_t>(split_ids[name].size());
-  }
-  WriteText(root / "heldout_captions.txt", heldout_lines);
-  std::vector<float> mean(kFeatureDim, 0.0f), stddev(kFeatureDim, 1.0f);
-  for (const auto& [begin, end] : kFeatureGroups) {
-    if (train.n == 0) break;
-    double group_std = 0.0;
-    for (int c = begin; c < end; ++c) {
-      mean[c] = static_cast<float>(train.mean[c]);
-      group_std += std::sqrt(train.m2[c] / static_cast<double>(train.n)) / (end - begin);
-    }
-    for (int c = begin; c < end; ++c) {
-      stddev[c] = static_cast<float>(std::max(group_std, config.std_floor));
-    }
-  }
-  WriteNpy((root / "mean.npy").string(), {kFeatureDim}, mean);
-  WriteNpy((root / "std.npy").string(), {kFeatureDim}, stddev);
-
-  json meta;
-  meta["format"] = "kinema-procedural-humanml3d-272";
-  meta["version"] = kDatasetFormatVersion;
-  meta["seed"] = config.seed;
-  meta["count"] = n;
-  meta["fps"] = kSynthesisFps;
-  meta["feature_dim"] = kFeatureDim;
-  meta["frames"] = summary.frames;
-  meta["hours"] = static_cast<double>(summary.frames) / kSynthesisFps / 3600.0;
-  meta["two_segment_clips"] = summary.two_segment_clips;
-  meta["splits"] = summary.split_counts;
-  meta["families"] = summary.family_counts;
-  meta["train_frames_for_statistics"] = train.n;
-  meta["std_floor"] = config.std_floor;
-  meta["std"] = "mean of the per-dimension population std over each feature group";
-  meta["settings"] = {{"min_seconds", config.clips.min_seconds},
-                      {"max_seconds", config.clips.max_seconds},
-                      {"two_segment_fraction", config.clips.two_segment_fraction},
-                      {"follow_locomotion_share", config.clips.follow_locomotion_share},
-                      {"follow_locomotion_families", config.clips.follow_locomotion_families},
-                      {"follow_moving_share", config.clips.follow_moving_share},
-                      {"transition_seconds", config.clips.transition_seconds},
-                      {"families", config.clips.families},
-                      {"val_fraction", config.val_fraction},
-                      {"test_fraction", config.test_fraction},
-                      {"captions_per_clip", config.captions_per_clip},
-                      {"heldout_captions", config.heldout_captions}};
-  // Only when set: a data set drawn with the registry's weights keeps the metadata it had.
-  if (!config.clips.family_weights.empty()) {
-    meta["settings"]["family_weights"] = config.clips.family_weights;
-  }
-  WriteString(root / "dataset.json", meta.dump(2) + "\n");
-  summary.seconds = elapsed();
-  if (progress) progress({n, n, summary.frames, summary.seconds});
-  return summary;
+  Reduction reduction = ReduceInClipOrder(WriteClips(root, config, progress, start));
+  WriteSplitLists(root, &reduction);
+  WriteStatistics(root, reduction.train, config.std_floor);
+  const DatasetSummary& summary = reduction.summary;
+  WriteString(root / "dataset.json",
+              DatasetMetadata(config, summary, reduction.train.n).dump(2) + "\n");
+  reduction.summary.seconds = msgs::SecondsSince(start);
+  if (progress) progress({summary.clips, summary.clips, summary.frames, summary.seconds});
+  return reduction.summary;
 }
 
 DatasetFileStats MeasureDatasetFiles(const std::string& directory, int64_t max_clips) {

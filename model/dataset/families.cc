@@ -152,7 +152,10 @@ MotionParams SampleWalkCircle(Rng& rng, const SegmentBudget& budget) {
 MotionParams SampleTurn(Rng& rng, const SegmentBudget& budget) {
   TurnParams p;
   const double angles[] = {45.0, 90.0, 135.0, 180.0};
-  p.angle = rng.Sign() * (angles[rng.UniformInt(4)] + rng.Uniform(-4.0, 4.0)) * kDeg;
+  // One draw per statement: the order of the draws is part of the data set.
+  const double sign = rng.Sign();
+  const double nominal = angles[rng.UniformInt(4)];
+  p.angle = sign * (nominal + rng.Uniform(-4.0, 4.0)) * kDeg;
   p.duration = std::clamp(std::abs(p.angle) / rng.Uniform(1.0, 1.6), 0.8, 3.5);
   p.lead_in = rng.Uniform(0.2, 0.8);
   p.spin = false;
@@ -162,7 +165,9 @@ MotionParams SampleTurn(Rng& rng, const SegmentBudget& budget) {
 MotionParams SampleSpin(Rng& rng, const SegmentBudget& budget) {
   TurnParams p;
   const double angles[] = {180.0, 360.0, 360.0, 540.0, 720.0};
-  p.angle = rng.Sign() * (angles[rng.UniformInt(5)] + rng.Uniform(-5.0, 5.0)) * kDeg;
+  const double sign = rng.Sign();
+  const double nominal = angles[rng.UniformInt(5)];
+  p.angle = sign * (nominal + rng.Uniform(-5.0, 5.0)) * kDeg;
   p.duration = std::clamp(std::abs(p.angle) / rng.Uniform(3.0, 5.0), 0.6, 4.0);
   p.lead_in = rng.Uniform(0.2, 0.8);
   p.spin = true;
@@ -208,7 +213,8 @@ MotionParams SampleJumpBackward(Rng& rng, const SegmentBudget& budget) {
 MotionParams SampleJumpSideways(Rng& rng, const SegmentBudget& budget) {
   JumpParams p = DrawJump(rng);
   p.distance = rng.Uniform(0.2, 0.6);
-  p.direction = rng.Sign() * 0.5 * kPi + rng.TruncatedNormal(0.0, 0.08, -0.2, 0.2);
+  const double side = rng.Sign();
+  p.direction = side * 0.5 * kPi + rng.TruncatedNormal(0.0, 0.08, -0.2, 0.2);
   return Fit(p, &p.count, &p.lead_in, 4, budget);
 }
 

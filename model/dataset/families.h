@@ -1,6 +1,6 @@
-// The motion families of the procedural data set (issue 6): one plain parameter struct per kind
-// of motion, a variant that holds any of them, and the explicit registry of families, each with
-// a sampler of randomised parameters.
+// The motion families of the procedural data set: one plain parameter struct per kind of motion,
+// a variant that holds any of them, and the explicit registry of families, each with a sampler
+// of randomised parameters.
 //
 // Conventions (../shared/REPRESENTATION.md): world Y up, the body faces +Z at the start of a
 // segment, metres, seconds, radians. Left is +X. Angles about Y are positive to the LEFT, i.e.

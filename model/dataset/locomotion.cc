@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "model/dataset/curves.h"
 #include "model/dataset/upper_body.h"
@@ -77,7 +78,7 @@ FootTarget SwingBetween(const BodyGeometry& geometry, int side, const Stance& a,
   const double yaw_b0 = a1.yaw + WrapAngle(b0.yaw - a1.yaw);
   const double yaw =
       Hermite(a1.yaw, (a1.yaw - a0.yaw) * scale, yaw_b0, (b1.yaw - b0.yaw) * scale, s);
-  target.pose.rotation = RotationY(yaw) * RotX(pitch);
+  target.pose.rotation = RotationY(yaw) * RotationX(pitch);
   target.pose.yaw = yaw;
   // Mid-swing the foot follows the shank (toes relaxed, slightly pointed) instead of keeping a
   // world orientation, which would bend the ankle far when the heel kicks up behind.
@@ -107,104 +108,113 @@ double TimeOfPhase(const std::vector<double>& phase, double fps, double target) 
   return (static_cast<double>(i - 1) + w) / fps;
 }
 
-enum class GaitKind { kWalk, kBackward, kSideways, kRun };
+enum class GaitKind { kWalk, kBackward, kSideways };
 
-// The gait command of a locomotion segment at the current speed (before ramps).
-GaitCommand GaitFor(const BodyGeometry& geometry, const BodyStyle& style, const LocomotionParams& p,
-                    double speed) {
-  GaitCommand c;
-  Vector2d dir(0.0, 1.0);
+// The direction of travel in the heading frame (x left, y forward) and the walk it takes.
+struct Travel {
+  Vector2d direction = Vector2d(0.0, 1.0);
   GaitKind kind = GaitKind::kWalk;
-  switch (p.direction) {
-    case TravelDirection::kForward:
-      break;
-    case TravelDirection::kBackward:
-      dir = Vector2d(0.0, -1.0);
-      kind = GaitKind::kBackward;
-      break;
-    case TravelDirection::kLeft:
-      dir = Vector2d(1.0, 0.0);
-      kind = GaitKind::kSideways;
-      break;
-    case TravelDirection::kRight:
-      dir = Vector2d(-1.0, 0.0);
-      kind = GaitKind::kSideways;
-      break;
-  }
-  // Running shape blends in between 1.7 and 2.3 m/s (the walk-run transition is near 2 m/s).
-  const double run =
-      (p.gait == Gait::kWalk || kind != GaitKind::kWalk) ? 0.0 : SmoothStep(1.7, 2.3, speed);
-  const double scale = geometry.leg_length / 0.83;
-  c.velocity = dir * speed;
-  c.turn_lean = 0.0;
-  c.toe_out = style.toe_out;
-  c.step_width = p.step_width;
-  const double energy = style.energy;
+};
 
-  // Walking, by direction.
-  GaitCommand w = c;
+Travel TravelFor(TravelDirection direction) {
+  switch (direction) {
+    case TravelDirection::kForward:
+      return {Vector2d(0.0, 1.0), GaitKind::kWalk};
+    case TravelDirection::kBackward:
+      return {Vector2d(0.0, -1.0), GaitKind::kBackward};
+    case TravelDirection::kLeft:
+      return {Vector2d(1.0, 0.0), GaitKind::kSideways};
+    case TravelDirection::kRight:
+      return {Vector2d(-1.0, 0.0), GaitKind::kSideways};
+  }
+  return {};
+}
+
+// Walking forward at `speed`: writes the gait's shape into `w` and returns its cadence, steps/min.
+double ShapeForwardWalk(const BodyGeometry& geometry, const LocomotionParams& p, double speed,
+                        double energy, GaitCommand* w) {
+  // Walk ratio (step length / cadence) ~ 0.0065 m per step/min (Sekiya & Nagasaki 1998),
+  // scaled with leg length: v = ratio * c^2 / 60.
+  const double scale = geometry.leg_length / 0.83;
+  const double ratio = 0.0065 * scale * p.stride_scale;
+  const double cadence_spm = std::sqrt(60.0 * std::max(speed, 0.0) / ratio);
+  w->duty = std::clamp(0.62 - 0.04 * (speed - 1.3), 0.57, 0.66);
+  w->land_pitch = -0.22 - 0.05 * speed;
+  w->lift_pitch = std::min(1.2, 0.55 + 0.35 * speed);
+  w->heel_rise = 0.5;
+  w->place_fraction = 0.4;
+  w->swing_height = 0.035 + 0.02 * speed;
+  w->swing_peak = 0.4;
+  w->lean = 0.02 + 0.015 * speed;
+  w->arm_swing = (0.18 + 0.12 * speed) * energy;
+  w->elbow = 0.25 + 0.12 * speed;
+  w->elbow_swing = 0.12 + 0.05 * speed;
+  w->pelvis_yaw = 0.03 + 0.025 * speed;
+  w->pelvis_roll = 0.04 + 0.01 * speed;
+  w->sway = std::max(0.008, 0.03 - 0.008 * speed) * energy;
+  return cadence_spm;
+}
+
+// Walking backward: toes first, leaving on the heel. Returns the cadence, steps/min.
+double ShapeBackwardWalk(double speed, double energy, GaitCommand* w) {
+  w->duty = 0.64;
+  w->land_pitch = 0.25;   // toes first
+  w->lift_pitch = -0.15;  // leaves on the heel
+  w->heel_rise = 0.6;
+  w->place_fraction = 0.55;
+  w->swing_height = 0.05;
+  w->lean = -0.02;
+  w->arm_swing = -(0.12 + 0.1 * speed) * energy;
+  w->elbow = 0.3;
+  w->pelvis_yaw = -(0.02 + 0.02 * speed);
+  w->pelvis_roll = 0.035;
+  w->sway = 0.02 * energy;
+  return 70.0 + 45.0 * speed;
+}
+
+// Walking sideways: flat-footed steps, the feet less turned out. Returns the cadence, steps/min.
+double ShapeSidewaysWalk(const BodyStyle& style, double speed, double energy, GaitCommand* w) {
+  w->duty = 0.66;
+  w->land_pitch = 0.0;
+  w->lift_pitch = 0.3;
+  w->heel_rise = 0.6;
+  w->place_fraction = 0.5;
+  w->swing_height = 0.05;
+  w->lean = 0.01;
+  w->arm_swing = 0.04 * energy;
+  w->arm_abduction = 0.06;
+  w->elbow = 0.3;
+  w->pelvis_yaw = 0.0;
+  w->pelvis_roll = 0.03;
+  w->sway = 0.012;
+  w->toe_out = 0.6 * style.toe_out;
+  return 80.0 + 50.0 * speed;
+}
+
+// `base` shaped as the walk of `kind` at `speed`, its cadence at least 84 steps/min.
+GaitCommand WalkCommand(const GaitCommand& base, GaitKind kind, const BodyGeometry& geometry,
+                        const BodyStyle& style, const LocomotionParams& p, double speed) {
+  GaitCommand w = base;
   double cadence_spm = 0.0;
   switch (kind) {
-    case GaitKind::kWalk: {
-      // Walk ratio (step length / cadence) ~ 0.0065 m per step/min (Sekiya & Nagasaki 1998),
-      // scaled with leg length: v = ratio * c^2 / 60.
-      const double ratio = 0.0065 * scale * p.stride_scale;
-      cadence_spm = std::sqrt(60.0 * std::max(speed, 0.0) / ratio);
-      w.duty = std::clamp(0.62 - 0.04 * (speed - 1.3), 0.57, 0.66);
-      w.land_pitch = -0.22 - 0.05 * speed;
-      w.lift_pitch = std::min(1.2, 0.55 + 0.35 * speed);
-      w.heel_rise = 0.5;
-      w.place_fraction = 0.4;
-      w.swing_height = 0.035 + 0.02 * speed;
-      w.swing_peak = 0.4;
-      w.lean = 0.02 + 0.015 * speed;
-      w.arm_swing = (0.18 + 0.12 * speed) * energy;
-      w.elbow = 0.25 + 0.12 * speed;
-      w.elbow_swing = 0.12 + 0.05 * speed;
-      w.pelvis_yaw = 0.03 + 0.025 * speed;
-      w.pelvis_roll = 0.04 + 0.01 * speed;
-      w.sway = std::max(0.008, 0.03 - 0.008 * speed) * energy;
+    case GaitKind::kWalk:
+      cadence_spm = ShapeForwardWalk(geometry, p, speed, style.energy, &w);
       break;
-    }
     case GaitKind::kBackward:
-      cadence_spm = 70.0 + 45.0 * speed;
-      w.duty = 0.64;
-      w.land_pitch = 0.25;   // toes first
-      w.lift_pitch = -0.15;  // leaves on the heel
-      w.heel_rise = 0.6;
-      w.place_fraction = 0.55;
-      w.swing_height = 0.05;
-      w.lean = -0.02;
-      w.arm_swing = -(0.12 + 0.1 * speed) * energy;
-      w.elbow = 0.3;
-      w.pelvis_yaw = -(0.02 + 0.02 * speed);
-      w.pelvis_roll = 0.035;
-      w.sway = 0.02 * energy;
+      cadence_spm = ShapeBackwardWalk(speed, style.energy, &w);
       break;
     case GaitKind::kSideways:
-      cadence_spm = 80.0 + 50.0 * speed;
-      w.duty = 0.66;
-      w.land_pitch = 0.0;
-      w.lift_pitch = 0.3;
-      w.heel_rise = 0.6;
-      w.place_fraction = 0.5;
-      w.swing_height = 0.05;
-      w.lean = 0.01;
-      w.arm_swing = 0.04 * energy;
-      w.arm_abduction = 0.06;
-      w.elbow = 0.3;
-      w.pelvis_yaw = 0.0;
-      w.pelvis_roll = 0.03;
-      w.sway = 0.012;
-      w.toe_out = 0.6 * style.toe_out;
-      break;
-    case GaitKind::kRun:
+      cadence_spm = ShapeSidewaysWalk(style, speed, style.energy, &w);
       break;
   }
   w.cadence = std::max(cadence_spm, 84.0) / 60.0;
+  return w;
+}
 
-  // Running (jog and run): cadence ~ 140 + 9 v steps/min.
-  GaitCommand r = w;
+// The running shape (jog and run) on top of the walk: cadence ~ 140 + 9 v steps/min.
+GaitCommand RunCommand(const GaitCommand& walk, const LocomotionParams& p, double speed,
+                       double energy) {
+  GaitCommand r = walk;
   r.cadence = (140.0 + 9.0 * speed) / 60.0 / std::sqrt(p.stride_scale);
   r.duty = std::clamp(0.47 - 0.045 * speed, 0.27, 0.4);
   r.land_pitch = -0.08;
@@ -223,18 +233,19 @@ GaitCommand GaitFor(const BodyGeometry& geometry, const BodyStyle& style, const 
   r.pelvis_yaw = 0.06 + 0.01 * speed;
   r.pelvis_roll = 0.035;
   r.sway = 0.008;
-  c = Lerp(w, r, run);
-  c.velocity = dir * speed;
-  if (p.cadence > 0.0) c.cadence = p.cadence / 60.0;
-  c.lean += p.lean;
-  c.arm_swing *= p.arm_swing;
+  return r;
+}
 
-  // Pelvis heights from the leg geometry: at touchdown the front leg must reach its foot.
-  const double cycle = 2.0 / c.cadence;
-  const double stance_time = c.duty * cycle;
-  const double front = c.place_fraction * speed * stance_time;
+// Sets the pelvis bob and mean drop of `c` (`run` in [0, 1] of the running shape) from the leg
+// geometry: at touchdown the front leg must reach its foot.
+void SetPelvisHeights(const BodyGeometry& geometry, const BodyStyle& style,
+                      const LocomotionParams& p, GaitKind kind, double speed, double run,
+                      GaitCommand* c) {
+  const double cycle = 2.0 / c->cadence;
+  const double stance_time = c->duty * cycle;
+  const double front = c->place_fraction * speed * stance_time;
   const double reach = 0.99 * std::min(geometry.leg_reach[0], geometry.leg_reach[1]);
-  const FootPose land = PlantedFoot(geometry, kLeftSide, FootPlacement{}, 0.0, c.land_pitch);
+  const FootPose land = PlantedFoot(geometry, kLeftSide, FootPlacement{}, 0.0, c->land_pitch);
   const FootPose flat = PlantedFoot(geometry, kLeftSide, FootPlacement{}, 0.0, 0.0);
   const double land_offset = land.ankle.z() - flat.ankle.z();
   const double front_reach = std::max(0.0, front + land_offset);
@@ -257,13 +268,283 @@ GaitCommand GaitFor(const BodyGeometry& geometry, const BodyStyle& style, const 
   const double run_bounce = -run_bounce_size;
   const double walk_mean = walk_low + 0.5 * walk_bounce;
   const double run_mean = run_low - 0.5 * run_bounce;
-  c.bounce = (1.0 - run) * walk_bounce + run * run_bounce;
-  c.pelvis_drop = stand - ((1.0 - run) * walk_mean + run * run_mean);
+  c->bounce = (1.0 - run) * walk_bounce + run * run_bounce;
+  c->pelvis_drop = stand - ((1.0 - run) * walk_mean + run * run_mean);
   if (kind == GaitKind::kSideways) {
-    c.bounce = 0.3 * walk_bounce;
-    c.pelvis_drop = 0.02;
+    c->bounce = 0.3 * walk_bounce;
+    c->pelvis_drop = 0.02;
   }
+}
+
+// The gait command of a locomotion segment at the current speed (before ramps).
+GaitCommand GaitFor(const BodyGeometry& geometry, const BodyStyle& style, const LocomotionParams& p,
+                    double speed) {
+  const Travel travel = TravelFor(p.direction);
+  // Running shape blends in between 1.7 and 2.3 m/s (the walk-run transition is near 2 m/s).
+  const double run =
+      (p.gait == Gait::kWalk || travel.kind != GaitKind::kWalk) ? 0.0 : SmoothStep(1.7, 2.3, speed);
+  GaitCommand base;
+  base.velocity = travel.direction * speed;
+  base.turn_lean = 0.0;
+  base.toe_out = style.toe_out;
+  base.step_width = p.step_width;
+  const GaitCommand walk = WalkCommand(base, travel.kind, geometry, style, p, speed);
+  GaitCommand c = Lerp(walk, RunCommand(walk, p, speed, style.energy), run);
+  c.velocity = travel.direction * speed;
+  if (p.cadence > 0.0) c.cadence = p.cadence / 60.0;
+  c.lean += p.lean;
+  c.arm_swing *= p.arm_swing;
+  SetPelvisHeights(geometry, style, p, travel.kind, speed, run, &c);
   return c;
+}
+
+// Where a flat foot lands with its ankle at `ankle` (m, world) turned to `yaw` (rad).
+FootPlacement PlacementUnder(const BodyGeometry& geometry, int side, const Vector3d& ankle,
+                             double yaw) {
+  FootPlacement placement;
+  placement.yaw = yaw;
+  placement.toe = ankle + RotationY(yaw) * geometry.foot[side];
+  placement.toe.y() = 0.0;
+  return placement;
+}
+
+// The root path of a gait run integrated from its commands, per frame, with 3 s of look-ahead
+// past the last command for foot placement.
+struct GaitPath {
+  GaitPath(const StartState& start, const std::vector<GaitCommand>& commands_in, double fps_in);
+
+  // The command of frame i; the last one past the end.
+  const GaitCommand& Command(int i) const {
+    return commands[static_cast<size_t>(std::min(i, n - 1))];
+  }
+  // The frame of time t (s), clamped to the path.
+  int FrameOf(double t) const { return static_cast<int>(std::clamp(t * fps, 0.0, m - 1.0)); }
+  // The command in force at time t, s.
+  const GaitCommand& CommandAt(double t) const { return Command(FrameOf(t)); }
+  // The end of the path, s.
+  double Horizon() const { return (m - 1) * dt; }
+
+  const std::vector<GaitCommand>& commands;
+  int n = 0;                   // frames commanded
+  int m = 0;                   // frames integrated
+  double fps = 30.0;           // frames/s
+  double dt = 0.0;             // s per frame
+  HeadingTrack heading;        // rad, + = left
+  std::vector<Vector2d> path;  // pelvis over the floor, world (x, z), m
+  // Gait cycles (monotone): a foot's stance begins where it crosses an integer plus the foot's
+  // offset (0 for the lead foot, 0.5 for the other).
+  std::vector<double> phase;
+  std::vector<double> arc;  // path length travelled, m
+};
+
+GaitPath::GaitPath(const StartState& start, const std::vector<GaitCommand>& commands_in,
+                   double fps_in)
+    : commands(commands_in),
+      n(static_cast<int>(commands_in.size())),
+      m(n + static_cast<int>(3.0 * fps_in)),
+      fps(fps_in),
+      dt(1.0 / fps_in),
+      heading{std::vector<double>(static_cast<size_t>(m)), fps_in},
+      path(static_cast<size_t>(m)),
+      phase(static_cast<size_t>(m)),
+      arc(static_cast<size_t>(m), 0.0) {
+  heading.values[0] = start.heading;
+  path[0] = Vector2d(start.pelvis.x(), start.pelvis.z());
+  phase[0] = Command(0).duty - 0.03;
+  for (int i = 0; i + 1 < m; ++i) {
+    const GaitCommand& c = Command(i);
+    const double mid = heading.values[i] + 0.5 * c.yaw_rate * dt;
+    const double cs = std::cos(mid), sn = std::sin(mid);
+    const Vector2d world(cs * c.velocity.x() + sn * c.velocity.y(),
+                         -sn * c.velocity.x() + cs * c.velocity.y());
+    path[i + 1] = path[i] + world * dt;
+    arc[i + 1] = arc[i] + world.norm() * dt;
+    heading.values[i + 1] = heading.values[i] + c.yaw_rate * dt;
+    phase[i + 1] = phase[i] + 0.5 * std::max(c.cadence, 0.5) * dt;
+  }
+}
+
+// Copies what a stance's lift-off and the swing after it need (the lift pitch and the swing's
+// height, peak and shank-following) from a gait command or from a later stance.
+template <typename Source>
+void SetLiftOff(const Source& source, Stance* stance) {
+  stance->lift_pitch = source.lift_pitch;
+  stance->swing_height = source.swing_height;
+  stance->swing_peak = source.swing_peak;
+  stance->swing_follow = source.swing_follow;
+}
+
+// The gait cycle whose stance a foot with phase offset `offset` is in at t = 0: the first whose
+// lift-off comes after it.
+int CurrentCycle(const GaitPath& g, double offset) {
+  for (int cycle = static_cast<int>(std::floor(g.phase[0] - offset)) - 1;; ++cycle) {
+    const double on = cycle + offset;
+    const double duty = g.CommandAt(TimeOfPhase(g.phase, g.fps, on)).duty;
+    if (on + duty > g.phase[0]) return cycle;
+  }
+}
+
+// The stance a foot starts in: planted where the start state has it, lifting off at the end of
+// its gait cycle `cycle`.
+Stance FirstStance(const StartState& start, const GaitPath& g, int side, double offset, int cycle) {
+  Stance first;
+  first.t_on = -kInf;
+  first.placement = start.feet[side];
+  first.ref_heading = start.heading;
+  const double on = cycle + offset;
+  const double duty = g.CommandAt(TimeOfPhase(g.phase, g.fps, on)).duty;
+  const double lift = TimeOfPhase(g.phase, g.fps, on + duty);
+  const double stance_time = TimeOfPhase(g.phase, g.fps, on + duty) -
+                             TimeOfPhase(g.phase, g.fps, std::max(on, g.phase[0]));
+  first.t_off = lift;
+  first.heel_rise_time = lift - (1.0 - g.Command(0).heel_rise) * std::max(stance_time, 0.3);
+  SetLiftOff(g.CommandAt(first.t_off), &first);
+  return first;
+}
+
+// When a foot is placed under the path: where the path is `fraction` of the way through the
+// stance [t_on, t_off] in distance (so that accelerating and curving gaits keep both legs within
+// reach), or in time when the path barely moves.
+double PlacementTime(const GaitPath& g, double fraction, double t_on, double t_off) {
+  double t_ref = t_on + fraction * (t_off - t_on);
+  const double arc_on = SampleAt(g.arc, g.fps, t_on), arc_off = SampleAt(g.arc, g.fps, t_off);
+  if (arc_off - arc_on > 0.01) {
+    t_ref =
+        std::clamp(TimeOfPhase(g.arc, g.fps, arc_on + fraction * (arc_off - arc_on)), t_on, t_off);
+  }
+  return t_ref;
+}
+
+// The stance of foot `side` that begins at phase `on_phase`, placed half the step width to its
+// side of the path; none when it would begin within 0.5 s of the path's end.
+std::optional<Stance> PlanStance(const BodyGeometry& geometry, const GaitPath& g, int side,
+                                 double on_phase) {
+  const double t_on = TimeOfPhase(g.phase, g.fps, on_phase);
+  if (!std::isfinite(t_on) || t_on >= g.Horizon() - 0.5) return std::nullopt;
+  const GaitCommand& at_on = g.CommandAt(t_on);
+  const double t_off = TimeOfPhase(g.phase, g.fps, on_phase + at_on.duty);
+  if (!std::isfinite(t_off)) return std::nullopt;
+  const double t_ref = PlacementTime(g, at_on.place_fraction, t_on, t_off);
+  const GaitCommand& at_ref = g.CommandAt(t_ref);
+  const GaitCommand& at_off = g.CommandAt(t_off);
+  const double s = SideSign(side);
+  const double yaw_ref = g.heading.At(t_ref);
+  const Vector2d centre = SampleAt(g.path, g.fps, t_ref);
+  const Matrix3d turn = RotationY(yaw_ref);
+  const Vector3d ankle = Vector3d(centre.x(), geometry.ankle_height, centre.y()) +
+                         turn * Vector3d(s * 0.5 * at_ref.step_width, 0.0, 0.0);
+  Stance stance;
+  stance.t_on = t_on;
+  stance.t_off = t_off;
+  stance.placement = PlacementUnder(geometry, side, ankle, yaw_ref + s * at_ref.toe_out);
+  stance.ref_heading = yaw_ref;
+  stance.land_pitch = at_on.land_pitch;
+  stance.stance_pitch = at_ref.stance_pitch;
+  stance.pivot = at_ref.pivot;
+  SetLiftOff(at_off, &stance);
+  const double land_end = t_on + LandingDuration(stance);
+  stance.heel_rise_time = std::max(land_end, t_on + at_on.heel_rise * (t_off - t_on));
+  return stance;
+}
+
+// A step that would move the foot by less than 1.5 cm and turn it by less than 2 deg, neither
+// stance on the balls of the foot, is not taken.
+bool TooSmallAStep(const Stance& previous, const Stance& next) {
+  const double moved = (next.placement.toe - previous.placement.toe).norm();
+  const double turned = std::abs(WrapAngle(next.placement.yaw - previous.placement.yaw));
+  return moved < 0.015 && turned < 0.035 && next.stance_pitch < 1e-3 &&
+         previous.stance_pitch < 1e-3;
+}
+
+// Keeps `previous` planted through `next` too: it lifts off when `next` would have.
+void ExtendStance(const Stance& next, Stance* previous) {
+  previous->t_off = next.t_off;
+  SetLiftOff(next, previous);
+  previous->heel_rise_time = std::max(previous->heel_rise_time, next.heel_rise_time);
+  if (std::isfinite(previous->t_on)) {
+    previous->heel_rise_time =
+        std::max(previous->heel_rise_time, previous->t_on + LandingDuration(*previous));
+  }
+}
+
+// The stances of foot `side` (phase offset `offset`) along the path; the last never lifts off.
+std::vector<Stance> ScheduleStances(const BodyGeometry& geometry, const StartState& start,
+                                    const GaitPath& g, int side, double offset) {
+  const int current = CurrentCycle(g, offset);
+  std::vector<Stance> stances = {FirstStance(start, g, side, offset, current)};
+  for (int cycle = current + 1;; ++cycle) {
+    const std::optional<Stance> next = PlanStance(geometry, g, side, cycle + offset);
+    if (!next) break;
+    if (TooSmallAStep(stances.back(), *next)) {
+      ExtendStance(*next, &stances.back());
+    } else {
+      stances.push_back(*next);
+    }
+  }
+  stances.back().t_off = kInf;
+  return stances;
+}
+
+// The determinants of gait in one frame, scaled by the command's activity.
+struct GaitSwing {
+  double activity = 0.0;  // [0, 1]
+  double cycle = 0.0;     // rad, the left foot's gait cycle (0 at its touchdown)
+  double sway = 0.0;      // m, lateral shift toward the stance foot
+  double bob = 0.0;       // m, vertical
+  double yaw = 0.0;       // rad, pelvic rotation
+  double roll = 0.0;      // rad, pelvic list
+  double tilt = 0.0;      // rad, pelvis pitched forward
+};
+
+GaitSwing SwingOf(const GaitCommand& c, double phase, double left_offset) {
+  GaitSwing swing;
+  const double a = c.activity;
+  swing.activity = a;
+  swing.cycle = 2.0 * kPi * (phase - left_offset);
+  const double mid_phase = swing.cycle - 2.0 * kPi * c.place_fraction * c.duty;
+  swing.sway = a * c.sway * std::cos(mid_phase);
+  swing.bob = a * 0.5 * c.bounce * std::cos(2.0 * mid_phase);
+  swing.yaw = -a * c.pelvis_yaw * std::cos(swing.cycle);
+  swing.roll = a * c.pelvis_roll * std::sin(swing.cycle);
+  swing.tilt = 0.4 * a * c.lean;
+  return swing;
+}
+
+// The pelvis over `floor` (world x, z) at `heading`, standing `stand_height` high before the
+// gait's drop and bob.
+void PoseGaitPelvis(const GaitCommand& c, const GaitSwing& swing, const Vector2d& floor,
+                    double heading, double stand_height, BodyFrame* frame) {
+  const double a = swing.activity;
+  frame->pelvis = Vector3d(floor.x(), stand_height - a * c.pelvis_drop + swing.bob, floor.y()) +
+                  RotationY(heading) * Vector3d(swing.sway, 0.0, 0.0);
+  frame->pelvis_rotation =
+      RotationY(heading + swing.yaw) * RotationX(swing.tilt) * RotationZ(swing.roll - c.turn_lean);
+}
+
+// Upper body: counter-rotating thorax, level gaze, arms swinging against the legs.
+void PoseGaitUpperBody(const BodyGeometry& geometry, const BodyStyle& style, const GaitCommand& c,
+                       const GaitSwing& swing, const JointQuaternions& rest, BodyFrame* frame) {
+  const double a = swing.activity;
+  frame->upper = rest;
+  TrunkPose trunk;
+  trunk.flex = style.trunk_lean + 0.6 * a * c.lean;
+  trunk.bend = swing.roll;
+  trunk.twist = -1.5 * swing.yaw;
+  SetTrunk(trunk, &frame->upper);
+  HeadPose head;
+  head.pitch = style.head_pitch - 0.8 * (trunk.flex + swing.tilt);
+  head.yaw = 0.5 * swing.yaw;
+  SetHead(head, &frame->upper);
+  const double arm_phase = std::cos(swing.cycle - 0.3);
+  for (int side = 0; side < 2; ++side) {
+    const double forward = side == kLeftSide ? -arm_phase : arm_phase;
+    const double flexion = 0.05 + a * (c.arm_bias + c.arm_swing * forward - 0.05);
+    const double elbow =
+        style.elbow_rest + a * (c.elbow + c.elbow_swing * 0.5 * (1.0 + forward) - style.elbow_rest);
+    SetArm(geometry, side,
+           SwingArm(side, flexion, style.arm_abduction + a * c.arm_abduction, elbow),
+           &frame->upper);
+  }
 }
 
 }  // namespace
@@ -334,11 +615,8 @@ StartState StandingStart(const BodyGeometry& geometry, const BodyStyle& style) {
   StartState start;
   for (int side = 0; side < 2; ++side) {
     const double s = SideSign(side);
-    FootPlacement& placement = start.feet[side];
-    placement.yaw = s * style.toe_out;
     const Vector3d ankle(s * 0.5 * style.stance_width, geometry.ankle_height, 0.0);
-    placement.toe = ankle + RotationY(placement.yaw) * geometry.foot[side];
-    placement.toe.y() = 0.0;
+    start.feet[side] = PlacementUnder(geometry, side, ankle, s * style.toe_out);
   }
   start.heading = 0.0;
   start.pelvis = Vector3d(0.0, 0.0, 0.0);
@@ -371,7 +649,8 @@ StartState EndState(const BodyGeometry& geometry, const BodyPlan& plan) {
     state.feet[side].toe.y() = 0.0;
   }
   state.pelvis = last.pelvis;
-  state.heading = YawOf(last.pelvis_rotation);
+  // HeadingAngle is the yaw that turns the heading away; the heading (+ = left) is its negative.
+  state.heading = -HeadingAngle(last.pelvis_rotation);
   return state;
 }
 
@@ -483,183 +762,30 @@ FootTarget EvaluateFoot(const BodyGeometry& geometry, int side, const std::vecto
 
 BodyPlan RunGait(const BodyGeometry& geometry, const BodyStyle& style, const StartState& start,
                  const std::vector<GaitCommand>& commands, double fps, int lead_side) {
-  const int n = static_cast<int>(commands.size());
-  const int m = n + static_cast<int>(3.0 * fps);
-  const double dt = 1.0 / fps;
-  const auto command = [&](int i) -> const GaitCommand& {
-    return commands[static_cast<size_t>(std::min(i, n - 1))];
-  };
-
-  // Root path, heading and phase, with 3 s of look-ahead for foot placement.
-  HeadingTrack heading{std::vector<double>(static_cast<size_t>(m)), fps};
-  std::vector<Vector2d> path(static_cast<size_t>(m));
-  std::vector<double> phase(static_cast<size_t>(m));
-  std::vector<double> arc(static_cast<size_t>(m), 0.0);  // path length travelled, m
-  heading.values[0] = start.heading;
-  path[0] = Vector2d(start.pelvis.x(), start.pelvis.z());
+  const GaitPath g(start, commands, fps);
   std::array<double, 2> offset{};
   offset[lead_side] = 0.0;
   offset[1 - lead_side] = 0.5;
-  phase[0] = command(0).duty - 0.03;
-  for (int i = 0; i + 1 < m; ++i) {
-    const GaitCommand& c = command(i);
-    const double mid = heading.values[i] + 0.5 * c.yaw_rate * dt;
-    const double cs = std::cos(mid), sn = std::sin(mid);
-    const Vector2d world(cs * c.velocity.x() + sn * c.velocity.y(),
-                         -sn * c.velocity.x() + cs * c.velocity.y());
-    path[i + 1] = path[i] + world * dt;
-    arc[i + 1] = arc[i] + world.norm() * dt;
-    heading.values[i + 1] = heading.values[i] + c.yaw_rate * dt;
-    phase[i + 1] = phase[i] + 0.5 * std::max(c.cadence, 0.5) * dt;
-  }
-  const double horizon = (m - 1) * dt;
-  const auto frame_of = [&](double t) {
-    return static_cast<int>(std::clamp(t * fps, 0.0, m - 1.0));
-  };
-
-  // Stances of each foot.
   std::array<std::vector<Stance>, 2> stances;
   for (int side = 0; side < 2; ++side) {
-    const double s = SideSign(side);
-    std::vector<Stance>& list = stances[side];
-    Stance first;
-    first.t_on = -kInf;
-    first.placement = start.feet[side];
-    first.ref_heading = start.heading;
-    // The first lift-off after t = 0.
-    int cycle = static_cast<int>(std::floor(phase[0] - offset[side])) - 1;
-    double lift = 0.0;
-    for (;; ++cycle) {
-      const double on = cycle + offset[side];
-      const double duty = command(frame_of(TimeOfPhase(phase, fps, on))).duty;
-      if (on + duty > phase[0]) {
-        lift = TimeOfPhase(phase, fps, on + duty);
-        const double stance_time =
-            TimeOfPhase(phase, fps, on + duty) - TimeOfPhase(phase, fps, std::max(on, phase[0]));
-        first.t_off = lift;
-        first.heel_rise_time = lift - (1.0 - command(0).heel_rise) * std::max(stance_time, 0.3);
-        break;
-      }
-    }
-    {
-      const GaitCommand& c = command(frame_of(first.t_off));
-      first.lift_pitch = c.lift_pitch;
-      first.swing_height = c.swing_height;
-      first.swing_peak = c.swing_peak;
-      first.swing_follow = c.swing_follow;
-    }
-    list.push_back(first);
-    for (++cycle;; ++cycle) {
-      const double on_phase = cycle + offset[side];
-      const double t_on = TimeOfPhase(phase, fps, on_phase);
-      if (!std::isfinite(t_on) || t_on >= horizon - 0.5) break;
-      const GaitCommand& at_on = command(frame_of(t_on));
-      const double t_off = TimeOfPhase(phase, fps, on_phase + at_on.duty);
-      if (!std::isfinite(t_off)) break;
-      // The foot goes where the path will be `place_fraction` of the way (in distance, so that
-      // accelerating and curving gaits keep both legs within reach) through the stance.
-      double t_ref = t_on + at_on.place_fraction * (t_off - t_on);
-      const double arc_on = SampleAt(arc, fps, t_on), arc_off = SampleAt(arc, fps, t_off);
-      if (arc_off - arc_on > 0.01) {
-        t_ref = std::clamp(
-            TimeOfPhase(arc, fps, arc_on + at_on.place_fraction * (arc_off - arc_on)), t_on, t_off);
-      }
-      const GaitCommand& at_ref = command(frame_of(t_ref));
-      const GaitCommand& at_off = command(frame_of(t_off));
-      const double yaw_ref = heading.At(t_ref);
-      const Vector2d centre = SampleAt(path, fps, t_ref);
-      const Matrix3d turn = RotationY(yaw_ref);
-      const Vector3d ankle = Vector3d(centre.x(), geometry.ankle_height, centre.y()) +
-                             turn * Vector3d(s * 0.5 * at_ref.step_width, 0.0, 0.0);
-      Stance stance;
-      stance.t_on = t_on;
-      stance.t_off = t_off;
-      stance.placement.yaw = yaw_ref + s * at_ref.toe_out;
-      stance.placement.toe = ankle + RotationY(stance.placement.yaw) * geometry.foot[side];
-      stance.placement.toe.y() = 0.0;
-      stance.ref_heading = yaw_ref;
-      stance.land_pitch = at_on.land_pitch;
-      stance.stance_pitch = at_ref.stance_pitch;
-      stance.lift_pitch = at_off.lift_pitch;
-      stance.pivot = at_ref.pivot;
-      stance.swing_height = at_off.swing_height;
-      stance.swing_peak = at_off.swing_peak;
-      stance.swing_follow = at_off.swing_follow;
-      const double land_end = t_on + LandingDuration(stance);
-      stance.heel_rise_time = std::max(land_end, t_on + at_on.heel_rise * (t_off - t_on));
-      Stance& previous = list.back();
-      const double moved = (stance.placement.toe - previous.placement.toe).norm();
-      const double turned = std::abs(WrapAngle(stance.placement.yaw - previous.placement.yaw));
-      if (moved < 0.015 && turned < 0.035 && stance.stance_pitch < 1e-3 &&
-          previous.stance_pitch < 1e-3) {
-        // Too small a step to take: the foot stays planted through this stance too.
-        previous.t_off = t_off;
-        previous.lift_pitch = stance.lift_pitch;
-        previous.swing_height = stance.swing_height;
-        previous.swing_peak = stance.swing_peak;
-        previous.swing_follow = stance.swing_follow;
-        previous.heel_rise_time = std::max(previous.heel_rise_time, stance.heel_rise_time);
-        if (std::isfinite(previous.t_on)) {
-          previous.heel_rise_time =
-              std::max(previous.heel_rise_time, previous.t_on + LandingDuration(previous));
-        }
-        continue;
-      }
-      list.push_back(stance);
-    }
-    list.back().t_off = kInf;
+    stances[side] = ScheduleStances(geometry, start, g, side, offset[side]);
   }
 
-  // Frames: feet, pelvis, upper body.
-  BodyPlan plan(static_cast<size_t>(n));
-  const double stand_height = start.pelvis.y();
+  BodyPlan plan(static_cast<size_t>(g.n));
   JointQuaternions rest;
   rest.fill(Eigen::Quaterniond::Identity());
   SetRestUpperBody(geometry, style, &rest);
-  const double mid_left = offset[kLeftSide];
-  for (int i = 0; i < n; ++i) {
-    const double t = i * dt;
-    const GaitCommand& c = command(i);
-    BodyFrame& frame = plan[static_cast<size_t>(i)];
+  for (int i = 0; i < g.n; ++i) {
+    const size_t k = static_cast<size_t>(i);
+    const GaitCommand& c = g.Command(i);
+    BodyFrame& frame = plan[k];
     for (int side = 0; side < 2; ++side) {
-      frame.feet[side] = EvaluateFoot(geometry, side, stances[side], &heading, t);
+      frame.feet[side] = EvaluateFoot(geometry, side, stances[side], &g.heading, i * g.dt);
       frame.knee_yaw[side] = -SideSign(side) * 0.6 * c.toe_out;
     }
-    const double a = c.activity;
-    const double cyc = 2.0 * kPi * (phase[static_cast<size_t>(i)] - mid_left);
-    const double mid_phase = cyc - 2.0 * kPi * c.place_fraction * c.duty;
-    const double sway = a * c.sway * std::cos(mid_phase);
-    const double bob = a * 0.5 * c.bounce * std::cos(2.0 * mid_phase);
-    const double yaw_osc = -a * c.pelvis_yaw * std::cos(cyc);
-    const double roll = a * c.pelvis_roll * std::sin(cyc);
-    const double tilt = 0.4 * a * c.lean;
-    const double yaw = heading.values[static_cast<size_t>(i)];
-    const Vector2d& p = path[static_cast<size_t>(i)];
-    frame.pelvis = Vector3d(p.x(), stand_height - a * c.pelvis_drop + bob, p.y()) +
-                   RotationY(yaw) * Vector3d(sway, 0.0, 0.0);
-    frame.pelvis_rotation = RotationY(yaw + yaw_osc) * RotX(tilt) * RotZ(roll - c.turn_lean);
-
-    // Upper body: counter-rotating thorax, level gaze, arms swinging against the legs.
-    frame.upper = rest;
-    TrunkPose trunk;
-    trunk.flex = style.trunk_lean + 0.6 * a * c.lean;
-    trunk.bend = roll;
-    trunk.twist = -1.5 * yaw_osc;
-    SetTrunk(trunk, &frame.upper);
-    HeadPose head;
-    head.pitch = style.head_pitch - 0.8 * (trunk.flex + tilt);
-    head.yaw = 0.5 * yaw_osc;
-    SetHead(head, &frame.upper);
-    const double arm_phase = std::cos(cyc - 0.3);
-    for (int side = 0; side < 2; ++side) {
-      const double forward = side == kLeftSide ? -arm_phase : arm_phase;
-      const double flexion = 0.05 + a * (c.arm_bias + c.arm_swing * forward - 0.05);
-      const double elbow = style.elbow_rest +
-                           a * (c.elbow + c.elbow_swing * 0.5 * (1.0 + forward) - style.elbow_rest);
-      SetArm(geometry, side,
-             SwingArm(side, flexion, style.arm_abduction + a * c.arm_abduction, elbow),
-             &frame.upper);
-    }
+    const GaitSwing swing = SwingOf(c, g.phase[k], offset[kLeftSide]);
+    PoseGaitPelvis(c, swing, g.path[k], g.heading.values[k], start.pelvis.y(), &frame);
+    PoseGaitUpperBody(geometry, style, c, swing, rest, &frame);
   }
   KeepFeetReachable(geometry, &plan);
   return plan;

@@ -44,7 +44,7 @@ KeyTrack Pulses(double begin, int count, double up, double hold, double down, do
 void AddBreathing(const BodyStyle& style, double t, double heading, BodyFrame* frame) {
   const double shift = 0.008 * std::sin(2.0 * kPi * t / 5.3) * style.energy;
   frame->pelvis += RotationY(heading) * Vector3d(shift, 0.0, 0.0);
-  frame->pelvis_rotation = frame->pelvis_rotation * RotZ(0.6 * shift);
+  frame->pelvis_rotation = frame->pelvis_rotation * RotationZ(0.6 * shift);
 }
 
 double Breath(double t) { return 0.012 * std::sin(2.0 * kPi * t / 3.9); }
@@ -57,6 +57,30 @@ void SetTrunkAndHead(const BodyStyle& style, const TrunkPose& trunk, double pelv
   head.yaw = head_yaw;
   head.roll = -0.5 * trunk.bend;
   SetHead(head, upper);
+}
+
+// How the body goes down in a squat or a crouch, per metre of pelvis drop.
+struct Lowering {
+  double back;      // m of pelvis travel backward
+  double tilt;      // rad of pelvis tilt forward
+  double trunk;     // rad of trunk flexion
+  double knees_in;  // share of the knees' outward turn taken away at the bottom (per unit of u)
+};
+constexpr Lowering kSquatLowering{0.42, 0.9, 0.6, 0.7};
+constexpr Lowering kCrouchLowering{0.3, 0.75, 1.0, 0.5};
+
+// Lowers a standing frame (with breathing) by `drop` m, at `u` in [0, 1] of the way down, hips
+// back, and poses the trunk and head over it.
+void Lower(const BodyStyle& style, const Lowering& lowering, double t, double heading, double u,
+           double drop, BodyFrame* f) {
+  AddBreathing(style, t, heading, f);
+  f->pelvis += RotationY(heading) * Vector3d(0.0, -drop, -lowering.back * drop);
+  const double tilt = lowering.tilt * drop;
+  f->pelvis_rotation = f->pelvis_rotation * RotationX(tilt);
+  for (int side = 0; side < 2; ++side) f->knee_yaw[side] *= 1.0 - lowering.knees_in * u;
+  TrunkPose trunk;
+  trunk.flex = style.trunk_lean + lowering.trunk * drop + Breath(t);
+  SetTrunkAndHead(style, trunk, tilt, 0.0, &f->upper);
 }
 
 }  // namespace
@@ -95,7 +119,8 @@ BodyPlan GenerateIdle(const SegmentContext& context, const IdleParams& p, int fr
     const double lateral = env * p.sway_amplitude * std::sin(phase) * style.energy;
     const double roll = 0.9 * lateral;
     f.pelvis += RotationY(heading) * Vector3d(lateral, -0.15 * std::abs(lateral), 0.0);
-    f.pelvis_rotation = RotationY(heading + 0.03 * env * std::sin(0.5 * phase + 1.0)) * RotZ(roll);
+    f.pelvis_rotation =
+        RotationY(heading + 0.03 * env * std::sin(0.5 * phase + 1.0)) * RotationZ(roll);
     TrunkPose trunk;
     trunk.flex = style.trunk_lean + p.breathing * std::sin(2.0 * kPi * t / 3.8);
     trunk.bend = 0.6 * roll;
@@ -122,15 +147,7 @@ BodyPlan GenerateSquat(const SegmentContext& context, const SquatParams& p, int 
     const double t = Time(i, context.fps);
     BodyFrame& f = plan[static_cast<size_t>(i)];
     const double u = depth(t);
-    const double d = p.depth * u;
-    AddBreathing(style, t, heading, &f);
-    f.pelvis += RotationY(heading) * Vector3d(0.0, -d, -0.42 * d);
-    const double tilt = 0.9 * d;
-    f.pelvis_rotation = f.pelvis_rotation * RotX(tilt);
-    for (int side = 0; side < 2; ++side) f.knee_yaw[side] *= 1.0 - 0.7 * u;
-    TrunkPose trunk;
-    trunk.flex = style.trunk_lean + 0.6 * d + Breath(t);
-    SetTrunkAndHead(style, trunk, tilt, 0.0, &f.upper);
+    Lower(style, kSquatLowering, t, heading, u, p.depth * u, &f);
     for (int side = 0; side < 2; ++side) {
       const double flexion = p.arms_forward ? 0.05 + 1.45 * u : 0.05 + 0.35 * u;
       const double elbow = style.elbow_rest + (p.arms_forward ? -0.15 : 0.3) * u;
@@ -151,15 +168,7 @@ BodyPlan GenerateCrouch(const SegmentContext& context, const CrouchParams& p, in
     const double t = Time(i, context.fps);
     BodyFrame& f = plan[static_cast<size_t>(i)];
     const double u = depth(t);
-    const double d = p.depth * u;
-    AddBreathing(style, t, heading, &f);
-    f.pelvis += RotationY(heading) * Vector3d(0.0, -d, -0.3 * d);
-    const double tilt = 0.75 * d;
-    f.pelvis_rotation = f.pelvis_rotation * RotX(tilt);
-    for (int side = 0; side < 2; ++side) f.knee_yaw[side] *= 1.0 - 0.5 * u;
-    TrunkPose trunk;
-    trunk.flex = style.trunk_lean + 1.0 * d + Breath(t);
-    SetTrunkAndHead(style, trunk, tilt, 0.0, &f.upper);
+    Lower(style, kCrouchLowering, t, heading, u, p.depth * u, &f);
     for (int side = 0; side < 2; ++side) {
       const double flexion = p.hands_on_knees ? 0.05 + 0.55 * u : 0.05 + 1.0 * u;
       const double elbow = style.elbow_rest + (p.hands_on_knees ? 0.35 : 0.1) * u;
@@ -194,12 +203,12 @@ BodyPlan GenerateWave(const SegmentContext& context, const WaveParams& p, int fr
       const double s = SideSign(side);
       ArmPose arm;
       if (p.overhead) {
-        const Matrix3d r = RotZ(s * (kPi - 0.4 + 0.6 * p.amplitude * osc)) * RotX(-0.15);
+        const Matrix3d r = RotationZ(s * (kPi - 0.4 + 0.6 * p.amplitude * osc)) * RotationX(-0.15);
         arm.upper_dir = r * (-Vector3d::UnitY());
         arm.bend_dir = Vector3d(-s, 0.2, 0.3).normalized();
         arm.elbow = 0.25;
       } else {
-        const Matrix3d r = RotX(-0.35) * RotZ(s * (1.3 + 0.15 * p.amplitude * osc));
+        const Matrix3d r = RotationX(-0.35) * RotationZ(s * (1.3 + 0.15 * p.amplitude * osc));
         arm.upper_dir = r * (-Vector3d::UnitY());
         arm.bend_dir = Vector3d(0.0, 1.0, 0.25).normalized();
         arm.elbow = 1.45 - 0.9 * p.amplitude * osc;
@@ -241,7 +250,7 @@ BodyPlan GenerateRaiseArms(const SegmentContext& context, const RaiseArmsParams&
           flexion = 0.05 + u * 2.75;
           abduction = style.arm_abduction + u * (0.25 - style.arm_abduction);
           elbow = style.elbow_rest * (1.0 - u) + 0.15 * u;
-          f.upper[13 + side] = QuaternionFromMatrix(RotZ(SideSign(side) * 0.2 * u * u));
+          f.upper[13 + side] = QuaternionFromMatrix(RotationZ(SideSign(side) * 0.2 * u * u));
           break;
       }
       SetArm(context.geometry, side, SwingArm(side, flexion, abduction, elbow), &f.upper);
@@ -266,7 +275,7 @@ BodyPlan GenerateReach(const SegmentContext& context, const ReachParams& p, int 
     AddBreathing(style, t, heading, &f);
     // Hips go back as the trunk leans, keeping the centre of mass over the feet.
     f.pelvis += RotationY(heading) * Vector3d(0.0, -0.03 * e, -0.12 * p.lean * e);
-    f.pelvis_rotation = f.pelvis_rotation * RotX(0.3 * p.lean * e);
+    f.pelvis_rotation = f.pelvis_rotation * RotationX(0.3 * p.lean * e);
     TrunkPose trunk;
     trunk.flex = style.trunk_lean + 0.7 * p.lean * e + Breath(t);
     SetTrunkAndHead(style, trunk, 0.3 * p.lean * e, 0.0, &f.upper);
@@ -339,11 +348,12 @@ BodyPlan GenerateKick(const SegmentContext& context, const KickParams& p, int fr
       BodyFrame& f = plan[static_cast<size_t>(i)];
       const double w = weight(t), l = lean(t);
       f.pelvis = base.pelvis + shift * w;
-      f.pelvis_rotation = turn * RotX(-0.12 * strength * l) * RotZ(SideSign(support) * 0.04 * w);
+      f.pelvis_rotation =
+          turn * RotationX(-0.12 * strength * l) * RotationZ(SideSign(support) * 0.04 * w);
       if (t > t1 && t < t5) {
         const Vector3d offset(ankle[0](t), ankle[1](t), ankle[2](t));
         f.feet[kick].pose.ankle = kick_foot.ankle + turn * offset;
-        f.feet[kick].pose.rotation = RotationY(kick_foot.yaw) * RotX(pitch(t));
+        f.feet[kick].pose.rotation = RotationY(kick_foot.yaw) * RotationX(pitch(t));
         f.feet[kick].pose.yaw = kick_foot.yaw;
         f.feet[kick].shank_weight = shank(t);
         f.feet[kick].ankle_flexion = 0.35;
@@ -513,7 +523,7 @@ BodyPlan GenerateSidestep(const SegmentContext& context, const SidestepParams& p
     f.pelvis = pelvis0 + step * x;
     f.pelvis.y() = height0 - drop(t);
     const double swing = std::sin(kPi * Clamp01(x - std::floor(x)));
-    f.pelvis_rotation = turn * RotZ(dir * 0.03 * swing);
+    f.pelvis_rotation = turn * RotationZ(dir * 0.03 * swing);
     AddBreathing(style, t, start.heading, &f);
     TrunkPose trunk;
     trunk.flex = style.trunk_lean + Breath(t);

@@ -1,7 +1,7 @@
-// Generators of one segment each, from a start state: the body plan of every non-locomotion
-// family (locomotion and turning go through the gait engine in locomotion.h). Each writes
-// exactly `frames` frames at `fps` and ends standing still with both feet flat, except where its
-// parameters say otherwise (none do today).
+// Generators of one segment each, from a start state: the body plan of every family that stays
+// in place or side-steps (jumps are in jump.h; locomotion and turning go through the gait engine
+// in locomotion.h). Each writes exactly `frames` frames at `fps` and ends standing still with
+// both feet flat.
 #pragma once
 
 #include "model/dataset/body_plan.h"

@@ -16,17 +16,12 @@ Quaterniond Q(const Matrix3d& m) { return QuaternionFromMatrix(m); }
 // The elbow's flexion axis, in the elbow's (rest) frame.
 Vector3d ElbowAxis(int side) { return Vector3d(0.0, side == kLeftSide ? -1.0 : 1.0, 0.0); }
 
-Matrix3d Frame(const Vector3d& primary, const Vector3d& secondary) {
-  const Vector3d e1 = primary.normalized();
-  Vector3d e2 = secondary - secondary.dot(e1) * e1;
-  if (e2.norm() < 1e-9) e2 = Vector3d::UnitZ() - Vector3d::UnitZ().dot(e1) * e1;
-  if (e2.norm() < 1e-9) e2 = Vector3d::UnitX() - Vector3d::UnitX().dot(e1) * e1;
-  e2.normalize();
-  Matrix3d f;
-  f.col(0) = e1;
-  f.col(1) = e2;
-  f.col(2) = e1.cross(e2);
-  return f;
+// A vector perpendicular to the unit `e1`: from the forward (z) axis, or the x axis when e1 points
+// along z.
+Vector3d ArmPerpendicular(const Vector3d& e1) {
+  const Vector3d forward = PerpendicularPart(Vector3d::UnitZ(), e1);
+  if (forward.norm() < 1e-9) return PerpendicularPart(Vector3d::UnitX(), e1);
+  return forward;
 }
 
 }  // namespace
@@ -37,14 +32,15 @@ void SetTrunk(const TrunkPose& trunk, JointQuaternions* upper) {
   for (int k = 0; k < 3; ++k) {
     const double w = kShare[k];
     (*upper)[kSpine[k]] =
-        Q(RotationY(trunk.twist * w) * RotX(trunk.flex * w) * RotZ(-trunk.bend * w));
+        Q(RotationY(trunk.twist * w) * RotationX(trunk.flex * w) * RotationZ(-trunk.bend * w));
   }
 }
 
 void SetHead(const HeadPose& head, JointQuaternions* upper) {
-  const Matrix3d neck = RotationY(head.yaw * 0.4) * RotX(head.pitch * 0.4) * RotZ(-head.roll * 0.4);
+  const Matrix3d neck =
+      RotationY(head.yaw * 0.4) * RotationX(head.pitch * 0.4) * RotationZ(-head.roll * 0.4);
   const Matrix3d skull =
-      RotationY(head.yaw * 0.6) * RotX(head.pitch * 0.6) * RotZ(-head.roll * 0.6);
+      RotationY(head.yaw * 0.6) * RotationX(head.pitch * 0.6) * RotationZ(-head.roll * 0.6);
   (*upper)[12] = Q(neck);
   (*upper)[15] = Q(skull);
 }
@@ -54,8 +50,8 @@ void SetArm(const BodyGeometry& geometry, int side, const ArmPose& arm, JointQua
   const Vector3d rest_dir = geometry.upper_arm[side];
   // The forearm bends toward axis x upper-arm direction; hinge = upper x bend.
   const Vector3d hinge = arm.upper_dir.cross(arm.bend_dir);
-  const Matrix3d local = Frame(rest_dir, axis);
-  const Matrix3d world = Frame(arm.upper_dir, hinge);
+  const Matrix3d local = FrameOf(rest_dir, axis, ArmPerpendicular);
+  const Matrix3d world = FrameOf(arm.upper_dir, hinge, ArmPerpendicular);
   (*upper)[16 + side] = Q(world * local.transpose());
   (*upper)[18 + side] = Q(Eigen::AngleAxisd(arm.elbow, axis).toRotationMatrix());
   (*upper)[20 + side] = Q(Eigen::AngleAxisd(arm.wrist, axis).toRotationMatrix());
@@ -64,7 +60,7 @@ void SetArm(const BodyGeometry& geometry, int side, const ArmPose& arm, JointQua
 ArmPose SwingArm(int side, double flexion, double abduction, double elbow) {
   const double s = SideSign(side);
   ArmPose arm;
-  const Matrix3d r = RotX(-flexion) * RotZ(s * abduction);
+  const Matrix3d r = RotationX(-flexion) * RotationZ(s * abduction);
   arm.upper_dir = r * (-Vector3d::UnitY());
   arm.bend_dir = r * Vector3d::UnitZ();
   arm.elbow = elbow;

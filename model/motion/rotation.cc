@@ -59,6 +59,14 @@ Eigen::Matrix3d RotationY(double angle) {
   return r;
 }
 
+Eigen::Matrix3d RotationX(double angle) {
+  return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitX()).toRotationMatrix();
+}
+
+Eigen::Matrix3d RotationZ(double angle) {
+  return Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+}
+
 double HeadingAngle(const Eigen::Matrix3d& root_rotation) {
   return -std::atan2(root_rotation(0, 2), root_rotation(2, 2));
 }

@@ -37,6 +37,13 @@ void MatrixTo6d(const Eigen::Matrix3d& rotation, double* six);
 // The rotation by `angle` about +Y: [[c, 0, s], [0, 1, 0], [-s, 0, c]].
 Eigen::Matrix3d RotationY(double angle);
 
+// The rotations by `angle` about +X, [[1, 0, 0], [0, c, -s], [0, s, c]], and about +Z,
+// [[c, -s, 0], [s, c, 0], [0, 0, 1]]. Both are Eigen::AngleAxisd(angle, axis).toRotationMatrix()
+// bit for bit, so the entry on the axis is (1 - c) + c: 1 - 2^-53 rather than 1 for some angles
+// with c < 0 (RotationY writes an exact 1). The procedural data set is built with these bits.
+Eigen::Matrix3d RotationX(double angle);
+Eigen::Matrix3d RotationZ(double angle);
+
 // The spec's heading of a root rotation: -atan2(R(0,2), R(2,2)), in (-pi, pi]. RotationY of it
 // removes the yaw: (RotationY(HeadingAngle(R)) * R)(0,2) == 0. When the body's Z axis points
 // straight up or down both arguments are ~0 and the heading is 0 (atan2(0, 0)), never NaN.

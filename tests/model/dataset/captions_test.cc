@@ -51,7 +51,7 @@ std::vector<MotionParams> SampleParams(int per_family) {
   return out;
 }
 
-TEST(MotionCaptionsTest, ExamplesFromTheIssue) {
+TEST(MotionCaptionsTest, GivesTheExamplesOfItsHeader) {
   Rng rng(1);
   LocomotionParams walk;
   walk.speed = 0.7;

@@ -112,6 +112,60 @@ TEST(RotationTest, HeadingOfAYawIsMinusTheYawAndRemovingItZeroesR02) {
   EXPECT_NEAR(HeadingAngle(up), 0.0, 1e-15);
 }
 
+TEST(RotationTest, RotationXAndZTurnTheAxesByHand) {
+  // +90 deg about +X turns +Y into +Z; +90 deg about +Z turns +X into +Y.
+  EXPECT_LT((RotationX(M_PI / 2) * Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitZ()).norm(),
+            1e-15);
+  EXPECT_LT((RotationZ(M_PI / 2) * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(),
+            1e-15);
+  for (const double angle : {0.0, 0.3, -1.1, 2.5, -3.0}) {
+    const double c = std::cos(angle), s = std::sin(angle);
+    Eigen::Matrix3d x, z;
+    x << 1, 0, 0, 0, c, -s, 0, s, c;
+    z << c, -s, 0, s, c, 0, 0, 0, 1;
+    EXPECT_LT((RotationX(angle) - x).cwiseAbs().maxCoeff(), 1e-15) << angle;
+    EXPECT_LT((RotationZ(angle) - z).cwiseAbs().maxCoeff(), 1e-15) << angle;
+    EXPECT_TRUE(IsRotation(RotationX(angle))) << angle;
+    EXPECT_TRUE(IsRotation(RotationZ(angle))) << angle;
+    // Each keeps its own axis: the entries off the axis are exact zeros (the one on it is
+    // (1 - c) + c, within an ulp of 1).
+    const Eigen::Vector3d x_axis = RotationX(angle) * Eigen::Vector3d::UnitX();
+    const Eigen::Vector3d z_axis = RotationZ(angle) * Eigen::Vector3d::UnitZ();
+    EXPECT_EQ(x_axis.y(), 0.0) << angle;
+    EXPECT_EQ(x_axis.z(), 0.0) << angle;
+    EXPECT_NEAR(x_axis.x(), 1.0, 2e-16) << angle;
+    EXPECT_EQ(z_axis.x(), 0.0) << angle;
+    EXPECT_EQ(z_axis.y(), 0.0) << angle;
+    EXPECT_NEAR(z_axis.z(), 1.0, 2e-16) << angle;
+  }
+}
+
+TEST(RotationTest, RotationXAndZAreEigensAngleAxisBitForBit) {
+  for (int i = 0; i < 400; ++i) {
+    const double angle = -7.0 + 14.0 * i / 399.0;
+    const Eigen::Matrix3d x = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    const Eigen::Matrix3d z = Eigen::AngleAxisd(angle, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const Eigen::Matrix3d rx = RotationX(angle), rz = RotationZ(angle);
+    for (int k = 0; k < 9; ++k) {
+      EXPECT_EQ(std::signbit(rx.data()[k]), std::signbit(x.data()[k])) << angle << " " << k;
+      EXPECT_EQ(std::signbit(rz.data()[k]), std::signbit(z.data()[k])) << angle << " " << k;
+    }
+    EXPECT_EQ(rx, x) << angle;
+    EXPECT_EQ(rz, z) << angle;
+  }
+}
+
+TEST(RotationTest, MinusTheHeadingIsTheYawOfTheForwardAxis) {
+  // The heading counted positive to the left (+Z toward +X) is atan2 of the forward axis's x
+  // and z, and negating HeadingAngle gives exactly that number.
+  for (int i = 0; i < 100; ++i) {
+    const Eigen::Matrix3d r = Sample(i);
+    const Eigen::Vector3d forward = r.col(2);
+    EXPECT_EQ(-HeadingAngle(r), std::atan2(forward.x(), forward.z())) << i;
+  }
+  EXPECT_NEAR(-HeadingAngle(RotationY(0.7)), 0.7, 1e-15);
+}
+
 TEST(RotationTest, AxisAngleAgreesWithEigenAndRoundTrips) {
   for (int i = 0; i < 200; ++i) {
     const Eigen::Vector3d aa =
