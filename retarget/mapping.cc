@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <initializer_list>
+#include <utility>
 
 #include "msgs/smpl_skeleton.h"
 
@@ -113,21 +115,19 @@ void CheckOrder(const std::string& source, const std::string& on_key, double on,
   }
 }
 
-}  // namespace
+// Reads each `section.key` of `fields` as a finite number >= 0 into its member of `out`, whose
+// value is the default.
+template <typename T>
+void ReadNonNegative(const Config& config, const std::string& source, const std::string& section,
+                     std::initializer_list<std::pair<const char*, double T::*>> fields, T* out) {
+  for (const auto& [key, field] : fields) {
+    out->*field = NonNegative(config, source, section + "." + key, out->*field);
+  }
+}
 
-MappingConfig ParseMappingConfig(const Config& config, const std::string& source_name) {
-  MappingConfig m;
-  m.source = source_name;
-  config.CheckKnownKeys("", {"robot", "targets", "feet", "rest_pose", "initial_pose", "scale",
-                             "human_ankle_height", "bone_correction", "height_offset",
-                             "align_heading", "recenter", "contact", "solver", "balance", "node"});
-  const std::string& source = m.source;
-
-  config.CheckKnownKeys("robot", {"mjcf", "root_body"});
-  m.robot_mjcf = config.GetString("robot.mjcf", "");
-  m.root_body = config.GetString("robot.root_body", "");
-
+std::vector<BodyTarget> ParseTargets(const Config& config, const std::string& source) {
   config.CheckKnownKeys("targets", SmplNames());
+  std::vector<BodyTarget> targets;
   for (int j = 0; j < msgs::kSmplJointCount; ++j) {
     const std::string section = "targets." + std::string(msgs::kSmplJointNames[j]);
     if (!config.Has(section)) continue;
@@ -145,72 +145,85 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
         Vector3(config, source, section + ".rotation_offset", Eigen::Vector3d::Zero()) * kDegree;
     target.position_weight = NonNegative(config, source, section + ".position_weight", 1.0);
     target.orientation_weight = NonNegative(config, source, section + ".orientation_weight", 0.0);
-    m.targets.push_back(target);
+    targets.push_back(target);
   }
-  if (m.targets.empty()) {
+  if (targets.empty()) {
     throw ConfigError(source + ": targets: no SMPL joint is mapped to a robot body");
   }
+  return targets;
+}
 
-  config.CheckKnownKeys("feet", {"left", "right"});
-  if (config.Has("feet")) {
-    m.feet[0] = ParseFoot(config, source, "left");
-    m.feet[1] = ParseFoot(config, source, "right");
-  }
-
-  m.rest_pose = JointAngles(config, source, "rest_pose");
+InitialPose ParseInitialPose(const Config& config, const std::string& source) {
   config.CheckKnownKeys("initial_pose", {"keyframe", "root_height", "joints"});
-  m.initial_pose.keyframe = config.GetString("initial_pose.keyframe", "");
+  InitialPose pose;
+  pose.keyframe = config.GetString("initial_pose.keyframe", "");
   if (config.Has("initial_pose.root_height")) {
-    m.initial_pose.root_height = config.GetDouble("initial_pose.root_height", 0.0);
+    pose.root_height = config.GetDouble("initial_pose.root_height", 0.0);
   }
-  m.initial_pose.joints = JointAngles(config, source, "initial_pose.joints");
+  pose.joints = JointAngles(config, source, "initial_pose.joints");
+  return pose;
+}
 
+ScaleConfig ParseScale(const Config& config, const std::string& source) {
   config.CheckKnownKeys("scale", {"global", "legs", "arms", "spine"});
-  m.scale.global = AutoOrNumber(config, source, "scale.global");
-  m.scale.legs = AutoOrNumber(config, source, "scale.legs");
-  m.scale.arms = AutoOrNumber(config, source, "scale.arms");
-  m.scale.spine = AutoOrNumber(config, source, "scale.spine");
-  for (const auto& [name, value] : {std::pair{"global", m.scale.global},
-                                    {"legs", m.scale.legs},
-                                    {"arms", m.scale.arms},
-                                    {"spine", m.scale.spine}}) {
+  ScaleConfig scale;
+  scale.global = AutoOrNumber(config, source, "scale.global");
+  scale.legs = AutoOrNumber(config, source, "scale.legs");
+  scale.arms = AutoOrNumber(config, source, "scale.arms");
+  scale.spine = AutoOrNumber(config, source, "scale.spine");
+  for (const auto& [name, value] : {std::pair{"global", scale.global},
+                                    {"legs", scale.legs},
+                                    {"arms", scale.arms},
+                                    {"spine", scale.spine}}) {
     if (value && !(*value > 0.0)) {
       throw ConfigError(source + ": scale." + name + ": expected a number > 0 or auto, found " +
                         std::to_string(*value));
     }
   }
-  m.human_ankle_height = NonNegative(config, source, "human_ankle_height", m.human_ankle_height);
-  m.bone_correction = config.GetDouble("bone_correction", m.bone_correction);
-  if (!(m.bone_correction >= 0.0 && m.bone_correction <= 1.0)) {
-    throw ConfigError(source + ": bone_correction: expected a number in [0, 1], found " +
-                      std::to_string(m.bone_correction));
-  }
-  m.height_offset = AutoOrNumber(config, source, "height_offset");
-  m.align_heading = config.GetBool("align_heading", m.align_heading);
-  m.recenter = config.GetBool("recenter", m.recenter);
+  return scale;
+}
 
-  ContactConfig& c = m.contact;
+// The top-level settings of how the human is placed: ankle height, bone correction, height
+// offset, heading and recentring.
+void ParsePlacement(const Config& config, const std::string& source, MappingConfig* m) {
+  m->human_ankle_height = NonNegative(config, source, "human_ankle_height", m->human_ankle_height);
+  m->bone_correction = config.GetDouble("bone_correction", m->bone_correction);
+  if (!(m->bone_correction >= 0.0 && m->bone_correction <= 1.0)) {
+    throw ConfigError(source + ": bone_correction: expected a number in [0, 1], found " +
+                      std::to_string(m->bone_correction));
+  }
+  m->height_offset = AutoOrNumber(config, source, "height_offset");
+  m->align_heading = config.GetBool("align_heading", m->align_heading);
+  m->recenter = config.GetBool("recenter", m->recenter);
+}
+
+ContactConfig ParseContact(const Config& config, const std::string& source) {
   config.CheckKnownKeys(
       "contact",
       {"enabled", "human_floor", "heel_height_on", "heel_height_off", "toe_height_on",
        "toe_height_off", "speed_on", "speed_off", "ground_height", "plant_weight", "ground_weight",
        "swing_clearance", "swing_ramp_s", "pivot_after", "foot_separation", "sole_clearance"});
+  ContactConfig c;
   c.enabled = config.GetBool("contact.enabled", c.enabled);
   c.human_floor = config.GetDouble("contact.human_floor", c.human_floor);
-  c.heel_height_on = NonNegative(config, source, "contact.heel_height_on", c.heel_height_on);
-  c.heel_height_off = NonNegative(config, source, "contact.heel_height_off", c.heel_height_off);
-  c.toe_height_on = NonNegative(config, source, "contact.toe_height_on", c.toe_height_on);
-  c.toe_height_off = NonNegative(config, source, "contact.toe_height_off", c.toe_height_off);
-  c.speed_on = NonNegative(config, source, "contact.speed_on", c.speed_on);
-  c.speed_off = NonNegative(config, source, "contact.speed_off", c.speed_off);
+  ReadNonNegative(config, source, "contact",
+                  {{"heel_height_on", &ContactConfig::heel_height_on},
+                   {"heel_height_off", &ContactConfig::heel_height_off},
+                   {"toe_height_on", &ContactConfig::toe_height_on},
+                   {"toe_height_off", &ContactConfig::toe_height_off},
+                   {"speed_on", &ContactConfig::speed_on},
+                   {"speed_off", &ContactConfig::speed_off}},
+                  &c);
   c.ground_height = config.GetDouble("contact.ground_height", c.ground_height);
-  c.plant_weight = NonNegative(config, source, "contact.plant_weight", c.plant_weight);
-  c.ground_weight = NonNegative(config, source, "contact.ground_weight", c.ground_weight);
-  c.swing_clearance = NonNegative(config, source, "contact.swing_clearance", c.swing_clearance);
-  c.swing_ramp_s = NonNegative(config, source, "contact.swing_ramp_s", c.swing_ramp_s);
-  c.pivot_after = NonNegative(config, source, "contact.pivot_after", c.pivot_after);
-  c.foot_separation = NonNegative(config, source, "contact.foot_separation", c.foot_separation);
-  c.sole_clearance = NonNegative(config, source, "contact.sole_clearance", c.sole_clearance);
+  ReadNonNegative(config, source, "contact",
+                  {{"plant_weight", &ContactConfig::plant_weight},
+                   {"ground_weight", &ContactConfig::ground_weight},
+                   {"swing_clearance", &ContactConfig::swing_clearance},
+                   {"swing_ramp_s", &ContactConfig::swing_ramp_s},
+                   {"pivot_after", &ContactConfig::pivot_after},
+                   {"foot_separation", &ContactConfig::foot_separation},
+                   {"sole_clearance", &ContactConfig::sole_clearance}},
+                  &c);
   CheckOrder(source, "heel_height_on", c.heel_height_on, "heel_height_off", c.heel_height_off);
   CheckOrder(source, "toe_height_on", c.toe_height_on, "toe_height_off", c.toe_height_off);
   CheckOrder(source, "speed_on", c.speed_on, "speed_off", c.speed_off);
@@ -219,12 +232,15 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
                       ": feet: missing; contact handling needs feet.left.body and "
                       "feet.right.body (or contact.enabled: false)");
   }
+  return c;
+}
 
-  SolverConfig& s = m.solver;
+SolverConfig ParseSolver(const Config& config, const std::string& source) {
   config.CheckKnownKeys("solver",
                         {"iterations", "first_frame_iterations", "tolerance", "damping", "max_step",
                          "velocity_weight", "acceleration_weight", "root_velocity_weight",
                          "root_acceleration_weight", "posture_weight", "qp_iterations"});
+  SolverConfig s;
   s.iterations = static_cast<int>(config.GetInt("solver.iterations", s.iterations));
   s.first_frame_iterations =
       static_cast<int>(config.GetInt("solver.first_frame_iterations", s.first_frame_iterations));
@@ -234,22 +250,26 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
                       ": solver.iterations, first_frame_iterations and qp_iterations must be "
                       ">= 1");
   }
-  s.tolerance = NonNegative(config, source, "solver.tolerance", s.tolerance);
-  s.damping = NonNegative(config, source, "solver.damping", s.damping);
-  s.max_step = NonNegative(config, source, "solver.max_step", s.max_step);
+  ReadNonNegative(config, source, "solver",
+                  {{"tolerance", &SolverConfig::tolerance},
+                   {"damping", &SolverConfig::damping},
+                   {"max_step", &SolverConfig::max_step}},
+                  &s);
   if (!(s.max_step > 0.0)) throw ConfigError(source + ": solver.max_step must be > 0");
-  s.velocity_weight = NonNegative(config, source, "solver.velocity_weight", s.velocity_weight);
-  s.acceleration_weight =
-      NonNegative(config, source, "solver.acceleration_weight", s.acceleration_weight);
-  s.root_velocity_weight =
-      NonNegative(config, source, "solver.root_velocity_weight", s.root_velocity_weight);
-  s.root_acceleration_weight =
-      NonNegative(config, source, "solver.root_acceleration_weight", s.root_acceleration_weight);
-  s.posture_weight = NonNegative(config, source, "solver.posture_weight", s.posture_weight);
+  ReadNonNegative(config, source, "solver",
+                  {{"velocity_weight", &SolverConfig::velocity_weight},
+                   {"acceleration_weight", &SolverConfig::acceleration_weight},
+                   {"root_velocity_weight", &SolverConfig::root_velocity_weight},
+                   {"root_acceleration_weight", &SolverConfig::root_acceleration_weight},
+                   {"posture_weight", &SolverConfig::posture_weight}},
+                  &s);
+  return s;
+}
 
-  BalanceConfig& b = m.balance;
+BalanceConfig ParseBalance(const Config& config, const std::string& source) {
   config.CheckKnownKeys("balance", {"enabled", "preview_frames", "history_frames",
                                     "acceleration_frames", "gain", "contact_height", "max_shift"});
+  BalanceConfig b;
   b.enabled = config.GetBool("balance.enabled", b.enabled);
   b.preview_frames = static_cast<int>(config.GetInt("balance.preview_frames", b.preview_frames));
   b.history_frames = static_cast<int>(config.GetInt("balance.history_frames", b.history_frames));
@@ -261,9 +281,40 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
                       ": balance.preview_frames must be in [0, 120], history_frames in [0, 600] "
                       "and acceleration_frames in [0, 10]");
   }
-  b.gain = NonNegative(config, source, "balance.gain", b.gain);
-  b.contact_height = NonNegative(config, source, "balance.contact_height", b.contact_height);
-  b.max_shift = NonNegative(config, source, "balance.max_shift", b.max_shift);
+  ReadNonNegative(config, source, "balance",
+                  {{"gain", &BalanceConfig::gain},
+                   {"contact_height", &BalanceConfig::contact_height},
+                   {"max_shift", &BalanceConfig::max_shift}},
+                  &b);
+  return b;
+}
+
+}  // namespace
+
+MappingConfig ParseMappingConfig(const Config& config, const std::string& source_name) {
+  MappingConfig m;
+  m.source = source_name;
+  config.CheckKnownKeys("", {"robot", "targets", "feet", "rest_pose", "initial_pose", "scale",
+                             "human_ankle_height", "bone_correction", "height_offset",
+                             "align_heading", "recenter", "contact", "solver", "balance", "node"});
+  const std::string& source = m.source;
+
+  config.CheckKnownKeys("robot", {"mjcf", "root_body"});
+  m.robot_mjcf = config.GetString("robot.mjcf", "");
+  m.root_body = config.GetString("robot.root_body", "");
+  m.targets = ParseTargets(config, source);
+  config.CheckKnownKeys("feet", {"left", "right"});
+  if (config.Has("feet")) {
+    m.feet[0] = ParseFoot(config, source, "left");
+    m.feet[1] = ParseFoot(config, source, "right");
+  }
+  m.rest_pose = JointAngles(config, source, "rest_pose");
+  m.initial_pose = ParseInitialPose(config, source);
+  m.scale = ParseScale(config, source);
+  ParsePlacement(config, source, &m);
+  m.contact = ParseContact(config, source);
+  m.solver = ParseSolver(config, source);
+  m.balance = ParseBalance(config, source);
   return m;
 }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
 
 namespace kinema::retarget {
 namespace {
@@ -13,6 +15,13 @@ constexpr double kGroundContact = 0.005;  // m: a corner this close to the groun
 
 bool Pinned(const FootState& foot, int k) {
   return foot.anchored && (k < 2 ? foot.heel_planted : foot.toe_planted);
+}
+
+// Adds `value` to the sum and count of a mean, and to the running maximum `max`.
+void Accumulate(double value, double* sum, int64_t* count, double* max) {
+  *sum += value;
+  ++*count;
+  *max = std::max(*max, value);
 }
 
 std::pair<int, int> BodyPair(const mjModel& m, const mjContact& c) {
@@ -62,6 +71,16 @@ void MetricsRecorder::Add(const RetargetResult& result, const RetargetData& data
   ++m_.frames;
   iteration_sum_ += result.iterations;
   residual_sum_ += result.residual * kMm;
+  AddTargetErrors(data);
+  AddJointLimitViolations(frame);
+  joints_.emplace_back(frame.joint_positions.begin(), frame.joint_positions.end());
+  if (model_.has_feet()) AddFootMetrics(data);
+  previous_feet_ = data.feet;
+  have_previous_ = true;
+  AddSelfCollisions(frame);
+}
+
+void MetricsRecorder::AddTargetErrors(const RetargetData& data) {
   const std::vector<TargetSpec>& targets = model_.targets();
   for (size_t i = 0; i < targets.size(); ++i) {
     if (targets[i].position_weight > 0.0) {
@@ -80,56 +99,49 @@ void MetricsRecorder::Add(const RetargetResult& result, const RetargetData& data
       targets_[i].push_back(data.target_positions[i]);
     }
     if (targets[i].orientation_weight > 0.0) {
-      const double e = data.orientation_errors[i] * kDeg;
-      orientation_sum_ += e;
-      ++orientation_count_;
-      m_.orientation_error_max_deg = std::max(m_.orientation_error_max_deg, e);
+      Accumulate(data.orientation_errors[i] * kDeg, &orientation_sum_, &orientation_count_,
+                 &m_.orientation_error_max_deg);
     }
   }
+}
+
+void MetricsRecorder::AddJointLimitViolations(const msgs::RobotFrame& frame) {
   for (size_t i = 0; i < frame.joint_positions.size(); ++i) {
     const float q = frame.joint_positions[i];
     if (!(q >= description_.lower_limits[i] && q <= description_.upper_limits[i])) {
       ++m_.joint_limit_violations;
     }
   }
-  joints_.emplace_back(frame.joint_positions.begin(), frame.joint_positions.end());
+}
 
-  if (model_.has_feet()) {
-    const double ground = model_.mapping().contact.ground_height;
-    for (int side = 0; side < 2; ++side) {
-      const FootState& foot = data.feet[side];
-      const FootState& before = previous_feet_[side];
-      for (int k = 0; k < 4; ++k) {
-        const double height = foot.corners[k].z() - ground;
-        m_.penetration_max_mm = std::max(m_.penetration_max_mm, -height * kMm);
-        if (Pinned(foot, k)) {
-          const double lift = std::max(0.0, height) * kMm;
-          float_sum_ += lift;
-          ++float_count_;
-          m_.float_max_mm = std::max(m_.float_max_mm, lift);
-        }
-        if (!have_previous_) continue;
-        const Eigen::Vector2d motion = (foot.corners[k] - before.corners[k]).head<2>();
-        // A held plant (a pivot turns the anchor: its corners' motion counts as slide).
-        if (Pinned(foot, k) && Pinned(before, k)) {
-          const double slide = motion.norm() * kMm;
-          slide_sum_ += slide;
-          ++m_.planted_corner_frames;
-          m_.foot_slide_max_mm = std::max(m_.foot_slide_max_mm, slide);
-        }
-        if (height < kGroundContact && before.corners[k].z() - ground < kGroundContact) {
-          const double slide = motion.norm() * kMm;
-          ground_slide_sum_ += slide;
-          ++ground_slide_count_;
-          m_.ground_slide_max_mm = std::max(m_.ground_slide_max_mm, slide);
-        }
+// Per sole corner: depth below the ground, height of planted corners, and (from the second
+// frame) the slide of held plants and of corners on the ground.
+void MetricsRecorder::AddFootMetrics(const RetargetData& data) {
+  const double ground = model_.mapping().contact.ground_height;
+  for (int side = 0; side < 2; ++side) {
+    const FootState& foot = data.feet[side];
+    const FootState& before = previous_feet_[side];
+    for (int k = 0; k < 4; ++k) {
+      const double height = foot.corners[k].z() - ground;
+      m_.penetration_max_mm = std::max(m_.penetration_max_mm, -height * kMm);
+      if (Pinned(foot, k)) {
+        Accumulate(std::max(0.0, height) * kMm, &float_sum_, &float_count_, &m_.float_max_mm);
+      }
+      if (!have_previous_) continue;
+      const double slide = (foot.corners[k] - before.corners[k]).head<2>().norm() * kMm;
+      // A held plant (a pivot turns the anchor: its corners' motion counts as slide).
+      if (Pinned(foot, k) && Pinned(before, k)) {
+        Accumulate(slide, &slide_sum_, &m_.planted_corner_frames, &m_.foot_slide_max_mm);
+      }
+      if (height < kGroundContact && before.corners[k].z() - ground < kGroundContact) {
+        Accumulate(slide, &ground_slide_sum_, &ground_slide_count_, &m_.ground_slide_max_mm);
       }
     }
   }
-  previous_feet_ = data.feet;
-  have_previous_ = true;
+}
 
-  // Self-collision on the published pose.
+// Contacts of the published pose between bodies that do not touch in the initial pose.
+void MetricsRecorder::AddSelfCollisions(const msgs::RobotFrame& frame) {
   const mjModel& m = model_.mj();
   model_.robot().FrameToQpos(frame, collision_->qpos);
   mj_kinematics(&m, collision_.get());
@@ -178,49 +190,61 @@ QualityMetrics MetricsRecorder::Result() const {
 
 namespace {
 
+// One metric as printed: a count, or a value with three decimals.
 struct Field {
+  Field(const char* name, int64_t count) : name(name), count(count), integer(true) {}
+  Field(const char* name, double value) : name(name), value(value), integer(false) {}
   const char* name;
-  double value;
+  int64_t count = 0;
+  double value = 0.0;
   bool integer;
 };
 
 std::vector<Field> Fields(const QualityMetrics& m) {
   return {
-      {"frames", static_cast<double>(m.frames), true},
-      {"rejected_frames", static_cast<double>(m.rejected_frames), true},
-      {"position_error_mean_mm", m.position_error_mean_mm, false},
-      {"position_error_max_mm", m.position_error_max_mm, false},
-      {"scaled_error_mean_mm", m.scaled_error_mean_mm, false},
-      {"scaled_error_max_mm", m.scaled_error_max_mm, false},
-      {"orientation_error_mean_deg", m.orientation_error_mean_deg, false},
-      {"orientation_error_max_deg", m.orientation_error_max_deg, false},
-      {"joint_limit_violations", static_cast<double>(m.joint_limit_violations), true},
-      {"planted_corner_frames", static_cast<double>(m.planted_corner_frames), true},
-      {"foot_slide_mean_mm", m.foot_slide_mean_mm, false},
-      {"foot_slide_max_mm", m.foot_slide_max_mm, false},
-      {"ground_slide_mean_mm", m.ground_slide_mean_mm, false},
-      {"ground_slide_max_mm", m.ground_slide_max_mm, false},
-      {"penetration_max_mm", m.penetration_max_mm, false},
-      {"float_mean_mm", m.float_mean_mm, false},
-      {"float_max_mm", m.float_max_mm, false},
-      {"jerk_ratio", m.jerk_ratio, false},
-      {"joint_jerk_rms", m.joint_jerk_rms, false},
-      {"self_collision_frames", static_cast<double>(m.self_collision_frames), true},
-      {"self_collision_contacts", static_cast<double>(m.self_collision_contacts), true},
-      {"self_penetration_max_mm", m.self_penetration_max_mm, false},
-      {"iterations_mean", m.iterations_mean, false},
-      {"residual_mean_mm", m.residual_mean_mm, false},
+      {"frames", m.frames},
+      {"rejected_frames", m.rejected_frames},
+      {"position_error_mean_mm", m.position_error_mean_mm},
+      {"position_error_max_mm", m.position_error_max_mm},
+      {"scaled_error_mean_mm", m.scaled_error_mean_mm},
+      {"scaled_error_max_mm", m.scaled_error_max_mm},
+      {"orientation_error_mean_deg", m.orientation_error_mean_deg},
+      {"orientation_error_max_deg", m.orientation_error_max_deg},
+      {"joint_limit_violations", m.joint_limit_violations},
+      {"planted_corner_frames", m.planted_corner_frames},
+      {"foot_slide_mean_mm", m.foot_slide_mean_mm},
+      {"foot_slide_max_mm", m.foot_slide_max_mm},
+      {"ground_slide_mean_mm", m.ground_slide_mean_mm},
+      {"ground_slide_max_mm", m.ground_slide_max_mm},
+      {"penetration_max_mm", m.penetration_max_mm},
+      {"float_mean_mm", m.float_mean_mm},
+      {"float_max_mm", m.float_max_mm},
+      {"jerk_ratio", m.jerk_ratio},
+      {"joint_jerk_rms", m.joint_jerk_rms},
+      {"self_collision_frames", m.self_collision_frames},
+      {"self_collision_contacts", m.self_collision_contacts},
+      {"self_penetration_max_mm", m.self_penetration_max_mm},
+      {"iterations_mean", m.iterations_mean},
+      {"residual_mean_mm", m.residual_mean_mm},
   };
 }
 
 std::string Format(const Field& f) {
   char text[64];
   if (f.integer) {
-    std::snprintf(text, sizeof(text), "%lld", static_cast<long long>(f.value));
+    std::snprintf(text, sizeof(text), "%lld", static_cast<long long>(f.count));
   } else {
     std::snprintf(text, sizeof(text), "%.3f", f.value);
   }
   return text;
+}
+
+// The field as a JSON number with the table's rounding: a count, or the double nearest to the
+// printed three decimals (written in the shortest form that reads back as it: 0.64, 0.0).
+// NaN and infinity become null.
+nlohmann::ordered_json JsonValue(const Field& f) {
+  if (f.integer) return f.count;
+  return std::strtod(Format(f).c_str(), nullptr);
 }
 
 }  // namespace
@@ -236,13 +260,9 @@ std::string MetricsTable(const QualityMetrics& metrics) {
 }
 
 std::string MetricsJson(const QualityMetrics& metrics) {
-  std::string out = "{";
-  bool first = true;
-  for (const Field& f : Fields(metrics)) {
-    out += (first ? "\"" : ", \"") + std::string(f.name) + "\": " + Format(f);
-    first = false;
-  }
-  return out + "}";
+  nlohmann::ordered_json json = nlohmann::ordered_json::object();
+  for (const Field& f : Fields(metrics)) json[f.name] = JsonValue(f);
+  return json.dump(2);
 }
 
 }  // namespace kinema::retarget

@@ -64,6 +64,12 @@ class MetricsRecorder {
   QualityMetrics Result() const;
 
  private:
+  // The steps of Add, in order.
+  void AddTargetErrors(const RetargetData& data);
+  void AddJointLimitViolations(const msgs::RobotFrame& frame);
+  void AddFootMetrics(const RetargetData& data);
+  void AddSelfCollisions(const msgs::RobotFrame& frame);
+
   const RetargetModel& model_;
   double fps_;
   msgs::RobotDescription description_;
@@ -81,7 +87,8 @@ class MetricsRecorder {
   std::vector<std::vector<double>> joints_;                      // [frame][joint]
 };
 
-// The metrics as an aligned two-column table ("name  value") and as one JSON object.
+// The metrics as an aligned two-column table ("name  value"), and as one JSON object in the
+// table's order and rounding, indented by two spaces (nlohmann's dump(2)).
 std::string MetricsTable(const QualityMetrics& metrics);
 std::string MetricsJson(const QualityMetrics& metrics);
 

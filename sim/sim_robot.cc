@@ -81,6 +81,47 @@ std::shared_ptr<const mjModel> MakeContactModel(const mjModel& scene, const std:
   return std::shared_ptr<const mjModel>(copy, retarget::MjModelDeleter());
 }
 
+// A robot joint as the stages drive and judge it: its scene addresses and limits, its speed
+// limit, its drive, PD gains and torque limit from the settings.
+SimJoint MakeJoint(const mjModel& m, const std::string& name, const retarget::RobotJoint& sj,
+                   const SimSettings& settings) {
+  const CheckThresholds& checks = settings.checks;
+  const PhysicsSettings& physics = settings.physics;
+  SimJoint joint;
+  joint.name = name;
+  joint.qpos = sj.qpos_address;
+  joint.dof = sj.dof_address;
+  joint.limited = sj.limited;
+  joint.lower = sj.lower;
+  joint.upper = sj.upper;
+  const double* speed = Lookup(checks.joint_speed_limits, joint.name);
+  joint.speed_limit = speed ? *speed : checks.max_joint_speed_radps;
+  ClassifyDrive(m, sj.actuator_id, &joint);
+  if (joint.drive != JointDrive::kServo) {
+    const std::pair<double, double>* gains = Lookup(physics.pd_gains, joint.name);
+    joint.kp = gains ? gains->first : physics.pd_kp;
+    joint.kd = gains ? gains->second : physics.pd_kd;
+  }
+  const double* torque = Lookup(physics.torque_limits, joint.name);
+  joint.torque_limit = torque ? *torque : ActuatorTorqueLimit(m, joint);
+  return joint;
+}
+
+// The number of edges between bodies a and b in the kinematic tree; `depth` is each body's
+// depth below the world.
+int TreeDistance(const mjModel& m, const std::vector<int>& depth, int a, int b) {
+  int d = 0;
+  while (a != b) {
+    if (depth[a] >= depth[b]) {
+      a = m.body_parentid[a];
+    } else {
+      b = m.body_parentid[b];
+    }
+    ++d;
+  }
+  return d;
+}
+
 }  // namespace
 
 const char* JointDriveName(JointDrive drive) {
@@ -113,16 +154,15 @@ SimRobot SimRobot::Make(retarget::RobotModel robot, retarget::RobotModel scene,
   r.settings_ = std::make_shared<const SimSettings>(settings);
   r.robot_ = std::make_shared<const retarget::RobotModel>(std::move(robot));
   r.scene_ = std::make_shared<const retarget::RobotModel>(std::move(scene));
-  const retarget::RobotModel& wire = *r.robot_;
   const retarget::RobotModel& sc = *r.scene_;
   const mjModel& m = sc.model();
   const std::string source =
       settings.robot.scene.empty() ? settings.robot.mjcf : settings.robot.scene;
   const std::string where = source.empty() ? sc.name() : source;
 
-  if (sc.root_body() != wire.root_body()) {
+  if (sc.root_body() != r.robot_->root_body()) {
     throw SimSetupError(where + ": the scene's floating base is \"" + sc.root_body() +
-                        "\", the robot's is \"" + wire.root_body() + "\"");
+                        "\", the robot's is \"" + r.robot_->root_body() + "\"");
   }
   r.root_body_ = sc.root_body_id();
   r.root_qpos_ = sc.root_qpos_address();
@@ -130,82 +170,85 @@ SimRobot SimRobot::Make(retarget::RobotModel robot, retarget::RobotModel scene,
   r.qpos0_.assign(m.qpos0, m.qpos0 + m.nq);
   r.body_names_.resize(m.nbody);
   for (int b = 0; b < m.nbody; ++b) r.body_names_[b] = m.names + m.name_bodyadr[b];
-
-  // Robot bodies: the floating base's subtree.
-  r.is_robot_body_.assign(m.nbody, 0);
-  std::vector<std::string> robot_body_names;
-  for (int b = 1; b < m.nbody; ++b) {
-    int a = b;
-    while (a > 0 && a != r.root_body_) a = m.body_parentid[a];
-    if (a == r.root_body_) {
-      r.is_robot_body_[b] = 1;
-      r.robot_bodies_.push_back(b);
-      robot_body_names.push_back(r.body_names_[b]);
-      r.total_mass_ += m.body_mass[b];
-    }
-  }
+  const std::vector<std::string> robot_body_names = r.FindRobotBodies();
   r.gravity_ = std::sqrt(m.opt.gravity[0] * m.opt.gravity[0] + m.opt.gravity[1] * m.opt.gravity[1] +
                          m.opt.gravity[2] * m.opt.gravity[2]);
+  r.ResolveJoints(where);
+  r.ResolveFeet(robot_body_names);
+  r.FindGround(where);
+  r.ResolveSelfCollisionPairs(robot_body_names, where);
+  r.MeasureRootUpAxis();
+  r.contact_model_ = MakeContactModel(m, r.feet_, settings.kinematic.foot_contact_distance_m);
+  return r;
+}
 
-  // Joints in frame order, found in the scene by name.
-  const CheckThresholds& checks = settings.checks;
-  const PhysicsSettings& physics = settings.physics;
+std::vector<std::string> SimRobot::FindRobotBodies() {
+  const mjModel& m = model();
+  is_robot_body_.assign(m.nbody, 0);
+  std::vector<std::string> names;
+  for (int b = 1; b < m.nbody; ++b) {
+    int a = b;
+    while (a > 0 && a != root_body_) a = m.body_parentid[a];
+    if (a == root_body_) {
+      is_robot_body_[b] = 1;
+      robot_bodies_.push_back(b);
+      names.push_back(body_names_[b]);
+      total_mass_ += m.body_mass[b];
+    }
+  }
+  return names;
+}
+
+void SimRobot::ResolveJoints(const std::string& where) {
+  const retarget::RobotModel& wire = *robot_;
   std::vector<std::string> undriven;
   for (const retarget::RobotJoint& rj : wire.joints()) {
-    const int index = sc.JointIndex(rj.name);
+    const int index = scene_->JointIndex(rj.name);
     if (index < 0) {
       throw SimSetupError(where + ": has no joint \"" + rj.name + "\" of robot " + wire.name());
     }
-    const retarget::RobotJoint& sj = sc.joints()[index];
-    SimJoint joint;
-    joint.name = rj.name;
-    joint.qpos = sj.qpos_address;
-    joint.dof = sj.dof_address;
-    joint.limited = sj.limited;
-    joint.lower = sj.lower;
-    joint.upper = sj.upper;
-    const double* speed = Lookup(checks.joint_speed_limits, joint.name);
-    joint.speed_limit = speed ? *speed : checks.max_joint_speed_radps;
-    ClassifyDrive(m, sj.actuator_id, &joint);
-    if (joint.drive != JointDrive::kServo) {
-      const std::pair<double, double>* gains = Lookup(physics.pd_gains, joint.name);
-      joint.kp = gains ? gains->first : physics.pd_kp;
-      joint.kd = gains ? gains->second : physics.pd_kd;
-      if (joint.kp == 0.0 && joint.kd == 0.0) undriven.push_back(joint.name);
+    const SimJoint joint = MakeJoint(model(), rj.name, scene_->joints()[index], *settings_);
+    if (joint.drive != JointDrive::kServo && joint.kp == 0.0 && joint.kd == 0.0) {
+      undriven.push_back(joint.name);
     }
-    const double* torque = Lookup(physics.torque_limits, joint.name);
-    joint.torque_limit = torque ? *torque : ActuatorTorqueLimit(m, joint);
-    r.joints_.push_back(joint);
+    joints_.push_back(joint);
   }
+  const PhysicsSettings& physics = settings_->physics;
   if (!undriven.empty() && (physics.free || physics.assisted)) {
     throw SimSetupError(where + ": joints without a position actuator and without PD gains: " +
                         msgs::Join(undriven) +
                         " (set physics.pd_kp and physics.pd_kd, or physics.pd_gains per joint)");
   }
+}
 
-  // Feet.
-  if (settings.robot.feet.empty()) {
+void SimRobot::ResolveFeet(const std::vector<std::string>& robot_body_names) {
+  const mjModel& m = model();
+  const std::vector<std::string>& names = settings_->robot.feet;
+  if (names.empty()) {
     throw SimSetupError("robot.feet is empty: name the robot's foot bodies (one of: " +
                         msgs::Join(robot_body_names) + ")");
   }
-  r.foot_index_.assign(m.nbody, -1);
-  for (const std::string& name : settings.robot.feet) {
+  foot_index_.assign(m.nbody, -1);
+  for (const std::string& name : names) {
     const int body = mj_name2id(&m, mjOBJ_BODY, name.c_str());
-    if (body < 0 || !r.is_robot_body_[body]) {
-      throw SimSetupError("robot.feet: \"" + name + "\" is not a body of robot " + wire.name() +
+    if (body < 0 || !is_robot_body_[body]) {
+      throw SimSetupError("robot.feet: \"" + name + "\" is not a body of robot " + robot_->name() +
                           " (bodies: " + msgs::Join(robot_body_names) + ")");
     }
-    r.foot_index_[body] = static_cast<int>(r.feet_.size());
-    r.feet_.push_back(body);
+    foot_index_[body] = static_cast<int>(feet_.size());
+    feet_.push_back(body);
   }
+}
 
-  // Ground: static collision geoms (on the world body or welded to it).
-  r.is_ground_geom_.assign(m.ngeom, 0);
+// The ground: static collision geoms (on the world body or welded to it).
+void SimRobot::FindGround(const std::string& where) {
+  const mjModel& m = model();
+  is_ground_geom_.assign(m.ngeom, 0);
   bool ground = false;
   for (int g = 0; g < m.ngeom; ++g) {
     const int body = m.geom_bodyid[g];
     if (m.body_weldid[body] == 0 && (m.geom_contype[g] | m.geom_conaffinity[g]) != 0) {
-      r.is_ground_geom_[g] = 1;
+      is_ground_geom_[g] = 1;
       ground = true;
     }
   }
@@ -214,32 +257,25 @@ SimRobot SimRobot::Make(retarget::RobotModel robot, retarget::RobotModel scene,
                         ": has no floor (no static collision geom); give robot.scene, an MJCF "
                         "that includes the robot and adds a floor");
   }
+}
 
-  // Self-collision pairs: robot bodies at least min_tree_distance apart, not excluded.
+// Self-collision pairs: robot bodies at least min_tree_distance apart, not excluded.
+void SimRobot::ResolveSelfCollisionPairs(const std::vector<std::string>& robot_body_names,
+                                         const std::string& where) {
+  const mjModel& m = model();
+  const KinematicSettings& kinematic = settings_->kinematic;
   const int nb = m.nbody;
   std::vector<int> depth(nb, 0);
   for (int b = 1; b < nb; ++b) depth[b] = depth[m.body_parentid[b]] + 1;
-  const auto tree_distance = [&](int a, int b) {
-    int d = 0;
-    while (a != b) {
-      if (depth[a] >= depth[b]) {
-        a = m.body_parentid[a];
-      } else {
-        b = m.body_parentid[b];
-      }
-      ++d;
-    }
-    return d;
-  };
-  r.self_pair_.assign(static_cast<size_t>(nb) * nb, 0);
-  for (int a : r.robot_bodies_) {
-    for (int b : r.robot_bodies_) {
-      if (a != b && tree_distance(a, b) >= settings.kinematic.self_collision_min_tree_distance) {
-        r.self_pair_[static_cast<size_t>(a) * nb + b] = 1;
+  self_pair_.assign(static_cast<size_t>(nb) * nb, 0);
+  for (int a : robot_bodies_) {
+    for (int b : robot_bodies_) {
+      if (a != b && TreeDistance(m, depth, a, b) >= kinematic.self_collision_min_tree_distance) {
+        self_pair_[static_cast<size_t>(a) * nb + b] = 1;
       }
     }
   }
-  for (const auto& [first, second] : settings.kinematic.self_collision_exclude) {
+  for (const auto& [first, second] : kinematic.self_collision_exclude) {
     const int a = mj_name2id(&m, mjOBJ_BODY, first.c_str());
     const int b = mj_name2id(&m, mjOBJ_BODY, second.c_str());
     if (a < 0 || b < 0) {
@@ -247,18 +283,18 @@ SimRobot SimRobot::Make(retarget::RobotModel robot, retarget::RobotModel scene,
                           "\" is not a body of " + where +
                           " (bodies: " + msgs::Join(robot_body_names) + ")");
     }
-    r.self_pair_[static_cast<size_t>(a) * nb + b] = 0;
-    r.self_pair_[static_cast<size_t>(b) * nb + a] = 0;
+    self_pair_[static_cast<size_t>(a) * nb + b] = 0;
+    self_pair_[static_cast<size_t>(b) * nb + a] = 0;
   }
+}
 
-  // The root's up axis: world +Z expressed in the root frame at qpos0.
+// The root's up axis: world +Z expressed in the root frame at qpos0.
+void SimRobot::MeasureRootUpAxis() {
+  const mjModel& m = model();
   mjtNum inverse[4], up_world[3] = {0, 0, 1}, up_local[3];
-  mju_negQuat(inverse, m.qpos0 + r.root_qpos_ + 3);
+  mju_negQuat(inverse, m.qpos0 + root_qpos_ + 3);
   mju_rotVecQuat(up_local, up_world, inverse);
-  for (int k = 0; k < 3; ++k) r.up_local_[k] = up_local[k];
-
-  r.contact_model_ = MakeContactModel(m, r.feet_, settings.kinematic.foot_contact_distance_m);
-  return r;
+  for (int k = 0; k < 3; ++k) up_local_[k] = up_local[k];
 }
 
 bool SimRobot::AcceptsHash(const std::string& hash) const {

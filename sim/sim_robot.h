@@ -101,6 +101,15 @@ class SimRobot {
 
  private:
   SimRobot() = default;
+  // The steps of Make after the root, in order; `where` names the scene file in messages.
+  // Each throws SimSetupError naming what does not fit.
+  std::vector<std::string> FindRobotBodies();  // returns their names
+  void ResolveJoints(const std::string& where);
+  void ResolveFeet(const std::vector<std::string>& robot_body_names);
+  void FindGround(const std::string& where);
+  void ResolveSelfCollisionPairs(const std::vector<std::string>& robot_body_names,
+                                 const std::string& where);
+  void MeasureRootUpAxis();
 
   std::shared_ptr<const SimSettings> settings_;
   std::shared_ptr<const retarget::RobotModel> robot_;

@@ -18,6 +18,28 @@ std::string Shape(Eigen::Index rows, Eigen::Index cols) {
   return "[" + std::to_string(rows) + ", " + std::to_string(cols) + "]";
 }
 
+// Throws std::invalid_argument unless H is [n, n], b, lower, upper and x are [n] and
+// lower <= upper.
+void CheckArguments(int n, const Eigen::MatrixXd& H, const Eigen::VectorXd& b,
+                    const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                    const Eigen::VectorXd* x) {
+  if (H.rows() != n || H.cols() != n || b.size() != n || lower.size() != n || upper.size() != n ||
+      x == nullptr || x->size() != n) {
+    throw std::invalid_argument(
+        "BoxQp::Solve: wrong argument size: expected H " + Shape(n, n) + " and vectors of " +
+        std::to_string(n) + ", got H " + Shape(H.rows(), H.cols()) + ", b " +
+        std::to_string(b.size()) + ", lower " + std::to_string(lower.size()) + ", upper " +
+        std::to_string(upper.size()) + ", x " + (x ? std::to_string(x->size()) : "null"));
+  }
+  for (int i = 0; i < n; ++i) {
+    if (!(lower[i] <= upper[i])) {
+      throw std::invalid_argument("BoxQp::Solve: lower[" + std::to_string(i) +
+                                  "] = " + std::to_string(lower[i]) +
+                                  " is above upper = " + std::to_string(upper[i]));
+    }
+  }
+}
+
 }  // namespace
 
 BoxQp::BoxQp(int n, BoxQpOptions options)
@@ -40,24 +62,57 @@ double BoxQp::Objective(const Eigen::MatrixXd& H, const Eigen::VectorXd& b,
   return 0.5 * x.dot(scratch_) - b.dot(x);
 }
 
+int BoxQp::FixOutwardVariables(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                               const Eigen::VectorXd& x, double* free_gradient_squared) {
+  int free_count = 0;
+  for (int i = 0; i < n_; ++i) {
+    fixed_[i] =
+        (x[i] <= lower[i] && gradient_[i] > 0.0) || (x[i] >= upper[i] && gradient_[i] < 0.0);
+    if (!fixed_[i]) {
+      ++free_count;
+      *free_gradient_squared += gradient_[i] * gradient_[i];
+    }
+  }
+  return free_count;
+}
+
+bool BoxQp::FactoriseFreeBlock(const Eigen::MatrixXd& H) {
+  for (int c = 0; c < n_; ++c) {
+    for (int r = 0; r < n_; ++r) {
+      reduced_(r, c) = (fixed_[r] || fixed_[c]) ? (r == c ? 1.0 : 0.0) : H(r, c);
+    }
+  }
+  cholesky_.compute(reduced_);
+  return cholesky_.info() == Eigen::Success;
+}
+
+void BoxQp::ComputeNewtonDirection() {
+  for (int i = 0; i < n_; ++i) direction_[i] = fixed_[i] ? 0.0 : -gradient_[i];
+  cholesky_.solveInPlace(direction_);
+  for (int i = 0; i < n_; ++i) {
+    if (fixed_[i]) direction_[i] = 0.0;
+  }
+}
+
+bool BoxQp::LineSearch(const Eigen::MatrixXd& H, const Eigen::VectorXd& b,
+                       const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                       const Eigen::VectorXd& x, double value, double* trial_value) {
+  double step = 1.0;
+  for (int k = 0; k < options_.max_line_search; ++k) {
+    candidate_ = x + step * direction_;
+    Project(lower, upper, &candidate_);
+    *trial_value = Objective(H, b, candidate_);
+    const double predicted = gradient_.dot(candidate_ - x);  // < 0 for a descent direction
+    if (*trial_value - value <= options_.armijo * predicted) return true;
+    step *= options_.backtrack;
+  }
+  return false;
+}
+
 BoxQpResult BoxQp::Solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& b,
                          const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
                          Eigen::VectorXd* x) {
-  if (H.rows() != n_ || H.cols() != n_ || b.size() != n_ || lower.size() != n_ ||
-      upper.size() != n_ || x == nullptr || x->size() != n_) {
-    throw std::invalid_argument(
-        "BoxQp::Solve: wrong argument size: expected H " + Shape(n_, n_) + " and vectors of " +
-        std::to_string(n_) + ", got H " + Shape(H.rows(), H.cols()) + ", b " +
-        std::to_string(b.size()) + ", lower " + std::to_string(lower.size()) + ", upper " +
-        std::to_string(upper.size()) + ", x " + (x ? std::to_string(x->size()) : "null"));
-  }
-  for (int i = 0; i < n_; ++i) {
-    if (!(lower[i] <= upper[i])) {
-      throw std::invalid_argument("BoxQp::Solve: lower[" + std::to_string(i) +
-                                  "] = " + std::to_string(lower[i]) +
-                                  " is above upper = " + std::to_string(upper[i]));
-    }
-  }
+  CheckArguments(n_, H, b, lower, upper, x);
   BoxQpResult result;
   Project(lower, upper, x);
   double value = Objective(H, b, *x);
@@ -67,62 +122,27 @@ BoxQpResult BoxQp::Solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& b,
     result.iterations = iteration + 1;
     gradient_.noalias() = H * (*x);
     gradient_ -= b;
-    // Variables on a bound whose gradient pushes them outwards stay there this iteration.
-    int free_count = 0;
-    double free_gradient_norm = 0.0;
-    for (int i = 0; i < n_; ++i) {
-      fixed_[i] = ((*x)[i] <= lower[i] && gradient_[i] > 0.0) ||
-                  ((*x)[i] >= upper[i] && gradient_[i] < 0.0);
-      if (!fixed_[i]) {
-        ++free_count;
-        free_gradient_norm += gradient_[i] * gradient_[i];
-      }
-    }
-    result.free_variables = free_count;
-    if (free_count == 0) {
+    double free_gradient_squared = 0.0;
+    result.free_variables = FixOutwardVariables(lower, upper, *x, &free_gradient_squared);
+    if (result.free_variables == 0) {
       result.status = BoxQpStatus::kAllClamped;
       break;
     }
-    if (std::sqrt(free_gradient_norm) < options_.gradient_tolerance) {
+    if (std::sqrt(free_gradient_squared) < options_.gradient_tolerance) {
       result.status = BoxQpStatus::kConverged;
       break;
     }
     if (!factorised || fixed_ != fixed_last_) {
-      for (int c = 0; c < n_; ++c) {
-        for (int r = 0; r < n_; ++r) {
-          reduced_(r, c) = (fixed_[r] || fixed_[c]) ? (r == c ? 1.0 : 0.0) : H(r, c);
-        }
-      }
-      cholesky_.compute(reduced_);
-      if (cholesky_.info() != Eigen::Success) {
+      if (!FactoriseFreeBlock(H)) {
         result.status = BoxQpStatus::kNotPositiveDefinite;
         break;
       }
       fixed_last_ = fixed_;
       factorised = true;
     }
-    // Newton step of the free variables; the fixed ones do not move.
-    for (int i = 0; i < n_; ++i) direction_[i] = fixed_[i] ? 0.0 : -gradient_[i];
-    cholesky_.solveInPlace(direction_);
-    for (int i = 0; i < n_; ++i) {
-      if (fixed_[i]) direction_[i] = 0.0;
-    }
-    // Backtracking along the projected path x(α) = P(x + α d).
-    double step = 1.0;
-    bool accepted = false;
+    ComputeNewtonDirection();
     double trial_value = value;
-    for (int k = 0; k < options_.max_line_search; ++k) {
-      candidate_ = *x + step * direction_;
-      Project(lower, upper, &candidate_);
-      trial_value = Objective(H, b, candidate_);
-      const double predicted = gradient_.dot(candidate_ - *x);  // < 0 for a descent direction
-      if (trial_value - value <= options_.armijo * predicted) {
-        accepted = true;
-        break;
-      }
-      step *= options_.backtrack;
-    }
-    if (!accepted) {
+    if (!LineSearch(H, b, lower, upper, *x, value, &trial_value)) {
       result.status = BoxQpStatus::kSmallImprovement;
       break;
     }

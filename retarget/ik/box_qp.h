@@ -63,6 +63,21 @@ class BoxQp {
 
  private:
   double Objective(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, const Eigen::VectorXd& x);
+  // The steps of one iteration of Solve, in order.
+  // Fixes the variables on a bound whose gradient pushes them outwards (fixed_); returns the
+  // count of the others and adds the squares of their gradients to *free_gradient_squared.
+  int FixOutwardVariables(const Eigen::VectorXd& lower, const Eigen::VectorXd& upper,
+                          const Eigen::VectorXd& x, double* free_gradient_squared);
+  // Factorises H restricted to the free variables (reduced_, cholesky_); false if that block
+  // is not positive definite.
+  bool FactoriseFreeBlock(const Eigen::MatrixXd& H);
+  // The Newton step of the free variables into direction_; the fixed ones do not move.
+  void ComputeNewtonDirection();
+  // Backtracks along the projected path P(x + α direction_) until the Armijo condition holds:
+  // true with the point in candidate_ and its objective in *trial_value, false if none does.
+  bool LineSearch(const Eigen::MatrixXd& H, const Eigen::VectorXd& b, const Eigen::VectorXd& lower,
+                  const Eigen::VectorXd& upper, const Eigen::VectorXd& x, double value,
+                  double* trial_value);
 
   int n_;
   BoxQpOptions options_;

@@ -342,8 +342,8 @@ enum class FootMove { kHeld = 0, kPivoted = 1, kLanded = 2 };
 // can come down beside the other one or across it; two feet pivoting on their balls in a spin
 // stay where they are while the body turns over them; a toe pivoting round next to the other
 // foot meets it: each would cross or clash the robot's legs. A foot landing next to one that
-// pivots takes the whole push: the pivoting foot bears the weight, and sharing slid it across
-// the ground (up to 12 cm in one frame in a quick pivot of the demo, 2026-12-14).
+// pivots takes the whole push: the pivoting foot bears the weight, and a share of the push would
+// slide it across the ground under that weight.
 void SeparatePlantedFeet(const RetargetModel& model, RetargetData& data, const FootMove moved[2]) {
   if (moved[0] == FootMove::kHeld && moved[1] == FootMove::kHeld) return;
   const ContactConfig& c = model.mapping().contact;
@@ -606,88 +606,115 @@ struct Temporal {
   double velocity_scale = 1.0;
 };
 
+// Per dof: Levenberg–Marquardt damping, the temporal and posture terms on the diagonal of the
+// normal equations, and the step's bounds (the trust region, and the joint limits from the
+// current pose). data.velocity is q ⊖ q_prev when temporal.velocity.
+void AddDofTerms(const RetargetModel& model, RetargetData& data, const Temporal& temporal) {
+  const mjData* d = data.mj.get();
+  const SolverConfig& s = model.mapping().solver;
+  const std::vector<bool>& is_root = model.dof_is_root();
+  const std::vector<int>& dof_qpos = model.dof_qpos();
+  for (int i = 0; i < data.nv; ++i) {
+    double h = s.damping, g = 0.0;
+    if (temporal.velocity) {
+      const double w =
+          (is_root[i] ? s.root_velocity_weight : s.velocity_weight) * temporal.velocity_scale;
+      h += w * w;
+      g -= w * w * data.velocity[i];
+    }
+    if (temporal.acceleration) {
+      const double w = is_root[i] ? s.root_acceleration_weight : s.acceleration_weight;
+      h += w * w;
+      g -= w * w * (data.velocity[i] - data.v_prev[i]);
+    }
+    double lo = -s.max_step, hi = s.max_step;
+    if (!is_root[i]) {
+      const double q = d->qpos[dof_qpos[i]];
+      const double w = s.posture_weight;
+      h += w * w;
+      g -= w * w * (q - model.initial_qpos()[dof_qpos[i]]);
+      lo = std::max(lo, model.dof_lower()[i] - q);
+      hi = std::min(hi, model.dof_upper()[i] - q);
+      lo = std::min(lo, hi);
+    }
+    data.hessian(i, i) += h;
+    data.gradient[i] += g;
+    data.lower[i] = lo;
+    data.upper[i] = hi;
+  }
+}
+
+// The step's problem at the current pose (kinematics done): the Gauss–Newton normal equations
+// of the stacked residual with the per-dof terms, and the step's bounds.
+void BuildStepProblem(const RetargetModel& model, RetargetData& data, const Temporal& temporal) {
+  const int rows = BuildResidual(model, data);
+  const auto j = data.jacobian.topRows(rows);
+  data.hessian.noalias() = j.transpose() * j;
+  data.gradient.noalias() = j.transpose() * data.residual.head(rows);
+  if (temporal.velocity) {
+    mj_differentiatePos(&model.mj(), data.velocity.data(), 1.0, data.q_prev.data(), data.mj->qpos);
+  }
+  AddDofTerms(model, data, temporal);
+}
+
+// Adds to the step's problem the ground row of every free sole corner, and the row of every
+// watched row, that data.step would take below 0. Returns whether it added any.
+bool AddRowsTheStepViolates(const RetargetModel& model, RetargetData& data) {
+  bool added = false;
+  const double w2 = model.mapping().contact.ground_weight * model.mapping().contact.ground_weight;
+  for (int k = 0; k < 8; ++k) {
+    if (!data.corner_free[k]) continue;
+    const double predicted = data.corner_height[k] + data.corner_jacobian.row(k).dot(data.step);
+    if (!(predicted < 0.0)) continue;
+    data.hessian.noalias() +=
+        w2 * data.corner_jacobian.row(k).transpose() * data.corner_jacobian.row(k);
+    data.gradient.noalias() -= w2 * data.corner_height[k] * data.corner_jacobian.row(k).transpose();
+    data.corner_free[k] = false;
+    added = true;
+  }
+  for (WatchedRow* watched : {&data.separation, &data.sole_gap}) {
+    if (!watched->free || watched->margin + watched->jacobian.dot(data.step) >= 0.0) continue;
+    data.hessian.noalias() += w2 * watched->jacobian.transpose() * watched->jacobian;
+    data.gradient.noalias() -= w2 * watched->margin * watched->jacobian.transpose();
+    watched->free = false;
+    added = true;
+  }
+  return added;
+}
+
+// The step into data.step: the box QP, with the ground as an inequality of the step. A free
+// sole corner (or a watched row) that the step would take below the ground gets its row, and
+// the step is solved again (at most once per row).
+void SolveStep(const RetargetModel& model, RetargetData& data) {
+  data.step.setZero();
+  for (int pass = 0; pass <= 8; ++pass) {
+    data.qp.Solve(data.hessian, data.gradient, data.lower, data.upper, &data.step);
+    if (!model.has_feet() || !AddRowsTheStepViolates(model, data)) break;
+  }
+}
+
+void ApplyStep(const RetargetModel& model, RetargetData& data) {
+  mjData* d = data.mj.get();
+  mj_integratePos(&model.mj(), d->qpos, data.step.data(), 1.0);
+  for (const RobotJoint& joint : model.robot().joints()) {  // rounding only: q + dq is inside
+    d->qpos[joint.qpos_address] = std::clamp(d->qpos[joint.qpos_address], joint.lower, joint.upper);
+  }
+}
+
 // Gauss–Newton with box-constrained steps; returns the iterations taken.
 int Solve(const RetargetModel& model, RetargetData& data, int max_iterations,
           const Temporal& temporal) {
   const mjModel& m = model.mj();
   mjData* d = data.mj.get();
-  const SolverConfig& s = model.mapping().solver;
-  const std::vector<bool>& is_root = model.dof_is_root();
-  const std::vector<int>& dof_qpos = model.dof_qpos();
   int iteration = 0;
   while (iteration < max_iterations) {
     mj_kinematics(&m, d);
     mj_comPos(&m, d);
-    const int rows = BuildResidual(model, data);
-    const auto j = data.jacobian.topRows(rows);
-    data.hessian.noalias() = j.transpose() * j;
-    data.gradient.noalias() = j.transpose() * data.residual.head(rows);
-    if (temporal.velocity)
-      mj_differentiatePos(&m, data.velocity.data(), 1.0, data.q_prev.data(), d->qpos);
-    for (int i = 0; i < data.nv; ++i) {
-      double h = s.damping, g = 0.0;
-      if (temporal.velocity) {
-        const double w =
-            (is_root[i] ? s.root_velocity_weight : s.velocity_weight) * temporal.velocity_scale;
-        h += w * w;
-        g -= w * w * data.velocity[i];
-      }
-      if (temporal.acceleration) {
-        const double w = is_root[i] ? s.root_acceleration_weight : s.acceleration_weight;
-        h += w * w;
-        g -= w * w * (data.velocity[i] - data.v_prev[i]);
-      }
-      double lo = -s.max_step, hi = s.max_step;
-      if (!is_root[i]) {
-        const double q = d->qpos[dof_qpos[i]];
-        const double w = s.posture_weight;
-        h += w * w;
-        g -= w * w * (q - model.initial_qpos()[dof_qpos[i]]);
-        lo = std::max(lo, model.dof_lower()[i] - q);
-        hi = std::min(hi, model.dof_upper()[i] - q);
-        lo = std::min(lo, hi);
-      }
-      data.hessian(i, i) += h;
-      data.gradient[i] += g;
-      data.lower[i] = lo;
-      data.upper[i] = hi;
-    }
-    // The ground as an inequality of the step: a free corner that the step would take below
-    // the ground gets its row, and the step is solved again (at most once per corner).
-    data.step.setZero();
-    for (int pass = 0; pass <= 8; ++pass) {
-      data.qp.Solve(data.hessian, data.gradient, data.lower, data.upper, &data.step);
-      if (!model.has_feet()) break;
-      bool added = false;
-      const double w2 =
-          model.mapping().contact.ground_weight * model.mapping().contact.ground_weight;
-      for (int k = 0; k < 8; ++k) {
-        if (!data.corner_free[k]) continue;
-        const double predicted = data.corner_height[k] + data.corner_jacobian.row(k).dot(data.step);
-        if (!(predicted < 0.0)) continue;
-        data.hessian.noalias() +=
-            w2 * data.corner_jacobian.row(k).transpose() * data.corner_jacobian.row(k);
-        data.gradient.noalias() -=
-            w2 * data.corner_height[k] * data.corner_jacobian.row(k).transpose();
-        data.corner_free[k] = false;
-        added = true;
-      }
-      for (WatchedRow* watched : {&data.separation, &data.sole_gap}) {
-        if (!watched->free || watched->margin + watched->jacobian.dot(data.step) >= 0.0) continue;
-        data.hessian.noalias() += w2 * watched->jacobian.transpose() * watched->jacobian;
-        data.gradient.noalias() -= w2 * watched->margin * watched->jacobian.transpose();
-        watched->free = false;
-        added = true;
-      }
-      if (!added) break;
-    }
-    mj_integratePos(&m, d->qpos, data.step.data(), 1.0);
-    for (const RobotJoint& joint : model.robot().joints()) {  // rounding only: q + dq is inside
-      d->qpos[joint.qpos_address] =
-          std::clamp(d->qpos[joint.qpos_address], joint.lower, joint.upper);
-    }
+    BuildStepProblem(model, data, temporal);
+    SolveStep(model, data);
+    ApplyStep(model, data);
     ++iteration;
-    if (data.step.lpNorm<Eigen::Infinity>() < s.tolerance) break;
+    if (data.step.lpNorm<Eigen::Infinity>() < model.mapping().solver.tolerance) break;
   }
   return iteration;
 }

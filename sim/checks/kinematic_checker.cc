@@ -17,6 +17,22 @@ std::vector<MetricSeries::Channel> Channels() {
           {"max_self_penetration_m", P::kMax}, {"min_body_height_m", P::kMin}};
 }
 
+// Records `value` and the body or joint it belongs to when it is above the record `max` (or
+// below `min`); returns whether it did.
+bool KeepMax(double value, int id, double* max, int* max_id) {
+  if (!(value > *max)) return false;
+  *max = value;
+  *max_id = id;
+  return true;
+}
+
+bool KeepMin(double value, int id, double* min, int* min_id) {
+  if (!(value < *min)) return false;
+  *min = value;
+  *min_id = id;
+  return true;
+}
+
 }  // namespace
 
 KinematicChecker::KinematicChecker(const SimRobot& robot, uint64_t store_stride,
@@ -45,14 +61,26 @@ KinematicChecker::KinematicChecker(const SimRobot& robot, uint64_t store_stride,
 void KinematicChecker::Process(const FrameSample& sample, KinematicFrameMetrics* out) {
   const mjModel& m = model_;
   mjData* d = data_.get();
-  const std::vector<SimJoint>& joints = robot_.joints();
   KinematicFrameMetrics f;
-
   std::memcpy(d->qpos, sample.qpos, sizeof(mjtNum) * m.nq);
   mj_kinematics(&m, d);
   mj_collision(&m, d);
+  MeasureContacts(&f);
+  const double dt = has_previous_ ? sample.time_s - previous_time_ : 0.0;
+  const bool differences = has_previous_ && dt > 0.0;
+  MeasureBodies(dt, differences, &f);
+  MeasureJoints(sample, dt, differences, &f);
+  MeasureFeet(dt, differences, &f);
+  RememberFrame(sample, dt, differences);
+  Summarize(sample, f);
+  store_.Offer(summary_.frames - 1, sample.time_s, sample.qpos);
+  if (out != nullptr) *out = f;
+}
 
-  // Contacts: ground penetration, foot proximity, self-collision.
+// Contacts: ground penetration, foot proximity, self-collision.
+void KinematicChecker::MeasureContacts(KinematicFrameMetrics* f) {
+  const mjModel& m = model_;
+  const mjData* d = data_.get();
   for (double& distance : foot_distance_) distance = kInf;
   for (int i = 0; i < d->ncon; ++i) {
     const mjContact& c = d->contact[i];
@@ -62,10 +90,7 @@ void KinematicChecker::Process(const FrameSample& sample, KinematicFrameMetrics*
       const int body = ground1 ? b2 : b1;
       if (!robot_.IsRobotBody(body)) continue;
       const double penetration = -c.dist;
-      if (penetration > f.max_penetration_m) {
-        f.max_penetration_m = penetration;
-        f.penetration_body = body;
-      }
+      KeepMax(penetration, body, &f->max_penetration_m, &f->penetration_body);
       if (penetration > body_penetration_[body]) body_penetration_[body] = penetration;
       const int foot = robot_.FootIndex(body);
       if (foot >= 0 && c.dist < foot_distance_[foot]) {
@@ -73,76 +98,65 @@ void KinematicChecker::Process(const FrameSample& sample, KinematicFrameMetrics*
         for (int a = 0; a < 3; ++a) contact_point_[foot][a] = c.pos[a];
       }
     } else if (!ground1 && robot_.IsRobotBody(b1) && robot_.IsRobotBody(b2) &&
-               robot_.CountsAsSelfCollision(b1, b2) && -c.dist > f.max_self_penetration_m) {
-      f.max_self_penetration_m = -c.dist;
-      f.self_body_a = b1;
-      f.self_body_b = b2;
+               robot_.CountsAsSelfCollision(b1, b2) && -c.dist > f->max_self_penetration_m) {
+      f->max_self_penetration_m = -c.dist;
+      f->self_body_a = b1;
+      f->self_body_b = b2;
     }
   }
+}
 
-  const double dt = has_previous_ ? sample.time_s - previous_time_ : 0.0;
-  const bool differences = has_previous_ && dt > 0.0;
-
-  // Bodies: lowest origin, fastest origin.
-  f.min_body_height_m = kInf;
+// Bodies: lowest origin, fastest origin.
+void KinematicChecker::MeasureBodies(double dt, bool differences, KinematicFrameMetrics* f) const {
+  const mjData* d = data_.get();
+  f->min_body_height_m = kInf;
   for (int b : robot_.robot_bodies()) {
     const double* x = d->xpos + 3 * b;
-    if (x[2] < f.min_body_height_m) {
-      f.min_body_height_m = x[2];
-      f.lowest_body = b;
-    }
+    KeepMin(x[2], b, &f->min_body_height_m, &f->lowest_body);
     if (differences) {
       const double* p = &previous_xpos_[3 * b];
       const double speed = std::sqrt((x[0] - p[0]) * (x[0] - p[0]) + (x[1] - p[1]) * (x[1] - p[1]) +
                                      (x[2] - p[2]) * (x[2] - p[2])) /
                            dt;
-      if (speed > f.max_body_speed_mps) {
-        f.max_body_speed_mps = speed;
-        f.fastest_body = b;
-      }
+      KeepMax(speed, b, &f->max_body_speed_mps, &f->fastest_body);
     }
   }
+}
 
-  // Joints: limit margins, speeds, accelerations.
-  f.min_limit_margin_rad = kInf;
+// Joints: limit margins, speeds, accelerations.
+void KinematicChecker::MeasureJoints(const FrameSample& sample, double dt, bool differences,
+                                     KinematicFrameMetrics* f) {
+  const std::vector<SimJoint>& joints = robot_.joints();
+  f->min_limit_margin_rad = kInf;
   for (size_t j = 0; j < joints.size(); ++j) {
     const SimJoint& joint = joints[j];
+    const int index = static_cast<int>(j);
     const double q = sample.qpos[joint.qpos];
     if (joint.limited) {
       const double margin = std::min(q - joint.lower, joint.upper - q);
-      if (margin < f.min_limit_margin_rad) {
-        f.min_limit_margin_rad = margin;
-        f.tightest_joint = static_cast<int>(j);
-      }
+      KeepMin(margin, index, &f->min_limit_margin_rad, &f->tightest_joint);
     }
     if (!differences) continue;
     const double qd = (q - previous_q_[j]) / dt;
     const double speed = std::abs(qd);
-    if (speed > f.max_joint_speed_radps) {
-      f.max_joint_speed_radps = speed;
-      f.fastest_joint = static_cast<int>(j);
-    }
-    const double ratio = speed / joint.speed_limit;
-    if (ratio > f.max_joint_speed_ratio) {
-      f.max_joint_speed_ratio = ratio;
-      f.speed_ratio_joint = static_cast<int>(j);
-    }
+    KeepMax(speed, index, &f->max_joint_speed_radps, &f->fastest_joint);
+    KeepMax(speed / joint.speed_limit, index, &f->max_joint_speed_ratio, &f->speed_ratio_joint);
     if (has_previous_speed_) {
       // Velocities live at interval midpoints: divide by the distance between them.
       const double accel = std::abs(qd - previous_qd_[j]) / (0.5 * (dt + previous_dt_));
-      if (accel > f.max_joint_accel_radps2) {
-        f.max_joint_accel_radps2 = accel;
-        f.accel_joint = static_cast<int>(j);
-      }
+      KeepMax(accel, index, &f->max_joint_accel_radps2, &f->accel_joint);
     }
     previous_qd_[j] = qd;
   }
+}
 
-  // Feet: contact and sliding.
+// Feet: contact, and sliding of the contact point between two frames in contact.
+void KinematicChecker::MeasureFeet(double dt, bool differences, KinematicFrameMetrics* f) {
+  const mjData* d = data_.get();
   const double contact_distance = robot_.settings().kinematic.foot_contact_distance_m;
   for (size_t k = 0; k < robot_.feet().size(); ++k) {
     const bool contact = foot_distance_[k] <= contact_distance;
-    f.feet_in_contact += contact ? 1 : 0;
+    f->feet_in_contact += contact ? 1 : 0;
     const int b = robot_.feet()[k];
     const mjtNum* x = d->xpos + 3 * b;
     const mjtNum* r = d->xmat + 9 * b;  // foot frame -> world, row-major
@@ -155,8 +169,8 @@ void KinematicChecker::Process(const FrameSample& sample, KinematicFrameMetrics*
       const double dx = now[0] - previous_point_world_[k][0];
       const double dy = now[1] - previous_point_world_[k][1];
       const double distance = std::sqrt(dx * dx + dy * dy);
-      f.foot_slide_distance_m += distance;
-      f.foot_slide_speed_mps = std::max(f.foot_slide_speed_mps, distance / dt);
+      f->foot_slide_distance_m += distance;
+      f->foot_slide_speed_mps = std::max(f->foot_slide_speed_mps, distance / dt);
       summary_.foot_contact_time_s += dt;
     }
     if (contact) {
@@ -169,9 +183,12 @@ void KinematicChecker::Process(const FrameSample& sample, KinematicFrameMetrics*
     }
     previous_contact_[k] = contact;
   }
+}
 
-  // Keep this frame for the next differences.
-  std::memcpy(previous_xpos_.data(), d->xpos, sizeof(double) * previous_xpos_.size());
+// Keeps this frame for the next differences.
+void KinematicChecker::RememberFrame(const FrameSample& sample, double dt, bool differences) {
+  const std::vector<SimJoint>& joints = robot_.joints();
+  std::memcpy(previous_xpos_.data(), data_->xpos, sizeof(double) * previous_xpos_.size());
   for (size_t j = 0; j < joints.size(); ++j) previous_q_[j] = sample.qpos[joints[j].qpos];
   if (differences) {
     has_previous_speed_ = true;
@@ -180,10 +197,6 @@ void KinematicChecker::Process(const FrameSample& sample, KinematicFrameMetrics*
   if (!has_previous_) first_time_ = sample.time_s;
   has_previous_ = true;
   previous_time_ = sample.time_s;
-
-  Summarize(sample, f);
-  store_.Offer(summary_.frames - 1, sample.time_s, sample.qpos);
-  if (out != nullptr) *out = f;
 }
 
 void KinematicChecker::Summarize(const FrameSample& sample, const KinematicFrameMetrics& f) {
@@ -191,43 +204,25 @@ void KinematicChecker::Summarize(const FrameSample& sample, const KinematicFrame
   KinematicSummary& s = summary_;
   ++s.frames;
   s.duration_s = sample.time_s - first_time_;
-  if (f.max_penetration_m > s.max_penetration_m) {
-    s.max_penetration_m = f.max_penetration_m;
-    ids_.penetration_body = f.penetration_body;
+  if (KeepMax(f.max_penetration_m, f.penetration_body, &s.max_penetration_m,
+              &ids_.penetration_body)) {
     s.penetration_time_s = sample.time_s;
   }
-  if (f.min_body_height_m < s.min_body_height_m) {
-    s.min_body_height_m = f.min_body_height_m;
-    ids_.lowest_body = f.lowest_body;
-  }
+  KeepMin(f.min_body_height_m, f.lowest_body, &s.min_body_height_m, &ids_.lowest_body);
   if (f.min_body_height_m < checks.min_body_height_m) ++s.frames_below_floor;
-  if (f.max_body_speed_mps > s.max_body_speed_mps) {
-    s.max_body_speed_mps = f.max_body_speed_mps;
-    ids_.fastest_body = f.fastest_body;
-  }
+  KeepMax(f.max_body_speed_mps, f.fastest_body, &s.max_body_speed_mps, &ids_.fastest_body);
   if (f.max_body_speed_mps > checks.max_body_speed_mps) ++s.frames_body_too_fast;
-  if (f.tightest_joint >= 0 && f.min_limit_margin_rad < s.min_limit_margin_rad) {
-    s.min_limit_margin_rad = f.min_limit_margin_rad;
-    ids_.tightest_joint = f.tightest_joint;
+  if (f.tightest_joint >= 0 && KeepMin(f.min_limit_margin_rad, f.tightest_joint,
+                                       &s.min_limit_margin_rad, &ids_.tightest_joint)) {
     s.tightest_time_s = sample.time_s;
   }
   if (f.min_limit_margin_rad < -checks.joint_limit_tolerance_rad) ++s.frames_outside_limits;
-  if (f.max_joint_speed_radps > s.max_joint_speed_radps) {
-    s.max_joint_speed_radps = f.max_joint_speed_radps;
-    ids_.fastest_joint = f.fastest_joint;
-  }
-  if (f.max_joint_speed_ratio > s.max_joint_speed_ratio) {
-    s.max_joint_speed_ratio = f.max_joint_speed_ratio;
-    ids_.speed_ratio_joint = f.speed_ratio_joint;
-  }
+  KeepMax(f.max_joint_speed_radps, f.fastest_joint, &s.max_joint_speed_radps, &ids_.fastest_joint);
+  KeepMax(f.max_joint_speed_ratio, f.speed_ratio_joint, &s.max_joint_speed_ratio,
+          &ids_.speed_ratio_joint);
   if (f.max_joint_speed_ratio > 1.0) ++s.frames_joint_too_fast;
-  if (f.max_joint_accel_radps2 > s.max_joint_accel_radps2) {
-    s.max_joint_accel_radps2 = f.max_joint_accel_radps2;
-    ids_.accel_joint = f.accel_joint;
-  }
-  if (f.max_self_penetration_m > s.max_self_penetration_m) {
-    s.max_self_penetration_m = f.max_self_penetration_m;
-    ids_.self_a = f.self_body_a;
+  KeepMax(f.max_joint_accel_radps2, f.accel_joint, &s.max_joint_accel_radps2, &ids_.accel_joint);
+  if (KeepMax(f.max_self_penetration_m, f.self_body_a, &s.max_self_penetration_m, &ids_.self_a)) {
     ids_.self_b = f.self_body_b;
     s.self_collision_time_s = sample.time_s;
   }

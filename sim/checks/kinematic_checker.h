@@ -107,6 +107,15 @@ class KinematicChecker {
   const mjData& data() const { return *data_; }  // state of the last frame
 
  private:
+  // The steps of Process after the kinematics and collisions, in order. `dt` is the time since
+  // the previous frame, `differences` whether finite differences are taken (a previous frame,
+  // dt > 0).
+  void MeasureContacts(KinematicFrameMetrics* f);
+  void MeasureBodies(double dt, bool differences, KinematicFrameMetrics* f) const;
+  void MeasureJoints(const FrameSample& sample, double dt, bool differences,
+                     KinematicFrameMetrics* f);
+  void MeasureFeet(double dt, bool differences, KinematicFrameMetrics* f);
+  void RememberFrame(const FrameSample& sample, double dt, bool differences);
   void Summarize(const FrameSample& sample, const KinematicFrameMetrics& f);
 
   const SimRobot& robot_;

@@ -72,13 +72,20 @@ void PhysicsTracker::Reset(const double* qpos, const double* qvel) {
 void PhysicsTracker::Step(double step_end_time, TrackingFrameMetrics* f, double* force_sum,
                           double* torque_sum, double* rms_sum) {
   const mjModel& m = model_;
-  mjData* d = data_.get();
   // The reference at the end of this step.
   const double alpha =
       frame_dt_ > 0 ? std::clamp((step_end_time - previous_time_) / frame_dt_, 0.0, 1.0) : 1.0;
   std::memcpy(target_.data(), previous_.data(), sizeof(double) * m.nq);
   mj_integratePos(&m, target_.data(), ref_qvel_.data(), alpha * frame_dt_);
+  DriveJoints();
+  if (mode_ == TrackingMode::kAssisted) ApplyAssistWrench(force_sum, torque_sum);
+  mj_step(&m, data_.get());
+  MeasureTorqueUse(f, rms_sum);
+  ++f->steps;
+}
 
+void PhysicsTracker::DriveJoints() {
+  mjData* d = data_.get();
   for (const SimJoint& joint : robot_.joints()) {
     const double q_ref = target_[joint.qpos];
     if (joint.drive == JointDrive::kServo) {
@@ -96,32 +103,34 @@ void PhysicsTracker::Step(double step_end_time, TrackingFrameMetrics* f, double*
       d->qfrc_applied[joint.dof] = tau;
     }
   }
+}
 
-  if (mode_ == TrackingMode::kAssisted) {
-    const int qa = robot_.root_qpos(), va = robot_.root_dof();
-    mjtNum force[3], torque[3], error[3], omega_ref_world[3], omega_ref[3], inverse[4];
-    for (int k = 0; k < 3; ++k) {
-      force[k] = assist_kp_[k] * (target_[qa + k] - d->qpos[qa + k]) +
-                 assist_kd_[k] * (ref_qvel_[va + k] - d->qvel[va + k]);
-    }
-    // Orientation error and reference angular velocity, both in the current root frame.
-    mju_subQuat(error, target_.data() + qa + 3, d->qpos + qa + 3);
-    mju_rotVecQuat(omega_ref_world, ref_qvel_.data() + va + 3, target_.data() + qa + 3);
-    mju_negQuat(inverse, d->qpos + qa + 3);
-    mju_rotVecQuat(omega_ref, omega_ref_world, inverse);
-    for (int k = 0; k < 3; ++k) {
-      torque[k] =
-          assist_kp_[3 + k] * error[k] + assist_kd_[3 + k] * (omega_ref[k] - d->qvel[va + 3 + k]);
-      d->qfrc_applied[va + k] = force[k];
-      d->qfrc_applied[va + 3 + k] = torque[k];
-    }
-    *force_sum += mju_norm3(force);
-    *torque_sum += mju_norm3(torque);
+void PhysicsTracker::ApplyAssistWrench(double* force_sum, double* torque_sum) {
+  mjData* d = data_.get();
+  const int qa = robot_.root_qpos(), va = robot_.root_dof();
+  mjtNum force[3], torque[3], error[3], omega_ref_world[3], omega_ref[3], inverse[4];
+  for (int k = 0; k < 3; ++k) {
+    force[k] = assist_kp_[k] * (target_[qa + k] - d->qpos[qa + k]) +
+               assist_kd_[k] * (ref_qvel_[va + k] - d->qvel[va + k]);
   }
+  // Orientation error and reference angular velocity, both in the current root frame.
+  mju_subQuat(error, target_.data() + qa + 3, d->qpos + qa + 3);
+  mju_rotVecQuat(omega_ref_world, ref_qvel_.data() + va + 3, target_.data() + qa + 3);
+  mju_negQuat(inverse, d->qpos + qa + 3);
+  mju_rotVecQuat(omega_ref, omega_ref_world, inverse);
+  for (int k = 0; k < 3; ++k) {
+    torque[k] =
+        assist_kp_[3 + k] * error[k] + assist_kd_[3 + k] * (omega_ref[k] - d->qvel[va + 3 + k]);
+    d->qfrc_applied[va + k] = force[k];
+    d->qfrc_applied[va + 3 + k] = torque[k];
+  }
+  *force_sum += mju_norm3(force);
+  *torque_sum += mju_norm3(torque);
+}
 
-  mj_step(&m, d);
-
-  // Torque use at the joints.
+// Torque use at the joints with a torque limit after a step.
+void PhysicsTracker::MeasureTorqueUse(TrackingFrameMetrics* f, double* rms_sum) const {
+  const mjData* d = data_.get();
   double sum2 = 0.0;
   int limited = 0;
   const std::vector<SimJoint>& joints = robot_.joints();
@@ -140,93 +149,117 @@ void PhysicsTracker::Step(double step_end_time, TrackingFrameMetrics* f, double*
     }
   }
   if (limited > 0) *rms_sum += std::sqrt(sum2 / limited);
-  ++f->steps;
 }
 
 void PhysicsTracker::Process(const FrameSample& sample, TrackingFrameMetrics* out) {
-  const mjModel& m = model_;
-  mjData* d = data_.get();
-  const PhysicsSettings& settings = robot_.settings().physics;
   TrackingFrameMetrics f;
-
   if (!started_) {
-    std::fill(ref_qvel_.begin(), ref_qvel_.end(), 0.0);
-    Reset(sample.qpos, nullptr);
-    time_ = sample.time_s;
-    if (mode_ == TrackingMode::kAssisted) {
-      // Gains from the robot's mass and the whole-body inertia about the root's axes.
-      const double w = 2.0 * kPi * settings.assist_frequency_hz;
-      const double zeta = settings.assist_damping_ratio;
-      for (int k = 0; k < 6; ++k) {
-        const double inertia =
-            k < 3 ? robot_.total_mass() : d->qM[m.dof_Madr[robot_.root_dof() + k]];
-        assist_kp_[k] = inertia * w * w;
-        assist_kd_[k] = 2.0 * zeta * inertia * w;
-      }
-    }
-    started_ = true;
+    Start(sample);
   } else {
-    frame_dt_ = sample.time_s - previous_time_;
-    if (frame_dt_ > 0) {
-      mj_differentiatePos(&m, ref_qvel_.data(), frame_dt_, previous_.data(), sample.qpos);
-    } else {
-      std::fill(ref_qvel_.begin(), ref_qvel_.end(), 0.0);
-    }
-    double force_sum = 0.0, torque_sum = 0.0, rms_sum = 0.0;
-    const double h = m.opt.timestep;
-    while (time_ + 0.5 * h < sample.time_s) {
-      Step(time_ + h, &f, &force_sum, &torque_sum, &rms_sum);
-      time_ += h;
-      if (WarningCount() != warnings_) {
-        // MuJoCo found a bad state and reset its data: put the robot back on the reference.
-        ++summary_.instabilities;
-        Reset(target_.data(), ref_qvel_.data());
-      }
-    }
-    if (f.steps > 0) {
-      f.assist_force_n = force_sum / f.steps;
-      f.assist_torque_nm = torque_sum / f.steps;
-      f.torque_ratio_rms = rms_sum / f.steps;
+    SimulateTo(sample, &f);
+  }
+  std::memcpy(previous_.data(), sample.qpos, sizeof(double) * model_.nq);
+  previous_time_ = sample.time_s;
+  MeasureErrors(sample, &f);
+  DetectFall(sample, &f);
+  Summarize(sample, f);
+  if (f.fell && robot_.settings().physics.reset_after_fall) {
+    Reset(sample.qpos, ref_qvel_.data());
+    fallen_ = false;
+  }
+  if (out != nullptr) *out = f;
+}
+
+// The first frame: the robot at rest on it, and in assisted mode the wrench's gains from the
+// robot's mass and the whole-body inertia about the root's axes.
+void PhysicsTracker::Start(const FrameSample& sample) {
+  std::fill(ref_qvel_.begin(), ref_qvel_.end(), 0.0);
+  Reset(sample.qpos, nullptr);
+  time_ = sample.time_s;
+  if (mode_ == TrackingMode::kAssisted) {
+    const PhysicsSettings& settings = robot_.settings().physics;
+    const double w = 2.0 * kPi * settings.assist_frequency_hz;
+    const double zeta = settings.assist_damping_ratio;
+    for (int k = 0; k < 6; ++k) {
+      const double inertia =
+          k < 3 ? robot_.total_mass() : data_->qM[model_.dof_Madr[robot_.root_dof() + k]];
+      assist_kp_[k] = inertia * w * w;
+      assist_kd_[k] = 2.0 * zeta * inertia * w;
     }
   }
-  std::memcpy(previous_.data(), sample.qpos, sizeof(double) * m.nq);
-  previous_time_ = sample.time_s;
+  started_ = true;
+}
 
-  // Errors against the frame itself.
+// Physics steps from the previous frame up to this one, tracking the reference between them.
+void PhysicsTracker::SimulateTo(const FrameSample& sample, TrackingFrameMetrics* f) {
+  const mjModel& m = model_;
+  frame_dt_ = sample.time_s - previous_time_;
+  if (frame_dt_ > 0) {
+    mj_differentiatePos(&m, ref_qvel_.data(), frame_dt_, previous_.data(), sample.qpos);
+  } else {
+    std::fill(ref_qvel_.begin(), ref_qvel_.end(), 0.0);
+  }
+  double force_sum = 0.0, torque_sum = 0.0, rms_sum = 0.0;
+  const double h = m.opt.timestep;
+  while (time_ + 0.5 * h < sample.time_s) {
+    Step(time_ + h, f, &force_sum, &torque_sum, &rms_sum);
+    time_ += h;
+    if (WarningCount() != warnings_) {
+      // MuJoCo found a bad state and reset its data: put the robot back on the reference.
+      ++summary_.instabilities;
+      Reset(target_.data(), ref_qvel_.data());
+    }
+  }
+  if (f->steps > 0) {
+    f->assist_force_n = force_sum / f->steps;
+    f->assist_torque_nm = torque_sum / f->steps;
+    f->torque_ratio_rms = rms_sum / f->steps;
+  }
+}
+
+// Errors against the frame itself.
+void PhysicsTracker::MeasureErrors(const FrameSample& sample, TrackingFrameMetrics* f) const {
+  const mjData* d = data_.get();
   const std::vector<SimJoint>& joints = robot_.joints();
   double sum2 = 0.0;
   for (size_t j = 0; j < joints.size(); ++j) {
     const double e = std::abs(d->qpos[joints[j].qpos] - sample.qpos[joints[j].qpos]);
     sum2 += e * e;
-    if (e > f.max_joint_error_rad) {
-      f.max_joint_error_rad = e;
-      f.worst_joint = static_cast<int>(j);
+    if (e > f->max_joint_error_rad) {
+      f->max_joint_error_rad = e;
+      f->worst_joint = static_cast<int>(j);
     }
   }
-  f.joint_rms_error_rad = joints.empty() ? 0.0 : std::sqrt(sum2 / joints.size());
+  f->joint_rms_error_rad = joints.empty() ? 0.0 : std::sqrt(sum2 / joints.size());
   const int qa = robot_.root_qpos();
   const double dx = d->qpos[qa] - sample.qpos[qa], dy = d->qpos[qa + 1] - sample.qpos[qa + 1],
                dz = d->qpos[qa + 2] - sample.qpos[qa + 2];
-  f.root_position_error_m = std::sqrt(dx * dx + dy * dy + dz * dz);
-  f.root_height_m = d->qpos[qa + 2];
-  f.reference_root_height_m = sample.qpos[qa + 2];
-  f.tilt_error_rad =
+  f->root_position_error_m = std::sqrt(dx * dx + dy * dy + dz * dz);
+  f->root_height_m = d->qpos[qa + 2];
+  f->reference_root_height_m = sample.qpos[qa + 2];
+  f->tilt_error_rad =
       AngleBetweenUpAxes(robot_.root_up_local(), d->qpos + qa + 3, sample.qpos + qa + 3);
-  f.saturated = f.torque_ratio_max >= settings.saturation_ratio;
+  f->saturated = f->torque_ratio_max >= robot_.settings().physics.saturation_ratio;
+}
 
-  const bool low = f.root_height_m < settings.fall_min_root_height_m &&
-                   f.reference_root_height_m >= settings.fall_min_root_height_m;
-  const bool down = low || f.tilt_error_rad > settings.fall_max_tilt_rad;
+// A fall: the root low while the reference's is not, or tilted too far; counted once per fall.
+void PhysicsTracker::DetectFall(const FrameSample& sample, TrackingFrameMetrics* f) {
+  const PhysicsSettings& settings = robot_.settings().physics;
+  const bool low = f->root_height_m < settings.fall_min_root_height_m &&
+                   f->reference_root_height_m >= settings.fall_min_root_height_m;
+  const bool down = low || f->tilt_error_rad > settings.fall_max_tilt_rad;
   if (down && !fallen_) {
-    f.fell = true;
+    f->fell = true;
     ++summary_.falls;
     if (summary_.falls == 1) summary_.first_fall_time_s = sample.time_s;
     if (summary_.fall_times_s.size() < kMaxFallTimes)
       summary_.fall_times_s.push_back(sample.time_s);
   }
   fallen_ = down;
+}
 
-  // Summary and history (the picture shows the state before any reset).
+// Summary and history (the picture shows the state before any reset).
+void PhysicsTracker::Summarize(const FrameSample& sample, const TrackingFrameMetrics& f) {
   TrackingSummary& s = summary_;
   ++s.frames;
   s.steps += static_cast<uint64_t>(f.steps);
@@ -253,13 +286,7 @@ void PhysicsTracker::Process(const FrameSample& sample, TrackingFrameMetrics* ou
                             f.root_height_m,           f.reference_root_height_m,
                             f.assist_force_n / weight, f.root_position_error_m};
   series_.Add(sample.time_s, values);
-  store_.Offer(s.frames - 1, sample.time_s, d->qpos);
-
-  if (f.fell && settings.reset_after_fall) {
-    Reset(sample.qpos, ref_qvel_.data());
-    fallen_ = false;
-  }
-  if (out != nullptr) *out = f;
+  store_.Offer(s.frames - 1, sample.time_s, data_->qpos);
 }
 
 TrackingSummary PhysicsTracker::summary() const {

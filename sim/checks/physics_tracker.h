@@ -102,8 +102,20 @@ class PhysicsTracker {
 
  private:
   void Reset(const double* qpos, const double* qvel);
+  // One physics step towards the reference interpolated at step_end_time: the joints driven,
+  // the assistance wrench (assisted mode), then the torque use measured. Adds the wrench's
+  // norms and the step's RMS torque ratio to the sums.
   void Step(double step_end_time, TrackingFrameMetrics* f, double* force_sum, double* torque_sum,
             double* rms_sum);
+  void DriveJoints();
+  void ApplyAssistWrench(double* force_sum, double* torque_sum);
+  void MeasureTorqueUse(TrackingFrameMetrics* f, double* rms_sum) const;
+  // The steps of Process, in order.
+  void Start(const FrameSample& sample);
+  void SimulateTo(const FrameSample& sample, TrackingFrameMetrics* f);
+  void MeasureErrors(const FrameSample& sample, TrackingFrameMetrics* f) const;
+  void DetectFall(const FrameSample& sample, TrackingFrameMetrics* f);
+  void Summarize(const FrameSample& sample, const TrackingFrameMetrics& f);
   int WarningCount() const;
 
   const SimRobot& robot_;

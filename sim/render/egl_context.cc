@@ -47,95 +47,133 @@ constexpr char kHint[] =
     "libegl1, libegl-mesa0 and libgl1-mesa-dri give Mesa's software renderer; or set "
     "render.enabled: false)";
 
-}  // namespace
+constexpr EGLint kMaxDevices = 16;
 
-EglContext::EglContext() {
-  const auto query_devices =
+// The device platform's entry points, looked up at run time (they are EGL extensions).
+struct DeviceApi {
+  PFNEGLQUERYDEVICESEXTPROC query_devices = nullptr;
+  PFNEGLGETPLATFORMDISPLAYEXTPROC platform_display = nullptr;
+  PFNEGLQUERYDEVICESTRINGEXTPROC device_string = nullptr;  // optional: for the description
+};
+
+DeviceApi LoadDeviceApi() {
+  DeviceApi api;
+  api.query_devices =
       reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-  const auto platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+  api.platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
       eglGetProcAddress("eglGetPlatformDisplayEXT"));
-  const auto device_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(
+  api.device_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(
       eglGetProcAddress("eglQueryDeviceStringEXT"));
-  if (query_devices == nullptr || platform_display == nullptr) {
+  if (api.query_devices == nullptr || api.platform_display == nullptr) {
     throw RenderError(std::string("EGL: eglQueryDevicesEXT/eglGetPlatformDisplayEXT missing") +
                       kHint);
   }
-  EGLDeviceEXT devices[16];
+  return api;
+}
+
+// Fills `devices` ([kMaxDevices]) and returns how many there are; throws RenderError if none.
+EGLint QueryDevices(const DeviceApi& api, EGLDeviceEXT* devices) {
   EGLint count = 0;
-  if (!query_devices(16, devices, &count) || count <= 0) {
+  if (!api.query_devices(kMaxDevices, devices, &count) || count <= 0) {
     const EGLint error = eglGetError();
     throw RenderError(std::string("EGL: no device found") +
                       (error == EGL_SUCCESS ? "" : " (" + EglErrorName(error) + ")") + kHint);
   }
+  return count;
+}
+
+// An OpenGL context on the initialised `display` (of device `device`), current on this thread
+// without a surface; EGL_NO_CONTEXT, with what failed appended to `tried`, if there is none.
+EGLContext MakeCurrentContext(EGLDisplay display, EGLint device, std::string* tried) {
+  const EGLint attributes[] = {EGL_RED_SIZE,
+                               8,
+                               EGL_GREEN_SIZE,
+                               8,
+                               EGL_BLUE_SIZE,
+                               8,
+                               EGL_ALPHA_SIZE,
+                               8,
+                               EGL_DEPTH_SIZE,
+                               24,
+                               EGL_STENCIL_SIZE,
+                               8,
+                               EGL_COLOR_BUFFER_TYPE,
+                               EGL_RGB_BUFFER,
+                               EGL_SURFACE_TYPE,
+                               EGL_PBUFFER_BIT,
+                               EGL_RENDERABLE_TYPE,
+                               EGL_OPENGL_BIT,
+                               EGL_NONE};
+  const std::string name = " device " + std::to_string(device);
+  EGLConfig config;
+  EGLint configs = 0;
+  EGLContext context = EGL_NO_CONTEXT;
+  if (!eglChooseConfig(display, attributes, &config, 1, &configs) || configs < 1) {
+    *tried += name + ": no RGBA8/depth24/stencil8 OpenGL config;";
+  } else if (!eglBindAPI(EGL_OPENGL_API)) {
+    *tried += name + ": no desktop OpenGL API;";
+  } else if ((context = eglCreateContext(display, config, EGL_NO_CONTEXT, nullptr)) ==
+             EGL_NO_CONTEXT) {
+    *tried += name + ": eglCreateContext " + EglErrorName(eglGetError()) + ";";
+  } else if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context)) {
+    *tried += name + ": eglMakeCurrent without a surface " + EglErrorName(eglGetError()) + ";";
+    eglDestroyContext(display, context);
+    context = EGL_NO_CONTEXT;
+  }
+  return context;
+}
+
+// "EGL <major>.<minor> (<vendor>), device <i> of <count> [<device extensions>]".
+std::string DescribeDevice(const DeviceApi& api, EGLDisplay display, EGLDeviceEXT device,
+                           EGLint index, EGLint count, EGLint major, EGLint minor) {
+  const char* vendor = eglQueryString(display, EGL_VENDOR);
+  std::string description = "EGL " + std::to_string(major) + "." + std::to_string(minor) + " (" +
+                            (vendor ? vendor : "?") + "), device " + std::to_string(index) +
+                            " of " + std::to_string(count);
+  if (api.device_string != nullptr) {
+    const char* extensions = api.device_string(device, EGL_EXTENSIONS);
+    if (extensions != nullptr && *extensions != '\0') {
+      description += std::string(" [") + extensions + "]";
+    }
+  }
+  return description;
+}
+
+// ", OpenGL <version>, <renderer>" of the current context.
+std::string DescribeOpenGl() {
+  const char* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+  const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  return std::string(", OpenGL ") + (version ? version : "?") + ", " + (renderer ? renderer : "?");
+}
+
+}  // namespace
+
+EglContext::EglContext() {
+  const DeviceApi api = LoadDeviceApi();
+  EGLDeviceEXT devices[kMaxDevices];
+  const EGLint count = QueryDevices(api, devices);
   std::string tried;
   for (EGLint i = 0; i < count && display_ == nullptr; ++i) {
-    EGLDisplay display = platform_display(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
+    EGLDisplay display = api.platform_display(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
     EGLint major = 0, minor = 0;
     if (display == EGL_NO_DISPLAY || !eglInitialize(display, &major, &minor)) {
       tried +=
           " device " + std::to_string(i) + ": eglInitialize " + EglErrorName(eglGetError()) + ";";
       continue;
     }
-    const EGLint attributes[] = {EGL_RED_SIZE,
-                                 8,
-                                 EGL_GREEN_SIZE,
-                                 8,
-                                 EGL_BLUE_SIZE,
-                                 8,
-                                 EGL_ALPHA_SIZE,
-                                 8,
-                                 EGL_DEPTH_SIZE,
-                                 24,
-                                 EGL_STENCIL_SIZE,
-                                 8,
-                                 EGL_COLOR_BUFFER_TYPE,
-                                 EGL_RGB_BUFFER,
-                                 EGL_SURFACE_TYPE,
-                                 EGL_PBUFFER_BIT,
-                                 EGL_RENDERABLE_TYPE,
-                                 EGL_OPENGL_BIT,
-                                 EGL_NONE};
-    EGLConfig config;
-    EGLint configs = 0;
-    EGLContext context = EGL_NO_CONTEXT;
-    if (!eglChooseConfig(display, attributes, &config, 1, &configs) || configs < 1) {
-      tried += " device " + std::to_string(i) + ": no RGBA8/depth24/stencil8 OpenGL config;";
-    } else if (!eglBindAPI(EGL_OPENGL_API)) {
-      tried += " device " + std::to_string(i) + ": no desktop OpenGL API;";
-    } else if ((context = eglCreateContext(display, config, EGL_NO_CONTEXT, nullptr)) ==
-               EGL_NO_CONTEXT) {
-      tried += " device " + std::to_string(i) + ": eglCreateContext " +
-               EglErrorName(eglGetError()) + ";";
-    } else if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context)) {
-      tried += " device " + std::to_string(i) + ": eglMakeCurrent without a surface " +
-               EglErrorName(eglGetError()) + ";";
-      eglDestroyContext(display, context);
-      context = EGL_NO_CONTEXT;
-    }
+    const EGLContext context = MakeCurrentContext(display, i, &tried);
     if (context == EGL_NO_CONTEXT) {
       eglTerminate(display);
       continue;
     }
     display_ = display;
     context_ = context;
-    const char* vendor = eglQueryString(display, EGL_VENDOR);
-    description_ = "EGL " + std::to_string(major) + "." + std::to_string(minor) + " (" +
-                   (vendor ? vendor : "?") + "), device " + std::to_string(i) + " of " +
-                   std::to_string(count);
-    if (device_string != nullptr) {
-      const char* extensions = device_string(devices[i], EGL_EXTENSIONS);
-      if (extensions != nullptr && *extensions != '\0') {
-        description_ += std::string(" [") + extensions + "]";
-      }
-    }
+    description_ = DescribeDevice(api, display, devices[i], i, count, major, minor);
   }
   if (display_ == nullptr) {
     throw RenderError("EGL: no device gives an OpenGL context:" + tried + kHint);
   }
-  const char* version = reinterpret_cast<const char*>(glGetString(GL_VERSION));
-  const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-  description_ +=
-      std::string(", OpenGL ") + (version ? version : "?") + ", " + (renderer ? renderer : "?");
+  description_ += DescribeOpenGl();
 }
 
 EglContext::~EglContext() {

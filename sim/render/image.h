@@ -26,12 +26,15 @@ struct Rgb {
   bool operator!=(const Rgb& o) const { return !(*this == o); }
 };
 
+inline constexpr Rgb kBlack{0, 0, 0};
+inline constexpr Rgb kWhite{255, 255, 255};
+
 class Image {
  public:
   Image() = default;
   // A width x height image filled with `fill`. Throws ImageError for a non-positive size or
   // one above 16384 in either direction.
-  Image(int width, int height, Rgb fill = {255, 255, 255});
+  Image(int width, int height, Rgb fill = kWhite);
 
   int width() const { return width_; }
   int height() const { return height_; }

@@ -10,11 +10,8 @@
 namespace kinema::sim {
 namespace {
 
-constexpr Rgb kBlack{0, 0, 0};
 constexpr Rgb kGrid{225, 225, 225};
 constexpr Rgb kAxis{90, 90, 90};
-constexpr Rgb kThreshold{214, 39, 40};
-constexpr Rgb kMarker{214, 39, 40};
 constexpr int kLeft = 78;    // pixels for the y tick labels
 constexpr int kRight = 16;   // right margin
 constexpr int kTop = 22;     // panel title
@@ -30,6 +27,124 @@ struct Range {
   }
   bool valid() const { return lo <= hi; }
 };
+
+// A panel's plot area in the image (x from kLeft, y from top, width x height pixels) and the
+// data ranges it shows.
+struct PanelFrame {
+  int top = 0, width = 0, height = 0;
+  double x_lo = 0.0, x_hi = 1.0, y_lo = 0.0, y_hi = 1.0;
+  double X(double x) const { return kLeft + (x - x_lo) / (x_hi - x_lo) * width; }
+  double Y(double y) const { return top + height - (y - y_lo) / (y_hi - y_lo) * height; }
+};
+
+Range XRange(const std::vector<PlotPanel>& panels) {
+  Range xr;
+  for (const PlotPanel& panel : panels) {
+    for (const PlotSeries& s : panel.series) {
+      for (double x : s.x) xr.Add(x);
+    }
+  }
+  return xr;
+}
+
+// The panel's values, its threshold with some headroom (so the line does not sit on the
+// frame) and 0 if asked; [0, 1] when there is nothing.
+Range YRange(const PlotPanel& panel) {
+  Range yr;
+  for (const PlotSeries& s : panel.series) {
+    for (double y : s.y) yr.Add(y);
+  }
+  if (panel.threshold) {
+    yr.Add(*panel.threshold);
+    yr.Add(*panel.threshold + 0.05 * std::abs(*panel.threshold));
+  }
+  if (panel.include_zero) yr.Add(0.0);
+  if (!yr.valid()) yr = {0.0, 1.0};
+  return yr;
+}
+
+// Grid lines and tick labels of both axes, and the frame around the plot area.
+void DrawAxes(Image& image, const PanelFrame& f, const std::vector<double>& xticks,
+              const std::vector<double>& yticks) {
+  const double ystep = yticks.size() > 1 ? yticks[1] - yticks[0] : 1.0;
+  for (double t : yticks) {
+    const int y = static_cast<int>(std::lround(f.Y(t)));
+    image.FillRect(kLeft, y, f.width, 1, kGrid);
+    const std::string label = FormatTick(t, ystep);
+    DrawText(image, kLeft - 6 - TextWidth(label, 1), y - 3, label, kAxis, 1);
+  }
+  const double xstep = xticks.size() > 1 ? xticks[1] - xticks[0] : 1.0;
+  for (double t : xticks) {
+    if (t < f.x_lo - 1e-9 * xstep || t > f.x_hi + 1e-9 * xstep) continue;
+    const int x = static_cast<int>(std::lround(f.X(t)));
+    image.FillRect(x, f.top, 1, f.height, kGrid);
+    const std::string label = FormatTick(t, xstep);
+    DrawText(image, x - TextWidth(label, 1) / 2, f.top + f.height + 5, label, kAxis, 1);
+  }
+  image.DrawRect(kLeft, f.top, f.width + 1, f.height + 1, kAxis);
+}
+
+// A line through the finite points (a gap at each NaN), or a dot for a single point.
+void DrawSeries(Image& image, const PanelFrame& f, const PlotSeries& s) {
+  const size_t n = std::min(s.x.size(), s.y.size());
+  for (size_t i = 1; i < n; ++i) {
+    if (std::isfinite(s.y[i - 1]) && std::isfinite(s.y[i]) && std::isfinite(s.x[i - 1]) &&
+        std::isfinite(s.x[i])) {
+      image.DrawLine(f.X(s.x[i - 1]), f.Y(s.y[i - 1]), f.X(s.x[i]), f.Y(s.y[i]), s.color, 2);
+    }
+  }
+  if (n == 1 && std::isfinite(s.y[0])) {
+    image.FillRect(static_cast<int>(f.X(s.x[0])) - 2, static_cast<int>(f.Y(s.y[0])) - 2, 5, 5,
+                   s.color);
+  }
+}
+
+// The legend, right-aligned on the title line: markers, threshold, then the series.
+void DrawLegend(Image& image, const PanelFrame& f, const PlotPanel& panel,
+                const PlotOptions& options) {
+  int x = kLeft + f.width;
+  const auto legend = [&](const std::string& text, Rgb color, bool dashed) {
+    x -= TextWidth(text, 1);
+    DrawText(image, x, f.top - 15, text, kBlack, 1);
+    x -= 22;
+    if (dashed) {
+      image.DrawDashedLine(x, f.top - 12, x + 16, f.top - 12, color, 3);
+    } else {
+      image.FillRect(x, f.top - 13, 16, 3, color);
+    }
+    x -= 12;
+  };
+  if (!options.markers.empty() && !options.marker_label.empty()) {
+    legend(options.marker_label, kPlotRed, false);
+  }
+  if (panel.threshold) legend(panel.threshold_label, kPlotRed, true);
+  for (auto it = panel.series.rbegin(); it != panel.series.rend(); ++it) {
+    if (!it->label.empty()) legend(it->label, it->color, false);
+  }
+}
+
+// One panel in `frame` (its top and x range set): title, axes, markers, threshold, series,
+// legend.
+void DrawPanel(Image& image, const PlotPanel& panel, const PlotOptions& options,
+               const std::vector<double>& xticks, PanelFrame frame) {
+  DrawText(image, kLeft, frame.top - 15, panel.title, kBlack, 1);
+  const Range yr = YRange(panel);
+  const std::vector<double> yticks = NiceTicks(yr.lo, yr.hi, 4);
+  frame.y_lo = yticks.front();
+  frame.y_hi = yticks.back();
+  DrawAxes(image, frame, xticks, yticks);
+  for (double m : options.markers) {
+    if (m >= frame.x_lo && m <= frame.x_hi) {
+      image.DrawLine(frame.X(m), frame.top, frame.X(m), frame.top + frame.height, kPlotRed, 1);
+    }
+  }
+  if (panel.threshold) {
+    const double y = frame.Y(*panel.threshold);
+    image.DrawDashedLine(kLeft, y, kLeft + frame.width, y, kPlotRed, 5);
+  }
+  for (const PlotSeries& s : panel.series) DrawSeries(image, frame, s);
+  DrawLegend(image, frame, panel, options);
+}
 
 }  // namespace
 
@@ -87,102 +202,20 @@ Image DrawPlot(const std::vector<PlotPanel>& panels, const PlotOptions& options)
   if (!options.title.empty()) {
     DrawText(image, (options.width - TextWidth(options.title, 2)) / 2, 6, options.title, kBlack, 2);
   }
-
-  Range xr;
-  for (const PlotPanel& panel : panels) {
-    for (const PlotSeries& s : panel.series) {
-      for (double x : s.x) xr.Add(x);
-    }
-  }
+  Range xr = XRange(panels);
   if (!xr.valid()) xr = {0.0, 1.0};
   const std::vector<double> xticks = NiceTicks(xr.lo, xr.hi, 10);
-  const double x_lo = xr.lo, x_hi = xr.hi > xr.lo ? xr.hi : xr.lo + 1.0;
-  const int plot_w = options.width - kLeft - kRight;
-  const auto px = [&](double x) { return kLeft + (x - x_lo) / (x_hi - x_lo) * plot_w; };
-
+  PanelFrame frame;
+  frame.x_lo = xr.lo;
+  frame.x_hi = xr.hi > xr.lo ? xr.hi : xr.lo + 1.0;
+  frame.width = options.width - kLeft - kRight;
+  frame.height = options.panel_height - kTop - kBottom;
   for (size_t p = 0; p < panels.size(); ++p) {
-    const PlotPanel& panel = panels[p];
-    const int top = header + static_cast<int>(p) * options.panel_height + kTop;
-    const int plot_h = options.panel_height - kTop - kBottom;
-    DrawText(image, kLeft, top - 15, panel.title, kBlack, 1);
-
-    Range yr;
-    for (const PlotSeries& s : panel.series) {
-      for (double y : s.y) yr.Add(y);
-    }
-    if (panel.threshold) {  // with some headroom, so the line does not sit on the frame
-      yr.Add(*panel.threshold);
-      yr.Add(*panel.threshold + 0.05 * std::abs(*panel.threshold));
-    }
-    if (panel.include_zero) yr.Add(0.0);
-    if (!yr.valid()) yr = {0.0, 1.0};
-    const std::vector<double> yticks = NiceTicks(yr.lo, yr.hi, 4);
-    const double y_lo = yticks.front(), y_hi = yticks.back();
-    const auto py = [&](double y) { return top + plot_h - (y - y_lo) / (y_hi - y_lo) * plot_h; };
-    const double ystep = yticks.size() > 1 ? yticks[1] - yticks[0] : 1.0;
-
-    for (double t : yticks) {
-      const int y = static_cast<int>(std::lround(py(t)));
-      image.FillRect(kLeft, y, plot_w, 1, kGrid);
-      const std::string label = FormatTick(t, ystep);
-      DrawText(image, kLeft - 6 - TextWidth(label, 1), y - 3, label, kAxis, 1);
-    }
-    const double xstep = xticks.size() > 1 ? xticks[1] - xticks[0] : 1.0;
-    for (double t : xticks) {
-      if (t < x_lo - 1e-9 * xstep || t > x_hi + 1e-9 * xstep) continue;
-      const int x = static_cast<int>(std::lround(px(t)));
-      image.FillRect(x, top, 1, plot_h, kGrid);
-      const std::string label = FormatTick(t, xstep);
-      DrawText(image, x - TextWidth(label, 1) / 2, top + plot_h + 5, label, kAxis, 1);
-    }
-    image.DrawRect(kLeft, top, plot_w + 1, plot_h + 1, kAxis);
-
-    for (double m : options.markers) {
-      if (m >= x_lo && m <= x_hi) {
-        image.DrawLine(px(m), top, px(m), top + plot_h, kMarker, 1);
-      }
-    }
-    if (panel.threshold) {
-      const double y = py(*panel.threshold);
-      image.DrawDashedLine(kLeft, y, kLeft + plot_w, y, kThreshold, 5);
-    }
-    for (const PlotSeries& s : panel.series) {
-      const size_t n = std::min(s.x.size(), s.y.size());
-      for (size_t i = 1; i < n; ++i) {
-        if (std::isfinite(s.y[i - 1]) && std::isfinite(s.y[i]) && std::isfinite(s.x[i - 1]) &&
-            std::isfinite(s.x[i])) {
-          image.DrawLine(px(s.x[i - 1]), py(s.y[i - 1]), px(s.x[i]), py(s.y[i]), s.color, 2);
-        }
-      }
-      if (n == 1 && std::isfinite(s.y[0])) {
-        image.FillRect(static_cast<int>(px(s.x[0])) - 2, static_cast<int>(py(s.y[0])) - 2, 5, 5,
-                       s.color);
-      }
-    }
-
-    // Legend, right-aligned on the title line.
-    int x = kLeft + plot_w;
-    const auto legend = [&](const std::string& text, Rgb color, bool dashed) {
-      x -= TextWidth(text, 1);
-      DrawText(image, x, top - 15, text, kBlack, 1);
-      x -= 22;
-      if (dashed) {
-        image.DrawDashedLine(x, top - 12, x + 16, top - 12, color, 3);
-      } else {
-        image.FillRect(x, top - 13, 16, 3, color);
-      }
-      x -= 12;
-    };
-    if (!options.markers.empty() && !options.marker_label.empty()) {
-      legend(options.marker_label, kMarker, false);
-    }
-    if (panel.threshold) legend(panel.threshold_label, kThreshold, true);
-    for (auto it = panel.series.rbegin(); it != panel.series.rend(); ++it) {
-      if (!it->label.empty()) legend(it->label, it->color, false);
-    }
+    frame.top = header + static_cast<int>(p) * options.panel_height + kTop;
+    DrawPanel(image, panels[p], options, xticks, frame);
   }
   const std::string xl = options.x_label;
-  DrawText(image, kLeft + (plot_w - TextWidth(xl, 1)) / 2, height - footer + 6, xl, kBlack, 1);
+  DrawText(image, kLeft + (frame.width - TextWidth(xl, 1)) / 2, height - footer + 6, xl, kBlack, 1);
   return image;
 }
 

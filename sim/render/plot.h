@@ -11,11 +11,18 @@
 
 namespace kinema::sim {
 
+// The plots' colours (matplotlib's "tab10" palette and a grey).
+inline constexpr Rgb kPlotBlue{31, 119, 180};  // the default series colour
+inline constexpr Rgb kPlotGreen{44, 160, 44};
+inline constexpr Rgb kPlotPurple{148, 103, 189};
+inline constexpr Rgb kPlotRed{214, 39, 40};  // thresholds and event markers
+inline constexpr Rgb kPlotGrey{110, 110, 110};
+
 struct PlotSeries {
   std::string label;      // legend text
   std::vector<double> x;  // [n] e.g. time, s
   std::vector<double> y;  // [n] NaN values leave a gap
-  Rgb color{31, 119, 180};
+  Rgb color = kPlotBlue;
 };
 
 struct PlotPanel {

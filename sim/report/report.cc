@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <initializer_list>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <ostream>
 #include <sstream>
 
 namespace kinema::sim {
@@ -28,19 +30,176 @@ void AddCheck(Verdict* v, const std::string& name, const std::string& metric, bo
   v->checks.push_back(c);
 }
 
-void AddTracking(std::map<std::string, double>& m, const std::string& p, const TrackingSummary& t) {
-  m[p + "joint_rms_mean_rad"] = t.joint_rms_mean_rad;
-  m[p + "joint_rms_max_rad"] = t.joint_rms_max_rad;
-  m[p + "max_joint_error_rad"] = t.max_joint_error_rad;
-  m[p + "root_error_mean_m"] = t.root_position_error_mean_m;
-  m[p + "root_error_max_m"] = t.root_position_error_max_m;
-  m[p + "torque_ratio_max"] = t.torque_ratio_max;
-  m[p + "torque_ratio_mean"] = t.torque_ratio_mean;
-  m[p + "torque_saturation_fraction"] = t.saturation_fraction;
-  m[p + "falls"] = static_cast<double>(t.falls);
-  m[p + "first_fall_time_s"] = t.first_fall_time_s;
-  m[p + "instabilities"] = static_cast<double>(t.instabilities);
-  m[p + "steps"] = static_cast<double>(t.steps);
+using Metrics = std::map<std::string, double>;
+
+// A metric's name and value in a table of metrics (counts become doubles).
+struct Metric {
+  template <typename T>
+  Metric(const char* name, T value) : name(name), value(static_cast<double>(value)) {}
+  const char* name;
+  double value;
+};
+
+// Sets each metric, its name prefixed with `prefix`.
+void Put(Metrics* metrics, const std::string& prefix, std::initializer_list<Metric> values) {
+  for (const Metric& metric : values) (*metrics)[prefix + metric.name] = metric.value;
+}
+
+void PutTracking(Metrics* m, const std::string& prefix, const TrackingSummary& t) {
+  Put(m, prefix,
+      {{"joint_rms_mean_rad", t.joint_rms_mean_rad},
+       {"joint_rms_max_rad", t.joint_rms_max_rad},
+       {"max_joint_error_rad", t.max_joint_error_rad},
+       {"root_error_mean_m", t.root_position_error_mean_m},
+       {"root_error_max_m", t.root_position_error_max_m},
+       {"torque_ratio_max", t.torque_ratio_max},
+       {"torque_ratio_mean", t.torque_ratio_mean},
+       {"torque_saturation_fraction", t.saturation_fraction},
+       {"falls", t.falls},
+       {"first_fall_time_s", t.first_fall_time_s},
+       {"instabilities", t.instabilities},
+       {"steps", t.steps}});
+}
+
+void PutInputMetrics(Metrics* m, const InputCounters& in) {
+  Put(m, "",
+      {{"frames", in.accepted},
+       {"input_frames_accepted", in.accepted},
+       {"input_frames_rejected", in.rejected()},
+       {"input_hash_mismatch", in.hash_mismatch},
+       {"input_joint_count", in.joint_count},
+       {"input_non_finite", in.non_finite},
+       {"input_bad_quaternion", in.bad_quaternion},
+       {"input_out_of_order", in.out_of_order},
+       {"input_decode_errors", in.decode_errors},
+       {"input_frames_missing", in.missing},
+       {"input_frames_late", in.late},
+       {"input_buffer_overflow", in.overflow},
+       {"input_loss_fraction", in.loss_fraction()}});
+}
+
+void PutKinematicMetrics(Metrics* m, const KinematicSummary& k) {
+  Put(m, "",
+      {{"duration_s", k.duration_s},
+       {"max_penetration_m", k.max_penetration_m},
+       {"min_body_height_m", Finite(k.min_body_height_m)},
+       {"frames_below_floor", k.frames_below_floor},
+       {"max_body_speed_mps", k.max_body_speed_mps},
+       {"frames_body_too_fast", k.frames_body_too_fast},
+       {"min_limit_margin_rad", Finite(k.min_limit_margin_rad)},
+       {"frames_outside_limits", k.frames_outside_limits},
+       {"max_joint_speed_radps", k.max_joint_speed_radps},
+       {"max_joint_speed_ratio", k.max_joint_speed_ratio},
+       {"frames_joint_too_fast", k.frames_joint_too_fast},
+       {"max_joint_accel_radps2", k.max_joint_accel_radps2},
+       {"max_self_penetration_m", k.max_self_penetration_m},
+       {"frames_self_collision", k.frames_self_collision},
+       {"foot_contact_time_s", k.foot_contact_time_s},
+       {"foot_slide_distance_m", k.foot_slide_distance_m},
+       {"foot_slide_mean_mps", k.foot_slide_mean_mps},
+       {"foot_slide_max_mps", k.foot_slide_max_mps},
+       {"max_ik_residual_m", k.max_residual_m}});
+}
+
+void PutDynamicsMetrics(Metrics* m, const DynamicsSummary& d) {
+  Put(m, "dynamics_",
+      {{"frames", d.frames},
+       {"supported_frames", d.supported_frames},
+       {"flight_frames", d.flight_frames},
+       {"force_mean_ratio", d.force_mean_ratio},
+       {"force_max_ratio", d.force_max_ratio},
+       {"unsupported_force_mean_ratio", d.unsupported_mean_ratio},
+       {"unsupported_force_max_ratio", d.unsupported_max_ratio},
+       {"unsupported_force_max_time_s", d.unsupported_max_time_s},
+       {"zmp_outside_frames", d.zmp_outside_frames},
+       {"zmp_outside_fraction", d.zmp_outside_fraction},
+       {"zmp_outside_mean_m", d.zmp_outside_mean_m},
+       {"zmp_outside_max_m", d.zmp_outside_max_m},
+       {"zmp_outside_max_time_s", d.zmp_outside_max_time_s}});
+  // Too short a stream to judge a frame (fewer than smoothing_frames + 2): the checks' values
+  // are NaN and they fail, as every check without data does.
+  if (d.frames == 0) {
+    (*m)["dynamics_unsupported_force_mean_ratio"] = kNaN;
+    (*m)["dynamics_zmp_outside_fraction"] = kNaN;
+  }
+}
+
+void PutAssistedMetrics(Metrics* m, const TrackingSummary& a) {
+  PutTracking(m, "assisted_", a);
+  Put(m, "assisted_",
+      {{"force_mean_n", a.assist_force_mean_n},
+       {"force_max_n", a.assist_force_max_n},
+       {"force_mean_ratio", a.assist_force_mean_ratio},
+       {"force_max_ratio", a.assist_force_max_ratio},
+       {"torque_mean_nm", a.assist_torque_mean_nm},
+       {"torque_max_nm", a.assist_torque_max_nm}});
+}
+
+void AddInputChecks(const CheckThresholds& t, Verdict* v) {
+  AddCheck(v, "has_frames", "frames", false, 1, "at least one frame was accepted");
+  AddCheck(v, "input_valid", "input_frames_rejected", true, 0,
+           "no frame rejected (robot hash, joint count, NaN, order) or undecodable");
+  AddCheck(v, "input_complete", "input_loss_fraction", true, t.max_input_loss_fraction,
+           "missing and late frames, fraction of the expected frames");
+}
+
+void AddKinematicChecks(const CheckThresholds& t, Verdict* v) {
+  AddCheck(v, "penetration", "max_penetration_m", true, t.max_penetration_m,
+           "deepest penetration of a robot body into the ground");
+  AddCheck(v, "above_floor", "min_body_height_m", false, t.min_body_height_m,
+           "lowest body origin height");
+  AddCheck(v, "body_speed", "max_body_speed_mps", true, t.max_body_speed_mps,
+           "fastest body origin (finite differences)");
+  if (!std::isnan(v->metrics["min_limit_margin_rad"])) {
+    AddCheck(v, "joint_limits", "min_limit_margin_rad", false, -t.joint_limit_tolerance_rad,
+             "smallest distance to a joint limit (negative: outside the range)");
+  }
+  AddCheck(v, "joint_speed", "max_joint_speed_ratio", true, 1.0,
+           "fastest joint relative to its speed limit");
+  AddCheck(v, "joint_accel", "max_joint_accel_radps2", true, t.max_joint_accel_radps2,
+           "largest joint acceleration (finite differences)");
+  AddCheck(v, "self_collision", "max_self_penetration_m", true, t.max_self_penetration_m,
+           "deepest contact between non-adjacent robot bodies");
+  AddCheck(v, "foot_sliding", "foot_slide_mean_mps", true, t.max_foot_slide_mps,
+           "mean horizontal foot speed while in contact");
+}
+
+void AddDynamicsChecks(const CheckThresholds& t, Verdict* v) {
+  AddCheck(v, "support_force", "dynamics_unsupported_force_mean_ratio", true,
+           t.max_unsupported_force_ratio,
+           "mean ground force the motion needs that its contacts cannot give (outside the "
+           "friction cone, or any force in flight), fraction of the robot's weight");
+  AddCheck(v, "zmp", "dynamics_zmp_outside_fraction", true, t.max_zmp_outside_fraction,
+           "fraction of supported frames whose zero-moment point lies outside the support "
+           "polygon");
+}
+
+// The free and assisted physics replays' metrics and checks, those that exist.
+void AddPhysics(const ValidationResult& r, const CheckThresholds& t, Verdict* v) {
+  double instabilities = 0;
+  if (r.free) {
+    PutTracking(&v->metrics, "physics_", *r.free);
+    instabilities += static_cast<double>(r.free->instabilities);
+    AddCheck(v, "no_fall", "physics_falls", true, t.max_falls, "falls with a free floating base");
+    AddCheck(v, "tracking", "physics_joint_rms_mean_rad", true, t.max_tracking_rms_rad,
+             "mean RMS joint tracking error, free floating base");
+    AddCheck(v, "torque", "physics_torque_saturation_fraction", true,
+             t.max_torque_saturation_fraction,
+             "fraction of frames with an actuator at its torque limit");
+  }
+  if (r.assisted) {
+    PutAssistedMetrics(&v->metrics, *r.assisted);
+    instabilities += static_cast<double>(r.assisted->instabilities);
+  }
+  if (r.free || r.assisted) {
+    v->metrics["physics_instabilities_total"] = instabilities;
+    AddCheck(v, "physics_stable", "physics_instabilities_total", true, 0,
+             "MuJoCo never reported a diverging state");
+  }
+  if (r.assisted) {
+    AddCheck(v, "assistance", "assisted_force_mean_ratio", true, t.max_assist_force_ratio,
+             "mean root support force needed, fraction of the robot's weight");
+  }
 }
 
 std::string Number(double v) {
@@ -63,135 +222,171 @@ nlohmann::json JsonNumber(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
 
+// A metric as report.md prints it, "n/a" if there is none.
+std::string MetricText(const Metrics& metrics, const std::string& name) {
+  const auto it = metrics.find(name);
+  return it == metrics.end() ? std::string("n/a") : Number(it->second);
+}
+
+// The title, the robot and the verdict with its counts of passed checks.
+void WriteMarkdownVerdict(const ValidationResult& r, const Verdict& v, std::ostream& md) {
+  md << "# Sim report: " << (r.stream.empty() ? "(unnamed stream)" : r.stream) << "\n\n";
+  md << "Robot `" << r.robot << "` (model hash `" << r.model_hash << "`), " << r.input.accepted
+     << " frames at " << Number(r.fps) << " fps, " << MetricText(v.metrics, "duration_s")
+     << " s.\n\n";
+  md << "**Verdict: " << (v.passed ? "PASS" : "FAIL") << "**";
+  size_t judged = 0, passed = 0, advisory_failed = 0;
+  for (const CheckResult& c : v.checks) {
+    judged += c.advisory ? 0 : 1;
+    passed += !c.advisory && c.passed ? 1 : 0;
+    advisory_failed += c.advisory && !c.passed ? 1 : 0;
+  }
+  md << " (" << passed << " of " << judged << " checks passed";
+  if (judged < v.checks.size()) {
+    md << "; " << v.checks.size() - judged - advisory_failed << " of " << v.checks.size() - judged
+       << " advisory checks passed";
+  }
+  md << ")\n\n";
+}
+
+// The table of checks and what each means.
+void WriteMarkdownChecks(const Verdict& v, std::ostream& md) {
+  md << "| check | metric | value | threshold | result |\n|---|---|---|---|---|\n";
+  bool any_advisory = false;
+  for (const CheckResult& c : v.checks) {
+    md << "| " << c.name << " | `" << c.metric << "` | " << Number(c.value) << " | "
+       << (c.at_most ? "≤ " : "≥ ") << Number(c.threshold) << " | "
+       << (c.advisory ? (c.passed ? "pass (advisory)" : "fail (advisory)")
+                      : (c.passed ? "pass" : "**FAIL**"))
+       << " |\n";
+    any_advisory = any_advisory || c.advisory;
+  }
+  md << "\nWhat each check means:\n\n";
+  for (const CheckResult& c : v.checks) md << "- `" << c.name << "`: " << c.description << "\n";
+  if (any_advisory) {
+    md << "\nAdvisory checks are reported but not part of the verdict (`checks.advisory`). The "
+          "open-loop physics replay drives position servos with no balance controller, which "
+          "falls even on real motion capture; whether the motion's forces are physically "
+          "possible is judged by `support_force` and `zmp`.\n";
+  }
+}
+
+void WriteMarkdownInput(const InputCounters& in, std::ostream& md) {
+  md << "\n## Input\n\n";
+  md << "accepted " << in.accepted << ", rejected " << in.rejected() << " (hash mismatch "
+     << in.hash_mismatch << ", joint count " << in.joint_count << ", NaN/Inf " << in.non_finite
+     << ", bad quaternion " << in.bad_quaternion << ", out of order " << in.out_of_order
+     << ", undecodable " << in.decode_errors << "), missing " << in.missing << ", late " << in.late
+     << ".\n";
+}
+
+void WriteMarkdownKinematic(const KinematicSummary& k, const Metrics& metrics, std::ostream& md) {
+  const auto metric = [&](const std::string& name) { return MetricText(metrics, name); };
+  md << "\n## Kinematic replay\n\n";
+  md << "- ground penetration: max " << metric("max_penetration_m") << " m"
+     << (k.penetration_body.empty()
+             ? ""
+             : " (" + k.penetration_body + ", t = " + Number(k.penetration_time_s) + " s)")
+     << "\n";
+  md << "- lowest body origin: " << metric("min_body_height_m") << " m (" << k.lowest_body
+     << "); frames below the floor limit: " << k.frames_below_floor << "\n";
+  md << "- fastest body: " << metric("max_body_speed_mps") << " m/s (" << k.fastest_body << ")\n";
+  md << "- joint-limit margin: min " << metric("min_limit_margin_rad") << " rad ("
+     << k.tightest_joint << "); frames outside limits: " << k.frames_outside_limits << "\n";
+  md << "- joint speed: max " << metric("max_joint_speed_radps") << " rad/s (" << k.fastest_joint
+     << "), max " << metric("max_joint_speed_ratio") << " of its limit (" << k.speed_ratio_joint
+     << ")\n";
+  md << "- joint acceleration: max " << metric("max_joint_accel_radps2") << " rad/s² ("
+     << k.accel_joint << ")\n";
+  md << "- self-collision: max " << metric("max_self_penetration_m") << " m"
+     << (k.self_collision_pair.empty() ? "" : " (" + k.self_collision_pair + ")") << "\n";
+  md << "- feet: in contact " << metric("foot_contact_time_s") << " s (summed over feet), slid "
+     << metric("foot_slide_distance_m") << " m, mean " << metric("foot_slide_mean_mps")
+     << " m/s, max " << metric("foot_slide_max_mps") << " m/s\n";
+}
+
+void WriteMarkdownDynamics(const DynamicsSettings& ds, const Metrics& metrics, std::ostream& md) {
+  const auto metric = [&](const std::string& name) { return MetricText(metrics, name); };
+  md << "\n## Dynamic feasibility (the ground reaction the motion needs)\n\n";
+  md << "- judged frames: " << metric("dynamics_frames") << " ("
+     << metric("dynamics_supported_frames") << " supported, " << metric("dynamics_flight_frames")
+     << " in flight); the required wrench is averaged "
+     << "over " << ds.smoothing_frames << " frames\n";
+  md << "- required ground force: mean " << metric("dynamics_force_mean_ratio") << ", max "
+     << metric("dynamics_force_max_ratio") << " of the robot's weight\n";
+  md << "- unsupported force (outside the friction cone, mu = " << Number(ds.friction_coefficient)
+     << ", or in flight): mean " << metric("dynamics_unsupported_force_mean_ratio") << ", max "
+     << metric("dynamics_unsupported_force_max_ratio")
+     << " of the weight (t = " << metric("dynamics_unsupported_force_max_time_s") << " s)\n";
+  md << "- zero-moment point outside the support polygon by more than " << Number(ds.zmp_margin_m)
+     << " m: " << metric("dynamics_zmp_outside_frames") << " frames ("
+     << metric("dynamics_zmp_outside_fraction") << " of the supported ones); distance outside mean "
+     << metric("dynamics_zmp_outside_mean_m") << " m, max " << metric("dynamics_zmp_outside_max_m")
+     << " m (t = " << metric("dynamics_zmp_outside_max_time_s") << " s)\n";
+}
+
+void WriteMarkdownFreePhysics(const TrackingSummary& free, const PhysicsSettings& p,
+                              const Metrics& metrics, std::ostream& md) {
+  const auto metric = [&](const std::string& name) { return MetricText(metrics, name); };
+  md << "\n## Physics, free floating base\n\n";
+  md << "- falls: " << metric("physics_falls")
+     << (free.falls > 0 ? " (first at " + metric("physics_first_fall_time_s") + " s)" : "")
+     << "; a fall is the root below " << Number(p.fall_min_root_height_m)
+     << " m while the reference root is not, or its up axis more than "
+     << Number(p.fall_max_tilt_rad) << " rad from the reference's\n";
+  md << "- joint tracking RMS: mean " << metric("physics_joint_rms_mean_rad") << " rad, max "
+     << metric("physics_joint_rms_max_rad") << " rad; root error mean "
+     << metric("physics_root_error_mean_m") << " m\n";
+  md << "- torque use: max " << metric("physics_torque_ratio_max") << " of the limit ("
+     << free.torque_joint << "), mean RMS " << metric("physics_torque_ratio_mean")
+     << ", saturated in " << metric("physics_torque_saturation_fraction") << " of the frames\n";
+}
+
+void WriteMarkdownAssistedPhysics(const Metrics& metrics, std::ostream& md) {
+  const auto metric = [&](const std::string& name) { return MetricText(metrics, name); };
+  md << "\n## Physics, assisted (root held on the reference by a spring-damper)\n\n";
+  md << "- assistance force: mean " << metric("assisted_force_mean_n")
+     << " N = " << metric("assisted_force_mean_ratio") << " of the robot's weight, max "
+     << metric("assisted_force_max_n") << " N\n";
+  md << "- assistance torque: mean " << metric("assisted_torque_mean_nm") << " N·m, max "
+     << metric("assisted_torque_max_nm") << " N·m\n";
+  md << "- joint tracking RMS: mean " << metric("assisted_joint_rms_mean_rad") << " rad\n";
+}
+
+// The contact sheet, plots and video that were written, and the notes about them.
+void WriteMarkdownPictures(const ValidationResult& r, const RenderSettings& render,
+                           const ReportFiles& files, std::ostream& md) {
+  if (!files.contact_sheet.empty() || !files.plots.empty() || !files.video.empty()) {
+    md << "\n## Pictures\n\n";
+    if (!files.contact_sheet.empty()) {
+      const bool physics = render.show_physics && r.simulated_frames;
+      md << "The reference motion (grey)"
+         << (!physics ? ""
+             : render.physics_offset_m > 0
+                 ? " and, to its right, the robot simulated with a free floating base (orange)"
+                 : " and, overlaid, the robot simulated with a free floating base (orange)")
+         << ":\n\n![contact sheet](" << files.contact_sheet << ")\n\n";
+    }
+    for (const std::string& plot : files.plots) md << "![" << plot << "](" << plot << ")\n\n";
+    if (!files.video.empty()) md << "Video: [" << files.video << "](" << files.video << ")\n";
+  }
+  for (const std::string& note : files.notes) md << "\nNote: " << note << "\n";
+}
+
 }  // namespace
 
 Verdict Judge(const ValidationResult& r, const CheckThresholds& t) {
   Verdict v;
-  std::map<std::string, double>& m = v.metrics;
-  const InputCounters& in = r.input;
-  m["frames"] = static_cast<double>(in.accepted);
-  m["input_frames_accepted"] = static_cast<double>(in.accepted);
-  m["input_frames_rejected"] = static_cast<double>(in.rejected());
-  m["input_hash_mismatch"] = static_cast<double>(in.hash_mismatch);
-  m["input_joint_count"] = static_cast<double>(in.joint_count);
-  m["input_non_finite"] = static_cast<double>(in.non_finite);
-  m["input_bad_quaternion"] = static_cast<double>(in.bad_quaternion);
-  m["input_out_of_order"] = static_cast<double>(in.out_of_order);
-  m["input_decode_errors"] = static_cast<double>(in.decode_errors);
-  m["input_frames_missing"] = static_cast<double>(in.missing);
-  m["input_frames_late"] = static_cast<double>(in.late);
-  m["input_buffer_overflow"] = static_cast<double>(in.overflow);
-  m["input_loss_fraction"] = in.loss_fraction();
-
-  AddCheck(&v, "has_frames", "frames", false, 1, "at least one frame was accepted");
-  AddCheck(&v, "input_valid", "input_frames_rejected", true, 0,
-           "no frame rejected (robot hash, joint count, NaN, order) or undecodable");
-  AddCheck(&v, "input_complete", "input_loss_fraction", true, t.max_input_loss_fraction,
-           "missing and late frames, fraction of the expected frames");
-
-  if (in.accepted > 0) {
-    const KinematicSummary& k = r.kinematic;
-    m["duration_s"] = k.duration_s;
-    m["max_penetration_m"] = k.max_penetration_m;
-    m["min_body_height_m"] = Finite(k.min_body_height_m);
-    m["frames_below_floor"] = static_cast<double>(k.frames_below_floor);
-    m["max_body_speed_mps"] = k.max_body_speed_mps;
-    m["frames_body_too_fast"] = static_cast<double>(k.frames_body_too_fast);
-    m["min_limit_margin_rad"] = Finite(k.min_limit_margin_rad);
-    m["frames_outside_limits"] = static_cast<double>(k.frames_outside_limits);
-    m["max_joint_speed_radps"] = k.max_joint_speed_radps;
-    m["max_joint_speed_ratio"] = k.max_joint_speed_ratio;
-    m["frames_joint_too_fast"] = static_cast<double>(k.frames_joint_too_fast);
-    m["max_joint_accel_radps2"] = k.max_joint_accel_radps2;
-    m["max_self_penetration_m"] = k.max_self_penetration_m;
-    m["frames_self_collision"] = static_cast<double>(k.frames_self_collision);
-    m["foot_contact_time_s"] = k.foot_contact_time_s;
-    m["foot_slide_distance_m"] = k.foot_slide_distance_m;
-    m["foot_slide_mean_mps"] = k.foot_slide_mean_mps;
-    m["foot_slide_max_mps"] = k.foot_slide_max_mps;
-    m["max_ik_residual_m"] = k.max_residual_m;
-
-    AddCheck(&v, "penetration", "max_penetration_m", true, t.max_penetration_m,
-             "deepest penetration of a robot body into the ground");
-    AddCheck(&v, "above_floor", "min_body_height_m", false, t.min_body_height_m,
-             "lowest body origin height");
-    AddCheck(&v, "body_speed", "max_body_speed_mps", true, t.max_body_speed_mps,
-             "fastest body origin (finite differences)");
-    if (!std::isnan(m["min_limit_margin_rad"])) {
-      AddCheck(&v, "joint_limits", "min_limit_margin_rad", false, -t.joint_limit_tolerance_rad,
-               "smallest distance to a joint limit (negative: outside the range)");
-    }
-    AddCheck(&v, "joint_speed", "max_joint_speed_ratio", true, 1.0,
-             "fastest joint relative to its speed limit");
-    AddCheck(&v, "joint_accel", "max_joint_accel_radps2", true, t.max_joint_accel_radps2,
-             "largest joint acceleration (finite differences)");
-    AddCheck(&v, "self_collision", "max_self_penetration_m", true, t.max_self_penetration_m,
-             "deepest contact between non-adjacent robot bodies");
-    AddCheck(&v, "foot_sliding", "foot_slide_mean_mps", true, t.max_foot_slide_mps,
-             "mean horizontal foot speed while in contact");
-
+  PutInputMetrics(&v.metrics, r.input);
+  AddInputChecks(t, &v);
+  if (r.input.accepted > 0) {
+    PutKinematicMetrics(&v.metrics, r.kinematic);
+    AddKinematicChecks(t, &v);
     if (r.dynamics) {
-      const DynamicsSummary& d = *r.dynamics;
-      m["dynamics_frames"] = static_cast<double>(d.frames);
-      m["dynamics_supported_frames"] = static_cast<double>(d.supported_frames);
-      m["dynamics_flight_frames"] = static_cast<double>(d.flight_frames);
-      m["dynamics_force_mean_ratio"] = d.force_mean_ratio;
-      m["dynamics_force_max_ratio"] = d.force_max_ratio;
-      m["dynamics_unsupported_force_mean_ratio"] = d.unsupported_mean_ratio;
-      m["dynamics_unsupported_force_max_ratio"] = d.unsupported_max_ratio;
-      m["dynamics_unsupported_force_max_time_s"] = d.unsupported_max_time_s;
-      m["dynamics_zmp_outside_frames"] = static_cast<double>(d.zmp_outside_frames);
-      m["dynamics_zmp_outside_fraction"] = d.zmp_outside_fraction;
-      m["dynamics_zmp_outside_mean_m"] = d.zmp_outside_mean_m;
-      m["dynamics_zmp_outside_max_m"] = d.zmp_outside_max_m;
-      m["dynamics_zmp_outside_max_time_s"] = d.zmp_outside_max_time_s;
-      // Too short a stream to judge a frame (fewer than smoothing_frames + 2): the checks'
-      // values are NaN and they fail, as every check without data does.
-      if (d.frames == 0) {
-        m["dynamics_unsupported_force_mean_ratio"] = kNaN;
-        m["dynamics_zmp_outside_fraction"] = kNaN;
-      }
-      AddCheck(&v, "support_force", "dynamics_unsupported_force_mean_ratio", true,
-               t.max_unsupported_force_ratio,
-               "mean ground force the motion needs that its contacts cannot give (outside the "
-               "friction cone, or any force in flight), fraction of the robot's weight");
-      AddCheck(&v, "zmp", "dynamics_zmp_outside_fraction", true, t.max_zmp_outside_fraction,
-               "fraction of supported frames whose zero-moment point lies outside the support "
-               "polygon");
+      PutDynamicsMetrics(&v.metrics, *r.dynamics);
+      AddDynamicsChecks(t, &v);
     }
-
-    double instabilities = 0;
-    if (r.free) {
-      AddTracking(m, "physics_", *r.free);
-      instabilities += static_cast<double>(r.free->instabilities);
-      AddCheck(&v, "no_fall", "physics_falls", true, t.max_falls,
-               "falls with a free floating base");
-      AddCheck(&v, "tracking", "physics_joint_rms_mean_rad", true, t.max_tracking_rms_rad,
-               "mean RMS joint tracking error, free floating base");
-      AddCheck(&v, "torque", "physics_torque_saturation_fraction", true,
-               t.max_torque_saturation_fraction,
-               "fraction of frames with an actuator at its torque limit");
-    }
-    if (r.assisted) {
-      const TrackingSummary& a = *r.assisted;
-      AddTracking(m, "assisted_", a);
-      m["assisted_force_mean_n"] = a.assist_force_mean_n;
-      m["assisted_force_max_n"] = a.assist_force_max_n;
-      m["assisted_force_mean_ratio"] = a.assist_force_mean_ratio;
-      m["assisted_force_max_ratio"] = a.assist_force_max_ratio;
-      m["assisted_torque_mean_nm"] = a.assist_torque_mean_nm;
-      m["assisted_torque_max_nm"] = a.assist_torque_max_nm;
-      instabilities += static_cast<double>(a.instabilities);
-    }
-    if (r.free || r.assisted) {
-      m["physics_instabilities_total"] = instabilities;
-      AddCheck(&v, "physics_stable", "physics_instabilities_total", true, 0,
-               "MuJoCo never reported a diverging state");
-    }
-    if (r.assisted) {
-      AddCheck(&v, "assistance", "assisted_force_mean_ratio", true, t.max_assist_force_ratio,
-               "mean root support force needed, fraction of the robot's weight");
-    }
+    AddPhysics(r, t, &v);
   }
   v.passed = true;
   for (CheckResult& c : v.checks) {
@@ -291,137 +486,16 @@ std::string ReportJson(const ValidationResult& r, const Verdict& v, const SimSet
 std::string ReportMarkdown(const ValidationResult& r, const Verdict& v, const SimSettings& settings,
                            const ReportFiles& files) {
   std::ostringstream md;
-  const auto metric = [&](const std::string& name) {
-    const auto it = v.metrics.find(name);
-    return it == v.metrics.end() ? std::string("n/a") : Number(it->second);
-  };
-  md << "# Sim report: " << (r.stream.empty() ? "(unnamed stream)" : r.stream) << "\n\n";
-  md << "Robot `" << r.robot << "` (model hash `" << r.model_hash << "`), " << r.input.accepted
-     << " frames at " << Number(r.fps) << " fps, " << metric("duration_s") << " s.\n\n";
-  md << "**Verdict: " << (v.passed ? "PASS" : "FAIL") << "**";
-  size_t judged = 0, passed = 0, advisory_failed = 0;
-  for (const CheckResult& c : v.checks) {
-    judged += c.advisory ? 0 : 1;
-    passed += !c.advisory && c.passed ? 1 : 0;
-    advisory_failed += c.advisory && !c.passed ? 1 : 0;
-  }
-  md << " (" << passed << " of " << judged << " checks passed";
-  if (judged < v.checks.size()) {
-    md << "; " << v.checks.size() - judged - advisory_failed << " of " << v.checks.size() - judged
-       << " advisory checks passed";
-  }
-  md << ")\n\n";
-
-  md << "| check | metric | value | threshold | result |\n|---|---|---|---|---|\n";
-  for (const CheckResult& c : v.checks) {
-    md << "| " << c.name << " | `" << c.metric << "` | " << Number(c.value) << " | "
-       << (c.at_most ? "≤ " : "≥ ") << Number(c.threshold) << " | "
-       << (c.advisory ? (c.passed ? "pass (advisory)" : "fail (advisory)")
-                      : (c.passed ? "pass" : "**FAIL**"))
-       << " |\n";
-  }
-  md << "\nWhat each check means:\n\n";
-  for (const CheckResult& c : v.checks) md << "- `" << c.name << "`: " << c.description << "\n";
-  if (judged < v.checks.size()) {
-    md << "\nAdvisory checks are reported but not part of the verdict (`checks.advisory`). The "
-          "open-loop physics replay drives position servos with no balance controller, which "
-          "falls even on real motion capture; whether the motion's forces are physically "
-          "possible is judged by `support_force` and `zmp`.\n";
-  }
-
-  const KinematicSummary& k = r.kinematic;
-  md << "\n## Input\n\n";
-  md << "accepted " << r.input.accepted << ", rejected " << r.input.rejected() << " (hash mismatch "
-     << r.input.hash_mismatch << ", joint count " << r.input.joint_count << ", NaN/Inf "
-     << r.input.non_finite << ", bad quaternion " << r.input.bad_quaternion << ", out of order "
-     << r.input.out_of_order << ", undecodable " << r.input.decode_errors << "), missing "
-     << r.input.missing << ", late " << r.input.late << ".\n";
-
+  WriteMarkdownVerdict(r, v, md);
+  WriteMarkdownChecks(v, md);
+  WriteMarkdownInput(r.input, md);
   if (r.input.accepted > 0) {
-    md << "\n## Kinematic replay\n\n";
-    md << "- ground penetration: max " << metric("max_penetration_m") << " m"
-       << (k.penetration_body.empty()
-               ? ""
-               : " (" + k.penetration_body + ", t = " + Number(k.penetration_time_s) + " s)")
-       << "\n";
-    md << "- lowest body origin: " << metric("min_body_height_m") << " m (" << k.lowest_body
-       << "); frames below the floor limit: " << k.frames_below_floor << "\n";
-    md << "- fastest body: " << metric("max_body_speed_mps") << " m/s (" << k.fastest_body << ")\n";
-    md << "- joint-limit margin: min " << metric("min_limit_margin_rad") << " rad ("
-       << k.tightest_joint << "); frames outside limits: " << k.frames_outside_limits << "\n";
-    md << "- joint speed: max " << metric("max_joint_speed_radps") << " rad/s (" << k.fastest_joint
-       << "), max " << metric("max_joint_speed_ratio") << " of its limit (" << k.speed_ratio_joint
-       << ")\n";
-    md << "- joint acceleration: max " << metric("max_joint_accel_radps2") << " rad/s² ("
-       << k.accel_joint << ")\n";
-    md << "- self-collision: max " << metric("max_self_penetration_m") << " m"
-       << (k.self_collision_pair.empty() ? "" : " (" + k.self_collision_pair + ")") << "\n";
-    md << "- feet: in contact " << metric("foot_contact_time_s") << " s (summed over feet), slid "
-       << metric("foot_slide_distance_m") << " m, mean " << metric("foot_slide_mean_mps")
-       << " m/s, max " << metric("foot_slide_max_mps") << " m/s\n";
-    if (r.dynamics) {
-      const DynamicsSettings& ds = settings.dynamics;
-      md << "\n## Dynamic feasibility (the ground reaction the motion needs)\n\n";
-      md << "- judged frames: " << metric("dynamics_frames") << " ("
-         << metric("dynamics_supported_frames") << " supported, "
-         << metric("dynamics_flight_frames") << " in flight); the required wrench is averaged "
-         << "over " << ds.smoothing_frames << " frames\n";
-      md << "- required ground force: mean " << metric("dynamics_force_mean_ratio") << ", max "
-         << metric("dynamics_force_max_ratio") << " of the robot's weight\n";
-      md << "- unsupported force (outside the friction cone, mu = "
-         << Number(ds.friction_coefficient) << ", or in flight): mean "
-         << metric("dynamics_unsupported_force_mean_ratio") << ", max "
-         << metric("dynamics_unsupported_force_max_ratio")
-         << " of the weight (t = " << metric("dynamics_unsupported_force_max_time_s") << " s)\n";
-      md << "- zero-moment point outside the support polygon by more than "
-         << Number(ds.zmp_margin_m) << " m: " << metric("dynamics_zmp_outside_frames")
-         << " frames (" << metric("dynamics_zmp_outside_fraction")
-         << " of the supported ones); distance outside mean "
-         << metric("dynamics_zmp_outside_mean_m") << " m, max "
-         << metric("dynamics_zmp_outside_max_m")
-         << " m (t = " << metric("dynamics_zmp_outside_max_time_s") << " s)\n";
-    }
-    const PhysicsSettings& p = settings.physics;
-    if (r.free) {
-      md << "\n## Physics, free floating base\n\n";
-      md << "- falls: " << metric("physics_falls")
-         << (r.free->falls > 0 ? " (first at " + metric("physics_first_fall_time_s") + " s)" : "")
-         << "; a fall is the root below " << Number(p.fall_min_root_height_m)
-         << " m while the reference root is not, or its up axis more than "
-         << Number(p.fall_max_tilt_rad) << " rad from the reference's\n";
-      md << "- joint tracking RMS: mean " << metric("physics_joint_rms_mean_rad") << " rad, max "
-         << metric("physics_joint_rms_max_rad") << " rad; root error mean "
-         << metric("physics_root_error_mean_m") << " m\n";
-      md << "- torque use: max " << metric("physics_torque_ratio_max") << " of the limit ("
-         << r.free->torque_joint << "), mean RMS " << metric("physics_torque_ratio_mean")
-         << ", saturated in " << metric("physics_torque_saturation_fraction") << " of the frames\n";
-    }
-    if (r.assisted) {
-      md << "\n## Physics, assisted (root held on the reference by a spring-damper)\n\n";
-      md << "- assistance force: mean " << metric("assisted_force_mean_n")
-         << " N = " << metric("assisted_force_mean_ratio") << " of the robot's weight, max "
-         << metric("assisted_force_max_n") << " N\n";
-      md << "- assistance torque: mean " << metric("assisted_torque_mean_nm") << " N·m, max "
-         << metric("assisted_torque_max_nm") << " N·m\n";
-      md << "- joint tracking RMS: mean " << metric("assisted_joint_rms_mean_rad") << " rad\n";
-    }
+    WriteMarkdownKinematic(r.kinematic, v.metrics, md);
+    if (r.dynamics) WriteMarkdownDynamics(settings.dynamics, v.metrics, md);
+    if (r.free) WriteMarkdownFreePhysics(*r.free, settings.physics, v.metrics, md);
+    if (r.assisted) WriteMarkdownAssistedPhysics(v.metrics, md);
   }
-
-  if (!files.contact_sheet.empty() || !files.plots.empty() || !files.video.empty()) {
-    md << "\n## Pictures\n\n";
-    if (!files.contact_sheet.empty()) {
-      const bool physics = settings.render.show_physics && r.simulated_frames;
-      md << "The reference motion (grey)"
-         << (!physics ? ""
-             : settings.render.physics_offset_m > 0
-                 ? " and, to its right, the robot simulated with a free floating base (orange)"
-                 : " and, overlaid, the robot simulated with a free floating base (orange)")
-         << ":\n\n![contact sheet](" << files.contact_sheet << ")\n\n";
-    }
-    for (const std::string& plot : files.plots) md << "![" << plot << "](" << plot << ")\n\n";
-    if (!files.video.empty()) md << "Video: [" << files.video << "](" << files.video << ")\n";
-  }
-  for (const std::string& note : files.notes) md << "\nNote: " << note << "\n";
+  WriteMarkdownPictures(r, settings.render, files, md);
   return md.str();
 }
 

@@ -9,6 +9,9 @@
 #include <exception>
 #include <fstream>
 #include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
 
 #include "sim/render/font.h"
 #include "sim/render/plot.h"
@@ -16,12 +19,6 @@
 
 namespace kinema::sim {
 namespace {
-
-constexpr Rgb kBlue{31, 119, 180};
-constexpr Rgb kGreen{44, 160, 44};
-constexpr Rgb kGrey{110, 110, 110};
-constexpr Rgb kPurple{148, 103, 189};
-constexpr Rgb kWhite{255, 255, 255};
 
 void MakeDirectories(const std::string& path) {
   std::string partial;
@@ -59,8 +56,21 @@ PlotSeries Series(const std::optional<MetricSeries>& series, const char* channel
   return s;
 }
 
+// A threshold that is judged on the stream's mean, not on each frame.
+constexpr char kLimitOnMean[] = "limit (on the mean)";
+
+PlotPanel Panel(const std::string& title, std::vector<PlotSeries> series, double threshold,
+                const std::string& threshold_label = "limit") {
+  PlotPanel panel;
+  panel.title = title;
+  panel.series = std::move(series);
+  panel.threshold = threshold;
+  panel.threshold_label = threshold_label;
+  return panel;
+}
+
 void Label(Image& image, int x, int y, const std::string& text, int scale) {
-  image.FillRect(x, y, TextWidth(text, scale) + 6 * scale, kGlyphHeight * scale + 4, {0, 0, 0});
+  image.FillRect(x, y, TextWidth(text, scale) + 6 * scale, kGlyphHeight * scale + 4, kBlack);
   DrawText(image, x + 3 * scale, y + 3, text, kWhite, scale);
 }
 
@@ -105,23 +115,18 @@ std::string Legend(const SimSettings& settings, const ValidationResult& r) {
 
 Image DrawKinematicsPlot(const ValidationResult& r, const SimSettings& settings) {
   const CheckThresholds& t = settings.checks;
-  std::vector<PlotPanel> panels(5);
-  panels[0].title = "ground penetration, deepest body (m)";
-  panels[0].series = {Series(r.kinematic_series, "max_penetration_m", "", kBlue)};
-  panels[0].threshold = t.max_penetration_m;
-  panels[1].title = "foot sliding, fastest foot in contact (m/s)";
-  panels[1].series = {Series(r.kinematic_series, "foot_slide_speed_mps", "", kBlue)};
-  panels[1].threshold = t.max_foot_slide_mps;
-  panels[1].threshold_label = "limit (on the mean)";
-  panels[2].title = "joint-limit margin, tightest joint (rad; < 0 outside)";
-  panels[2].series = {Series(r.kinematic_series, "min_limit_margin_rad", "", kBlue)};
-  panels[2].threshold = -t.joint_limit_tolerance_rad;
-  panels[3].title = "joint speed / its limit, fastest joint";
-  panels[3].series = {Series(r.kinematic_series, "max_joint_speed_ratio", "", kBlue)};
-  panels[3].threshold = 1.0;
-  panels[4].title = "self-collision, deepest contact (m)";
-  panels[4].series = {Series(r.kinematic_series, "max_self_penetration_m", "", kBlue)};
-  panels[4].threshold = t.max_self_penetration_m;
+  const std::optional<MetricSeries>& k = r.kinematic_series;
+  const std::vector<PlotPanel> panels = {
+      Panel("ground penetration, deepest body (m)", {Series(k, "max_penetration_m", "", kPlotBlue)},
+            t.max_penetration_m),
+      Panel("foot sliding, fastest foot in contact (m/s)",
+            {Series(k, "foot_slide_speed_mps", "", kPlotBlue)}, t.max_foot_slide_mps, kLimitOnMean),
+      Panel("joint-limit margin, tightest joint (rad; < 0 outside)",
+            {Series(k, "min_limit_margin_rad", "", kPlotBlue)}, -t.joint_limit_tolerance_rad),
+      Panel("joint speed / its limit, fastest joint",
+            {Series(k, "max_joint_speed_ratio", "", kPlotBlue)}, 1.0),
+      Panel("self-collision, deepest contact (m)",
+            {Series(k, "max_self_penetration_m", "", kPlotBlue)}, t.max_self_penetration_m)};
   PlotOptions options;
   options.title = "Kinematic replay: " + r.robot;
   return DrawPlot(panels, options);
@@ -129,27 +134,25 @@ Image DrawKinematicsPlot(const ValidationResult& r, const SimSettings& settings)
 
 Image DrawPhysicsPlot(const ValidationResult& r, const SimSettings& settings) {
   const PhysicsSettings& p = settings.physics;
-  std::vector<PlotPanel> panels(4);
-  panels[0].title = "root height (m)";
-  panels[0].series = {Series(r.free_series, "reference_root_height_m", "reference", kGrey),
-                      Series(r.free_series, "root_height_m", "free", kBlue),
-                      Series(r.assisted_series, "root_height_m", "assisted", kGreen)};
-  panels[0].threshold = p.fall_min_root_height_m;
-  panels[0].threshold_label = "fall height";
-  panels[1].title = "joint tracking error, RMS over joints (rad)";
-  panels[1].series = {Series(r.free_series, "joint_rms_error_rad", "free", kBlue),
-                      Series(r.assisted_series, "joint_rms_error_rad", "assisted", kGreen)};
-  panels[1].threshold = settings.checks.max_tracking_rms_rad;
-  panels[1].threshold_label = "limit (on the mean)";
-  panels[2].title = "torque / limit, most loaded joint";
-  panels[2].series = {Series(r.free_series, "torque_ratio_max", "free", kBlue),
-                      Series(r.assisted_series, "torque_ratio_max", "assisted", kGreen)};
-  panels[2].threshold = p.saturation_ratio;
-  panels[2].threshold_label = "saturated";
-  panels[3].title = "assistance force / robot weight";
-  panels[3].series = {Series(r.assisted_series, "assist_force_ratio", "assisted", kPurple)};
-  panels[3].threshold = settings.checks.max_assist_force_ratio;
-  panels[3].threshold_label = "limit (on the mean)";
+  const std::optional<MetricSeries>& free = r.free_series;
+  const std::optional<MetricSeries>& assisted = r.assisted_series;
+  const std::vector<PlotPanel> panels = {
+      Panel("root height (m)",
+            {Series(free, "reference_root_height_m", "reference", kPlotGrey),
+             Series(free, "root_height_m", "free", kPlotBlue),
+             Series(assisted, "root_height_m", "assisted", kPlotGreen)},
+            p.fall_min_root_height_m, "fall height"),
+      Panel("joint tracking error, RMS over joints (rad)",
+            {Series(free, "joint_rms_error_rad", "free", kPlotBlue),
+             Series(assisted, "joint_rms_error_rad", "assisted", kPlotGreen)},
+            settings.checks.max_tracking_rms_rad, kLimitOnMean),
+      Panel("torque / limit, most loaded joint",
+            {Series(free, "torque_ratio_max", "free", kPlotBlue),
+             Series(assisted, "torque_ratio_max", "assisted", kPlotGreen)},
+            p.saturation_ratio, "saturated"),
+      Panel("assistance force / robot weight",
+            {Series(assisted, "assist_force_ratio", "assisted", kPlotPurple)},
+            settings.checks.max_assist_force_ratio, kLimitOnMean)};
   PlotOptions options;
   options.title = "Physics tracking: " + r.robot;
   if (r.free) options.markers = r.free->fall_times_s;
@@ -158,20 +161,15 @@ Image DrawPhysicsPlot(const ValidationResult& r, const SimSettings& settings) {
 }
 
 Image DrawDynamicsPlot(const ValidationResult& r, const SimSettings& settings) {
-  const CheckThresholds& t = settings.checks;
-  std::vector<PlotPanel> panels(3);
-  panels[0].title = "required ground force / robot weight";
-  panels[0].series = {Series(r.dynamics_series, "required_force_ratio", "", kBlue)};
-  panels[0].threshold = 1.0;
-  panels[0].threshold_label = "weight";
-  panels[1].title = "unsupported force / robot weight (outside the friction cone, or in flight)";
-  panels[1].series = {Series(r.dynamics_series, "unsupported_force_ratio", "", kBlue)};
-  panels[1].threshold = t.max_unsupported_force_ratio;
-  panels[1].threshold_label = "limit (on the mean)";
-  panels[2].title = "zero-moment point outside the support polygon (m)";
-  panels[2].series = {Series(r.dynamics_series, "zmp_outside_m", "", kBlue)};
-  panels[2].threshold = settings.dynamics.zmp_margin_m;
-  panels[2].threshold_label = "margin";
+  const std::optional<MetricSeries>& d = r.dynamics_series;
+  const std::vector<PlotPanel> panels = {
+      Panel("required ground force / robot weight",
+            {Series(d, "required_force_ratio", "", kPlotBlue)}, 1.0, "weight"),
+      Panel("unsupported force / robot weight (outside the friction cone, or in flight)",
+            {Series(d, "unsupported_force_ratio", "", kPlotBlue)},
+            settings.checks.max_unsupported_force_ratio, kLimitOnMean),
+      Panel("zero-moment point outside the support polygon (m)",
+            {Series(d, "zmp_outside_m", "", kPlotBlue)}, settings.dynamics.zmp_margin_m, "margin")};
   PlotOptions options;
   options.title = "Dynamic feasibility: " + r.robot;
   return DrawPlot(panels, options);
