@@ -44,4 +44,6 @@ add_test(NAME format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJE
 # Each library includes only its own headers and those of the libraries it declares.
 add_test(NAME dependencies COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_dependencies.py
                                    ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/kinema_libraries.txt)
-set_tests_properties(format dependencies PROPERTIES LABELS lint)
+# docs/results.md is what bench/write_results.py makes of the committed JSON.
+add_test(NAME results COMMAND python3 ${PROJECT_SOURCE_DIR}/bench/write_results.py --check)
+set_tests_properties(format dependencies results PROPERTIES LABELS lint)
