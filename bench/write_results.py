@@ -97,6 +97,8 @@ def model_name(path):
     """A file a report names, relative to the repository it was measured in where possible."""
     if not isinstance(path, str):
         return "?"
+    if not os.path.isabs(path):
+        return path  # as given to the tool, relative to where it ran
     path = relative(path)
     if os.path.isabs(path):  # measured in another checkout: from its assets/ or docs/ on
         for folder in ("/assets/", "/docs/"):
