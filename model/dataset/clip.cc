@@ -488,4 +488,20 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
   return spec;
 }
 
+std::pair<std::string, double> ParseFamilyWeight(const std::string& item) {
+  const size_t eq = item.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw std::invalid_argument("expected NAME=FACTOR, got '" + item + "'");
+  }
+  try {
+    size_t used = 0;
+    const double factor = std::stod(item.substr(eq + 1), &used);
+    if (used == item.size() - eq - 1 && factor > 0.0 && std::isfinite(factor)) {
+      return {item.substr(0, eq), factor};
+    }
+  } catch (const std::logic_error&) {  // std::stod: not a number, or out of range
+  }
+  throw std::invalid_argument("expected a factor > 0 after '=' in '" + item + "'");
+}
+
 }  // namespace kinema::model

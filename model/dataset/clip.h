@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "model/dataset/families.h"
@@ -126,6 +127,11 @@ struct ClipSamplerConfig {
 // A clip specification drawn from `rng`: a body style, one or two segments of uniformly drawn
 // families and their parameters. Throws std::invalid_argument for an unknown family name or a
 // duration range outside [1.4, 10] s.
+// One family weight as kinema_dataset --family-weight takes it, "NAME=FACTOR" with a finite
+// FACTOR > 0. Throws std::invalid_argument saying what is wrong; whether NAME is a family of
+// the registry is checked when clips are sampled.
+std::pair<std::string, double> ParseFamilyWeight(const std::string& item);
+
 ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config);
 
 }  // namespace kinema::model

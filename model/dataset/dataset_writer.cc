@@ -647,4 +647,14 @@ std::string FormatDatasetStats(const DatasetFileStats& s) {
   return out.str();
 }
 
+std::string FormatDatasetSummary(const std::string& directory, const DatasetSummary& s) {
+  char line[512];
+  std::snprintf(line, sizeof(line),
+                "%s: %lld clips (%lld two-segment), %.2f h of motion in %.1f s (%.1f clips/s)",
+                directory.c_str(), static_cast<long long>(s.clips),
+                static_cast<long long>(s.two_segment_clips), s.frames / 30.0 / 3600.0, s.seconds,
+                s.clips / s.seconds);
+  return line;
+}
+
 }  // namespace kinema::model

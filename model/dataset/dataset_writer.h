@@ -115,6 +115,9 @@ struct DatasetSummary {
 DatasetSummary WriteDataset(const std::string& directory, const DatasetConfig& config,
                             const std::function<void(const DatasetProgress&)>& progress = {});
 
+// The line kinema_dataset generate prints: the folder, clips, hours of motion, time taken.
+std::string FormatDatasetSummary(const std::string& directory, const DatasetSummary& summary);
+
 // What a written data set holds, read back from its files: clip count and durations from the
 // split lists and motions, and kinematic checks of the decoded features (no contact labels are
 // stored, so sliding is the label-free near-floor measure).
