@@ -3,7 +3,8 @@
 // (the tables).
 //   kinema_evaluate --model assets/models/default/model.yaml --dataset D --out DIR
 //                   [--real-clip ../shared/data/clip_000000_272.npy]...
-// Exit status 0 when the report is written, 1 on failure, 2 on a bad command line.
+// Exit status 0 when the report is written, 1 on failure, 2 on a bad command line or model
+// config.
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -19,7 +20,9 @@ int main(int argc, char** argv) {
   CLI::App app(
       "Evaluate a trained MotionStreamer: TAE MPJPE, prompt following on held-out "
       "phrasings, continuation, stop rate, foot sliding, speed.");
-  app.footer("Exit status: 0 report written, 1 failure, 2 bad command line. Progress on stderr.");
+  app.footer(
+      "Exit status: 0 report written, 1 failure, 2 bad command line or model config. Progress on "
+      "stderr.");
   std::string model_path, out;
   EvaluationOptions options;
   app.add_option("--model", model_path, "model config (e.g. assets/models/default/model.yaml)")

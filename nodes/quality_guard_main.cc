@@ -2,7 +2,8 @@
 // mode on a trained model (model/evaluation/quality_guard.h), and writes DIR/quality_guard.json and
 // DIR/quality_guard.md.
 //   kinema_quality_guard --model assets/models/default/model.yaml --out DIR [--presets ...]
-// Exit status 0 when the report is written, 1 on failure, 2 on a bad command line.
+// Exit status 0 when the report is written, 1 on failure, 2 on a bad command line or model
+// config.
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -18,7 +19,9 @@ int main(int argc, char** argv) {
   CLI::App app(
       "Quality guard of the sampling presets: prompt following, Frechet distance to the exact "
       "mode's motions, per-latent deviation under identical noise, and speed.");
-  app.footer("Exit status: 0 report written, 1 failure, 2 bad command line. Progress on stderr.");
+  app.footer(
+      "Exit status: 0 report written, 1 failure, 2 bad command line or model config. Progress on "
+      "stderr.");
   std::string model_path, out;
   QualityGuardOptions options;
   app.add_option("--model", model_path,

@@ -14,7 +14,8 @@ int main(int argc, char** argv) {
   using namespace kinema::model;  // NOLINT: a main
   CLI::App app("Train the project's own MotionStreamer (TAE, latents, AR) on CPU.");
   app.require_subcommand(1);
-  app.footer("Exit status: 0 success, 1 failure, 2 bad command line. Progress on stderr.");
+  app.footer(
+      "Exit status: 0 success, 1 failure, 2 bad command line or model config. Progress on stderr.");
   StageOptions stage;
   TaeTrainingOptions tae;
   ExtractLatentsOptions latents;
