@@ -26,13 +26,10 @@ const char* SafetensorsName(DType dtype) {
   return "?";
 }
 
-}  // namespace
-
-StateDict ReadSafetensors(const std::string& path, std::map<std::string, std::string>* metadata) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw WeightsError(path + ": cannot open for reading");
-  const uint64_t size = static_cast<uint64_t>(in.tellg());
-  in.seekg(0);
+// The JSON header of the safetensors file `in` (`size` bytes, read from its start), and in
+// `data_start` where the tensor data begins.
+nlohmann::json ReadHeader(std::ifstream& in, const std::string& path, uint64_t size,
+                          uint64_t* data_start) {
   if (size < 8)
     throw WeightsError(path + ": " + std::to_string(size) + " bytes: too short for safetensors");
   unsigned char length[8];
@@ -56,60 +53,92 @@ StateDict ReadSafetensors(const std::string& path, std::map<std::string, std::st
   }
   if (!header.is_object())
     throw WeightsError(path + ": the safetensors header is not a JSON object");
-  const uint64_t data_start = 8 + header_size;
-  const uint64_t data_size = size - data_start;
+  *data_start = 8 + header_size;
+  return header;
+}
 
+// The string values of the header's "__metadata__" object into `metadata` (if given).
+void ReadMetadata(const nlohmann::json& entry, std::map<std::string, std::string>* metadata) {
+  if (!metadata || !entry.is_object()) return;
+  for (const auto& [key, value] : entry.items()) {
+    if (value.is_string()) (*metadata)[key] = value.get<std::string>();
+  }
+}
+
+// A tensor's header entry, checked ("where" names the file and the tensor in errors).
+struct TensorEntry {
+  DType dtype;
+  std::vector<int64_t> shape;
+  uint64_t begin, end;  // byte range in the data part
+};
+
+TensorEntry ParseTensorEntry(const nlohmann::json& entry, const std::string& where,
+                             uint64_t data_size) {
+  if (!entry.is_object() || !entry.contains("dtype") || !entry.contains("shape") ||
+      !entry.contains("data_offsets") || !entry["dtype"].is_string() ||
+      !entry["shape"].is_array() || !entry["data_offsets"].is_array() ||
+      entry["data_offsets"].size() != 2) {
+    throw WeightsError(where + ": malformed header entry " + entry.dump());
+  }
+  const std::string dtype_name = entry["dtype"].get<std::string>();
+  const auto type = std::find_if(std::begin(kDTypes), std::end(kDTypes),
+                                 [&](const auto& t) { return dtype_name == t.first; });
+  if (type == std::end(kDTypes))
+    throw WeightsError(where + ": unsupported dtype '" + dtype_name + "'");
+  std::vector<int64_t> shape;
+  for (const auto& dim : entry["shape"]) {
+    if (!dim.is_number_unsigned())
+      throw WeightsError(where + ": bad shape " + entry["shape"].dump());
+    shape.push_back(dim.get<int64_t>());
+  }
+  const auto& offsets = entry["data_offsets"];
+  if (!offsets[0].is_number_unsigned() || !offsets[1].is_number_unsigned()) {
+    throw WeightsError(where + ": bad data_offsets " + offsets.dump());
+  }
+  const uint64_t begin = offsets[0].get<uint64_t>();
+  const uint64_t end = offsets[1].get<uint64_t>();
+  if (begin > end || end > data_size) {
+    throw WeightsError(where + ": data_offsets [" + std::to_string(begin) + ", " +
+                       std::to_string(end) + "] lie outside the " + std::to_string(data_size) +
+                       " data bytes (truncated file?)");
+  }
+  return {type->second, std::move(shape), begin, end};
+}
+
+// Reads the tensor `t` of the data part at `data_start` of `in`.
+TensorData ReadTensor(std::ifstream& in, const TensorEntry& t, uint64_t data_start,
+                      const std::string& where) {
+  // Each tensor gets its own buffer, so that the model can release what it has converted.
+  std::vector<uint8_t> bytes(t.end - t.begin);
+  in.seekg(static_cast<std::streamoff>(data_start + t.begin));
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()))) {
+    throw WeightsError(where + ": read failed");
+  }
+  try {
+    return TensorData(t.dtype, t.shape, std::move(bytes));
+  } catch (const WeightsError& e) {
+    throw WeightsError(where + ": " + e.what());
+  }
+}
+
+}  // namespace
+
+StateDict ReadSafetensors(const std::string& path, std::map<std::string, std::string>* metadata) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw WeightsError(path + ": cannot open for reading");
+  const uint64_t size = static_cast<uint64_t>(in.tellg());
+  in.seekg(0);
+  uint64_t data_start = 0;
+  const nlohmann::json header = ReadHeader(in, path, size, &data_start);
   StateDict out;
   for (const auto& [name, entry] : header.items()) {
     if (name == "__metadata__") {
-      if (metadata && entry.is_object()) {
-        for (const auto& [key, value] : entry.items()) {
-          if (value.is_string()) (*metadata)[key] = value.get<std::string>();
-        }
-      }
+      ReadMetadata(entry, metadata);
       continue;
     }
     const std::string where = path + ": tensor '" + name + "'";
-    if (!entry.is_object() || !entry.contains("dtype") || !entry.contains("shape") ||
-        !entry.contains("data_offsets") || !entry["dtype"].is_string() ||
-        !entry["shape"].is_array() || !entry["data_offsets"].is_array() ||
-        entry["data_offsets"].size() != 2) {
-      throw WeightsError(where + ": malformed header entry " + entry.dump());
-    }
-    const std::string dtype_name = entry["dtype"].get<std::string>();
-    const auto type = std::find_if(std::begin(kDTypes), std::end(kDTypes),
-                                   [&](const auto& t) { return dtype_name == t.first; });
-    if (type == std::end(kDTypes))
-      throw WeightsError(where + ": unsupported dtype '" + dtype_name + "'");
-    std::vector<int64_t> shape;
-    for (const auto& dim : entry["shape"]) {
-      if (!dim.is_number_unsigned())
-        throw WeightsError(where + ": bad shape " + entry["shape"].dump());
-      shape.push_back(dim.get<int64_t>());
-    }
-    const auto& offsets = entry["data_offsets"];
-    if (!offsets[0].is_number_unsigned() || !offsets[1].is_number_unsigned()) {
-      throw WeightsError(where + ": bad data_offsets " + offsets.dump());
-    }
-    const uint64_t begin = offsets[0].get<uint64_t>();
-    const uint64_t end = offsets[1].get<uint64_t>();
-    if (begin > end || end > data_size) {
-      throw WeightsError(where + ": data_offsets [" + std::to_string(begin) + ", " +
-                         std::to_string(end) + "] lie outside the " + std::to_string(data_size) +
-                         " data bytes (truncated file?)");
-    }
-    // Each tensor gets its own buffer, so that the model can release what it has converted.
-    std::vector<uint8_t> bytes(end - begin);
-    in.seekg(static_cast<std::streamoff>(data_start + begin));
-    if (!in.read(reinterpret_cast<char*>(bytes.data()),
-                 static_cast<std::streamsize>(bytes.size()))) {
-      throw WeightsError(where + ": read failed");
-    }
-    try {
-      out.emplace(name, TensorData(type->second, shape, std::move(bytes)));
-    } catch (const WeightsError& e) {
-      throw WeightsError(where + ": " + e.what());
-    }
+    const TensorEntry tensor = ParseTensorEntry(entry, where, size - data_start);
+    out.emplace(name, ReadTensor(in, tensor, data_start, where));
   }
   return out;
 }

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <memory>
 #include <set>
+#include <utility>
 
 #include "model/checkpoint/pickle.h"
 #include "model/checkpoint/weights.h"
@@ -37,15 +38,17 @@ std::string ZipOpenError(int code) {
   return text;
 }
 
+// torch's storage class names of the element types.
+const std::pair<const char*, DType> kStorageTypes[] = {
+    {"FloatStorage", DType::kFloat32}, {"DoubleStorage", DType::kFloat64},
+    {"HalfStorage", DType::kFloat16},  {"BFloat16Storage", DType::kBFloat16},
+    {"LongStorage", DType::kInt64},    {"IntStorage", DType::kInt32},
+    {"ShortStorage", DType::kInt16},   {"CharStorage", DType::kInt8},
+    {"ByteStorage", DType::kUint8},    {"BoolStorage", DType::kBool},
+};
+
 bool ParseStorageType(const std::string& name, DType* dtype) {
-  static const std::pair<const char*, DType> kTypes[] = {
-      {"FloatStorage", DType::kFloat32}, {"DoubleStorage", DType::kFloat64},
-      {"HalfStorage", DType::kFloat16},  {"BFloat16Storage", DType::kBFloat16},
-      {"LongStorage", DType::kInt64},    {"IntStorage", DType::kInt32},
-      {"ShortStorage", DType::kInt16},   {"CharStorage", DType::kInt8},
-      {"ByteStorage", DType::kUint8},    {"BoolStorage", DType::kBool},
-  };
-  for (const auto& [type_name, type] : kTypes) {
+  for (const auto& [type_name, type] : kStorageTypes) {
     if (name == type_name) {
       *dtype = type;
       return true;
@@ -55,27 +58,8 @@ bool ParseStorageType(const std::string& name, DType* dtype) {
 }
 
 const char* StorageTypeName(DType dtype) {
-  switch (dtype) {
-    case DType::kFloat32:
-      return "FloatStorage";
-    case DType::kFloat64:
-      return "DoubleStorage";
-    case DType::kFloat16:
-      return "HalfStorage";
-    case DType::kBFloat16:
-      return "BFloat16Storage";
-    case DType::kInt64:
-      return "LongStorage";
-    case DType::kInt32:
-      return "IntStorage";
-    case DType::kInt16:
-      return "ShortStorage";
-    case DType::kInt8:
-      return "CharStorage";
-    case DType::kUint8:
-      return "ByteStorage";
-    case DType::kBool:
-      return "BoolStorage";
+  for (const auto& [type_name, type] : kStorageTypes) {
+    if (type == dtype) return type_name;
   }
   return "?";
 }

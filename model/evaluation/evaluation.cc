@@ -125,6 +125,218 @@ void CheckOptions(const EvaluationOptions& options) {
   }
 }
 
+// The latents per prompt before a generation is cut: options.max_latents, at most the block
+// size - 1 (0: the block size - 1).
+int BlockLatents(const MotionStreamer& model, const EvaluationOptions& options) {
+  const int block_latents = model.config().transformer.block_size - 1;
+  return options.max_latents > 0 ? std::min(options.max_latents, block_latents) : block_latents;
+}
+
+// The TAE's errors on the first options.tae_clips clips of the data set's test split.
+MpjpeResult ReconstructHeldOutClips(const MotionStreamer& model, const EvaluationOptions& options) {
+  TrainingSetOptions test;
+  test.split = "test";
+  test.normalize = false;
+  test.max_clips = options.tae_clips;
+  const TrainingSet held_out = ReadTrainingSet(options.dataset, test, model.config().tae.frame_dim);
+  MpjpeResult result;
+  result.source = "held-out data-set clips (test split)";
+  double global = 0.0, aligned = 0.0;
+  for (const TrainingClip& clip : held_out.clips) {
+    AddReconstruction(model, clip.frames, &result, &global, &aligned);
+  }
+  FinishReconstruction(global, aligned, &result);
+  return result;
+}
+
+// The frames of `clip` [T, D] from `fraction` of them on.
+FloatArray FramesFrom(const FloatArray& clip, double fraction) {
+  const int64_t from = static_cast<int64_t>(std::floor(clip.dim(0) * fraction));
+  const int64_t dim = clip.dim(1);
+  return FloatArray({clip.dim(0) - from, dim},
+                    std::vector<float>(clip.values.begin() + from * dim, clip.values.end()));
+}
+
+// The TAE's errors on the real clip at `path` (its held-out part when options.real_clip_from is
+// set), the source naming the file, its rate and the part.
+MpjpeResult ReconstructRealClip(const MotionStreamer& model, const std::string& path,
+                                const EvaluationOptions& options) {
+  MpjpeResult result;
+  result.source = fs::path(path).filename().string();
+  if (std::abs(options.real_clip_fps - kFps) > 1e-9) {
+    char rate[48];
+    std::snprintf(rate, sizeof(rate), " (%g fps, resampled to 30)", options.real_clip_fps);
+    result.source += rate;
+  }
+  FloatArray clip = ReadClipAt30Fps(path, options.real_clip_fps);
+  if (options.real_clip_from > 0.0) {  // the held-out part only
+    clip = FramesFrom(clip, options.real_clip_from);
+    char part[64];
+    std::snprintf(part, sizeof(part), ", frames from %.0f %% on (held out)",
+                  100.0 * options.real_clip_from);
+    result.source += part;
+  }
+  double global = 0.0, aligned = 0.0;
+  AddReconstruction(model, clip, &result, &global, &aligned);
+  FinishReconstruction(global, aligned, &result);
+  return result;
+}
+
+// TAE reconstruction, whole clips on all threads (LibTorch parallelises the convolutions).
+void MeasureReconstruction(const MotionStreamer& model, const EvaluationOptions& options,
+                           const EvaluationProgress& progress, EvaluationReport* report) {
+  ApplyTorchRuntime({options.threads});
+  const MpjpeResult held_out = ReconstructHeldOutClips(model, options);
+  report->reconstruction.push_back(held_out);
+  Say(progress, "TAE on " + std::to_string(held_out.clips) +
+                    " held-out clips: " + std::to_string(held_out.mpjpe_mm) + " mm");
+  report->real_clip_from = options.real_clip_from;
+  for (const std::string& path : options.real_clips) {
+    const MpjpeResult real = ReconstructRealClip(model, path, options);
+    report->reconstruction.push_back(real);
+    Say(progress, "TAE on " + real.source + ": " + std::to_string(real.mpjpe_mm) + " mm");
+  }
+}
+
+// One generation of the prompt following: a held-out caption of a probed family and its seed.
+struct PromptJob {
+  size_t family;
+  std::string caption, phrasing;
+  uint64_t seed;
+};
+
+// The prompt-following generations of every probed family. A family whose templates allow
+// fewer distinct captions gets more seeds per caption, so that every family has at least
+// captions_per_family x seeds_per_caption runs.
+std::vector<PromptJob> PromptJobs(const std::vector<ProbedFamily>& probed,
+                                  const EvaluationOptions& options,
+                                  const EvaluationProgress& progress) {
+  std::vector<PromptJob> jobs;
+  for (size_t f = 0; f < probed.size(); ++f) {
+    const auto captions = HeldOutCaptions(probed[f], options.captions_per_family, options.seed + f);
+    Say(progress, probed[f].name + ": " + std::to_string(captions.size()) + " held-out captions");
+    const int runs = options.captions_per_family * options.seeds_per_caption;
+    const int seeds = captions.empty()
+                          ? 0
+                          : std::max<int>(options.seeds_per_caption,
+                                          (runs + captions.size() - 1) / captions.size());
+    for (const auto& [caption, tier] : captions) {
+      for (int s = 0; s < seeds; ++s) {
+        jobs.push_back({f, caption, tier, options.seed * 1000003 + jobs.size()});
+      }
+    }
+  }
+  return jobs;
+}
+
+// The result of each probed family, without trials yet.
+std::vector<FamilyResult> EmptyFamilyResults(const std::vector<ProbedFamily>& probed) {
+  std::vector<FamilyResult> families;
+  for (const ProbedFamily& p : probed) {
+    FamilyResult family;
+    family.family = p.name;
+    family.criterion = p.criterion;
+    families.push_back(family);
+  }
+  return families;
+}
+
+// The near-floor sliding of the generated walks (walk_forward prompts), merged across threads.
+class WalkSliding {
+ public:
+  void Add(const std::vector<SmplPose>& poses) {
+    const KinematicQuality quality =
+        MeasureKinematics(poses, {}, MeasureSkeleton(poses.front()), kFps);
+    std::lock_guard<std::mutex> lock(mutex_);
+    quality_.Merge(quality);
+    ++walks_;
+  }
+  void Report(EvaluationReport* report) const {
+    report->generated_walks += walks_;
+    report->generated_walk_sliding_cm_s = 100.0 * quality_.mean_near_floor_sliding();
+    report->generated_floor_samples = quality_.near_floor_samples;
+  }
+
+ private:
+  std::mutex mutex_;
+  KinematicQuality quality_;
+  int64_t walks_ = 0;
+};
+
+// Generates `job`'s prompt and probes the motion; walks go into `sliding` too.
+PromptTrial RunPromptTrial(const MotionStreamer& model, const PromptJob& job,
+                           const ProbedFamily& family, int block_latents, WalkSliding* sliding) {
+  const Generation generation = Generate(model, {job.caption}, job.seed, block_latents);
+  const std::vector<SmplPose> poses = Poses(generation.frames, model.config().tae.frame_dim);
+  PromptTrial trial;
+  trial.caption = job.caption;
+  trial.phrasing = job.phrasing;
+  trial.seed = job.seed;
+  trial.latents = generation.latents;
+  trial.ended = generation.ended;
+  trial.result = family.probe(poses, kFps);
+  if (family.name == "walk_forward" && poses.size() > 1) sliding->Add(poses);
+  return trial;
+}
+
+// Prompt following (and the stop rate, over the same single-prompt generations).
+void MeasurePromptFollowing(const MotionStreamer& model, const EvaluationOptions& options,
+                            int block_latents, const EvaluationProgress& progress,
+                            EvaluationReport* report) {
+  const std::vector<ProbedFamily> probed = ProbedFamilies();
+  report->families = EmptyFamilyResults(probed);
+  const std::vector<PromptJob> jobs = PromptJobs(probed, options, progress);
+  std::vector<PromptTrial> trials(jobs.size());
+  WalkSliding sliding;
+  RunParallel(
+      static_cast<int64_t>(jobs.size()), options.threads, "prompts", progress, [&](int64_t i) {
+        trials[i] = RunPromptTrial(model, jobs[i], probed[jobs[i].family], block_latents, &sliding);
+      });
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    report->families[jobs[i].family].trials.push_back(trials[i]);
+    ++report->stop_trials;
+    if (trials[i].ended) ++report->stop_ended;
+  }
+  sliding.Report(report);
+  for (const FamilyResult& family : report->families) {
+    Say(progress, family.family + ": " + std::to_string(family.successes()) + "/" +
+                      std::to_string(family.trials.size()));
+  }
+}
+
+// One streaming continuation with seed `seed`: walk forward, then "turns left" appended.
+ContinuationTrial RunContinuationTrial(const MotionStreamer& model, uint64_t seed,
+                                       int block_latents) {
+  ContinuationTrial trial;
+  trial.seed = seed;
+  const Generation generation = Generate(model, {"a person walks forward", "a person turns left"},
+                                         trial.seed, block_latents / 2);
+  const std::vector<SmplPose> poses = Poses(generation.frames, model.config().tae.frame_dim);
+  const int cut = std::max(0, generation.switch_frame);
+  trial.switch_frame = cut;
+  const int total = static_cast<int>(poses.size());
+  trial.first_ok = ProbedFamilies()[0].probe(Slice(poses, 0, cut), kFps).success;
+  const std::vector<double> yaw = UnwrappedYaw(Slice(poses, cut, total));
+  trial.yaw_after_deg = yaw.empty() ? 0.0 : (yaw.back() - yaw.front()) * 180.0 / M_PI;
+  trial.second_ok = trial.yaw_after_deg >= 45.0;
+  trial.latents_after = (total - cut) / model.config().tae.frames_per_latent();
+  trial.second_ended = generation.ended;
+  trial.switch_peak_speed = PeakJointSpeed(poses, cut - 4, cut + 5);
+  trial.other_peak_speed =
+      std::max(PeakJointSpeed(poses, 1, cut - 4), PeakJointSpeed(poses, cut + 5, total));
+  return trial;
+}
+
+// The speed of one stream at each of options.speed_threads.
+void MeasureSpeeds(const MotionStreamer& model, const EvaluationOptions& options,
+                   const EvaluationProgress& progress, EvaluationReport* report) {
+  for (int threads : options.speed_threads) {
+    report->speed.push_back(MeasureSpeed(model, threads, options.speed_latents));
+    Say(progress, "speed at " + std::to_string(threads) + " thread(s): " +
+                      std::to_string(report->speed.back().ms_per_latent_p50) + " ms/latent");
+  }
+}
+
 }  // namespace
 
 int FamilyResult::successes() const {
@@ -163,159 +375,23 @@ EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& m
                                const EvaluationOptions& options,
                                const EvaluationProgress& progress) {
   CheckOptions(options);
-  const auto say = [&](const std::string& line) {
-    if (progress) progress(line);
-  };
   const auto start = Clock::now();
   EvaluationReport report;
   report.model = model_path;
-  const int64_t frame_dim = model.config().tae.frame_dim;
-  const int block_latents =
-      options.max_latents > 0
-          ? std::min(options.max_latents, model.config().transformer.block_size - 1)
-          : model.config().transformer.block_size - 1;
+  const int block_latents = BlockLatents(model, options);
+  MeasureReconstruction(model, options, progress, &report);
+  MeasurePromptFollowing(model, options, block_latents, progress, &report);
 
-  // TAE reconstruction, whole clips on all threads (LibTorch parallelises the convolutions).
-  ApplyTorchRuntime({options.threads});
-  {
-    TrainingSetOptions test;
-    test.split = "test";
-    test.normalize = false;
-    test.max_clips = options.tae_clips;
-    const TrainingSet held_out = ReadTrainingSet(options.dataset, test, frame_dim);
-    MpjpeResult result;
-    result.source = "held-out data-set clips (test split)";
-    double global = 0.0, aligned = 0.0;
-    for (const TrainingClip& clip : held_out.clips) {
-      AddReconstruction(model, clip.frames, &result, &global, &aligned);
-    }
-    FinishReconstruction(global, aligned, &result);
-    report.reconstruction.push_back(result);
-    say("TAE on " + std::to_string(result.clips) +
-        " held-out clips: " + std::to_string(result.mpjpe_mm) + " mm");
-  }
-  report.real_clip_from = options.real_clip_from;
-  for (const std::string& path : options.real_clips) {
-    MpjpeResult result;
-    result.source = fs::path(path).filename().string();
-    if (std::abs(options.real_clip_fps - kFps) > 1e-9) {
-      char rate[48];
-      std::snprintf(rate, sizeof(rate), " (%g fps, resampled to 30)", options.real_clip_fps);
-      result.source += rate;
-    }
-    FloatArray clip = ReadClipAt30Fps(path, options.real_clip_fps);
-    if (options.real_clip_from > 0.0) {  // the held-out part only
-      const int64_t from = static_cast<int64_t>(std::floor(clip.dim(0) * options.real_clip_from));
-      const int64_t dim = clip.dim(1);
-      clip = FloatArray({clip.dim(0) - from, dim},
-                        std::vector<float>(clip.values.begin() + from * dim, clip.values.end()));
-      char part[64];
-      std::snprintf(part, sizeof(part), ", frames from %.0f %% on (held out)",
-                    100.0 * options.real_clip_from);
-      result.source += part;
-    }
-    double global = 0.0, aligned = 0.0;
-    AddReconstruction(model, clip, &result, &global, &aligned);
-    FinishReconstruction(global, aligned, &result);
-    report.reconstruction.push_back(result);
-    say("TAE on " + result.source + ": " + std::to_string(result.mpjpe_mm) + " mm");
-  }
-
-  // Prompt following (and the stop rate, over the same single-prompt generations).
-  struct Job {
-    size_t family;
-    std::string caption, phrasing;
-    uint64_t seed;
-  };
-  std::vector<Job> jobs;
-  const std::vector<ProbedFamily> probed = ProbedFamilies();
-  for (size_t f = 0; f < probed.size(); ++f) {
-    FamilyResult family;
-    family.family = probed[f].name;
-    family.criterion = probed[f].criterion;
-    report.families.push_back(family);
-    const auto captions = HeldOutCaptions(probed[f], options.captions_per_family, options.seed + f);
-    say(probed[f].name + ": " + std::to_string(captions.size()) + " held-out captions");
-    // A family whose templates allow fewer distinct captions gets more seeds per caption, so
-    // that every family has at least captions_per_family x seeds_per_caption runs.
-    const int runs = options.captions_per_family * options.seeds_per_caption;
-    const int seeds = captions.empty()
-                          ? 0
-                          : std::max<int>(options.seeds_per_caption,
-                                          (runs + captions.size() - 1) / captions.size());
-    for (const auto& [caption, tier] : captions) {
-      for (int s = 0; s < seeds; ++s) {
-        jobs.push_back({f, caption, tier, options.seed * 1000003 + jobs.size()});
-      }
-    }
-  }
-  std::vector<PromptTrial> trials(jobs.size());
-  std::mutex walk_mutex;
-  KinematicQuality walk_quality;
-  RunParallel(
-      static_cast<int64_t>(jobs.size()), options.threads, "prompts", progress, [&](int64_t i) {
-        const Job& job = jobs[i];
-        const Generation generation = Generate(model, {job.caption}, job.seed, block_latents);
-        const std::vector<SmplPose> poses = Poses(generation.frames, frame_dim);
-        PromptTrial& trial = trials[i];
-        trial.caption = job.caption;
-        trial.phrasing = job.phrasing;
-        trial.seed = job.seed;
-        trial.latents = generation.latents;
-        trial.ended = generation.ended;
-        trial.result = probed[job.family].probe(poses, kFps);
-        if (probed[job.family].name == "walk_forward" && poses.size() > 1) {
-          const KinematicQuality quality =
-              MeasureKinematics(poses, {}, MeasureSkeleton(poses.front()), kFps);
-          std::lock_guard<std::mutex> lock(walk_mutex);
-          walk_quality.Merge(quality);
-          ++report.generated_walks;
-        }
-      });
-  for (size_t i = 0; i < jobs.size(); ++i) {
-    report.families[jobs[i].family].trials.push_back(trials[i]);
-    ++report.stop_trials;
-    if (trials[i].ended) ++report.stop_ended;
-  }
-  report.generated_walk_sliding_cm_s = 100.0 * walk_quality.mean_near_floor_sliding();
-  report.generated_floor_samples = walk_quality.near_floor_samples;
-  for (const FamilyResult& family : report.families) {
-    say(family.family + ": " + std::to_string(family.successes()) + "/" +
-        std::to_string(family.trials.size()));
-  }
-
-  // Streaming continuation: walk forward, then "turns left" appended.
   report.continuation.resize(options.continuation_streams);
-  RunParallel(
-      options.continuation_streams, options.threads, "continuation", progress, [&](int64_t i) {
-        ContinuationTrial& trial = report.continuation[i];
-        trial.seed = options.seed * 7919 + i;
-        const Generation generation =
-            Generate(model, {"a person walks forward", "a person turns left"}, trial.seed,
-                     block_latents / 2);
-        const std::vector<SmplPose> poses = Poses(generation.frames, frame_dim);
-        const int cut = std::max(0, generation.switch_frame);
-        trial.switch_frame = cut;
-        const int total = static_cast<int>(poses.size());
-        trial.first_ok = ProbedFamilies()[0].probe(Slice(poses, 0, cut), kFps).success;
-        const std::vector<double> yaw = UnwrappedYaw(Slice(poses, cut, total));
-        trial.yaw_after_deg = yaw.empty() ? 0.0 : (yaw.back() - yaw.front()) * 180.0 / M_PI;
-        trial.second_ok = trial.yaw_after_deg >= 45.0;
-        trial.latents_after = (total - cut) / model.config().tae.frames_per_latent();
-        trial.second_ended = generation.ended;
-        trial.switch_peak_speed = PeakJointSpeed(poses, cut - 4, cut + 5);
-        trial.other_peak_speed =
-            std::max(PeakJointSpeed(poses, 1, cut - 4), PeakJointSpeed(poses, cut + 5, total));
-      });
+  RunParallel(options.continuation_streams, options.threads, "continuation", progress,
+              [&](int64_t i) {
+                report.continuation[i] =
+                    RunContinuationTrial(model, options.seed * 7919 + i, block_latents);
+              });
 
-  say("foot sliding reference: procedural walks");
+  Say(progress, "foot sliding reference: procedural walks");
   MeasureDataWalks(options, &report);
-
-  for (int threads : options.speed_threads) {
-    report.speed.push_back(MeasureSpeed(model, threads, options.speed_latents));
-    say("speed at " + std::to_string(threads) +
-        " thread(s): " + std::to_string(report.speed.back().ms_per_latent_p50) + " ms/latent");
-  }
+  MeasureSpeeds(model, options, progress, &report);
   ApplyTorchRuntime({options.threads});
   report.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return report;

@@ -1,5 +1,6 @@
 // Evaluation of a trained MotionStreamer (kinema_evaluate): what the default model can do, in
-// numbers a reader can check against issue 7's targets.
+// numbers a reader can check against the default model's targets (model/README.md,
+// "kinema_evaluate").
 //
 //  * TAE reconstruction: MPJPE (mm) of encode -> decode on held-out data-set clips (the test
 //    split, never trained on) and on real clips (e.g. ../shared/data/*_272.npy, recorded at 60

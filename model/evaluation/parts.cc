@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <memory>
 #include <set>
 #include <stdexcept>
@@ -16,6 +17,12 @@ using Clock = std::chrono::steady_clock;
 constexpr double kFps = 30.0;
 
 }  // namespace
+
+std::string Fixed(double value, int decimals) {
+  char text[64];
+  std::snprintf(text, sizeof(text), "%.*f", decimals, value);
+  return text;
+}
 
 FeatureMatrix ToFeatures(const std::vector<float>& values, int64_t frame_dim) {
   const int64_t rows = static_cast<int64_t>(values.size()) / frame_dim;

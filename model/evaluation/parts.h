@@ -1,7 +1,8 @@
 // The parts of the evaluation (model/evaluation/evaluation.h) that the quality guard
 // (model/evaluation/quality_guard.h) reuses: generating a motion from prompts, decoding it to
-// poses, the held-out captions of a probed family, the per-latent speed, and running jobs on worker
-// threads. Internal to model/evaluation/.
+// poses, the held-out captions of a probed family, the per-latent speed, running jobs on worker
+// threads, progress lines and the numbers of the Markdown reports. Internal to
+// model/evaluation/.
 #pragma once
 
 #include <algorithm>
@@ -48,6 +49,14 @@ std::vector<std::pair<std::string, std::string>> HeldOutCaptions(const ProbedFam
 
 // Milliseconds per latent of one stream at `threads` LibTorch threads, over `latents` latents.
 SpeedResult MeasureSpeed(const MotionStreamer& model, int threads, int latents);
+
+// Passes `line` to `progress`, if there is one.
+inline void Say(const EvaluationProgress& progress, const std::string& line) {
+  if (progress) progress(line);
+}
+
+// `value` with `decimals` digits after the point, as the Markdown reports print numbers.
+std::string Fixed(double value, int decimals);
 
 // Runs job(i) for i in [0, count) on `threads` workers of one LibTorch thread each; reports
 // progress every ~10 %.

@@ -40,6 +40,22 @@ double StartingPelvisHeight(const std::vector<SmplPose>& poses) {
   return heights[heights.size() / 2];
 }
 
+// The pelvis's lowest and highest height over the motion, and the standing height both are
+// measured from (StartingPelvisHeight; the extremes are at least as far out as it).
+struct PelvisHeights {
+  double standing = 0.0, lowest = 0.0, highest = 0.0;
+};
+PelvisHeights MeasurePelvisHeights(const std::vector<SmplPose>& poses) {
+  PelvisHeights h;
+  h.standing = StartingPelvisHeight(poses);
+  h.lowest = h.highest = h.standing;
+  for (const SmplPose& pose : poses) {
+    h.lowest = std::min(h.lowest, pose.positions[0].y());
+    h.highest = std::max(h.highest, pose.positions[0].y());
+  }
+  return h;
+}
+
 ProbeResult NoMotion() { return {false, 0.0, "no frames"}; }
 
 // Walk forward: the root advances >= 1 m along the initial facing.
@@ -66,10 +82,8 @@ ProbeResult ProbeTurnLeft90(const std::vector<SmplPose>& poses, double /*fps*/) 
 // Jump: the pelvis rises >= 10 cm above its starting (standing) height.
 ProbeResult ProbeJump(const std::vector<SmplPose>& poses, double /*fps*/) {
   if (poses.empty()) return NoMotion();
-  const double standing = StartingPelvisHeight(poses);
-  double highest = standing;
-  for (const SmplPose& pose : poses) highest = std::max(highest, pose.positions[0].y());
-  const double rise = highest - standing;
+  const PelvisHeights pelvis = MeasurePelvisHeights(poses);
+  const double rise = pelvis.highest - pelvis.standing;
   // Above 1 m the motion is broken, not a jump (human jumps raise the pelvis < 0.8 m).
   return {rise >= 0.10 && rise <= kImplausibleMetres, rise,
           Format("pelvis rose %.3f m above standing", rise)};
@@ -119,12 +133,10 @@ ProbeResult ProbeWaveRightHand(const std::vector<SmplPose>& poses, double /*fps*
 // Squat: the pelvis drops >= 25 cm below its starting height.
 ProbeResult ProbeSquat(const std::vector<SmplPose>& poses, double /*fps*/) {
   if (poses.empty()) return NoMotion();
-  const double standing = StartingPelvisHeight(poses);
-  double lowest = standing;
-  for (const SmplPose& pose : poses) lowest = std::min(lowest, pose.positions[0].y());
-  const double drop = standing - lowest;
+  const PelvisHeights pelvis = MeasurePelvisHeights(poses);
+  const double drop = pelvis.standing - pelvis.lowest;
   // A pelvis cannot drop more than its own height: larger values are broken motion.
-  return {drop >= 0.25 && drop <= std::min(kImplausibleMetres, standing), drop,
+  return {drop >= 0.25 && drop <= std::min(kImplausibleMetres, pelvis.standing), drop,
           Format("pelvis dropped %.3f m below standing", drop)};
 }
 

@@ -29,7 +29,8 @@ struct ProbedFamily {
   ProbeResult (*probe)(const std::vector<SmplPose>& poses, double fps);
 };
 
-// walk_forward, turn_left_90, jump, wave_right_hand, squat, spin — the six of issue 7.
+// walk_forward, turn_left_90, jump, wave_right_hand, squat, spin: the six families the default
+// model's targets are set on (model/README.md, "kinema_evaluate").
 std::vector<ProbedFamily> ProbedFamilies();
 
 // Yaw of each frame's root about +Y, unwrapped, radians; + = left (counter-clockwise from above).

@@ -4,7 +4,6 @@
 #include <Eigen/Dense>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -215,11 +214,120 @@ std::vector<std::vector<double>> Standardised(const std::vector<Trial>& trials,
   return rows;
 }
 
+void CheckOptions(const QualityGuardOptions& options) {
+  if (options.captions_per_family < 1 || options.seeds_per_caption < 1 || options.max_latents < 2 ||
+      options.deviation_prompts < 1 || options.deviation_positions < 1 ||
+      options.speed_latents < 1 || options.threads < 1 || options.speed_threads < 1) {
+    throw std::invalid_argument(
+        "quality guard: captions, seeds, deviation prompts and positions, speed latents and "
+        "threads must be >= 1, max_latents >= 2");
+  }
+}
+
+// The presets options.presets names (std::invalid_argument for an unknown one); none named:
+// every preset but "exact".
+std::vector<const SamplingPreset*> SelectedPresets(const QualityGuardOptions& options) {
+  std::vector<const SamplingPreset*> presets;
+  if (options.presets.empty()) {
+    for (const SamplingPreset& p : SamplingPresets()) {
+      if (p.name != "exact") presets.push_back(&p);
+    }
+  } else {
+    for (const std::string& name : options.presets) presets.push_back(&FindSamplingPreset(name));
+  }
+  return presets;
+}
+
 std::unique_ptr<MotionStreamer> LoadPreset(const ModelBundle& bundle, const SamplingPreset& preset,
                                            const std::shared_ptr<const TextEncoder>& encoder,
                                            const QualityGuardOptions& options) {
   return MotionStreamer::Load(WithPreset(bundle.config, preset), bundle.files, encoder,
                               {options.threads});
+}
+
+// What the presets are measured against, from the exact mode: two sets of generations (the
+// presets' seeds and other seeds), the deviation probes with the next latents of each seed set.
+struct ExactReference {
+  std::vector<Trial> trials, other_seeds;
+  std::vector<Probe> probes;
+  std::vector<std::vector<float>> next, next_other_seeds;
+};
+
+// Generates the exact reference and fills the report's exact row.
+ExactReference MeasureExact(const ModelBundle& bundle,
+                            const std::shared_ptr<const TextEncoder>& encoder,
+                            const std::vector<Job>& jobs, const QualityGuardOptions& options,
+                            const QualityGuardProgress& progress, QualityGuardReport* report) {
+  ExactReference exact;
+  {
+    const std::unique_ptr<MotionStreamer> model =
+        LoadPreset(bundle, FindSamplingPreset("exact"), encoder, options);
+    exact.trials = RunTrials(*model, jobs, 0, options, "exact", progress);
+    exact.other_seeds =
+        RunTrials(*model, jobs, kOtherSeeds, options, "exact, other seeds", progress);
+    exact.probes = Probes(jobs, exact.trials, model->config().tae.latent_dim, options);
+    exact.next = NextLatents(*model, jobs, exact.trials, exact.probes, 0, options,
+                             "exact next latents", progress);
+    exact.next_other_seeds = NextLatents(*model, jobs, exact.trials, exact.probes, kOtherSeeds,
+                                         options, "exact next latents, other seeds", progress);
+    const SpeedResult speed = MeasureSpeed(*model, options.speed_threads, options.speed_latents);
+    report->exact_ms_per_latent = speed.ms_per_latent_p50;
+    report->exact_realtime_factor = speed.realtime_factor;
+  }
+  report->exact_success_rate = SuccessRate(exact.trials);
+  report->exact_frechet_floor = FrechetDistance(Standardised(exact.other_seeds, exact.trials),
+                                                Standardised(exact.trials, exact.trials));
+  report->exact_spread = MeanDistance(exact.next_other_seeds, exact.next);
+  Say(progress, "exact: success " + std::to_string(report->exact_success_rate) + ", FD floor " +
+                    std::to_string(report->exact_frechet_floor));
+  return exact;
+}
+
+// Whether `q` lies within `bounds` of the exact row of `report`, and why not, in words.
+void JudgePreset(const QualityBounds& bounds, const QualityGuardReport& report, PresetQuality* q) {
+  const bool success_ok = q->success_rate >= report.exact_success_rate - bounds.max_success_drop;
+  const bool frechet_ok =
+      q->frechet_distance <= bounds.max_frechet_ratio * report.exact_frechet_floor;
+  const bool deviation_ok = q->deviation_ratio <= bounds.max_deviation_ratio;
+  q->passes = success_ok && frechet_ok && deviation_ok;
+  std::string why;
+  if (!success_ok) why += "prompt following drops more than the bound; ";
+  if (!frechet_ok) why += "its motions are further from exact's than the bound; ";
+  if (!deviation_ok) why += "its latents deviate more than an independent sample; ";
+  q->verdict = q->passes ? "within every bound" : why.substr(0, why.size() - 2);
+}
+
+// Measures `preset` on the jobs against the exact reference and judges it.
+PresetQuality MeasurePreset(const ModelBundle& bundle, const SamplingPreset& preset,
+                            const std::shared_ptr<const TextEncoder>& encoder,
+                            const std::vector<Job>& jobs, const ExactReference& exact,
+                            const QualityGuardOptions& options,
+                            const QualityGuardProgress& progress,
+                            const QualityGuardReport& report) {
+  const std::unique_ptr<MotionStreamer> model = LoadPreset(bundle, preset, encoder, options);
+  PresetQuality q;
+  q.preset = preset.name;
+  q.description = preset.description;
+  const std::vector<Trial> trials = RunTrials(*model, jobs, 0, options, preset.name, progress);
+  q.success_rate = SuccessRate(trials);
+  // Against the exact set of the other seeds, as the floor is: the preset's shared x_T with
+  // the first exact set must not make it look closer than it is.
+  q.frechet_distance = FrechetDistance(Standardised(trials, exact.trials),
+                                       Standardised(exact.other_seeds, exact.trials));
+  const std::vector<std::vector<float>> next =
+      NextLatents(*model, jobs, exact.trials, exact.probes, 0, options,
+                  preset.name + " next latents", progress);
+  q.deviation = MeanDistance(next, exact.next);
+  q.deviation_ratio = report.exact_spread > 0 ? q.deviation / report.exact_spread : 0.0;
+  const SpeedResult speed = MeasureSpeed(*model, options.speed_threads, options.speed_latents);
+  q.ms_per_latent = speed.ms_per_latent_p50;
+  q.realtime_factor = speed.realtime_factor;
+  JudgePreset(options.bounds, report, &q);
+  Say(progress, preset.name + ": success " + std::to_string(q.success_rate) + ", FD " +
+                    std::to_string(q.frechet_distance) + ", deviation ratio " +
+                    std::to_string(q.deviation_ratio) + ", " + std::to_string(q.ms_per_latent) +
+                    " ms/latent: " + q.verdict);
+  return q;
 }
 
 }  // namespace
@@ -261,24 +369,8 @@ double FrechetDistance(const std::vector<std::vector<double>>& a,
 QualityGuardReport RunQualityGuard(const ModelBundle& bundle, const std::string& model_path,
                                    const QualityGuardOptions& options,
                                    const QualityGuardProgress& progress) {
-  if (options.captions_per_family < 1 || options.seeds_per_caption < 1 || options.max_latents < 2 ||
-      options.deviation_prompts < 1 || options.deviation_positions < 1 ||
-      options.speed_latents < 1 || options.threads < 1 || options.speed_threads < 1) {
-    throw std::invalid_argument(
-        "quality guard: captions, seeds, deviation prompts and positions, speed latents and "
-        "threads must be >= 1, max_latents >= 2");
-  }
-  std::vector<const SamplingPreset*> presets;
-  if (options.presets.empty()) {
-    for (const SamplingPreset& p : SamplingPresets()) {
-      if (p.name != "exact") presets.push_back(&p);
-    }
-  } else {
-    for (const std::string& name : options.presets) presets.push_back(&FindSamplingPreset(name));
-  }
-  const auto say = [&](const std::string& line) {
-    if (progress) progress(line);
-  };
+  CheckOptions(options);
+  const std::vector<const SamplingPreset*> presets = SelectedPresets(options);
   const auto start = std::chrono::steady_clock::now();
   const std::shared_ptr<const TextEncoder> encoder = MakeTextEncoder(bundle.text_encoder);
   QualityGuardReport report;
@@ -286,67 +378,11 @@ QualityGuardReport RunQualityGuard(const ModelBundle& bundle, const std::string&
   report.bounds = options.bounds;
   const std::vector<Job> jobs = Jobs(options);
   report.generations = static_cast<int>(jobs.size());
-  say(std::to_string(jobs.size()) + " generations per preset");
-
-  // The exact mode: two sets (the same seeds as the presets, and other seeds), the deviation
-  // references and the exact-vs-exact spread.
-  std::vector<Trial> exact, exact_other;
-  std::vector<Probe> probes;
-  std::vector<std::vector<float>> reference, independent;
-  {
-    const std::unique_ptr<MotionStreamer> model =
-        LoadPreset(bundle, FindSamplingPreset("exact"), encoder, options);
-    exact = RunTrials(*model, jobs, 0, options, "exact", progress);
-    exact_other = RunTrials(*model, jobs, kOtherSeeds, options, "exact, other seeds", progress);
-    probes = Probes(jobs, exact, model->config().tae.latent_dim, options);
-    reference =
-        NextLatents(*model, jobs, exact, probes, 0, options, "exact next latents", progress);
-    independent = NextLatents(*model, jobs, exact, probes, kOtherSeeds, options,
-                              "exact next latents, other seeds", progress);
-    const SpeedResult speed = MeasureSpeed(*model, options.speed_threads, options.speed_latents);
-    report.exact_ms_per_latent = speed.ms_per_latent_p50;
-    report.exact_realtime_factor = speed.realtime_factor;
-  }
-  report.exact_success_rate = SuccessRate(exact);
-  report.exact_frechet_floor =
-      FrechetDistance(Standardised(exact_other, exact), Standardised(exact, exact));
-  report.exact_spread = MeanDistance(independent, reference);
-  say("exact: success " + std::to_string(report.exact_success_rate) + ", FD floor " +
-      std::to_string(report.exact_frechet_floor));
-
+  Say(progress, std::to_string(jobs.size()) + " generations per preset");
+  const ExactReference exact = MeasureExact(bundle, encoder, jobs, options, progress, &report);
   for (const SamplingPreset* preset : presets) {
-    const std::unique_ptr<MotionStreamer> model = LoadPreset(bundle, *preset, encoder, options);
-    PresetQuality q;
-    q.preset = preset->name;
-    q.description = preset->description;
-    const std::vector<Trial> trials = RunTrials(*model, jobs, 0, options, preset->name, progress);
-    q.success_rate = SuccessRate(trials);
-    // Against the exact set of the other seeds, as the floor is: the preset's shared x_T with
-    // the first exact set must not make it look closer than it is.
-    q.frechet_distance =
-        FrechetDistance(Standardised(trials, exact), Standardised(exact_other, exact));
-    const std::vector<std::vector<float>> next = NextLatents(
-        *model, jobs, exact, probes, 0, options, preset->name + " next latents", progress);
-    q.deviation = MeanDistance(next, reference);
-    q.deviation_ratio = report.exact_spread > 0 ? q.deviation / report.exact_spread : 0.0;
-    const SpeedResult speed = MeasureSpeed(*model, options.speed_threads, options.speed_latents);
-    q.ms_per_latent = speed.ms_per_latent_p50;
-    q.realtime_factor = speed.realtime_factor;
-    const QualityBounds& b = options.bounds;
-    const bool success_ok = q.success_rate >= report.exact_success_rate - b.max_success_drop;
-    const bool frechet_ok = q.frechet_distance <= b.max_frechet_ratio * report.exact_frechet_floor;
-    const bool deviation_ok = q.deviation_ratio <= b.max_deviation_ratio;
-    q.passes = success_ok && frechet_ok && deviation_ok;
-    std::string why;
-    if (!success_ok) why += "prompt following drops more than the bound; ";
-    if (!frechet_ok) why += "its motions are further from exact's than the bound; ";
-    if (!deviation_ok) why += "its latents deviate more than an independent sample; ";
-    q.verdict = q.passes ? "within every bound" : why.substr(0, why.size() - 2);
-    say(preset->name + ": success " + std::to_string(q.success_rate) + ", FD " +
-        std::to_string(q.frechet_distance) + ", deviation ratio " +
-        std::to_string(q.deviation_ratio) + ", " + std::to_string(q.ms_per_latent) +
-        " ms/latent: " + q.verdict);
-    report.presets.push_back(q);
+    report.presets.push_back(
+        MeasurePreset(bundle, *preset, encoder, jobs, exact, options, progress, report));
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
@@ -381,33 +417,28 @@ std::string QualityGuardJson(const QualityGuardReport& r) {
 }
 
 std::string QualityGuardMarkdown(const QualityGuardReport& r) {
-  const auto fixed = [](double v, int decimals) {
-    char text[64];
-    std::snprintf(text, sizeof(text), "%.*f", decimals, v);
-    return std::string(text);
-  };
   std::string md = "# Quality guard of the sampling presets\n\n";
   md += "Model: `" + r.model + "`; " + std::to_string(r.generations) +
         " generations per preset (held-out captions of the six probed families).\n\n";
-  md += "Bounds: prompt following at most " + fixed(100 * r.bounds.max_success_drop, 0) +
-        " points below exact; Frechet distance at most " + fixed(r.bounds.max_frechet_ratio, 1) +
+  md += "Bounds: prompt following at most " + Fixed(100 * r.bounds.max_success_drop, 0) +
+        " points below exact; Frechet distance at most " + Fixed(r.bounds.max_frechet_ratio, 1) +
         "x the exact-vs-exact floor; per-latent deviation at most " +
-        fixed(r.bounds.max_deviation_ratio, 1) + "x the exact-vs-exact spread.\n\n";
+        Fixed(r.bounds.max_deviation_ratio, 1) + "x the exact-vs-exact spread.\n\n";
   md +=
       "| preset | prompt following | Frechet distance | deviation (ratio) | ms/latent | "
       "real time | verdict |\n|---|---|---|---|---|---|---|\n";
-  md += "| exact (published DDPM, 50 steps, float32) | " + fixed(100 * r.exact_success_rate, 1) +
-        " % | " + fixed(r.exact_frechet_floor, 2) + " (floor: other seeds) | " +
-        fixed(r.exact_spread, 3) + " (1.00: other seeds) | " + fixed(r.exact_ms_per_latent, 1) +
-        " | " + fixed(r.exact_realtime_factor, 1) + "x | reference |\n";
+  md += "| exact (published DDPM, 50 steps, float32) | " + Fixed(100 * r.exact_success_rate, 1) +
+        " % | " + Fixed(r.exact_frechet_floor, 2) + " (floor: other seeds) | " +
+        Fixed(r.exact_spread, 3) + " (1.00: other seeds) | " + Fixed(r.exact_ms_per_latent, 1) +
+        " | " + Fixed(r.exact_realtime_factor, 1) + "x | reference |\n";
   for (const PresetQuality& q : r.presets) {
-    md += "| " + q.preset + " (" + q.description + ") | " + fixed(100 * q.success_rate, 1) +
-          " % | " + fixed(q.frechet_distance, 2) + " | " + fixed(q.deviation, 3) + " (" +
-          fixed(q.deviation_ratio, 2) + ") | " + fixed(q.ms_per_latent, 1) + " | " +
-          fixed(q.realtime_factor, 1) + "x | " + (q.passes ? "**passes**: " : "fails: ") +
+    md += "| " + q.preset + " (" + q.description + ") | " + Fixed(100 * q.success_rate, 1) +
+          " % | " + Fixed(q.frechet_distance, 2) + " | " + Fixed(q.deviation, 3) + " (" +
+          Fixed(q.deviation_ratio, 2) + ") | " + Fixed(q.ms_per_latent, 1) + " | " +
+          Fixed(q.realtime_factor, 1) + "x | " + (q.passes ? "**passes**: " : "fails: ") +
           q.verdict + " |\n";
   }
-  md += "\nWall time: " + fixed(r.seconds, 0) + " s.\n";
+  md += "\nWall time: " + Fixed(r.seconds, 0) + " s.\n";
   return md;
 }
 

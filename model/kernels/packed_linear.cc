@@ -17,11 +17,10 @@ namespace {
 using internal::PanelJob;
 using internal::PanelRowBytes;
 
-// A call's work in "bytes": weight bytes + multiply-adds (one core streams ~100 GB/s from L3
-// and does ~110 G multiply-adds/s, so both count about the same). Below this a call takes under
-// ~30 us on one thread, which is about what waking a sleeping OpenMP worker costs
-// (OMP_WAIT_POLICY=PASSIVE on a VM): measured, 2 threads are then no faster (768x768 at 2 rows:
-// 22 us on one thread, 28 on two), while above it they are (2304x768 at 2 rows, int8: 38 -> 24).
+// A call's work in "bytes": weight bytes + multiply-adds (a core streams weight bytes from L3
+// about as fast as it does multiply-adds, so both count about the same). Below this a call on
+// one thread takes about as long as waking a sleeping OpenMP worker (OMP_WAIT_POLICY=PASSIVE),
+// so a second thread makes it no faster; above it, a second thread does.
 constexpr int64_t kMinParallelWork = int64_t{4} << 20;
 
 // Padded columns' worth of scales, 4 bytes each, after the panels (kInt8 only).
@@ -305,12 +304,12 @@ void PackedLinear::Run(bool allow_avx512, const float* x, int rows, int ldx, flo
     return;
   }
   // Panels handed out by OpenMP's guided schedule: each thread first takes a large contiguous
-  // block (so that it streams memory sequentially), then smaller ones. Measured against a static
-  // split (and a dynamic one with small chunks): as fast when all threads start at once, and
-  // 10-25% faster at 1792x1792 in bfloat16 / int8, where a sleeping worker waking late (tens of
-  // microseconds with OMP_WAIT_POLICY=PASSIVE on a VM; such a call lasts 40..70) would otherwise
-  // hold up the end: the threads already running take over its share. Each panel's columns are
-  // computed by one thread with the same code, so the result does not depend on the thread count.
+  // block (so that it streams memory sequentially), then smaller ones. Against a static split
+  // (or a dynamic one with small chunks) it is as fast when all threads start at once, and faster
+  // when a sleeping worker wakes late (OMP_WAIT_POLICY=PASSIVE), which would otherwise hold up
+  // the end of a call that lasts not much longer than the wake-up: the threads already running
+  // take over its share. Each panel's columns are computed by one thread with the same code, so
+  // the result does not depend on the thread count.
 #pragma omp parallel for num_threads(team) schedule(guided)
   for (int p = 0; p < n_panels; ++p) run(p, p + 1);
 }

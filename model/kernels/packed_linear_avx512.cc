@@ -28,17 +28,14 @@ enum class Prefetch {
   kNone,  // the panel is already in cache (second and later row tiles)
   // Read once (a single row tile): into L2, not L1. The panel of one call passes through L1
   // once, so it need not displace what is there; it stays in L2 and the L3 behind it for the
-  // next step when a step's layers fit there (the default model's head: 3.5 MB of float32 per
-  // step), and a panel from memory arrives sooner than with NTA too. Measured on a 2-core Xeon
-  // VM (AVX-512, 2 MB of L2 per core), 1792x1792 at 2 rows on 1 thread, hot / cold: this hint
-  // (T1) 0.44 / 0.65 ms in float32, 0.22 / 0.34 in bfloat16; non-temporal (NTA), which an
-  // earlier VM had measured fastest for cold weights, 1.70 / 1.85 and 0.76 / 0.78 here; T0 as
-  // T1; no prefetch 0.44 / 1.01 in float32. The default model's latent: 31.9 ms with NTA, 9.7
-  // with T1.
+  // next step when a step's layers fit there (as the default model's head does), and a panel
+  // from memory arrives sooner than with a non-temporal hint (NTA) too. T1 is as fast as T0 on
+  // weights in cache and faster than no prefetch on weights from memory; NTA, which keeps the
+  // panel out of the caches, is several times slower on both, and so is a whole latent with it.
   kStream,
   kKeep,  // first of several row tiles: into L1 and L2, where the next tiles find it
 };
-constexpr int kPrefetchBytes = 4096;  // how far ahead of the loads (measured: 2..8 KB all good)
+constexpr int kPrefetchBytes = 4096;  // how far ahead of the loads (2 to 8 KB work alike)
 
 // Widens one panel row (the 32 weights of one input feature) to two vectors: columns 0..15
 // and 16..31.
@@ -85,83 +82,85 @@ struct PanelColumns {
 // Independent accumulator sets for an R-row tile: a fused multiply-add has a latency of 4
 // cycles and two issue each cycle, so at least 8 independent chains are needed to keep the FMA
 // units busy. R rows x 2 vectors give 2R chains; fewer rows split the input features between U
-// sets (k mod U) instead, which is what keeps 1..5-row tiles from being latency bound
-// (measured at 1792x1792, int8: 1 row 0.076 -> 0.053 ms with U = 4, 4 rows 0.13 -> 0.11 with
-// U = 2).
+// sets (k mod U) instead, which is what keeps 1..5-row tiles from being latency bound (a single
+// row needs 4 sets to reach 8 chains, 2 to 5 rows need 2).
 constexpr int AccumulatorSets(int rows) { return rows >= 6 ? 1 : (rows == 1 ? 4 : 2); }
 
-// rows [row0, row0 + R) x the panel's 32 columns: accumulates the R x 32 tile in registers over
-// all input features, then scales (int8), adds bias and the old y (accumulate) and stores.
-template <WeightPrecision P, int R, Prefetch kPrefetch>
-KINEMA_AVX512 void Tile(const PanelJob& job, const uint8_t* panel, const PanelColumns& columns,
-                        int row0) {
-  constexpr int kRowBytes = PanelRowBytes(P);
-  constexpr int U = AccumulatorSets(R);
+// The register tile of an R-row tile: U sets of R x 2 vectors of 16 floats (columns 0..15 and
+// 16..31). Every helper below is inlined into Tile, so the tile never leaves the registers.
+template <int U, int R>
+struct Accumulators {
   __m512 lo[U][R];
   __m512 hi[U][R];
+};
+
+template <int U, int R>
+KINEMA_AVX512_INLINE void ZeroAccumulators(Accumulators<U, R>* acc) {
 #pragma GCC unroll 4
   for (int u = 0; u < U; ++u) {
 #pragma GCC unroll 8
     for (int r = 0; r < R; ++r) {
-      lo[u][r] = _mm512_setzero_ps();
-      hi[u][r] = _mm512_setzero_ps();
+      acc->lo[u][r] = _mm512_setzero_ps();
+      acc->hi[u][r] = _mm512_setzero_ps();
     }
   }
-  const ptrdiff_t ldx = job.ldx;
-  const float* x = job.x + row0 * ldx;
-  const uint8_t* row = panel;
-  int k = 0;
-  for (; k + U <= job.in; k += U) {
-    if constexpr (kPrefetch != Prefetch::kNone) {
-      // One prefetch per cache line of this step (for int8 with U = 1, a step is half a line).
-      constexpr int kLines = std::max(1, U * kRowBytes / 64);
-      const char* ahead = reinterpret_cast<const char*>(row) + kPrefetchBytes;
+}
+
+// Prefetches the panel kPrefetchBytes ahead of `row`: one prefetch per cache line of a step of
+// kStepBytes (for int8 with U = 1, a step is half a line).
+template <Prefetch kPrefetch, int kStepBytes>
+KINEMA_AVX512_INLINE void PrefetchAhead(const uint8_t* row) {
+  if constexpr (kPrefetch != Prefetch::kNone) {
+    constexpr int kLines = std::max(1, kStepBytes / 64);
+    const char* ahead = reinterpret_cast<const char*>(row) + kPrefetchBytes;
 #pragma GCC unroll 8
-      for (int l = 0; l < kLines; ++l) {
-        if constexpr (kPrefetch == Prefetch::kStream) {
-          _mm_prefetch(ahead + 64 * l, _MM_HINT_T1);
-        } else {
-          _mm_prefetch(ahead + 64 * l, _MM_HINT_T0);
-        }
-      }
-    }
-#pragma GCC unroll 4
-    for (int u = 0; u < U; ++u, row += kRowBytes) {
-      __m512 w_lo;
-      __m512 w_hi;
-      Avx512Row<P>::Load(row, &w_lo, &w_hi);
-#pragma GCC unroll 8
-      for (int r = 0; r < R; ++r) {
-        const __m512 xv = _mm512_set1_ps(x[r * ldx + k + u]);
-        lo[u][r] = _mm512_fmadd_ps(xv, w_lo, lo[u][r]);
-        hi[u][r] = _mm512_fmadd_ps(xv, w_hi, hi[u][r]);
+    for (int l = 0; l < kLines; ++l) {
+      if constexpr (kPrefetch == Prefetch::kStream) {
+        _mm_prefetch(ahead + 64 * l, _MM_HINT_T1);
+      } else {
+        _mm_prefetch(ahead + 64 * l, _MM_HINT_T0);
       }
     }
   }
-  for (; k < job.in; ++k, row += kRowBytes) {
-    __m512 w_lo;
-    __m512 w_hi;
-    Avx512Row<P>::Load(row, &w_lo, &w_hi);
+}
+
+// Adds one input feature's term to one set: x[r * ldx] (the feature's value in row r) times
+// the panel row `row` (its 32 weights), for the R rows.
+template <WeightPrecision P, int R>
+KINEMA_AVX512_INLINE void AccumulateFeature(const uint8_t* row, const float* x, ptrdiff_t ldx,
+                                            __m512 (&lo)[R], __m512 (&hi)[R]) {
+  __m512 w_lo;
+  __m512 w_hi;
+  Avx512Row<P>::Load(row, &w_lo, &w_hi);
 #pragma GCC unroll 8
-    for (int r = 0; r < R; ++r) {
-      const __m512 xv = _mm512_set1_ps(x[r * ldx + k]);
-      lo[0][r] = _mm512_fmadd_ps(xv, w_lo, lo[0][r]);
-      hi[0][r] = _mm512_fmadd_ps(xv, w_hi, hi[0][r]);
-    }
+  for (int r = 0; r < R; ++r) {
+    const __m512 xv = _mm512_set1_ps(x[r * ldx]);
+    lo[r] = _mm512_fmadd_ps(xv, w_lo, lo[r]);
+    hi[r] = _mm512_fmadd_ps(xv, w_hi, hi[r]);
   }
-  // Sum the sets pairwise: (0 + 1) + (2 + 3).
+}
+
+// Sums the sets into set 0, pairwise: (0 + 1) + (2 + 3).
+template <int U, int R>
+KINEMA_AVX512_INLINE void SumSets(Accumulators<U, R>* acc) {
 #pragma GCC unroll 4
   for (int step = 1; step < U; step *= 2) {
 #pragma GCC unroll 4
     for (int u = 0; u + step < U; u += 2 * step) {
 #pragma GCC unroll 8
       for (int r = 0; r < R; ++r) {
-        lo[u][r] = _mm512_add_ps(lo[u][r], lo[u + step][r]);
-        hi[u][r] = _mm512_add_ps(hi[u][r], hi[u + step][r]);
+        acc->lo[u][r] = _mm512_add_ps(acc->lo[u][r], acc->lo[u + step][r]);
+        acc->hi[u][r] = _mm512_add_ps(acc->hi[u][r], acc->hi[u + step][r]);
       }
     }
   }
+}
 
+// Scales the sums (int8), adds the bias and the old y (accumulate) and stores rows
+// [row0, row0 + R) of the panel's existing columns.
+template <WeightPrecision P, int R>
+KINEMA_AVX512_INLINE void StoreTile(const PanelJob& job, const PanelColumns& columns, int row0,
+                                    const __m512 (&lo)[R], const __m512 (&hi)[R]) {
   const int c = columns.first;
   __m512 scale_lo = _mm512_setzero_ps();
   __m512 scale_hi = _mm512_setzero_ps();
@@ -178,8 +177,8 @@ KINEMA_AVX512 void Tile(const PanelJob& job, const uint8_t* panel, const PanelCo
 #pragma GCC unroll 8
   for (int r = 0; r < R; ++r) {
     float* y = job.y + static_cast<ptrdiff_t>(row0 + r) * job.ldy + c;
-    __m512 a = lo[0][r];
-    __m512 b = hi[0][r];
+    __m512 a = lo[r];
+    __m512 b = hi[r];
     if constexpr (P == WeightPrecision::kInt8) {
       a = _mm512_mul_ps(a, scale_lo);
       b = _mm512_mul_ps(b, scale_hi);
@@ -193,6 +192,34 @@ KINEMA_AVX512 void Tile(const PanelJob& job, const uint8_t* panel, const PanelCo
     _mm512_mask_storeu_ps(y, columns.lo, a);
     _mm512_mask_storeu_ps(y + 16, columns.hi, b);
   }
+}
+
+// rows [row0, row0 + R) x the panel's 32 columns: accumulates the R x 32 tile in registers over
+// all input features (feature k into set k mod U, the features after the last whole step of U
+// into set 0), then sums the sets and stores the tile.
+template <WeightPrecision P, int R, Prefetch kPrefetch>
+KINEMA_AVX512 void Tile(const PanelJob& job, const uint8_t* panel, const PanelColumns& columns,
+                        int row0) {
+  constexpr int kRowBytes = PanelRowBytes(P);
+  constexpr int U = AccumulatorSets(R);
+  Accumulators<U, R> acc;
+  ZeroAccumulators(&acc);
+  const ptrdiff_t ldx = job.ldx;
+  const float* x = job.x + row0 * ldx;
+  const uint8_t* row = panel;
+  int k = 0;
+  for (; k + U <= job.in; k += U) {
+    PrefetchAhead<kPrefetch, U * kRowBytes>(row);
+#pragma GCC unroll 4
+    for (int u = 0; u < U; ++u, row += kRowBytes) {
+      AccumulateFeature<P, R>(row, x + k + u, ldx, acc.lo[u], acc.hi[u]);
+    }
+  }
+  for (; k < job.in; ++k, row += kRowBytes) {
+    AccumulateFeature<P, R>(row, x + k, ldx, acc.lo[0], acc.hi[0]);
+  }
+  SumSets(&acc);
+  StoreTile<P, R>(job, columns, row0, acc.lo[0], acc.hi[0]);
 }
 
 // Tile<P, rows, M> for a run-time rows in 1..kMaxTileRows.

@@ -31,6 +31,57 @@ double HalfLogSnr(double alpha_bar) {
   return 0.5 * std::log(alpha_bar) - 0.5 * std::log1p(-alpha_bar);
 }
 
+// The batch's conditions as the denoiser takes them: an item's uncond only where it is guided
+// (it has one and cfg_scale != 1).
+struct BatchConditions {
+  std::vector<const float*> cond, uncond;
+  std::vector<char> guided;
+};
+
+// Checks the items, sizes their traces for `steps` steps of `n` values and gathers their
+// conditions. Throws std::invalid_argument for an item without a condition, a noise source or
+// an output latent.
+BatchConditions PrepareItems(const std::vector<BatchItem>& items, int steps, int n) {
+  const int count = static_cast<int>(items.size());
+  BatchConditions c{std::vector<const float*>(count), std::vector<const float*>(count),
+                    std::vector<char>(count)};
+  for (int b = 0; b < count; ++b) {
+    const BatchItem& item = items[b];
+    if (!item.noise || !item.latent || !item.cond) {
+      throw std::invalid_argument("SampleBatch: item " + std::to_string(b) +
+                                  " lacks a condition, a noise source or an output latent");
+    }
+    c.guided[b] = item.uncond != nullptr && item.settings.cfg_scale != 1.0f;
+    c.cond[b] = item.cond;
+    c.uncond[b] = c.guided[b] ? item.uncond : nullptr;
+    if (item.trace) {
+      item.trace->x.resize(static_cast<size_t>(steps) * n);
+      item.trace->eps.resize(static_cast<size_t>(steps) * n);
+      item.trace->sample.resize(static_cast<size_t>(steps) * n);
+    }
+  }
+  return c;
+}
+
+// The noise prediction eps [n] of one item: classifier-free guidance of the conditional and
+// unconditional predictions at `cfg_scale`, or the conditional one alone.
+void GuidedNoise(bool guided, float cfg_scale, const float* eps_cond, const float* eps_uncond,
+                 int n, float* eps) {
+  if (guided) {
+    for (int i = 0; i < n; ++i) {
+      const float difference = eps_cond[i] - eps_uncond[i];
+      eps[i] = eps_uncond[i] + cfg_scale * difference;
+    }
+  } else {
+    std::copy(eps_cond, eps_cond + n, eps);
+  }
+}
+
+// Stores `values` [n] as step `s` of a trace's `series` [steps * n].
+void Record(const float* values, int s, int n, std::vector<float>* series) {
+  std::copy(values, values + n, series->begin() + static_cast<size_t>(s) * n);
+}
+
 }  // namespace
 
 DiffusionSampler::DiffusionSampler(DdpmSchedule schedule, SamplingMethod method)
@@ -78,30 +129,35 @@ void DiffusionSampler::Sample(Denoiser& denoiser, const float* cond, const float
   SampleBatch(single, {item});
 }
 
+void DiffusionSampler::Update(int step, const DdpmStepCoefficients& ddpm, const BatchItem& item,
+                              const float* eps, int n, float* x0_previous, float* draw,
+                              float* x) const {
+  if (method_ == SamplingMethod::kDdpm) {
+    DdpmMean(ddpm, x, eps, n, x, nullptr);  // x <- mean (each element reads its own x first)
+    item.noise->Normal(draw, n);
+    DdpmAddNoise(ddpm, x, draw, item.settings.temperature, n, x);
+    return;
+  }
+  const OdeStep& c = ode_steps_[step];
+  for (int i = 0; i < n; ++i) {
+    float x0 = c.sqrt_recip_alphas_cumprod * x[i] - c.sqrt_recipm1_alphas_cumprod * eps[i];
+    if (schedule_.clip_x0 > 0) x0 = std::clamp(x0, -schedule_.clip_x0, schedule_.clip_x0);
+    const float d = c.previous_weight == 0.0f
+                        ? x0
+                        : (1.0f + c.previous_weight) * x0 - c.previous_weight * x0_previous[i];
+    x0_previous[i] = x0;
+    x[i] = c.x_coefficient * x[i] + c.x0_coefficient * d;
+  }
+}
+
 void DiffusionSampler::SampleBatch(BatchDenoiser& denoiser,
                                    const std::vector<BatchItem>& items) const {
   const int n = denoiser.latent_dim();
   const int steps = schedule_.steps();
   const int count = static_cast<int>(items.size());
   if (count == 0) return;
-  std::vector<const float*> conds(count), unconds(count);
-  std::vector<char> guided(count);
-  for (int b = 0; b < count; ++b) {
-    const BatchItem& item = items[b];
-    if (!item.noise || !item.latent || !item.cond) {
-      throw std::invalid_argument("SampleBatch: item " + std::to_string(b) +
-                                  " lacks a condition, a noise source or an output latent");
-    }
-    guided[b] = item.uncond != nullptr && item.settings.cfg_scale != 1.0f;
-    conds[b] = item.cond;
-    unconds[b] = guided[b] ? item.uncond : nullptr;
-    if (item.trace) {
-      item.trace->x.resize(static_cast<size_t>(steps) * n);
-      item.trace->eps.resize(static_cast<size_t>(steps) * n);
-      item.trace->sample.resize(static_cast<size_t>(steps) * n);
-    }
-  }
-  denoiser.SetConditions(count, conds.data(), unconds.data());
+  const BatchConditions conditions = PrepareItems(items, steps, n);
+  denoiser.SetConditions(count, conditions.cond.data(), conditions.uncond.data());
   const size_t rows = static_cast<size_t>(count) * n;
   std::vector<float> buffer(5 * rows + n);  // once per batch of latents, not per step
   float* x = buffer.data();
@@ -121,39 +177,14 @@ void DiffusionSampler::SampleBatch(BatchDenoiser& denoiser,
     for (int b = 0; b < count; ++b) {  // each item on its own, as Sample() computes it
       const BatchItem& item = items[b];
       const size_t row = static_cast<size_t>(b) * n;
-      float* xb = x + row;
-      float* eb = eps + row;
-      if (guided[b]) {
-        for (int i = 0; i < n; ++i) {
-          const float difference = eps_c[row + i] - eps_u[row + i];
-          eb[i] = eps_u[row + i] + item.settings.cfg_scale * difference;
-        }
-      } else {
-        std::copy(eps_c + row, eps_c + row + n, eb);
-      }
+      GuidedNoise(conditions.guided[b], item.settings.cfg_scale, eps_c + row, eps_u + row, n,
+                  eps + row);
       if (item.trace) {
-        std::copy(xb, xb + n, item.trace->x.begin() + static_cast<size_t>(s) * n);
-        std::copy(eb, eb + n, item.trace->eps.begin() + static_cast<size_t>(s) * n);
+        Record(x + row, s, n, &item.trace->x);
+        Record(eps + row, s, n, &item.trace->eps);
       }
-      if (method_ == SamplingMethod::kDdpm) {
-        DdpmMean(ddpm, xb, eb, n, xb, nullptr);  // x <- mean (each element reads its own x first)
-        item.noise->Normal(draw, n);
-        DdpmAddNoise(ddpm, xb, draw, item.settings.temperature, n, xb);
-      } else {
-        const OdeStep& c = ode_steps_[step];
-        float* previous = x0_previous + row;
-        for (int i = 0; i < n; ++i) {
-          float x0 = c.sqrt_recip_alphas_cumprod * xb[i] - c.sqrt_recipm1_alphas_cumprod * eb[i];
-          if (schedule_.clip_x0 > 0) x0 = std::clamp(x0, -schedule_.clip_x0, schedule_.clip_x0);
-          const float d = c.previous_weight == 0.0f
-                              ? x0
-                              : (1.0f + c.previous_weight) * x0 - c.previous_weight * previous[i];
-          previous[i] = x0;
-          xb[i] = c.x_coefficient * xb[i] + c.x0_coefficient * d;
-        }
-      }
-      if (item.trace)
-        std::copy(xb, xb + n, item.trace->sample.begin() + static_cast<size_t>(s) * n);
+      Update(step, ddpm, item, eps + row, n, x0_previous + row, draw, x + row);
+      if (item.trace) Record(x + row, s, n, &item.trace->sample);
     }
   }
   for (int b = 0; b < count; ++b) {

@@ -107,6 +107,11 @@ class DiffusionSampler final : public LatentSampler {
     float previous_weight = 0;  // DPM-Solver++: D = (1 + w) x0 - w x0_previous; 0: first order
   };
   OdeStep MakeOdeStep(int step) const;
+  // One item's update at respaced step `step`, x [n] in place from its guided noise eps [n]:
+  // DDPM's (coefficients `ddpm`, drawing `n` values into `draw` from the item's noise) or the
+  // deterministic one (reading and replacing the item's previous x0 [n]).
+  void Update(int step, const DdpmStepCoefficients& ddpm, const BatchItem& item, const float* eps,
+              int n, float* x0_previous, float* draw, float* x) const;
 
   DdpmSchedule schedule_;
   SamplingMethod method_;

@@ -97,10 +97,10 @@ std::string EmbeddingTable::name() const {
 std::vector<float> EmbeddingTable::Encode(const std::string& text) const {
   const auto it = table_.find(text);
   if (it == table_.end()) {
-    throw TextEncoderError("no precomputed text embedding for the prompt '" + text + "' in " +
-                           (source_.empty() ? "the table" : source_) + " (" +
-                           std::to_string(table_.size()) +
-                           " prompts); add it to the table (model/README.md shows how)");
+    throw TextEncoderError(
+        "no precomputed text embedding for the prompt '" + text + "' in " +
+        (source_.empty() ? "the table" : source_) + " (" + std::to_string(table_.size()) +
+        " prompts); add it to the table (launch/write_embeddings.py writes the table)");
   }
   return it->second;
 }

@@ -5,7 +5,8 @@
 // TextEncoder; MakeTextEncoder is the registry that builds the one a model config names.
 //  * "table" (EmbeddingTable): embeddings precomputed offline and loaded from a file, prompt
 //    -> vector. For users of the published weights: sentence-T5-XXL is far too large to run
-//    here, so its features are computed once in Python (model/README.md shows how).
+//    here, so its features are computed once in Python (launch/write_embeddings.py writes the
+//    table).
 //  * "hashing" (HashingTextEncoder, model/text/hashing_text_encoder.h): the project's own encoder
 //    for its default model, feature hashing of words and character n-grams; `path` is its
 //    parameter file (empty: the built-in defaults).

@@ -1,4 +1,4 @@
-// The only translation unit of the foundation that includes LibTorch headers.
+// LibTorch's runtime settings (model/torch/torch_runtime.h), applied and checked.
 #include "model/torch/torch_runtime.h"
 
 #include <ATen/Parallel.h>

@@ -5,7 +5,6 @@
 #include <ATen/ATen.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -25,8 +24,8 @@
 #include "model/training/progress.h"
 #include "model/training/trainable_ar.h"
 #include "model/training/training_data.h"
+#include "model/training/training_loop.h"
 #include "model/training/training_util.h"
-#include "msgs/clock.h"
 
 namespace kinema::model {
 namespace {
@@ -114,11 +113,8 @@ ArData LoadArData(const ArTrainingOptions& o, const TextEncoder& encoder) {
 }
 
 void CheckOptions(const ArTrainingOptions& o) {
-  const auto fail = [](const std::string& what) {
-    throw std::invalid_argument("kinema_train ar: " + what);
-  };
-  if (o.dataset.empty()) fail("no data set folder given");
-  if (o.work.empty()) fail("no work folder given");
+  const auto fail = [](const std::string& what) { training::FailOption("ar", what); };
+  training::CheckFolders("ar", o.dataset, o.work);
   if (o.iterations < 1) fail("iterations must be >= 1");
   if (o.batch < 1) fail("batch must be >= 1");
   if (o.head_repeat < 1) fail("head_repeat must be >= 1");
@@ -136,8 +132,7 @@ void CheckOptions(const ArTrainingOptions& o) {
   if (!(o.switch_weight > 0 && o.switch_weight <= 100))
     fail("the switch weight must lie in (0, 100]");
   if (o.switch_latents < 1) fail("switch_latents must be >= 1");
-  if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
-    fail("warmup must be >= 0, checkpoint and log intervals >= 1");
+  training::CheckIntervals("ar", o.warmup, o.checkpoint_every, o.log_every);
   if (o.model.transformer.text_dim != 768 && o.text_encoder_file.empty())
     fail("the built-in text encoder gives 768 values; the config's text_dim is " +
          std::to_string(o.model.transformer.text_dim));
@@ -145,31 +140,25 @@ void CheckOptions(const ArTrainingOptions& o) {
 
 nlohmann::json ArIdentity(const ArTrainingOptions& o, int64_t warmup) {
   const ModelConfig& c = o.model;
-  nlohmann::json identity = {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
-                             {"latent_dim", c.tae.latent_dim},
-                             {"block_size", c.transformer.block_size},
-                             {"layers", c.transformer.layers},
-                             {"heads", c.transformer.heads},
-                             {"embed_dim", c.transformer.embed_dim},
-                             {"text_dim", c.transformer.text_dim},
-                             {"mlp_hidden", c.transformer.ResolvedMlpHidden()},
-                             {"head_width", c.head.width},
-                             {"head_blocks", c.head.blocks},
-                             {"train_steps", c.diffusion.train_steps},
-                             {"iterations", o.iterations},
-                             {"batch", o.batch},
-                             {"max_latents", o.max_latents},
-                             {"head_repeat", o.head_repeat},
-                             {"learning_rate", o.learning_rate},
-                             {"weight_decay", o.weight_decay},
-                             {"warmup", warmup},
-                             {"text_dropout", o.text_dropout},
-                             {"two_forward_max", o.two_forward_max},
-                             {"context_share", o.context_share},
-                             {"end_share", o.end_share},
-                             {"later_span_share", o.later_span_share},
-                             {"seed", o.seed},
-                             {"max_clips", o.max_clips}};
+  nlohmann::json identity = training::CommonIdentity(o, warmup);
+  identity.update({{"latent_dim", c.tae.latent_dim},
+                   {"block_size", c.transformer.block_size},
+                   {"layers", c.transformer.layers},
+                   {"heads", c.transformer.heads},
+                   {"embed_dim", c.transformer.embed_dim},
+                   {"text_dim", c.transformer.text_dim},
+                   {"mlp_hidden", c.transformer.ResolvedMlpHidden()},
+                   {"head_width", c.head.width},
+                   {"head_blocks", c.head.blocks},
+                   {"train_steps", c.diffusion.train_steps},
+                   {"max_latents", o.max_latents},
+                   {"head_repeat", o.head_repeat},
+                   {"weight_decay", o.weight_decay},
+                   {"text_dropout", o.text_dropout},
+                   {"two_forward_max", o.two_forward_max},
+                   {"context_share", o.context_share},
+                   {"end_share", o.end_share},
+                   {"later_span_share", o.later_span_share}});
   // Only when weighted: a run with the published loss keeps the identity it always had.
   if (o.end_weight != 1.0) identity["end_weight"] = o.end_weight;
   if (o.switch_weight != 1.0) {
@@ -270,6 +259,103 @@ at::Tensor DiffusionLoss(const TrainableAr& model, const at::Tensor& c, const at
   return (squares.mean(1) * w).sum() / w.sum();
 }
 
+// The diffusion schedule of training as float32 tensors [train_steps]: sqrt(alpha_bar) and
+// sqrt(1 - alpha_bar) of each step.
+struct NoiseLevels {
+  at::Tensor sqrt_abar, sqrt_1m_abar;
+};
+NoiseLevels TrainingNoiseLevels(int train_steps) {
+  const DdpmSchedule schedule = MakeCosineSchedule(train_steps, train_steps);
+  return {at::tensor(schedule.sqrt_alphas_cumprod, at::kDouble).to(at::kFloat),
+          at::tensor(schedule.sqrt_one_minus_alphas_cumprod, at::kDouble).to(at::kFloat)};
+}
+
+// Two-Forward's share of replaced input latents at 0-based iteration `it`: ramped up from 0 to
+// `two_forward_max` over training with a cosine.
+double TwoForwardShare(double two_forward_max, int64_t it, int64_t iterations) {
+  const double progress_share = static_cast<double>(it) / iterations;
+  return two_forward_max * 0.5 * (1.0 - std::cos(M_PI * progress_share));
+}
+
+// Two-Forward: replaces a share `replace` of the batch's input latents by the model's own x0
+// predictions from a gradient-free first pass, its steps, noise and choice from `generator`.
+void ReplaceByOwnPredictions(const TrainableAr& model, const NoiseLevels& levels, double replace,
+                             const at::Generator& generator, ArBatch* batch) {
+  at::NoGradGuard no_grad;
+  const int64_t length = batch->inputs.size(1);
+  const at::Tensor c = model.Transformer(batch->text, batch->inputs).narrow(1, 0, length);
+  // The inputs themselves (not the targets, which context latents do not have).
+  const at::Tensor x0 = batch->inputs;
+  const int64_t n = batch->inputs.size(0) * length;
+  const at::Tensor t = at::randint(0, levels.sqrt_abar.size(0), {n}, generator, at::kLong);
+  const at::Tensor noise = at::randn({n, x0.size(2)}, generator);
+  const at::Tensor a = levels.sqrt_abar.index_select(0, t).unsqueeze(1);
+  const at::Tensor s = levels.sqrt_1m_abar.index_select(0, t).unsqueeze(1);
+  const at::Tensor xt = a * x0.reshape({n, -1}) + s * noise;
+  const at::Tensor eps = model.Head(xt, t, c.reshape({n, -1}));
+  const at::Tensor predicted = ((xt - s * eps) / a).reshape(batch->inputs.sizes());
+  const at::Tensor chosen = at::rand({batch->inputs.size(0), length, 1}, generator).lt(replace);
+  batch->inputs = at::where(chosen, predicted, batch->inputs);
+}
+
+// The diffusion loss of the batch's valid targets, weighted where end_weight or switch_weight
+// are set, the head's steps and noise from `generator`.
+at::Tensor BatchLoss(const TrainableAr& model, const ArBatch& batch, const ArTrainingOptions& o,
+                     const NoiseLevels& levels, const at::Generator& generator) {
+  const at::Tensor c = model.Transformer(batch.text, batch.inputs);
+  const at::Tensor mask = batch.valid.reshape({-1});
+  const at::Tensor rows = mask.nonzero().squeeze(1);
+  at::Tensor weights;  // undefined: the published, unweighted loss
+  if (o.end_weight != 1.0 || o.switch_weight != 1.0) {
+    weights = batch.weight.reshape({-1}).index_select(0, rows);
+  }
+  return DiffusionLoss(model, c.reshape({-1, c.size(2)}).index_select(0, rows),
+                       batch.targets.reshape({-1, batch.targets.size(2)}).index_select(0, rows),
+                       weights, o.head_repeat, levels.sqrt_abar, levels.sqrt_1m_abar, generator);
+}
+
+// One step of the AR model at 0-based iteration `it`, with `replace` of the input latents
+// replaced (Two-Forward). Returns the diffusion loss and the learning rate; throws for a
+// non-finite loss, naming the checkpoint folder `dir`.
+training::StepResult ArStep(const TrainableAr& model, const ArData& data,
+                            const ArTrainingOptions& options, const NoiseLevels& levels,
+                            int max_latents, int64_t warmup, double replace, int64_t it,
+                            const std::string& dir, AdamW* optimizer) {
+  std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
+  ArBatch batch = MakeBatch(data, options, max_latents, rng);
+  if (replace > 0 && batch.inputs.size(1) > 0) {
+    ReplaceByOwnPredictions(model, levels, replace,
+                            torch_impl::IterationGenerator(options.seed, it, 1), &batch);
+  }
+  const at::Tensor loss =
+      BatchLoss(model, batch, options, levels, torch_impl::IterationGenerator(options.seed, it, 2));
+  const double value = loss.item<double>();
+  if (!std::isfinite(value)) {
+    throw training::NonFiniteLoss("ar", "the loss is not finite (" + std::to_string(value) + ")",
+                                  it, dir);
+  }
+  training::StepResult step;
+  step.learning_rate = training::TakeOptimizerStep(loss, options.learning_rate, it, warmup,
+                                                   options.iterations, optimizer);
+  step.losses = {{"diffusion", value}};
+  return step;
+}
+
+// The text encoder the model is trained with: the file's, or the built-in defaults. Throws
+// std::invalid_argument when it does not give text_dim values.
+std::shared_ptr<const HashingTextEncoder> LoadTextEncoder(const ArTrainingOptions& options) {
+  const std::shared_ptr<const HashingTextEncoder> encoder =
+      options.text_encoder_file.empty()
+          ? std::make_shared<HashingTextEncoder>(DefaultHashingTextEncoderConfig())
+          : HashingTextEncoder::Load(options.text_encoder_file);
+  if (encoder->dim() != options.model.transformer.text_dim) {
+    throw std::invalid_argument("kinema_train ar: the text encoder gives " +
+                                std::to_string(encoder->dim()) + " values, text_dim is " +
+                                std::to_string(options.model.transformer.text_dim));
+  }
+  return encoder;
+}
+
 // The config the trained model ships with: its streams attend to no more latents than the
 // training windows held, and an appended prompt keeps the context the sizes file sets or, if it
 // sets none, as much as the context windows gave it (up to half a window).
@@ -315,15 +401,7 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
   CheckOptions(options);
   options.model.Validate();
   ApplyTorchRuntime({options.threads});
-  const std::shared_ptr<const HashingTextEncoder> encoder =
-      options.text_encoder_file.empty()
-          ? std::make_shared<HashingTextEncoder>(DefaultHashingTextEncoderConfig())
-          : HashingTextEncoder::Load(options.text_encoder_file);
-  if (encoder->dim() != options.model.transformer.text_dim) {
-    throw std::invalid_argument("kinema_train ar: the text encoder gives " +
-                                std::to_string(encoder->dim()) + " values, text_dim is " +
-                                std::to_string(options.model.transformer.text_dim));
-  }
+  const std::shared_ptr<const HashingTextEncoder> encoder = LoadTextEncoder(options);
   const ArData data = LoadArData(options, *encoder);
   const int max_latents =
       options.max_latents > 0 ? options.max_latents : options.model.transformer.block_size - 1;
@@ -332,108 +410,35 @@ TrainingResult TrainAr(const ArTrainingOptions& options, const ProgressCallback&
   const std::string dir = (fs::path(options.work) / "ar").string();
   const nlohmann::json identity = ArIdentity(options, warmup);
   training::Checkpoint checkpoint;
-  const bool resumed = training::ResumeRun(dir, identity, &checkpoint);
-  if (resumed) {
-    CheckWeights(checkpoint.weights, MotionStreamer::ExpectedTransformerWeights(options.model),
-                 dir);
-  } else {
-    checkpoint.weights = training::InitialArWeights(options.model, options.seed);
-  }
+  const bool resumed = training::ResumeOrStart(
+      dir, identity, MotionStreamer::ExpectedTransformerWeights(options.model),
+      [&] { return training::InitialArWeights(options.model, options.seed); }, &checkpoint);
   TensorMap parameters = torch_impl::ToParameters(checkpoint.weights);
   AdamW optimizer(parameters, {0.9, 0.99, 1e-8, options.weight_decay});
   if (resumed) optimizer.Load(checkpoint.optimizer, checkpoint.iteration);
   const TrainableAr model(options.model, parameters);
-
-  const DdpmSchedule schedule =
-      MakeCosineSchedule(options.model.diffusion.train_steps, options.model.diffusion.train_steps);
-  const at::Tensor sqrt_abar = at::tensor(schedule.sqrt_alphas_cumprod, at::kDouble).to(at::kFloat);
-  const at::Tensor sqrt_1m_abar =
-      at::tensor(schedule.sqrt_one_minus_alphas_cumprod, at::kDouble).to(at::kFloat);
+  const NoiseLevels levels = TrainingNoiseLevels(options.model.diffusion.train_steps);
 
   TrainingResult result;
   result.resumed_from = checkpoint.iteration;
-  double loss_sum = 0.0;
-  int64_t interval = 0;
-  auto interval_start = std::chrono::steady_clock::now();
-  const auto save = [&](int64_t iteration, double loss) {
-    training::Checkpoint out;
-    out.iteration = iteration;
-    out.weights = torch_impl::ToStateDict(parameters);
-    out.optimizer = torch_impl::ToStateDict(optimizer.State());
-    out.state_json = training::RunState("ar", iteration, identity, {{"diffusion", loss}});
-    training::WriteCheckpoint(dir, out);
-  };
-
-  const int64_t stop =
-      options.stop_at > 0 ? std::min(options.stop_at, options.iterations) : options.iterations;
+  training::ProgressInterval reports;
+  const int64_t stop = training::StopIteration(options.stop_at, options.iterations);
   for (int64_t it = checkpoint.iteration; it < stop; ++it) {
-    std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
-    ArBatch batch = MakeBatch(data, options, max_latents, rng);
-    const int64_t length = batch.inputs.size(1);
-    // Two-Forward: replace a share of the input latents by the model's own x0 predictions
-    // (from a gradient-free first pass), ramped up over training with a cosine.
-    const double progress_share = static_cast<double>(it) / options.iterations;
-    const double replace = options.two_forward_max * 0.5 * (1.0 - std::cos(M_PI * progress_share));
-    if (replace > 0 && length > 0) {
-      at::NoGradGuard no_grad;
-      const at::Generator generator = torch_impl::IterationGenerator(options.seed, it, 1);
-      const at::Tensor c = model.Transformer(batch.text, batch.inputs).narrow(1, 0, length);
-      // The inputs themselves (not the targets, which context latents do not have).
-      const at::Tensor x0 = batch.inputs;
-      const int64_t n = batch.inputs.size(0) * length;
-      const at::Tensor t = at::randint(0, sqrt_abar.size(0), {n}, generator, at::kLong);
-      const at::Tensor noise = at::randn({n, x0.size(2)}, generator);
-      const at::Tensor a = sqrt_abar.index_select(0, t).unsqueeze(1);
-      const at::Tensor s = sqrt_1m_abar.index_select(0, t).unsqueeze(1);
-      const at::Tensor xt = a * x0.reshape({n, -1}) + s * noise;
-      const at::Tensor eps = model.Head(xt, t, c.reshape({n, -1}));
-      const at::Tensor predicted = ((xt - s * eps) / a).reshape(batch.inputs.sizes());
-      const at::Tensor chosen = at::rand({batch.inputs.size(0), length, 1}, generator).lt(replace);
-      batch.inputs = at::where(chosen, predicted, batch.inputs);
-    }
-    const at::Tensor c = model.Transformer(batch.text, batch.inputs);
-    const at::Tensor mask = batch.valid.reshape({-1});
-    const at::Tensor rows = mask.nonzero().squeeze(1);
-    at::Tensor weights;  // undefined: the published, unweighted loss
-    if (options.end_weight != 1.0 || options.switch_weight != 1.0) {
-      weights = batch.weight.reshape({-1}).index_select(0, rows);
-    }
-    const at::Tensor loss =
-        DiffusionLoss(model, c.reshape({-1, c.size(2)}).index_select(0, rows),
-                      batch.targets.reshape({-1, batch.targets.size(2)}).index_select(0, rows),
-                      weights, options.head_repeat, sqrt_abar, sqrt_1m_abar,
-                      torch_impl::IterationGenerator(options.seed, it, 2));
-    const double value = loss.item<double>();
-    if (!std::isfinite(value)) {
-      throw std::runtime_error("kinema_train ar: the loss is not finite (" + std::to_string(value) +
-                               ") at iteration " + std::to_string(it + 1) +
-                               "; the last checkpoint in " + dir +
-                               " is intact (try a lower learning rate)");
-    }
-    loss.backward();
-    const double lr =
-        torch_impl::ScheduledLearningRate(options.learning_rate, it, warmup, options.iterations);
-    optimizer.Step(lr);
-
+    const double replace = TwoForwardShare(options.two_forward_max, it, options.iterations);
+    const training::StepResult step =
+        ArStep(model, data, options, levels, max_latents, warmup, replace, it, dir, &optimizer);
+    const double value = step.losses.at("diffusion");
     result.losses = {{"diffusion", value}, {"two_forward_share", replace}};
     result.loss_history.push_back(value);
-    loss_sum += value;
-    ++interval;
+    reports.Add(step.losses);
     const int64_t done = it + 1;
-    if (done % options.checkpoint_every == 0 || done == stop) save(done, value);
-    if (progress && (done % options.log_every == 0 || done == stop)) {
-      TrainingProgress p;
-      p.stage = "ar";
-      p.iteration = done;
-      p.iterations = options.iterations;
-      p.losses = {{"diffusion", loss_sum / interval}, {"two_forward_share", replace}};
-      p.learning_rate = lr;
-      p.iterations_per_second = interval / std::max(1e-9, msgs::SecondsSince(interval_start));
-      p.eta_seconds = (options.iterations - done) / p.iterations_per_second;
-      progress(p);
-      loss_sum = 0.0;
-      interval = 0;
-      interval_start = std::chrono::steady_clock::now();
+    if (training::IsDue(done, options.checkpoint_every, stop)) {
+      training::WriteTrainingCheckpoint(dir, "ar", done, identity, step.losses, parameters,
+                                        optimizer);
+    }
+    if (progress && training::IsDue(done, options.log_every, stop)) {
+      reports.Report(progress, "ar", done, options.iterations, step.learning_rate,
+                     {{"two_forward_share", replace}});
     }
   }
   result.iterations = std::max(stop, checkpoint.iteration);

@@ -5,7 +5,6 @@
 #include <ATen/ATen.h>
 #include <c10/core/InferenceMode.h>
 
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -21,8 +20,8 @@
 #include "model/training/progress.h"
 #include "model/training/real_clip_variants.h"
 #include "model/training/training_data.h"
+#include "model/training/training_loop.h"
 #include "model/training/training_util.h"
-#include "msgs/clock.h"
 
 namespace kinema::model {
 namespace {
@@ -178,39 +177,60 @@ int DrawWindows(const std::vector<const FloatArray*>& clips, const std::vector<F
   return real_windows;
 }
 
+// The clips of `data` with at least `window` frames: those a window is drawn from.
+std::vector<const FloatArray*> ClipsFillingWindow(const TrainingSet& data, int64_t window) {
+  std::vector<const FloatArray*> clips;
+  for (const TrainingClip& clip : data.clips) {
+    if (clip.frames.dim(0) >= window) clips.push_back(&clip.frames);
+  }
+  return clips;
+}
+
+// A sample z [B, T', latent_dim] of the posterior N(mu, exp(logvar)), the noise from
+// `generator`.
+at::Tensor SampleLatents(const at::Tensor& mu, const at::Tensor& logvar, at::Generator generator) {
+  const at::Tensor noise = at::randn(mu.sizes(), generator);
+  return mu + noise * at::exp(0.5 * logvar);
+}
+
+// The window length must be a positive multiple of the frames per latent.
+void CheckWindow(const std::string& trainer, int window, const TaeConfig& tae) {
+  if (window < tae.frames_per_latent() || window % tae.frames_per_latent() != 0) {
+    training::FailOption(trainer, "window must be a positive multiple of " +
+                                      std::to_string(tae.frames_per_latent()));
+  }
+}
+
+// The loss values TrainTae and TuneDecoder both report: the trained total, the reconstruction
+// and the (unweighted) root term.
+std::map<std::string, double> ReconstructionLosses(double total, const TaeLoss& loss) {
+  return {{"total", total},
+          {"reconstruction", loss.reconstruction.item<double>()},
+          {"root", loss.root.item<double>()}};
+}
+
 void CheckOptions(const TaeTrainingOptions& o) {
-  const auto fail = [](const std::string& what) {
-    throw std::invalid_argument("kinema_train tae: " + what);
-  };
-  if (o.dataset.empty()) fail("no data set folder given");
-  if (o.work.empty()) fail("no work folder given");
+  const auto fail = [](const std::string& what) { training::FailOption("tae", what); };
+  training::CheckFolders("tae", o.dataset, o.work);
   if (o.iterations < 1) fail("iterations must be >= 1");
   if (o.batch < 1) fail("batch must be >= 1");
-  if (o.window < o.tae.frames_per_latent() || o.window % o.tae.frames_per_latent() != 0)
-    fail("window must be a positive multiple of " + std::to_string(o.tae.frames_per_latent()));
+  CheckWindow("tae", o.window, o.tae);
   if (!(o.learning_rate > 0)) fail("learning rate must be > 0");
-  if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
-    fail("warmup must be >= 0, checkpoint and log intervals >= 1");
+  training::CheckIntervals("tae", o.warmup, o.checkpoint_every, o.log_every);
   if (const std::string problem = RealClipMixProblem(o.real); !problem.empty()) fail(problem);
 }
 
 // What a resumed run must share with the checkpoint to continue the same computation.
 nlohmann::json TaeIdentity(const TaeTrainingOptions& o) {
-  nlohmann::json identity = {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
-                             {"width", o.tae.width},
-                             {"down_t", o.tae.down_t},
-                             {"depth", o.tae.depth},
-                             {"dilation_growth_rate", o.tae.dilation_growth_rate},
-                             {"latent_dim", o.tae.latent_dim},
-                             {"iterations", o.iterations},
-                             {"batch", o.batch},
-                             {"window", o.window},
-                             {"learning_rate", o.learning_rate},
-                             {"weight_decay", o.weight_decay},
-                             {"warmup", o.warmup},
-                             {"root_weight", o.root_weight},
-                             {"seed", o.seed},
-                             {"max_clips", o.max_clips}};
+  nlohmann::json identity = training::CommonIdentity(o, o.warmup);
+  identity.update({{"width", o.tae.width},
+                   {"down_t", o.tae.down_t},
+                   {"depth", o.tae.depth},
+                   {"dilation_growth_rate", o.tae.dilation_growth_rate},
+                   {"latent_dim", o.tae.latent_dim},
+                   {"window", o.window},
+                   {"weight_decay", o.weight_decay},
+                   {"root_weight", o.root_weight}});
   // Only with real clips: a run without them keeps the identity it always had.
   if (!o.real.clips.empty()) identity.update(RealClipIdentity(o.real));
   return identity;
@@ -222,34 +242,34 @@ ModelConfig TaeOnly(const TaeConfig& tae) {
   return config;
 }
 
-// The losses of the iterations since the last progress report, averaged into the next one.
-class ProgressInterval {
- public:
-  void Add(const std::map<std::string, double>& losses) {
-    for (const auto& [name, value] : losses) sums_[name] += value;
-    ++count_;
+// One step of the TAE at 0-based iteration `it`: random windows of random clips (from this
+// iteration's seed alone), encoded, sampled, decoded, and the parameters updated. Throws for a
+// non-finite loss, naming the checkpoint folder `dir`.
+training::StepResult TaeStep(const CausalTae& tae, const std::vector<const FloatArray*>& clips,
+                             const std::vector<FloatArray>& real, const TaeTrainingOptions& options,
+                             int64_t it, const std::string& dir, AdamW* optimizer) {
+  const int64_t window = options.window, frame_dim = options.tae.frame_dim;
+  std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
+  at::Tensor batch = at::empty({options.batch, window, frame_dim});
+  const int real_windows = DrawWindows(clips, real, options.real.share, rng, &batch);
+  at::Tensor mu, logvar;
+  tae.Encode(batch, &mu, &logvar);
+  const at::Tensor z =
+      SampleLatents(mu, logvar, torch_impl::IterationGenerator(options.seed, it, 1));
+  const TaeLoss loss = ComputeLoss(batch, tae.Decode(z), mu, logvar, options.root_weight);
+  const double total = loss.total.item<double>();
+  if (!std::isfinite(total)) {
+    throw training::NonFiniteLoss("tae", "the loss is not finite (" + std::to_string(total) + ")",
+                                  it, dir);
   }
-  void Report(const ProgressCallback& progress, const char* stage, int64_t done, int64_t iterations,
-              double learning_rate) {
-    TrainingProgress p;
-    p.stage = stage;
-    p.iteration = done;
-    p.iterations = iterations;
-    for (const auto& [name, sum] : sums_) p.losses[name] = sum / count_;
-    p.learning_rate = learning_rate;
-    p.iterations_per_second = count_ / std::max(1e-9, msgs::SecondsSince(start_));
-    p.eta_seconds = (iterations - done) / p.iterations_per_second;
-    progress(p);
-    sums_.clear();
-    count_ = 0;
-    start_ = std::chrono::steady_clock::now();
-  }
-
- private:
-  std::map<std::string, double> sums_;
-  int64_t count_ = 0;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-};
+  training::StepResult step;
+  step.learning_rate = training::TakeOptimizerStep(loss.total, options.learning_rate, it,
+                                                   options.warmup, options.iterations, optimizer);
+  step.losses = ReconstructionLosses(total, loss);
+  step.losses["kl"] = loss.kl.item<double>();
+  if (!real.empty()) step.losses["real_windows"] = real_windows;
+  return step;
+}
 
 }  // namespace
 
@@ -291,10 +311,7 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
   TrainingSetOptions read;
   read.max_clips = options.max_clips;
   TrainingSet data = ReadTrainingSet(options.dataset, read, options.tae.frame_dim);
-  std::vector<const FloatArray*> clips;  // those long enough for a window
-  for (const TrainingClip& clip : data.clips) {
-    if (clip.frames.dim(0) >= options.window) clips.push_back(&clip.frames);
-  }
+  const std::vector<const FloatArray*> clips = ClipsFillingWindow(data, options.window);
   if (clips.empty()) {
     throw std::runtime_error(options.dataset + ": no training clip has " +
                              std::to_string(options.window) + " frames or more");
@@ -305,12 +322,9 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
   const std::string dir = (fs::path(options.work) / "tae").string();
   const nlohmann::json identity = TaeIdentity(options);
   training::Checkpoint checkpoint;
-  const bool resumed = training::ResumeRun(dir, identity, &checkpoint);
-  if (resumed) {
-    CheckWeights(checkpoint.weights, CausalTae::ExpectedWeights(options.tae), dir);
-  } else {
-    checkpoint.weights = training::InitialTaeWeights(TaeOnly(options.tae), options.seed);
-  }
+  const bool resumed = training::ResumeOrStart(
+      dir, identity, CausalTae::ExpectedWeights(options.tae),
+      [&] { return training::InitialTaeWeights(TaeOnly(options.tae), options.seed); }, &checkpoint);
   TensorMap parameters = torch_impl::ToParameters(checkpoint.weights);
   AdamW optimizer(parameters, {0.9, 0.99, 1e-8, options.weight_decay});
   if (resumed) optimizer.Load(checkpoint.optimizer, checkpoint.iteration);
@@ -318,53 +332,20 @@ TrainingResult TrainTae(const TaeTrainingOptions& options, const ProgressCallbac
 
   TrainingResult result;
   result.resumed_from = checkpoint.iteration;
-  const int64_t window = options.window, frame_dim = options.tae.frame_dim;
-  ProgressInterval reports;
-  const auto save = [&](int64_t iteration, const std::map<std::string, double>& losses) {
-    training::Checkpoint out;
-    out.iteration = iteration;
-    out.weights = torch_impl::ToStateDict(parameters);
-    out.optimizer = torch_impl::ToStateDict(optimizer.State());
-    out.state_json = training::RunState("tae", iteration, identity, losses);
-    training::WriteCheckpoint(dir, out);
-  };
-
-  const int64_t stop =
-      options.stop_at > 0 ? std::min(options.stop_at, options.iterations) : options.iterations;
+  training::ProgressInterval reports;
+  const int64_t stop = training::StopIteration(options.stop_at, options.iterations);
   for (int64_t it = checkpoint.iteration; it < stop; ++it) {
-    // The batch: random windows of random clips, from this iteration's seed alone.
-    std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
-    at::Tensor batch = at::empty({options.batch, window, frame_dim});
-    const int real_windows = DrawWindows(clips, real, options.real.share, rng, &batch);
-    at::Tensor mu, logvar;
-    tae.Encode(batch, &mu, &logvar);
-    const at::Tensor noise =
-        at::randn(mu.sizes(), torch_impl::IterationGenerator(options.seed, it, 1));
-    const at::Tensor z = mu + noise * at::exp(0.5 * logvar);
-    const TaeLoss loss = ComputeLoss(batch, tae.Decode(z), mu, logvar, options.root_weight);
-    const double total = loss.total.item<double>();
-    if (!std::isfinite(total)) {
-      throw std::runtime_error("kinema_train tae: the loss is not finite (" +
-                               std::to_string(total) + ") at iteration " + std::to_string(it + 1) +
-                               "; the last checkpoint in " + dir +
-                               " is intact (try a lower learning rate)");
-    }
-    loss.total.backward();
-    const double lr = torch_impl::ScheduledLearningRate(options.learning_rate, it, options.warmup,
-                                                        options.iterations);
-    optimizer.Step(lr);
-
-    result.losses = {{"total", total},
-                     {"reconstruction", loss.reconstruction.item<double>()},
-                     {"root", loss.root.item<double>()},
-                     {"kl", loss.kl.item<double>()}};
-    if (!real.empty()) result.losses["real_windows"] = real_windows;
-    result.loss_history.push_back(total);
+    const training::StepResult step = TaeStep(tae, clips, real, options, it, dir, &optimizer);
+    result.losses = step.losses;
+    result.loss_history.push_back(step.losses.at("total"));
     reports.Add(result.losses);
     const int64_t done = it + 1;
-    if (done % options.checkpoint_every == 0 || done == stop) save(done, result.losses);
-    if (progress && (done % options.log_every == 0 || done == stop)) {
-      reports.Report(progress, "tae", done, options.iterations, lr);
+    if (training::IsDue(done, options.checkpoint_every, stop)) {
+      training::WriteTrainingCheckpoint(dir, "tae", done, identity, result.losses, parameters,
+                                        optimizer);
+    }
+    if (progress && training::IsDue(done, options.log_every, stop)) {
+      reports.Report(progress, "tae", done, options.iterations, step.learning_rate);
     }
   }
   result.iterations = std::max(stop, checkpoint.iteration);
@@ -398,9 +379,9 @@ int64_t ExtractLatents(const ExtractLatentsOptions& options) {
       at::Tensor mu, logvar;
       tae.Encode(torch_impl::FromArray(clip.frames).unsqueeze(0), &mu, &logvar);
       // The published extraction keeps the sampled z (the AR model learns the TAE's posterior).
-      const at::Tensor noise = at::randn(
-          mu.sizes(), torch_impl::IterationGenerator(options.seed, std::stoll(clip.id), 2));
-      const FloatArray z = torch_impl::ToArray((mu + noise * at::exp(0.5 * logvar)).squeeze(0));
+      const at::Tensor sampled = SampleLatents(
+          mu, logvar, torch_impl::IterationGenerator(options.seed, std::stoll(clip.id), 2));
+      const FloatArray z = torch_impl::ToArray(sampled.squeeze(0));
       WriteNpy((out / (clip.id + ".npy")).string(), z.shape, z.values);
       ++count;
     }
@@ -454,18 +435,13 @@ at::Tensor EncoderAnchorLoss(const CausalTae& tae, const CausalTae& anchor, cons
 }
 
 void CheckOptions(const DecoderTuningOptions& o) {
-  const auto fail = [](const std::string& what) {
-    throw std::invalid_argument("kinema_train decoder: " + what);
-  };
-  if (o.dataset.empty()) fail("no data set folder given");
-  if (o.work.empty()) fail("no work folder given");
+  const auto fail = [](const std::string& what) { training::FailOption("decoder", what); };
+  training::CheckFolders("decoder", o.dataset, o.work);
   if (o.iterations < 1 || o.batch < 1) fail("iterations and batch must be >= 1");
-  if (o.window < o.tae.frames_per_latent() || o.window % o.tae.frames_per_latent() != 0)
-    fail("window must be a positive multiple of " + std::to_string(o.tae.frames_per_latent()));
+  CheckWindow("decoder", o.window, o.tae);
   if (!(o.learning_rate > 0)) fail("learning rate must be > 0");
   if (const std::string problem = RealClipMixProblem(o.real); !problem.empty()) fail(problem);
-  if (o.warmup < 0 || o.checkpoint_every < 1 || o.log_every < 1)
-    fail("warmup must be >= 0, checkpoint and log intervals >= 1");
+  training::CheckIntervals("decoder", o.warmup, o.checkpoint_every, o.log_every);
   if (!(std::isfinite(o.encoder_anchor) && o.encoder_anchor >= 0))
     fail("the encoder anchor must be >= 0 (0: the encoder stays frozen)");
   if (!(std::isfinite(o.position_weight) && o.position_weight >= 0))
@@ -475,15 +451,8 @@ void CheckOptions(const DecoderTuningOptions& o) {
 }
 
 nlohmann::json DecoderIdentity(const DecoderTuningOptions& o) {
-  nlohmann::json identity = {{"dataset", fs::absolute(o.dataset).lexically_normal().string()},
-                             {"iterations", o.iterations},
-                             {"batch", o.batch},
-                             {"window", o.window},
-                             {"learning_rate", o.learning_rate},
-                             {"warmup", o.warmup},
-                             {"root_weight", o.root_weight},
-                             {"seed", o.seed},
-                             {"max_clips", o.max_clips}};
+  nlohmann::json identity = training::CommonIdentity(o, o.warmup);
+  identity.update({{"window", o.window}, {"root_weight", o.root_weight}});
   identity.update(RealClipIdentity(o.real));
   // Only when the encoder trains: a frozen-encoder run keeps the identity it always had.
   if (o.encoder_anchor > 0) identity["encoder_anchor"] = o.encoder_anchor;
@@ -492,161 +461,239 @@ nlohmann::json DecoderIdentity(const DecoderTuningOptions& o) {
   return identity;
 }
 
+// WORK/model/model.safetensors, the model TrainAr wrote; std::runtime_error if there is none.
+fs::path TrainedModelFile(const std::string& work) {
+  const fs::path model_file = fs::path(work) / "model" / "model.safetensors";
+  if (!fs::exists(model_file)) {
+    throw std::runtime_error(model_file.string() +
+                             ": no trained model (run kinema_train ar first)");
+  }
+  return model_file;
+}
+
+// The TAE's entries (tae.*) of a model's weights.
+StateDict TaeEntries(const StateDict& weights) {
+  StateDict tae;
+  for (const auto& [name, tensor] : weights) {
+    if (name.rfind("tae.", 0) == 0) tae.emplace(name, tensor);
+  }
+  return tae;
+}
+
+// Copies of `weights` that do not train.
+TensorMap FrozenParameters(const StateDict& weights) {
+  TensorMap frozen = torch_impl::ToParameters(weights);
+  for (auto& [name, tensor] : frozen) tensor.requires_grad_(false);
+  return frozen;
+}
+
+// `weights` with the entries of a resumed run's checkpoint (null: a fresh run) in their place.
+StateDict WithCheckpointWeights(StateDict weights, const training::Checkpoint* resumed) {
+  if (resumed) {
+    for (const auto& [name, tensor] : resumed->weights) weights.at(name) = tensor;
+  }
+  return weights;
+}
+
+// The entries of `all` that the tuning trains: the decoder's, and the encoder's when
+// `tune_encoder`; the others stop requiring gradients (the encoder is frozen).
+TensorMap TunedEntries(TensorMap& all, bool tune_encoder) {
+  TensorMap tuned;
+  for (auto& [name, tensor] : all) {
+    if (IsDecoderWeight(name) || tune_encoder) {
+      tuned.emplace(name, tensor);
+    } else {
+      tensor.requires_grad_(false);
+    }
+  }
+  return tuned;
+}
+
+// A decoder tuning's networks and the fixed parts of its loss: the encoder as the AR model
+// learnt its latents (the anchor of an encoder that trains), the TAE being tuned with its
+// optimizer, the end latent of the mean pose before tuning and the data set's statistics.
+class DecoderTuning {
+ public:
+  // `tae_weights`: the model's tae.* entries; `resumed`: the run's checkpoint if it resumes (null:
+  // a fresh run); `data`: the training set, whose statistics undo the normalisation.
+  DecoderTuning(const DecoderTuningOptions& options, const TrainingSet& data,
+                const StateDict& tae_weights, const training::Checkpoint* resumed)
+      : options_(options),
+        tune_encoder_(options.encoder_anchor > 0),
+        original_(FrozenParameters(tae_weights)),
+        anchor_(options.tae, original_),
+        all_(torch_impl::ToParameters(WithCheckpointWeights(tae_weights, resumed))),
+        tuned_(TunedEntries(all_, tune_encoder_)),
+        optimizer_(tuned_, {0.9, 0.99, 1e-8, 0.0}),
+        tae_(options.tae, all_) {
+    if (resumed) optimizer_.Load(resumed->optimizer, resumed->iteration);
+    const int64_t frame_dim = options.tae.frame_dim;
+    // Four frames of the mean pose: their encoding is the model's end latent.
+    mean_pose_ = at::zeros({1, options.tae.frames_per_latent(), frame_dim});
+    {
+      at::NoGradGuard frozen;
+      anchor_.Encode(mean_pose_, &end_mu_, &end_logvar_);
+    }
+    scale_ = at::tensor(data.std).reshape({1, 1, frame_dim});
+    offset_ = at::tensor(data.mean).reshape({1, 1, frame_dim});
+  }
+
+  const TensorMap& tuned() const { return tuned_; }
+  const AdamW& optimizer() const { return optimizer_; }
+
+  // One step at 0-based iteration `it` on windows of `clips` and `real`. Throws for a non-finite
+  // loss, naming the checkpoint folder `dir`.
+  training::StepResult Step(const std::vector<const FloatArray*>& clips,
+                            const std::vector<FloatArray>& real, int64_t it,
+                            const std::string& dir) {
+    std::mt19937_64 rng(torch_impl::IterationSeed(options_.seed, it, 0));
+    at::Tensor batch = at::empty({options_.batch, options_.window, options_.tae.frame_dim});
+    std::vector<bool> is_real;
+    const int real_windows = DrawWindows(clips, real, options_.real.share, rng, &batch, &is_real);
+    at::Tensor mu, logvar, anchored;
+    Encode(batch, is_real, &mu, &logvar, &anchored);
+    const at::Tensor z =
+        SampleLatents(mu, logvar, torch_impl::IterationGenerator(options_.seed, it, 1));
+    const at::Tensor prediction = tae_.Decode(z);
+    const TaeLoss loss = ComputeLoss(batch, prediction, mu, logvar, options_.root_weight);
+    at::Tensor trained = loss.reconstruction + options_.root_weight * loss.root;
+    if (tune_encoder_) trained = trained + loss.kl + options_.encoder_anchor * anchored;
+    const WorldTerms world = AddWorldTerms(prediction, batch, &trained);
+    const double total = trained.item<double>();
+    if (!std::isfinite(total)) {
+      throw training::NonFiniteLoss("decoder", "the loss is not finite", it, dir);
+    }
+    training::StepResult step;
+    step.learning_rate = training::TakeOptimizerStep(
+        trained, options_.learning_rate, it, options_.warmup, options_.iterations, &optimizer_);
+    step.losses = ReconstructionLosses(total, loss);
+    step.losses["real_windows"] = real_windows;
+    if (tune_encoder_) step.losses["anchor"] = anchored.item<double>();
+    if (options_.position_weight > 0) step.losses["positions"] = world.positions.item<double>();
+    if (options_.path_weight > 0) step.losses["path"] = world.path.item<double>();
+    return step;
+  }
+
+  // The end latent of the tuned encoder as `model` (the model's weights) stores it, its matrices
+  // rounded as they were, written to `path`; returns how far it moved from the one before.
+  double WriteEndLatent(const StateDict& model, const std::string& path) const {
+    at::NoGradGuard frozen;
+    const CausalTae tuned_tae(options_.tae, torch_impl::ToParameters(TaeEntries(model)));
+    at::Tensor mu, logvar;
+    tuned_tae.Encode(mean_pose_, &mu, &logvar);
+    const FloatArray end = torch_impl::ToArray(mu.reshape({1, options_.tae.latent_dim}));
+    WriteNpy(path, end.shape, end.values);
+    return (mu.reshape({-1}) - end_mu_.reshape({-1})).norm().item<double>();
+  }
+
+ private:
+  // The position and path terms of a step (undefined where their weight is 0).
+  struct WorldTerms {
+    at::Tensor positions, path;
+  };
+
+  // Encodes `batch` into `mu` and `logvar`: with gradients and the anchor term `anchored` when
+  // the encoder trains, frozen otherwise.
+  void Encode(const at::Tensor& batch, const std::vector<bool>& is_real, at::Tensor* mu,
+              at::Tensor* logvar, at::Tensor* anchored) const {
+    if (tune_encoder_) {
+      tae_.Encode(batch, mu, logvar);
+      *anchored = EncoderAnchorLoss(tae_, anchor_, batch, *mu, *logvar, is_real, mean_pose_,
+                                    end_mu_, end_logvar_);
+    } else {
+      at::NoGradGuard frozen;
+      tae_.Encode(batch, mu, logvar);
+    }
+  }
+
+  // Adds the weighted position term and then the path term (each where its weight is > 0) of
+  // the de-normalised `prediction` against `batch` to `trained`, and returns them.
+  WorldTerms AddWorldTerms(const at::Tensor& prediction, const at::Tensor& batch,
+                           at::Tensor* trained) const {
+    WorldTerms terms;
+    if (!(options_.position_weight > 0 || options_.path_weight > 0)) return terms;
+    const at::Tensor predicted = prediction * scale_ + offset_, truth = batch * scale_ + offset_;
+    if (options_.position_weight > 0) {
+      terms.positions = OptimalSigmaNll(WindowPositions(predicted), WindowPositions(truth));
+      *trained = *trained + options_.position_weight * terms.positions;
+    }
+    if (options_.path_weight > 0) {
+      terms.path = OptimalSigmaNll(WindowRootPath(predicted), WindowRootPath(truth));
+      *trained = *trained + options_.path_weight * terms.path;
+    }
+    return terms;
+  }
+
+  const DecoderTuningOptions& options_;
+  const bool tune_encoder_;
+  const TensorMap original_;
+  const CausalTae anchor_;
+  TensorMap all_;
+  const TensorMap tuned_;  // the decoder's entries, and the encoder's when it trains
+  AdamW optimizer_;
+  const CausalTae tae_;
+  at::Tensor mean_pose_, end_mu_, end_logvar_;  // [1, frames_per_latent, frame_dim], its latent
+  at::Tensor scale_, offset_;                   // [1, 1, frame_dim]: the data set's std, mean
+};
+
+// Writes the tuned entries back into `model` (each in the precision it was stored in) and the
+// model to `model_file`.
+void WriteTunedModel(const TensorMap& tuned, int64_t iterations, const fs::path& model_file,
+                     StateDict* model) {
+  for (const auto& [name, tensor] : torch_impl::ToStateDict(tuned)) {
+    TensorData& target = model->at(name);
+    target = target.dtype() == DType::kFloat16 ? torch_impl::ToFloat16(tensor) : tensor;
+  }
+  WriteSafetensors(model_file.string(), *model,
+                   {{"format", "kinema-trained"}, {"decoder_tuned", std::to_string(iterations)}});
+}
+
 }  // namespace
 
 TrainingResult TuneDecoder(const DecoderTuningOptions& options, const ProgressCallback& progress) {
   CheckOptions(options);
   ApplyTorchRuntime({options.threads});
-  const fs::path model_file = fs::path(options.work) / "model" / "model.safetensors";
-  if (!fs::exists(model_file)) {
-    throw std::runtime_error(model_file.string() +
-                             ": no trained model (run kinema_train ar first)");
-  }
+  const fs::path model_file = TrainedModelFile(options.work);
   TrainingSetOptions read;
   read.max_clips = options.max_clips;
   const TrainingSet data = ReadTrainingSet(options.dataset, read, options.tae.frame_dim);
-  const int64_t window = options.window, frame_dim = options.tae.frame_dim;
-  std::vector<const FloatArray*> clips;
-  for (const TrainingClip& clip : data.clips) {
-    if (clip.frames.dim(0) >= window) clips.push_back(&clip.frames);
-  }
+  const std::vector<const FloatArray*> clips = ClipsFillingWindow(data, options.window);
   if (clips.empty()) throw std::runtime_error(options.dataset + ": no clip fills a window");
-  const std::vector<FloatArray> real = ReadRealTrainingParts(options.real, data, window, frame_dim);
+  const std::vector<FloatArray> real =
+      ReadRealTrainingParts(options.real, data, options.window, options.tae.frame_dim);
 
   StateDict stored = ReadSafetensors(model_file.string());
-  StateDict tae_weights;
-  for (const auto& [name, tensor] : stored) {
-    if (name.rfind("tae.", 0) == 0) tae_weights.emplace(name, tensor);
-  }
+  const StateDict tae_weights = TaeEntries(stored);
   CheckWeights(tae_weights, CausalTae::ExpectedWeights(options.tae), model_file.string());
 
   const std::string dir = (fs::path(options.work) / "decoder").string();
   const nlohmann::json identity = DecoderIdentity(options);
   training::Checkpoint checkpoint;
   const bool resumed = training::ResumeRun(dir, identity, &checkpoint);
-  const bool tune_encoder = options.encoder_anchor > 0;
-  // The encoder as the AR model learnt its latents: the anchor of an encoder that trains.
-  const TensorMap original = torch_impl::ToParameters(tae_weights);
-  for (const auto& [name, tensor] : original) tensor.requires_grad_(false);
-  const CausalTae anchor(options.tae, original);
-  if (resumed) {
-    for (const auto& [name, tensor] : checkpoint.weights) tae_weights.at(name) = tensor;
-  }
-  TensorMap all = torch_impl::ToParameters(tae_weights);
-  TensorMap tuned;  // the decoder's entries, and the encoder's when it trains
-  for (auto& [name, tensor] : all) {
-    if (IsDecoderWeight(name) || tune_encoder) {
-      tuned.emplace(name, tensor);
-    } else {
-      tensor.requires_grad_(false);  // the encoder is frozen
-    }
-  }
-  AdamW optimizer(tuned, {0.9, 0.99, 1e-8, 0.0});
-  if (resumed) optimizer.Load(checkpoint.optimizer, checkpoint.iteration);
-  const CausalTae tae(options.tae, all);
-  // Four frames of the mean pose: their encoding is the model's end latent.
-  const at::Tensor mean_pose = at::zeros({1, options.tae.frames_per_latent(), frame_dim});
-  at::Tensor end_mu, end_logvar;
-  {
-    at::NoGradGuard frozen;
-    anchor.Encode(mean_pose, &end_mu, &end_logvar);
-  }
-
-  // The data set's statistics, which undo the normalisation for the position and path terms.
-  const at::Tensor scale = at::tensor(data.std).reshape({1, 1, frame_dim});
-  const at::Tensor offset = at::tensor(data.mean).reshape({1, 1, frame_dim});
+  DecoderTuning tuning(options, data, tae_weights, resumed ? &checkpoint : nullptr);
 
   TrainingResult result;
   result.resumed_from = checkpoint.iteration;
-  ProgressInterval reports;
+  training::ProgressInterval reports;
   for (int64_t it = checkpoint.iteration; it < options.iterations; ++it) {
-    std::mt19937_64 rng(torch_impl::IterationSeed(options.seed, it, 0));
-    at::Tensor batch = at::empty({options.batch, window, frame_dim});
-    std::vector<bool> is_real;
-    const int real_windows = DrawWindows(clips, real, options.real.share, rng, &batch, &is_real);
-    at::Tensor mu, logvar, anchored;
-    if (tune_encoder) {
-      tae.Encode(batch, &mu, &logvar);
-      anchored =
-          EncoderAnchorLoss(tae, anchor, batch, mu, logvar, is_real, mean_pose, end_mu, end_logvar);
-    } else {
-      at::NoGradGuard frozen;
-      tae.Encode(batch, &mu, &logvar);
-    }
-    const at::Tensor noise =
-        at::randn(mu.sizes(), torch_impl::IterationGenerator(options.seed, it, 1));
-    const at::Tensor z = mu + noise * at::exp(0.5 * logvar);
-    const at::Tensor prediction = tae.Decode(z);
-    const TaeLoss loss = ComputeLoss(batch, prediction, mu, logvar, options.root_weight);
-    at::Tensor trained = loss.reconstruction + options.root_weight * loss.root;
-    if (tune_encoder) trained = trained + loss.kl + options.encoder_anchor * anchored;
-    at::Tensor positions, path;
-    if (options.position_weight > 0 || options.path_weight > 0) {
-      const at::Tensor predicted = prediction * scale + offset, truth = batch * scale + offset;
-      if (options.position_weight > 0) {
-        positions = OptimalSigmaNll(WindowPositions(predicted), WindowPositions(truth));
-        trained = trained + options.position_weight * positions;
-      }
-      if (options.path_weight > 0) {
-        path = OptimalSigmaNll(WindowRootPath(predicted), WindowRootPath(truth));
-        trained = trained + options.path_weight * path;
-      }
-    }
-    const double total = trained.item<double>();
-    if (!std::isfinite(total)) {
-      throw std::runtime_error("kinema_train decoder: the loss is not finite at iteration " +
-                               std::to_string(it + 1) + "; the last checkpoint in " + dir +
-                               " is intact (try a lower learning rate)");
-    }
-    trained.backward();
-    const double lr = torch_impl::ScheduledLearningRate(options.learning_rate, it, options.warmup,
-                                                        options.iterations);
-    optimizer.Step(lr);
-    result.losses = {{"total", total},
-                     {"reconstruction", loss.reconstruction.item<double>()},
-                     {"root", loss.root.item<double>()},
-                     {"real_windows", real_windows}};
-    if (tune_encoder) result.losses["anchor"] = anchored.item<double>();
-    if (options.position_weight > 0) result.losses["positions"] = positions.item<double>();
-    if (options.path_weight > 0) result.losses["path"] = path.item<double>();
-    result.loss_history.push_back(total);
+    const training::StepResult step = tuning.Step(clips, real, it, dir);
+    result.losses = step.losses;
+    result.loss_history.push_back(step.losses.at("total"));
     reports.Add(result.losses);
     const int64_t done = it + 1;
-    if (done % options.checkpoint_every == 0 || done == options.iterations) {
-      training::Checkpoint save;
-      save.iteration = done;
-      save.weights = torch_impl::ToStateDict(tuned);
-      save.optimizer = torch_impl::ToStateDict(optimizer.State());
-      save.state_json = training::RunState("decoder", done, identity, result.losses);
-      training::WriteCheckpoint(dir, save);
+    if (training::IsDue(done, options.checkpoint_every, options.iterations)) {
+      training::WriteTrainingCheckpoint(dir, "decoder", done, identity, result.losses,
+                                        tuning.tuned(), tuning.optimizer());
     }
-    if (progress && (done % options.log_every == 0 || done == options.iterations)) {
-      reports.Report(progress, "decoder", done, options.iterations, lr);
+    if (progress && training::IsDue(done, options.log_every, options.iterations)) {
+      reports.Report(progress, "decoder", done, options.iterations, step.learning_rate);
     }
   }
 
-  // Back into the model, each tuned entry in the precision it was stored in.
-  for (const auto& [name, tensor] : torch_impl::ToStateDict(tuned)) {
-    TensorData& target = stored.at(name);
-    target = target.dtype() == DType::kFloat16 ? torch_impl::ToFloat16(tensor) : tensor;
-  }
-  WriteSafetensors(
-      model_file.string(), stored,
-      {{"format", "kinema-trained"}, {"decoder_tuned", std::to_string(options.iterations)}});
-  if (tune_encoder) {
-    // The end latent of the encoder as stored (its matrices rounded as they were).
-    StateDict shipped;
-    for (const auto& [name, tensor] : stored) {
-      if (name.rfind("tae.", 0) == 0) shipped.emplace(name, tensor);
-    }
-    at::NoGradGuard frozen;
-    const CausalTae tuned_tae(options.tae, torch_impl::ToParameters(shipped));
-    at::Tensor mu, logvar;
-    tuned_tae.Encode(mean_pose, &mu, &logvar);
-    const FloatArray end = torch_impl::ToArray(mu.reshape({1, options.tae.latent_dim}));
-    WriteNpy((fs::path(options.work) / "model" / "end_latent.npy").string(), end.shape, end.values);
-    result.losses["end_latent_shift"] =
-        (mu.reshape({-1}) - end_mu.reshape({-1})).norm().item<double>();
+  WriteTunedModel(tuning.tuned(), options.iterations, model_file, &stored);
+  if (options.encoder_anchor > 0) {
+    result.losses["end_latent_shift"] = tuning.WriteEndLatent(
+        stored, (fs::path(options.work) / "model" / "end_latent.npy").string());
   }
   result.iterations = std::max(options.iterations, checkpoint.iteration);
   result.output = model_file.string();
