@@ -27,6 +27,7 @@
 #include "model/sampling/sampling_presets.h"
 #include "model/torch/blas_info.h"
 #include "model/torch/torch_runtime.h"
+#include "msgs/runtime/program.h"
 
 namespace {
 
@@ -98,12 +99,7 @@ int main(int argc, char** argv) {
   app.add_option("--presets", preset_names, "presets to measure (default: all)");
   app.add_option("--repeats", repeats, "timed rounds per measurement (medians are reported)")
       ->check(CLI::PositiveNumber);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  try {
+  return kinema::msgs::RunProgram("fast_sampling_bench", app, argc, argv, [&] {
     std::vector<SamplingPreset> presets;
     if (preset_names.empty()) {
       presets = SamplingPresets();
@@ -185,8 +181,5 @@ int main(int argc, char** argv) {
     out["peak_rss_mib"] = ProcStatusMiB("VmHWM");
     std::printf("%s\n", out.dump(2).c_str());
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "fast_sampling_bench: %s\n", e.what());
-    return 1;
-  }
+  });
 }

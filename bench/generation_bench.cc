@@ -36,6 +36,7 @@
 #include "model/torch/blas_info.h"
 #include "model/torch/motionstreamer.h"
 #include "model/torch/torch_runtime.h"
+#include "msgs/runtime/program.h"
 
 namespace {
 
@@ -346,12 +347,7 @@ int main(int argc, char** argv) {
   app.add_option("--soak-streams", soak_streams, "streams of the real-time soak (0: skip)");
   app.add_option("--soak-seconds", soak_seconds, "length of the real-time soak, s")
       ->check(CLI::PositiveNumber);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  try {
+  return kinema::msgs::RunProgram("generation_bench", app, argc, argv, [&] {
     if (model_path.empty()) {
       const std::string configs = std::string(KINEMA_SOURCE_DIR) + "/assets/configs/";
       ModelConfig config =
@@ -418,8 +414,5 @@ int main(int argc, char** argv) {
     out["machine"]["load_average_at_end"] = LoadAverage();
     std::printf("%s\n", out.dump(2).c_str());
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "generation_bench: error: %s\n", e.what());
-    return 1;
-  }
+  });
 }

@@ -40,6 +40,7 @@
 #include "model/torch/blas_info.h"
 #include "model/torch/motionstreamer.h"
 #include "model/torch/torch_runtime.h"
+#include "msgs/runtime/program.h"
 
 namespace {
 
@@ -117,12 +118,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--full-run", full_run,
                  "latents of one continuous stream per thread count (0: skip)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  try {
+  return kinema::msgs::RunProgram("motionstreamer_bench", app, argc, argv, [&] {
     const ModelConfig config = LoadModelBundle(config_path).config;
     EnsureWeights(dir, config);
     const BenchFiles files = Files(dir);
@@ -221,8 +217,5 @@ int main(int argc, char** argv) {
     out["peak_rss_mib"] = ProcStatusMiB("VmHWM");
     std::printf("%s\n", out.dump(2).c_str());
     return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "motionstreamer_bench: %s\n", e.what());
-    return 1;
-  }
+  });
 }

@@ -307,7 +307,7 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     out["error"] = e.what();
     std::printf("%s\n", out.dump(2).c_str());
-    std::fprintf(stderr, "pipeline_bench: %s (the nodes' output: %s/launch.log)\n", e.what(),
+    std::fprintf(stderr, "pipeline_bench: error: %s (the nodes' output: %s/launch.log)\n", e.what(),
                  run_dir.c_str());
     return 1;
   }

@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
     benchmark::RunSpecifiedBenchmarks();
     benchmark::Shutdown();
   } catch (const std::exception& e) {
-    std::cerr << "sim_bench: " << e.what() << "\n";
+    std::cerr << "sim_bench: error: " << e.what() << "\n";
     return 1;
   }
   return 0;

@@ -313,7 +313,7 @@ int main(int argc, char** argv) {
       std::ofstream(o.out) << text;
     }
   } catch (const std::exception& e) {
-    std::cerr << "transport_latency: " << e.what() << "\n";
+    std::cerr << "transport_latency: error: " << e.what() << "\n";
     status = 1;
   }
   std::filesystem::remove_all(kinema::bench::IpcDirectory());
