@@ -1,3 +1,4 @@
+// The runtime library: Config, the logger, the shutdown signal and the heartbeat.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
