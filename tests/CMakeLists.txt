@@ -38,6 +38,7 @@ add_subdirectory(sim)
 add_subdirectory(nodes)
 add_subdirectory(launch)
 add_subdirectory(examples)
+add_subdirectory(faults)
 
 # The whole tree is clang-formatted (the committed .clang-format).
 add_test(NAME format COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR})
