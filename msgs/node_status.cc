@@ -48,6 +48,7 @@ std::string Encode(const NodeStatus& s) {
   w.StringMap("errors", s.last_errors);
   w.String("endpoint", s.endpoint);
   w.StringArray("topics", s.topics);
+  w.Uint("incarnation", s.incarnation);
   return w.Finish();
 }
 
@@ -90,6 +91,7 @@ NodeStatus DecodeNodeStatus(std::string_view bytes) {
   s.last_errors = r.StringMap("errors", kMaxEntries, kMaxErrorText);
   s.endpoint = r.String("endpoint", kMaxName);
   s.topics = r.StringVector("topics", kMaxEntries, kMaxName);
+  if (r.Find("incarnation") != nullptr) s.incarnation = r.Uint("incarnation");
   return s;
 }
 
@@ -103,6 +105,8 @@ std::string Encode(const SimReport& report) {
   w.Bool("passed", report.passed);
   w.DoubleMap("metrics", report.metrics);
   w.BoolMap("checks", report.checks);
+  if (!report.end_reason.empty()) w.String("end_reason", report.end_reason);
+  w.Uint("incarnation", report.incarnation);
   return w.Finish();
 }
 
@@ -117,6 +121,8 @@ SimReport DecodeSimReport(std::string_view bytes) {
   report.passed = r.Bool("passed");
   report.metrics = r.DoubleMap("metrics", kMaxEntries);
   report.checks = r.BoolMap("checks", kMaxEntries);
+  if (r.Find("end_reason") != nullptr) report.end_reason = r.String("end_reason", kMaxErrorText);
+  if (r.Find("incarnation") != nullptr) report.incarnation = r.Uint("incarnation");
   return report;
 }
 

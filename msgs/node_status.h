@@ -44,10 +44,11 @@ struct NodeStatus {
   std::map<std::string, std::string> last_errors;  // error kind -> its last message
   std::string endpoint;                            // where the node publishes (PUB endpoint)
   std::vector<std::string> topics;                 // topics it publishes there
+  uint64_t incarnation = 0;  // the process: random at its start (msgs/incarnation.h)
 };
 
 // Wire keys: type v node pid state uptime seq t_wall counters{received published dropped
-// decode_errors} errors endpoint topics.
+// decode_errors} errors endpoint topics incarnation.
 std::string Encode(const NodeStatus& status);
 NodeStatus DecodeNodeStatus(std::string_view bytes);
 
@@ -63,9 +64,13 @@ struct SimReport {
   bool passed = false;  // every check passed
   std::map<std::string, double> metrics;  // name -> value, units in the name ("max_penetration_m")
   std::map<std::string, bool> checks;     // check name -> passed
+  // Final report: why the stream ended ("end of stream", "producer lost: ...", "shutdown").
+  std::string end_reason;
+  uint64_t incarnation = 0;  // the publishing process (msgs/incarnation.h)
 };
 
-// Wire keys: type v stream seq t_wall frames final passed metrics checks.
+// Wire keys: type v stream seq t_wall frames final passed metrics checks [end_reason]
+// incarnation.
 std::string Encode(const SimReport& report);
 SimReport DecodeSimReport(std::string_view bytes);
 

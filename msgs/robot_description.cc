@@ -9,6 +9,7 @@ namespace kinema::msgs {
 namespace {
 
 constexpr size_t kMaxName = 256;
+constexpr size_t kMaxEndReason = 1024;
 
 }  // namespace
 
@@ -23,6 +24,7 @@ std::string Encode(const RobotDescription& d) {
   w.String("model_hash", d.model_hash);
   w.Uint("seq", d.seq);
   w.Int("t_wall", d.t_wall_ns);
+  w.Uint("incarnation", d.incarnation);
   return w.Finish();
 }
 
@@ -52,6 +54,7 @@ RobotDescription DecodeRobotDescription(std::string_view bytes) {
   d.model_hash = r.String("model_hash", kMaxName);
   d.seq = r.Uint("seq");
   d.t_wall_ns = r.Int("t_wall");
+  if (r.Find("incarnation") != nullptr) d.incarnation = r.Uint("incarnation");
   return d;
 }
 
@@ -71,6 +74,8 @@ std::string Encode(const RobotFrame& f) {
   w.Float("residual", f.residual);
   w.String("model_hash", f.model_hash);
   w.Bool("eos", f.end_of_stream);
+  if (!f.end_reason.empty()) w.String("end_reason", f.end_reason);
+  w.Uint("incarnation", f.incarnation);
   return w.Finish();
 }
 
@@ -101,6 +106,8 @@ RobotFrame DecodeRobotFrame(std::string_view bytes) {
   f.residual = r.Float("residual", /*finite=*/true);
   f.model_hash = r.String("model_hash", kMaxName);
   f.end_of_stream = r.Bool("eos");
+  if (r.Find("end_reason") != nullptr) f.end_reason = r.String("end_reason", kMaxEndReason);
+  if (r.Find("incarnation") != nullptr) f.incarnation = r.Uint("incarnation");
   return f;
 }
 

@@ -28,8 +28,9 @@ struct RobotDescription {
   // Hash of the model file (hex) the frames are computed for: a subscriber matches frames to
   // the description with it (RobotFrame::model_hash).
   std::string model_hash;
-  uint64_t seq = 0;       // re-publication counter
-  int64_t t_wall_ns = 0;  // when published, ns since the Unix epoch
+  uint64_t seq = 0;          // re-publication counter
+  int64_t t_wall_ns = 0;     // when published, ns since the Unix epoch
+  uint64_t incarnation = 0;  // the publishing process (see SmplFrame::incarnation)
 };
 
 // Wire keys: type v robot joints lower upper root_body axes model_hash seq t_wall.
@@ -56,10 +57,14 @@ struct RobotFrame {
   float residual = 0.0f;   // IK residual of this frame: RMS position error of the targets, m
   std::string model_hash;  // equals the RobotDescription::model_hash it was computed for
   bool end_of_stream = false;
+  // Why the stream ended, on its end-of-stream frame: the source's end_reason, or
+  // "producer lost: ..." when the source stream stopped without an end.
+  std::string end_reason;
+  uint64_t incarnation = 0;  // the publishing process (see SmplFrame::incarnation)
 };
 
 // Wire keys: type v stream seq source_seq frame t_mono t_wall source_t_mono root_pos root_rot
-// q qd residual model_hash eos.
+// q qd residual model_hash eos [end_reason] incarnation.
 std::string Encode(const RobotFrame& frame);
 // Throws DecodeError: q and qd of different lengths, NaN/Inf, a non-unit root quaternion.
 RobotFrame DecodeRobotFrame(std::string_view bytes);

@@ -9,6 +9,7 @@ namespace kinema::msgs {
 namespace {
 
 constexpr size_t kMaxStreamId = 256;
+constexpr size_t kMaxEndReason = 1024;
 constexpr float kQuaternionNormTolerance = 1e-3f;
 
 void CheckUnitQuaternions(const wire::Reader& r, std::string_view key, const float* q, int count) {
@@ -38,6 +39,8 @@ std::string Encode(const SmplFrame& f) {
   w.FloatArray("rot", f.local_rotations.data(), f.local_rotations.size());
   w.FloatArray("pos", f.joint_positions.data(), f.joint_positions.size());
   w.Bool("eos", f.end_of_stream);
+  if (!f.end_reason.empty()) w.String("end_reason", f.end_reason);
+  w.Uint("incarnation", f.incarnation);
   return w.Finish();
 }
 
@@ -63,6 +66,8 @@ SmplFrame DecodeSmplFrame(std::string_view bytes) {
   CheckUnitQuaternions(r, "rot", f.local_rotations.data(), kSmplJointCount);
   r.Floats("pos", f.joint_positions.data(), f.joint_positions.size(), true);
   f.end_of_stream = r.Bool("eos");
+  if (r.Find("end_reason") != nullptr) f.end_reason = r.String("end_reason", kMaxEndReason);
+  if (r.Find("incarnation") != nullptr) f.incarnation = r.Uint("incarnation");
   return f;
 }
 

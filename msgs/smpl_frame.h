@@ -33,9 +33,16 @@ struct SmplFrame {
   // [22][x, y, z]: global joint positions, world, m.
   std::array<float, 3 * kSmplJointCount> joint_positions{};
   bool end_of_stream = false;  // the last frame of the stream
+  // Why the stream ended, on its end-of-stream frame: empty for an end the client asked for or
+  // the motion reached, otherwise e.g. "replaced", "failed: ...", "shutdown".
+  std::string end_reason;
+  // The publishing process: random at its start (msgs/incarnation.h), so a subscriber tells a
+  // publisher's restart (seq starts again) from a gap. 0 when the sender did not say.
+  uint64_t incarnation = 0;
 };
 
-// Wire keys: type v stream seq frame segment t_mono t_wall fps root_pos root_rot rot pos eos.
+// Wire keys: type v stream seq frame segment t_mono t_wall fps root_pos root_rot rot pos eos
+// [end_reason] incarnation.
 std::string Encode(const SmplFrame& frame);
 // Throws DecodeError (msgs/decode_error.h): missing keys, wrong types or lengths, NaN/Inf,
 // quaternions whose norm is not 1 (±1e-3), a stream id longer than 256 bytes, a newer version.

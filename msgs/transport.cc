@@ -216,29 +216,6 @@ std::vector<ReceivedMessage> Subscriber::ReceiveLatest(std::chrono::milliseconds
   return newest;
 }
 
-// ---- SequenceTracker ------------------------------------------------------------------------
-
-SequenceTracker::Verdict SequenceTracker::Observe(const std::string& source, uint64_t seq) {
-  auto [it, inserted] = last_.try_emplace(source, seq);
-  if (inserted) return Verdict::kFirst;
-  const uint64_t last = it->second;
-  if (seq == last + 1) {
-    it->second = seq;
-    return Verdict::kInOrder;
-  }
-  if (seq > last + 1) {
-    lost_ += seq - last - 1;
-    it->second = seq;
-    return Verdict::kGap;
-  }
-  if (seq == 0) {
-    it->second = seq;
-    return Verdict::kRestart;
-  }
-  ++out_of_order_;
-  return Verdict::kDuplicateOrOld;
-}
-
 // ---- Command server and client --------------------------------------------------------------
 
 CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint,

@@ -8,7 +8,7 @@
 // Loss and back-pressure, as ZeroMQ behaves (the transport tests show each):
 //  * A publisher never blocks: when a subscriber's queue (send HWM + receive HWM, plus kernel
 //    buffers on tcp) is full, that subscriber loses messages; others are unaffected. Losses are
-//    counted by the subscriber from sequence numbers (SequenceTracker).
+//    counted by the subscriber from sequence numbers (msgs/loss_tracker.h).
 //  * The HWM does not bound latency over tcp for a slow reader (kernel buffers hold seconds of
 //    frames), and ZMQ_CONFLATE does not work with two-frame messages: a real-time consumer uses
 //    Subscriber::ReceiveLatest, which drains the queue and keeps the newest message per topic.
@@ -132,22 +132,6 @@ class Subscriber {
   uint64_t received_ = 0;
   uint64_t malformed_ = 0;
   uint64_t superseded_ = 0;
-};
-
-// Counts lost, duplicated and reordered messages from per-source sequence numbers.
-class SequenceTracker {
- public:
-  enum class Verdict { kFirst, kInOrder, kGap, kDuplicateOrOld, kRestart };
-  // `source` distinguishes independent sequences (e.g. the publisher's topic). A seq of 0 after
-  // higher ones is taken as a publisher restart, not a reordering.
-  Verdict Observe(const std::string& source, uint64_t seq);
-  uint64_t lost() const { return lost_; }                  // messages missing in gaps
-  uint64_t out_of_order() const { return out_of_order_; }  // duplicates and old messages
-
- private:
-  std::map<std::string, uint64_t> last_;
-  uint64_t lost_ = 0;
-  uint64_t out_of_order_ = 0;
 };
 
 // Request/reply server (a REP socket): one reply per request, in order.

@@ -35,6 +35,7 @@ struct InputCounters {
   uint64_t missing = 0;        // frame indices skipped between accepted frames (lost or dropped)
   uint64_t late = 0;           // streaming: arrived after their playout time (still validated)
   uint64_t overflow = 0;       // streaming: dropped by a full playout buffer (also in `missing`)
+  uint64_t first_frame = 0;    // the first frame index seen: a stream joined late starts above 0
 
   void Count(Rejection reason);
   uint64_t rejected() const;  // hash_mismatch + joint_count + non_finite + bad_quaternion +

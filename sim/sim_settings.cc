@@ -234,8 +234,8 @@ RenderSettings ReadRender(const Config& config) {
 }
 
 StreamSettings ReadStream(const Config& config) {
-  config.CheckKnownKeys(
-      "stream", {"realtime", "buffer_frames", "delay_s", "idle_timeout_s", "report_period_s"});
+  config.CheckKnownKeys("stream", {"realtime", "buffer_frames", "delay_s", "idle_timeout_s",
+                                   "report_period_s", "max_streams"});
   StreamSettings t;
   t.realtime = config.GetBool("stream.realtime", t.realtime);
   t.buffer_frames = IntIn(config, "stream.buffer_frames", t.buffer_frames, 1, 100000);
@@ -245,6 +245,7 @@ StreamSettings ReadStream(const Config& config) {
   RequirePositive(t.idle_timeout_s, "stream.idle_timeout_s");
   t.report_period_s = config.GetDouble("stream.report_period_s", t.report_period_s);
   RequirePositive(t.report_period_s, "stream.report_period_s");
+  t.max_streams = IntIn(config, "stream.max_streams", t.max_streams, 1, 1000);
   return t;
 }
 

@@ -141,6 +141,7 @@ struct StreamSettings {
   double delay_s = 0.1;          // playout delay after the first frame of a stream, s
   double idle_timeout_s = 3.0;   // a stream without frames for this long ends (final report)
   double report_period_s = 1.0;  // rolling SimReport period, s
+  int max_streams = 8;           // streams played at once; frames of further ones are dropped
 };
 
 struct NetworkSettings {

@@ -38,6 +38,7 @@ std::optional<Rejection> Validation::Add(const msgs::RobotFrame& frame) {
   // Missing: indices nobody sent (a rejected frame arrived, it is counted as rejected only).
   if (!has_seen_ || frame.frame > last_seen_) {
     if (has_seen_) input_.missing += frame.frame - last_seen_ - 1;
+    if (!has_seen_) input_.first_frame = frame.frame;
     has_seen_ = true;
     last_seen_ = frame.frame;
   }

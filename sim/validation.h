@@ -33,6 +33,9 @@ struct ValidationResult {
   std::string model_hash;  // the robot's hash
   double fps = 0.0;        // nominal frame rate used for frame times
   InputCounters input;
+  // Streaming: why the stream ended when not by its own end-of-stream frame without a reason
+  // (e.g. "producer lost: no frames for 3.0 s", "shutdown"); empty otherwise and for files.
+  std::string end_reason;
   KinematicSummary kinematic;
   std::optional<DynamicsSummary> dynamics;  // when dynamics.enabled
   std::optional<TrackingSummary> free;      // when physics.free

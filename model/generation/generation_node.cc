@@ -90,6 +90,7 @@ class GenerationNode {
         server_(node.zmq, config.command_endpoint, config.allow_remote),
         heartbeat_(
             "generation", {std::string(msgs::kSmplFrameTopic), msgs::StatusTopic("generation")},
+            node.incarnation,
             std::chrono::milliseconds(static_cast<int64_t>(config.heartbeat_period_s * 1000))),
         period_(std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double>(config.heartbeat_period_s))) {}
@@ -101,6 +102,7 @@ class GenerationNode {
     Beat(/*running=*/true);
     const auto sink = [&](msgs::SmplFrame& frame) {
       frame.seq = seq_++;
+      frame.incarnation = node_.incarnation;
       publisher_.Publish(msgs::kSmplFrameTopic, msgs::Encode(frame));
     };
     while (true) {

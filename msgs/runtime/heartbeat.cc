@@ -16,10 +16,11 @@ void NodeHealth::RecordError(std::string_view kind, std::string_view what) {
   last_errors[std::string(kind)] = std::string(what);
 }
 
-Heartbeat::Heartbeat(std::string node, std::vector<std::string> topics,
+Heartbeat::Heartbeat(std::string node, std::vector<std::string> topics, uint64_t incarnation,
                      std::chrono::milliseconds period)
     : start_(std::chrono::steady_clock::now()), last_(start_), period_(period) {
   status_.node = std::move(node);
+  status_.incarnation = incarnation;
   status_.pid = static_cast<uint32_t>(::getpid());
   status_.topics = std::move(topics);
   status_.topics.push_back(StatusTopic(status_.node));

@@ -24,7 +24,8 @@ struct NodeHealth {
 // Publishes NodeStatus on "<node>/status" every `period`.
 class Heartbeat {
  public:
-  Heartbeat(std::string node, std::vector<std::string> topics,
+  // `incarnation`: the node process's (NodeContext::incarnation), sent in every status.
+  Heartbeat(std::string node, std::vector<std::string> topics, uint64_t incarnation,
             std::chrono::milliseconds period = std::chrono::milliseconds(1000));
   // Publishes if `period` has passed since the last heartbeat (or none was sent yet); returns
   // whether it did. Call it from the node loop at least every `period`.

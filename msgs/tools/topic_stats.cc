@@ -7,18 +7,26 @@ namespace kinema::msgs {
 
 RateMeter::RateMeter(int64_t window_ns) : window_ns_(window_ns) {}
 
-void RateMeter::Add(int64_t receive_ns, std::optional<uint64_t> seq, const std::string& source) {
+void RateMeter::Add(int64_t receive_ns, const wire::Envelope* envelope, const std::string& source) {
   times_.push_back(receive_ns);
   ++total_;
-  if (seq) sequences_.Observe(source, *seq);
+  if (envelope == nullptr || !envelope->seq) return;
+  if (envelope->frame && !envelope->stream.empty()) {
+    const LossTracker::StreamPosition position{envelope->stream, *envelope->frame,
+                                               envelope->end_of_stream};
+    losses_.Observe(source, envelope->incarnation, *envelope->seq, &position);
+  } else {
+    losses_.Observe(source, envelope->incarnation, *envelope->seq);
+  }
 }
 
 RateStats RateMeter::Compute(int64_t now_ns) {
   while (!times_.empty() && times_.front() < now_ns - window_ns_) times_.pop_front();
   RateStats stats;
   stats.messages = times_.size();
-  stats.lost = sequences_.lost();
-  stats.out_of_order = sequences_.out_of_order();
+  stats.lost = losses_.lost();
+  stats.out_of_order = losses_.out_of_order();
+  stats.restarts = losses_.restarts();
   stats.total = total_;
   if (times_.size() < 2) return stats;
   double sum = 0.0, sum_sq = 0.0;

@@ -141,24 +141,24 @@ int RunTopicHz(zmq::context_t& context, const HzOptions& options, const StopRequ
       if (m->topic != options.topic) continue;
       try {
         const wire::Envelope envelope = wire::PeekEnvelope(m->body);
-        meter.Add(m->receive_mono_ns, envelope.seq, envelope.stream);
+        meter.Add(m->receive_mono_ns, &envelope, m->topic);
       } catch (const DecodeError&) {
         ++bad;
-        meter.Add(m->receive_mono_ns, std::nullopt, "");
+        meter.Add(m->receive_mono_ns, nullptr, m->topic);
       }
     }
     if (Clock::now() >= next_report) {
       next_report += std::chrono::seconds(1);
       const RateStats s = meter.Compute(MonotonicNs());
       char line[256];
-      std::snprintf(line, sizeof(line),
-                    "%s: %.2f Hz  interval %.2f ms (min %.2f, max %.2f, jitter %.2f)  window %llu"
-                    "  lost %llu  reordered %llu  total %llu\n",
-                    options.topic.c_str(), s.rate_hz, s.mean_interval_ms, s.min_interval_ms,
-                    s.max_interval_ms, s.jitter_ms, static_cast<unsigned long long>(s.messages),
-                    static_cast<unsigned long long>(s.lost),
-                    static_cast<unsigned long long>(s.out_of_order),
-                    static_cast<unsigned long long>(s.total));
+      std::snprintf(
+          line, sizeof(line),
+          "%s: %.2f Hz  interval %.2f ms (min %.2f, max %.2f, jitter %.2f)  window %llu"
+          "  lost %llu  reordered %llu  restarts %llu  total %llu\n",
+          options.topic.c_str(), s.rate_hz, s.mean_interval_ms, s.min_interval_ms,
+          s.max_interval_ms, s.jitter_ms, static_cast<unsigned long long>(s.messages),
+          static_cast<unsigned long long>(s.lost), static_cast<unsigned long long>(s.out_of_order),
+          static_cast<unsigned long long>(s.restarts), static_cast<unsigned long long>(s.total));
       out << (s.total == 0 ? options.topic + ": no messages yet\n" : std::string(line));
       out.flush();
     }

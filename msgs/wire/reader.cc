@@ -174,6 +174,17 @@ Envelope PeekEnvelope(std::string_view bytes) {
       stream->via.str.size <= kMaxKeySize) {
     envelope.stream.assign(stream->via.str.ptr, stream->via.str.size);
   }
+  const msgpack::object* incarnation = FindIn(root.via.map, "incarnation");
+  if (incarnation != nullptr && incarnation->type == msgpack::type::POSITIVE_INTEGER) {
+    envelope.incarnation = incarnation->via.u64;
+  }
+  const msgpack::object* frame = FindIn(root.via.map, "frame");
+  if (frame != nullptr && frame->type == msgpack::type::POSITIVE_INTEGER) {
+    envelope.frame = frame->via.u64;
+  }
+  const msgpack::object* eos = FindIn(root.via.map, "eos");
+  envelope.end_of_stream =
+      eos != nullptr && eos->type == msgpack::type::BOOLEAN && eos->via.boolean;
   return envelope;
 }
 

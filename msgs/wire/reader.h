@@ -21,10 +21,13 @@ namespace kinema::msgs::wire {
 
 // The envelope every message carries, plus the common fields tools look at.
 struct Envelope {
-  std::string type;             // "type" tag, e.g. "smpl_frame"
-  uint64_t version = 0;         // "v", the schema's major version
-  std::optional<uint64_t> seq;  // "seq" when present and a non-negative integer
-  std::string stream;           // "stream" when present and a string, else ""
+  std::string type;               // "type" tag, e.g. "smpl_frame"
+  uint64_t version = 0;           // "v", the schema's major version
+  std::optional<uint64_t> seq;    // "seq" when present and a non-negative integer
+  std::string stream;             // "stream" when present and a string, else ""
+  uint64_t incarnation = 0;       // "incarnation" when present and a non-negative integer
+  std::optional<uint64_t> frame;  // "frame" when present and a non-negative integer
+  bool end_of_stream = false;     // "eos" when present and true
 };
 
 // Reads only the envelope of any message (for tools). Throws DecodeError.

@@ -766,6 +766,7 @@ void WriteFrame(const RetargetModel& model, const RetargetData& data, const msgs
   out->t_wall_ns = frame.t_wall_ns;
   out->source_t_mono_ns = frame.t_mono_ns;
   out->end_of_stream = frame.end_of_stream;
+  out->end_reason = frame.end_reason;
   out->model_hash = robot.hash();
   const int r = robot.root_qpos_address();
   for (int k = 0; k < 3; ++k) out->root_position[k] = static_cast<float>(d->qpos[r + k]);

@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "msgs/clock.h"
 #include "msgs/decode_error.h"
@@ -57,8 +59,11 @@ RetargetNodeConfig ParseNodeConfig(const msgs::Config& config, const std::string
 }
 
 RetargetNode::RetargetNode(const RetargetModel& model, RetargetNodeConfig config,
-                           std::shared_ptr<spdlog::logger> logger)
-    : model_(model), config_(std::move(config)), logger_(std::move(logger)) {}
+                           std::shared_ptr<spdlog::logger> logger, uint64_t incarnation)
+    : model_(model),
+      config_(std::move(config)),
+      logger_(std::move(logger)),
+      incarnation_(incarnation) {}
 
 void RetargetNode::CountGap(const std::string& what, uint64_t lost) {
   ++gaps_;
@@ -79,11 +84,17 @@ void RetargetNode::Handle(const msgs::ReceivedMessage& message, msgs::Publisher&
     logger_->warn("dropped a message on {}: {}", message.topic, e.what());
     return;
   }
-  const msgs::SequenceTracker::Verdict verdict =
-      sequence_.Observe(std::string(msgs::kSmplFrameTopic), frame.seq);
-  if (verdict == msgs::SequenceTracker::Verdict::kGap) {
-    const uint64_t lost = sequence_.lost() - seq_lost_counted_;
-    seq_lost_counted_ = sequence_.lost();
+  const msgs::LossTracker::StreamPosition position{frame.stream, frame.frame, frame.end_of_stream};
+  const msgs::LossTracker::Verdict verdict =
+      losses_.Observe(std::string(msgs::kSmplFrameTopic), frame.incarnation, frame.seq, &position);
+  if (verdict == msgs::LossTracker::Verdict::kRestart) {
+    health_.RecordError("restart", "the motion/smpl publisher restarted (incarnation " +
+                                       std::to_string(frame.incarnation) + ")");
+    logger_->warn("the motion/smpl publisher restarted");
+  }
+  if (losses_.lost() > seq_lost_counted_) {
+    const uint64_t lost = losses_.lost() - seq_lost_counted_;
+    seq_lost_counted_ = losses_.lost();
     health_.counters.dropped += lost;
     CountGap("motion/smpl seq jumped to " + std::to_string(frame.seq) + ": " +
                  std::to_string(lost) + " messages lost",
@@ -113,6 +124,16 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
   try {
     const Clock::time_point now = Clock::now();
     auto it = streams_.find(frame.stream);
+    if (it != streams_.end() && frame.frame == 0 && it->second.next_frame > 0) {
+      // Frame 0 again: the old stream is over (its producer restarted, or the id was started
+      // anew) and this is a new one.
+      EndStream(it->first, it->second,
+                frame.incarnation != it->second.source_incarnation ? "producer lost: it restarted"
+                                                                   : "replaced",
+                publisher);
+      streams_.erase(it);
+      it = streams_.end();
+    }
     if (it == streams_.end()) {
       if (static_cast<int>(streams_.size()) >= config_.max_streams) {
         ++health_.counters.dropped;
@@ -133,6 +154,8 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
     }
     Stream& stream = it->second;
     stream.last_seen = now;
+    stream.source_incarnation = frame.incarnation;
+    stream.fps = frame.fps;
     if (frame.frame > stream.next_frame && !config_.latest_only) {
       const uint64_t missing = frame.frame - stream.next_frame;
       const std::string what = "stream \"" + frame.stream + "\": frames " +
@@ -147,8 +170,10 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
     }
     stream.next_frame = std::max(stream.next_frame, frame.frame + 1);
     stream.lost_at_last_frame = seq_lost_counted_;
-    const RetargetResult result = stream.retargeter->Push(
-        frame, [&](const RetargetedFrame& ready) { PublishFrame(ready, publisher); });
+    const RetargetResult result = stream.retargeter->Push(frame, [&](const RetargetedFrame& ready) {
+      PublishFrame(ready, publisher);
+      stream.last_published = out_;
+    });
     if (result.status == RetargetStatus::kInvalidInput) {
       ++health_.counters.dropped;
       health_.RecordError("invalid", "stream \"" + frame.stream + "\" frame " +
@@ -158,6 +183,9 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
     }
     if (frame.end_of_stream) {
       logger_->info("stream \"{}\" ended at frame {}", frame.stream, frame.frame);
+      if (result.status == RetargetStatus::kInvalidInput) {
+        EndStream(it->first, stream, frame.end_reason, publisher);  // its end must still go out
+      }
       streams_.erase(it);
     }
   } catch (const std::exception& e) {  // nothing in a frame may stop the node
@@ -172,9 +200,14 @@ void RetargetNode::PublishFrame(const RetargetedFrame& ready, msgs::Publisher& p
     health_.RecordError("solver", ready.result.reason);
   }
   out_ = ready.frame;
-  out_.seq = published_frames_;
-  out_.t_mono_ns = Nanoseconds(Clock::now());
-  if (publisher.Publish(msgs::kRobotFrameTopic, msgs::Encode(out_))) {
+  Publish(out_, publisher);
+}
+
+void RetargetNode::Publish(msgs::RobotFrame& frame, msgs::Publisher& publisher) {
+  frame.seq = published_frames_;
+  frame.t_mono_ns = Nanoseconds(Clock::now());
+  frame.incarnation = incarnation_;
+  if (publisher.Publish(msgs::kRobotFrameTopic, msgs::Encode(frame))) {
     ++published_frames_;
     ++health_.counters.published;
   } else {
@@ -182,9 +215,32 @@ void RetargetNode::PublishFrame(const RetargetedFrame& ready, msgs::Publisher& p
   }
 }
 
+void RetargetNode::EndStream(const std::string& id, Stream& stream, const std::string& reason,
+                             msgs::Publisher& publisher) {
+  stream.retargeter->Flush([&](const RetargetedFrame& ready) {
+    PublishFrame(ready, publisher);
+    stream.last_published = out_;
+  });
+  if (!stream.last_published || stream.last_published->end_of_stream) return;
+  // The last pose once more, one frame later, still: the end the source never sent.
+  msgs::RobotFrame end = *stream.last_published;
+  end.frame += 1;
+  end.t_wall_ns += static_cast<int64_t>(std::llround(1e9 / stream.fps));
+  std::fill(end.joint_velocities.begin(), end.joint_velocities.end(), 0.0f);
+  end.end_of_stream = true;
+  end.end_reason = reason;
+  Publish(end, publisher);
+  ++streams_ended_here_;
+  health_.counters.extra["streams_ended_here"] = streams_ended_here_;
+  logger_->warn("stream \"{}\" ended here at frame {}: {}", id, end.frame, reason);
+}
+
 void RetargetNode::FlushStreams(msgs::Publisher& publisher) {
   for (auto& [id, stream] : streams_) {
-    stream.retargeter->Flush([&](const RetargetedFrame& ready) { PublishFrame(ready, publisher); });
+    stream.retargeter->Flush([&](const RetargetedFrame& ready) {
+      PublishFrame(ready, publisher);
+      stream.last_published = out_;
+    });
   }
 }
 
@@ -194,8 +250,10 @@ void RetargetNode::ExpireStreams(Clock::time_point now, msgs::Publisher& publish
       const size_t held = it->second.retargeter->held();
       logger_->info("stream \"{}\" timed out{}", it->first,
                     held > 0 ? " (its " + std::to_string(held) + " held frames published)" : "");
-      it->second.retargeter->Flush(
-          [&](const RetargetedFrame& ready) { PublishFrame(ready, publisher); });
+      char reason[96];
+      std::snprintf(reason, sizeof(reason), "producer lost: no frames for %.1f s",
+                    config_.stream_timeout_s);
+      EndStream(it->first, it->second, reason, publisher);
       it = streams_.erase(it);
     } else {
       ++it;
@@ -220,6 +278,7 @@ int RunRetargetNode(const msgs::NodeContext& node_context, const RetargetModel& 
   msgs::Subscriber subscriber(context, sub_options);
 
   msgs::RobotDescription description = model.robot().Describe();
+  description.incarnation = node_context.incarnation;
   const auto publish_description = [&] {
     description.t_wall_ns = msgs::WallNs();
     publisher.PublishLatched(msgs::kRobotDescriptionTopic, msgs::Encode(description));
@@ -228,8 +287,8 @@ int RunRetargetNode(const msgs::NodeContext& node_context, const RetargetModel& 
   publish_description();
   msgs::Heartbeat heartbeat(
       "retarget", {std::string(msgs::kRobotDescriptionTopic), std::string(msgs::kRobotFrameTopic)},
-      Milliseconds(config.heartbeat_period_s));
-  RetargetNode node(model, config, logger);
+      node_context.incarnation, Milliseconds(config.heartbeat_period_s));
+  RetargetNode node(model, config, logger, node_context.incarnation);
   logger->info("robot {} ({} joints, hash {}) on {}; motion/smpl from {}; mode {}",
                model.robot().name(), model.robot().joints().size(), model.robot().hash(),
                publisher.endpoint(), msgs::Join(config.input_endpoints),

@@ -4,12 +4,15 @@
 #include <condition_variable>
 #include <cstdio>
 #include <deque>
+#include <filesystem>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "msgs/clock.h"
 #include "msgs/decode_error.h"
+#include "msgs/loss_tracker.h"
 #include "msgs/runtime/heartbeat.h"
 #include "msgs/topics.h"
 #include "sim/motion_file.h"
@@ -52,7 +55,9 @@ std::string FailedChecks(const Verdict& verdict) {
 // Writes finished streams' report files on its own thread, with its own renderer.
 class ReportWorker {
  public:
-  ReportWorker(const SimRobot& robot, spdlog::logger& log) : robot_(robot), log_(log) {
+  // At most `max_pending` reports wait to be written; more are skipped with a warning.
+  ReportWorker(const SimRobot& robot, spdlog::logger& log, size_t max_pending)
+      : robot_(robot), log_(log), max_pending_(max_pending) {
     thread_ = std::thread([this] { Loop(); });
   }
   ~ReportWorker() {
@@ -69,7 +74,7 @@ class ReportWorker {
   void Submit(ValidationResult result, Verdict verdict, std::string dir) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      if (jobs_.size() >= kMaxPending) {
+      if (jobs_.size() >= max_pending_) {
         log_.warn("report files for stream \"{}\" skipped: {} reports are still being written",
                   result.stream, jobs_.size());
         return;
@@ -80,7 +85,6 @@ class ReportWorker {
   }
 
  private:
-  static constexpr size_t kMaxPending = 4;
   struct Job {
     ValidationResult result;
     Verdict verdict;
@@ -121,6 +125,7 @@ class ReportWorker {
 
   const SimRobot& robot_;
   spdlog::logger& log_;
+  const size_t max_pending_;
   std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<Job> jobs_;
@@ -130,30 +135,60 @@ class ReportWorker {
 
 // One stream in progress.
 struct ActiveStream {
-  ActiveStream(const SimRobot& robot, const std::string& id)
+  ActiveStream(const SimRobot& robot, const std::string& id, std::string report_dir)
       : validation(robot, id, Validation::Mode::kImmediate),
-        player(robot.settings().stream, robot.settings().robot.fps) {}
+        player(robot.settings().stream, robot.settings().robot.fps),
+        report_dir(std::move(report_dir)) {}
   Validation validation;
   StreamPlayer player;
+  std::string report_dir;  // where its final report goes ("" without output_dir)
   double last_arrival_s = 0.0;
   double next_report_s = 0.0;
   bool eos_received = false;
   bool eos_played = false;
   bool first_applied = false;
+  bool warned_hash = false;
+  std::string end_reason;  // the end-of-stream frame's
+};
+
+// Report folders, one per stream that played, never reused: "<stream>", then "<stream>+2", ...
+// ('+' is not in the stream id alphabet). Folders already on disk count as used, so a restarted
+// node does not overwrite its predecessor's reports either.
+class ReportFolders {
+ public:
+  explicit ReportFolders(std::string root) : root_(std::move(root)) {}
+  std::string Next(const std::string& stream) {
+    if (root_.empty()) return "";
+    const std::string base = root_ + "/" + FolderName(stream);
+    std::string dir = base;
+    for (int n = 2; used_.count(dir) > 0 || std::filesystem::exists(dir); ++n) {
+      dir = base + "+" + std::to_string(n);
+    }
+    used_.insert(dir);
+    return dir;
+  }
+
+ private:
+  std::string root_;
+  std::set<std::string> used_;
 };
 
 class SimNode {
  public:
-  SimNode(zmq::context_t& context, const SimRobot& robot, spdlog::logger& log)
+  SimNode(const msgs::NodeContext& node, const SimRobot& robot)
       : robot_(robot),
         settings_(robot.settings()),
-        log_(log),
-        publisher_(context, {settings_.network.pub_endpoint, settings_.network.allow_remote}),
-        subscriber_(context, {{settings_.network.retarget_endpoint},
-                              {std::string(msgs::kRobotFrameTopic),
-                               std::string(msgs::kRobotDescriptionTopic)}}),
-        heartbeat_("sim", {std::string(msgs::kSimReportTopic)}) {
-    if (!settings_.output_dir.empty()) worker_ = std::make_unique<ReportWorker>(robot, log);
+        log_(*node.log),
+        incarnation_(node.incarnation),
+        publisher_(node.zmq, {settings_.network.pub_endpoint, settings_.network.allow_remote}),
+        subscriber_(node.zmq, {{settings_.network.retarget_endpoint},
+                               {std::string(msgs::kRobotFrameTopic),
+                                std::string(msgs::kRobotDescriptionTopic)}}),
+        heartbeat_("sim", {std::string(msgs::kSimReportTopic)}, node.incarnation),
+        folders_(settings_.output_dir) {
+    if (!settings_.output_dir.empty()) {
+      worker_ = std::make_unique<ReportWorker>(robot, log_, 2 * settings_.stream.max_streams + 4);
+    }
   }
 
   void Run(msgs::ShutdownSignal& shutdown) {
@@ -164,9 +199,9 @@ class SimNode {
     while (!shutdown.Requested()) {
       const double now = msgs::MonotonicSeconds(Clock::now());
       double wait = 0.05;
-      if (stream_) {
-        wait = std::min(wait, stream_->player.TimeToNext(now));
-        wait = std::min(wait, std::max(0.0, stream_->next_report_s - now));
+      for (const auto& [id, stream] : streams_) {
+        wait = std::min(wait, stream->player.TimeToNext(now));
+        wait = std::min(wait, std::max(0.0, stream->next_report_s - now));
       }
       zmq::pollitem_t items[3] = {{subscriber_.socket().handle(), 0, ZMQ_POLLIN, 0},
                                   {publisher_.socket().handle(), 0, ZMQ_POLLIN, 0},
@@ -177,12 +212,14 @@ class SimNode {
       Play(msgs::MonotonicSeconds(Clock::now()));
       heartbeat_.MaybePublish(publisher_, msgs::NodeState::kRunning, health_);
     }
-    if (stream_) Finish("shutdown");
+    while (!streams_.empty()) Finish(streams_.begin(), "shutdown");
     heartbeat_.PublishNow(publisher_, msgs::NodeState::kStopping, health_);
     worker_.reset();  // waits for report files being written
   }
 
  private:
+  using Streams = std::map<std::string, std::unique_ptr<ActiveStream>>;
+
   void Receive() {
     for (int i = 0; i < 10000; ++i) {
       std::optional<msgs::ReceivedMessage> message =
@@ -228,32 +265,75 @@ class SimNode {
       frame = msgs::DecodeRobotFrame(message.body);
     } catch (const msgs::DecodeError& e) {
       health_.RecordDecodeError(message.topic, e.what());
-      if (stream_) ++stream_->validation.input().decode_errors;
+      // Whose it was cannot be read; with one stream playing it is that one's.
+      if (streams_.size() == 1) ++streams_.begin()->second->validation.input().decode_errors;
       log_.warn("dropped an undecodable robot frame: {}", e.what());
       return;
     }
-    const uint64_t lost_before = sequence_.lost();
-    sequence_.Observe(message.topic, frame.seq);
-    health_.counters.dropped += sequence_.lost() - lost_before;  // lost on the way
-    if (stream_ && frame.stream != stream_->validation.stream()) Finish("a new stream started");
-    if (!stream_) {
-      stream_ = std::make_unique<ActiveStream>(robot_, frame.stream);
-      stream_->next_report_s = now + settings_.stream.report_period_s;
-      log_.info("stream \"{}\" started", frame.stream);
-    }
-    if (!robot_.AcceptsHash(frame.model_hash) && !warned_hash_) {
-      warned_hash_ = true;
+    CountLosses(message.topic, frame);
+    auto it = streams_.find(frame.stream);
+    if (it == streams_.end()) it = Begin(frame, now);
+    if (it == streams_.end()) return;
+    ActiveStream& s = *it->second;
+    if (!robot_.AcceptsHash(frame.model_hash) && !s.warned_hash) {
+      s.warned_hash = true;
       log_.error("frames of stream \"{}\" are for model {}, not {} ({}): rejected", frame.stream,
                  frame.model_hash, robot_.robot().name(), robot_.robot().hash());
     }
-    stream_->last_arrival_s = now;
-    stream_->eos_received = stream_->eos_received || frame.end_of_stream;
-    stream_->player.Push(std::move(frame), now, &stream_->validation.input());
+    s.last_arrival_s = now;
+    if (frame.end_of_stream) {
+      s.eos_received = true;
+      s.end_reason = frame.end_reason;
+    }
+    s.player.Push(std::move(frame), now, &s.validation.input());
+  }
+
+  void CountLosses(const std::string& topic, const msgs::RobotFrame& frame) {
+    const uint64_t lost_before = losses_.lost();
+    const msgs::LossTracker::StreamPosition position{frame.stream, frame.frame,
+                                                     frame.end_of_stream};
+    if (losses_.Observe(topic, frame.incarnation, frame.seq, &position) ==
+        msgs::LossTracker::Verdict::kRestart) {
+      health_.RecordError("restart", "the robot/frame publisher restarted");
+      log_.warn("the robot/frame publisher restarted");
+    }
+    health_.counters.dropped += losses_.lost() - lost_before;  // lost on the way
+  }
+
+  // A frame of a stream not playing: a new stream, unless it belongs to one that has ended.
+  Streams::iterator Begin(const msgs::RobotFrame& frame, double now) {
+    auto ended = ended_.find(frame.stream);
+    if (ended != ended_.end() && frame.frame != 0) {
+      ++health_.counters.dropped;
+      health_.counters.extra["frames_after_end"] += 1;
+      health_.RecordError("late", "frame " + std::to_string(frame.frame) + " of stream \"" +
+                                      frame.stream + "\" came after the stream ended (" +
+                                      ended->second + "): dropped");
+      return streams_.end();
+    }
+    if (static_cast<int>(streams_.size()) >= settings_.stream.max_streams) {
+      ++health_.counters.dropped;
+      health_.RecordError("streams", "frame of stream \"" + frame.stream +
+                                         "\" dropped: " + std::to_string(streams_.size()) +
+                                         " streams play already (stream.max_streams)");
+      return streams_.end();
+    }
+    if (ended != ended_.end()) ended_.erase(ended);
+    auto stream = std::make_unique<ActiveStream>(robot_, frame.stream, folders_.Next(frame.stream));
+    stream->next_report_s = now + settings_.stream.report_period_s;
+    log_.info("stream \"{}\" started at frame {}", frame.stream, frame.frame);
+    return streams_.emplace(frame.stream, std::move(stream)).first;
   }
 
   void Play(double now) {
-    if (!stream_) return;
-    ActiveStream& s = *stream_;
+    for (auto it = streams_.begin(); it != streams_.end();) {
+      const std::optional<std::string> end = PlayOne(*it->second, now);
+      it = end ? Finish(it, *end) : std::next(it);
+    }
+  }
+
+  // Plays what is due; the reason the stream ends, if it does.
+  std::optional<std::string> PlayOne(ActiveStream& s, double now) {
     while (std::optional<msgs::RobotFrame> frame = s.player.Pop(now, &s.validation.input())) {
       const bool eos = frame->end_of_stream;
       if (const std::optional<Rejection> r = s.validation.Add(*frame)) {
@@ -270,22 +350,23 @@ class SimNode {
         break;
       }
     }
-    if (s.eos_played) {
-      Finish("end of stream");
-      return;
-    }
+    if (s.eos_played) return s.end_reason;
     if (now >= s.next_report_s) {
-      PublishReport(false);
+      PublishReport(s, false);
       s.next_report_s = now + settings_.stream.report_period_s;
     }
     if (s.player.empty() && now - s.last_arrival_s > settings_.stream.idle_timeout_s) {
-      Finish("no frames for " + std::to_string(settings_.stream.idle_timeout_s) + " s");
+      char reason[96];
+      std::snprintf(reason, sizeof(reason), "producer lost: no frames for %.1f s",
+                    settings_.stream.idle_timeout_s);
+      return std::string(reason);
     }
+    return std::nullopt;
   }
 
-  // When the current stream's first frame was applied, on the host's steady clock (the same
-  // clock the other nodes stamp t_mono with): a client that sent the prompt at T measures
-  // prompt -> first robot frame in the simulation as first_frame_applied_t_mono_ns - T.
+  // When a stream's first frame was applied, on the host's steady clock (the same clock the
+  // other nodes stamp t_mono with): a client that sent the prompt at T measures prompt -> first
+  // robot frame in the simulation as first_frame_applied_t_mono_ns - T.
   void NoteFirstApplied(const msgs::RobotFrame& frame) {
     auto& extra = health_.counters.extra;
     extra["streams_applied"] += 1;
@@ -297,47 +378,53 @@ class SimNode {
     heartbeat_.PublishNow(publisher_, msgs::NodeState::kRunning, health_);
   }
 
-  void PublishReport(bool final) {
-    const ValidationResult result = stream_->validation.Result();
+  void PublishReport(ActiveStream& s, bool final) {
+    ValidationResult result = s.validation.Result();
+    result.end_reason = final ? s.end_reason : "";
     const Verdict verdict = Judge(result, settings_.checks);
-    const msgs::SimReport report =
-        MakeSimReport(result, verdict, final, report_seq_++, msgs::WallNs());
+    msgs::SimReport report = MakeSimReport(result, verdict, final, report_seq_++, msgs::WallNs());
+    report.incarnation = incarnation_;
     publisher_.Publish(msgs::kSimReportTopic, msgs::Encode(report));
     ++health_.counters.published;
-    if (final) {
-      log_.info("stream \"{}\" {}: {} frames, {}", result.stream, verdict.passed ? "PASS" : "FAIL",
-                result.input.accepted, verdict.passed ? "all checks passed" : "failed checks:");
-      if (!verdict.passed) log_.info("\n{}", FailedChecks(verdict));
-      if (worker_) {
-        worker_->Submit(result, verdict, settings_.output_dir + "/" + FolderName(result.stream));
-      }
-    }
+    if (!final) return;
+    log_.info("stream \"{}\" {}: {} frames, {}", result.stream, verdict.passed ? "PASS" : "FAIL",
+              result.input.accepted, verdict.passed ? "all checks passed" : "failed checks:");
+    if (!verdict.passed) log_.info("\n{}", FailedChecks(verdict));
+    if (worker_) worker_->Submit(std::move(result), verdict, s.report_dir);
   }
 
-  void Finish(const std::string& why) {
-    ActiveStream& s = *stream_;
-    // Frames still waiting are validated now: the stream is over.
+  // Ends a stream once: its waiting frames validated, the final report, and its id remembered so
+  // that late frames are not taken for a new stream.
+  Streams::iterator Finish(Streams::iterator it, const std::string& why) {
+    ActiveStream& s = *it->second;
     while (std::optional<msgs::RobotFrame> frame = s.player.PopAny()) {
       if (s.validation.Add(*frame)) ++health_.counters.dropped;
     }
-    log_.info("stream \"{}\" ended ({})", s.validation.stream(), why);
-    PublishReport(true);
-    stream_.reset();
-    warned_hash_ = false;
+    s.end_reason = why;
+    log_.info("stream \"{}\" ended ({})", it->first, why.empty() ? "end of stream" : why);
+    PublishReport(s, true);
+    if (ended_.size() >= kMaxEndedStreams) ended_.erase(ended_.begin());
+    ended_[it->first] = why.empty() ? "end of stream" : why;
+    health_.counters.extra["streams_ended"] += 1;
+    return streams_.erase(it);
   }
+
+  static constexpr size_t kMaxEndedStreams = 4096;  // ended stream ids remembered
 
   const SimRobot& robot_;
   const SimSettings& settings_;
   spdlog::logger& log_;
+  const uint64_t incarnation_;
   msgs::Publisher publisher_;
   msgs::Subscriber subscriber_;
   msgs::Heartbeat heartbeat_;
   msgs::NodeHealth health_;
-  msgs::SequenceTracker sequence_;
-  std::unique_ptr<ActiveStream> stream_;
+  msgs::LossTracker losses_;
+  Streams streams_;
+  std::map<std::string, std::string> ended_;  // stream id -> why it ended
+  ReportFolders folders_;
   std::unique_ptr<ReportWorker> worker_;
   std::string last_description_hash_;
-  bool warned_hash_ = false;
   uint64_t report_seq_ = 0;
 };
 
@@ -399,7 +486,7 @@ int RunValidate(const SimRobot& robot, const ValidateOptions& options, std::ostr
 int RunSimNode(const msgs::NodeContext& node, const SimRobot& robot) {
   std::unique_ptr<SimNode> sim;
   try {
-    sim = std::make_unique<SimNode>(node.zmq, robot, *node.log);
+    sim = std::make_unique<SimNode>(node, robot);
   } catch (const std::exception& e) {
     node.log->error("cannot start: {}", e.what());
     return 1;

@@ -1,14 +1,17 @@
 // The sim node's two ways of running, behind the thin main nodes/sim_main.cc:
 //
 //  * RunSimNode (streaming): subscribes to robot/frame and the latched robot/description on the
-//    retarget endpoint, plays each stream in real time (StreamPlayer) through a Validation, and
-//    publishes SimReport on sim/report (rolling every stream.report_period_s, and a final one
-//    at the end of the stream: its eos frame, a frame of another stream, stream.idle_timeout_s
-//    without frames, or shutdown), plus the NodeStatus heartbeat on sim/status, all on
-//    network.pub_endpoint. A malformed message or a frame for another robot is counted
-//    (NodeStatus counters, the report's input metrics) and dropped, never fatal. With
-//    output_dir set, each finished stream's report files go to <output_dir>/<stream>/, written
-//    by a helper thread (with its own renderer) so the node keeps receiving.
+//    retarget endpoint, plays each stream (up to stream.max_streams at once) in real time
+//    (StreamPlayer) through a Validation of its own, and publishes SimReport on sim/report
+//    (rolling every stream.report_period_s, and one final report per stream at its end: its eos
+//    frame, stream.idle_timeout_s without frames ("producer lost"), or shutdown), plus the
+//    NodeStatus heartbeat on sim/status, all on network.pub_endpoint. A stream ends once: later
+//    frames of it are dropped and counted unless they start it again at frame 0 (a new stream).
+//    A malformed message or a frame for another robot is counted (NodeStatus counters, the
+//    report's input metrics) and dropped, never fatal. With output_dir set, each finished
+//    stream's report files go to a folder of its own, <output_dir>/<stream>/ (then <stream>+2,
+//    ... : never overwritten), written by a helper thread (with its own renderer) so the node
+//    keeps receiving.
 //
 //  * RunValidate (batch): validates a recording (.kbag) or a CSV file as fast as possible,
 //    stages in parallel on up to `threads` threads, and writes the report files.

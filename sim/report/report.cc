@@ -75,6 +75,7 @@ void PutInputMetrics(Metrics* m, const InputCounters& in) {
        {"input_frames_missing", in.missing},
        {"input_frames_late", in.late},
        {"input_buffer_overflow", in.overflow},
+       {"input_first_frame", in.first_frame},
        {"input_loss_fraction", in.loss_fraction()}});
 }
 
@@ -234,6 +235,7 @@ void WriteMarkdownVerdict(const ValidationResult& r, const Verdict& v, std::ostr
   md << "Robot `" << r.robot << "` (model hash `" << r.model_hash << "`), " << r.input.accepted
      << " frames at " << Number(r.fps) << " fps, " << MetricText(v.metrics, "duration_s")
      << " s.\n\n";
+  if (!r.end_reason.empty()) md << "The stream ended early: " << r.end_reason << ".\n\n";
   md << "**Verdict: " << (v.passed ? "PASS" : "FAIL") << "**";
   size_t judged = 0, passed = 0, advisory_failed = 0;
   for (const CheckResult& c : v.checks) {
@@ -407,6 +409,7 @@ msgs::SimReport MakeSimReport(const ValidationResult& result, const Verdict& ver
   report.passed = verdict.passed;
   report.metrics = verdict.metrics;
   for (const CheckResult& c : verdict.checks) report.checks[c.name] = c.passed;
+  report.end_reason = result.end_reason;
   return report;
 }
 
@@ -420,6 +423,7 @@ std::string ReportJson(const ValidationResult& r, const Verdict& v, const SimSet
   j["model_hash"] = r.model_hash;
   j["stream"] = r.stream;
   j["fps"] = r.fps;
+  j["end_reason"] = r.end_reason;
   j["passed"] = v.passed;
   json checks = json::array();
   for (const CheckResult& c : v.checks) {

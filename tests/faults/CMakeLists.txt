@@ -1,3 +1,7 @@
 # The fault suite: real processes and sockets under kill -9, malformed input, floods, damaged
 # files, competing launchers and slow readers. Every case states what must not be lost, silent
 # or hijacked.
+kinema_test(faults/node_kill_test LIBS kinema::msgs nlohmann_json::nlohmann_json LABELS faults
+            BINS kinema_launch kinema_generation kinema_retarget kinema_sim kinema_topic)
+kinema_test(faults/slow_subscriber_test LIBS kinema::msgs kinema::dataset LABELS faults
+            BINS kinema_retarget)

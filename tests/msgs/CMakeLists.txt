@@ -4,6 +4,7 @@ kinema_test(msgs/messages_test LIBS kinema::msgs LABELS unit)
 kinema_test(msgs/transport_test LIBS kinema::msgs LABELS integration)
 kinema_test(msgs/recording_test LIBS kinema::msgs LABELS unit)
 kinema_test(msgs/recorded_streams_test LIBS kinema::msgs LABELS unit)
+kinema_test(msgs/loss_tracker_test LIBS kinema::msgs LABELS unit)
 # The Python client of msgs/README.md against our transport.
 kinema_test(msgs/python_client_test LIBS kinema::msgs LABELS integration)
 

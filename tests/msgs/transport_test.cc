@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "msgs/decode_error.h"
+#include "msgs/loss_tracker.h"
 #include "msgs/motion_command.h"
 #include "msgs/node_status.h"
 #include "msgs/robot_description.h"
@@ -99,7 +100,7 @@ void SendTenThousandFrames(const std::string& endpoint) {
   Publisher pub(context, {endpoint});
   std::atomic<int> received{0};
   std::atomic<bool> in_order{true};
-  SequenceTracker tracker;
+  LossTracker tracker;
   Subscriber sub = Subscribe(context, pub.endpoint(), {std::string(kSmplFrameTopic)});
   ASSERT_TRUE(pub.WaitForSubscribers(kSmplFrameTopic, 1, seconds(5)));
   std::thread reader([&] {
@@ -111,7 +112,7 @@ void SendTenThousandFrames(const std::string& endpoint) {
           f.joint_positions[0] != static_cast<float>(f.seq)) {
         in_order = false;
       }
-      tracker.Observe(m->topic, f.seq);
+      tracker.Observe(m->topic, 0, f.seq);
       ++received;
     }
   });
@@ -165,18 +166,18 @@ TEST(TransportTest, StalledSubscriberLosesCountedFramesAndNeverBlocksThePublishe
   ASSERT_TRUE(kept_up) << "healthy subscriber stuck at " << healthy_received.load();
   EXPECT_EQ(healthy_received.load(), kFrames);
 
-  SequenceTracker tracker;
+  LossTracker tracker;
   uint64_t got = 0;
   while (std::optional<ReceivedMessage> m = stalled.Receive(milliseconds(200))) {
-    EXPECT_NE(tracker.Observe(m->topic, DecodeSmplFrame(m->body).seq),
-              SequenceTracker::Verdict::kDuplicateOrOld);
+    EXPECT_NE(tracker.Observe(m->topic, 0, DecodeSmplFrame(m->body).seq),
+              LossTracker::Verdict::kDuplicateOrOld);
     ++got;
   }
   // The stream goes on: the next frame reveals, as a sequence gap, every frame lost meanwhile.
   ASSERT_TRUE(pub.Publish("motion/smpl", Encode(Frame(kFrames))));
   std::optional<ReceivedMessage> next = stalled.Receive(seconds(5));
   ASSERT_TRUE(next.has_value());
-  tracker.Observe(next->topic, DecodeSmplFrame(next->body).seq);
+  tracker.Observe(next->topic, 0, DecodeSmplFrame(next->body).seq);
   ++got;
   // The queue towards the stalled subscriber is bounded (HWMs plus the kernel's socket
   // buffer): it got a bounded part, and every other frame is counted as lost.
@@ -364,21 +365,6 @@ TEST(TransportTest, EndpointsAreLocalUnlessAllowed) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/proc/kinema-cannot-bind-here/x"), std::string::npos);
   }
-}
-
-TEST(SequenceTrackerTest, CountsGapsDuplicatesAndRestarts) {
-  SequenceTracker t;
-  EXPECT_EQ(t.Observe("a", 5), SequenceTracker::Verdict::kFirst);
-  EXPECT_EQ(t.Observe("a", 6), SequenceTracker::Verdict::kInOrder);
-  EXPECT_EQ(t.Observe("a", 9), SequenceTracker::Verdict::kGap);
-  EXPECT_EQ(t.lost(), 2u);
-  EXPECT_EQ(t.Observe("a", 8), SequenceTracker::Verdict::kDuplicateOrOld);
-  EXPECT_EQ(t.Observe("a", 9), SequenceTracker::Verdict::kDuplicateOrOld);
-  EXPECT_EQ(t.out_of_order(), 2u);
-  EXPECT_EQ(t.Observe("b", 0), SequenceTracker::Verdict::kFirst);  // independent source
-  EXPECT_EQ(t.Observe("a", 0), SequenceTracker::Verdict::kRestart);
-  EXPECT_EQ(t.Observe("a", 1), SequenceTracker::Verdict::kInOrder);
-  EXPECT_EQ(t.lost(), 2u);
 }
 
 }  // namespace

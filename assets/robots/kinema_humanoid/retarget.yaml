@@ -150,7 +150,7 @@ node:
   mode: reliable              # reliable: every frame; latest: only the newest per stream
   receive_hwm: 1000           # messages queued on input before newer ones are lost
   send_hwm: 1000              # messages queued per subscriber
-  stream_timeout_s: 5.0       # s: a stream idle this long is dropped
+  stream_timeout_s: 2.0       # s: a stream idle this long ends ("producer lost")
   max_streams: 16             # streams served at once; frames of more are dropped, counted
   description_period_s: 1.0   # s between re-publications of robot/description
   heartbeat_period_s: 1.0     # s between retarget/status heartbeats

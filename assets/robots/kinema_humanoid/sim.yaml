@@ -97,6 +97,7 @@ stream:
   delay_s: 0.1                   # playout delay after a stream's first frame
   idle_timeout_s: 3.0            # a stream without frames for this long ends
   report_period_s: 1.0           # rolling sim/report period
+  max_streams: 8                 # streams played at once (each its own simulation)
 
 network:
   retarget_endpoint: ipc:///tmp/kinema/retarget.pub  # robot/frame, robot/description

@@ -119,7 +119,7 @@ TEST(HeartbeatTest, PublishesNodeStatusAtMostOncePerPeriod) {
   Subscriber sub(context, options);
   ASSERT_TRUE(pub.WaitForSubscribers(StatusTopic("tester"), 1, std::chrono::seconds(5)));
 
-  Heartbeat heartbeat("tester", {"a/topic"}, std::chrono::hours(1));
+  Heartbeat heartbeat("tester", {"a/topic"}, 7, std::chrono::hours(1));
   NodeHealth health;
   health.counters.received = 5;
   health.RecordDecodeError("a/topic", "bad bytes");

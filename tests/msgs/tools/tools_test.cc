@@ -174,7 +174,7 @@ TEST(ToolsTest, ListShowsTopicsAndTheirPublisherFromHeartbeats) {
         context, options, [] { return false; }, out, err);
   });
   ASSERT_TRUE(pub.WaitForSubscribers("", 1, seconds(10)));
-  Heartbeat heartbeat("tester", {"motion/smpl"}, milliseconds(100));
+  Heartbeat heartbeat("tester", {"motion/smpl"}, 7, milliseconds(100));
   NodeHealth health;
   for (int i = 0; i < 10; ++i) {
     heartbeat.MaybePublish(pub, NodeState::kRunning, health);

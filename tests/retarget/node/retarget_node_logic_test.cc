@@ -110,19 +110,27 @@ TEST_F(NodeLogicTest, WithBalanceHeldFramesGoOutAtTheEndOfTheStreamAndWhenItTime
   std::this_thread::sleep_for(milliseconds(80));
   node.ExpireStreams(std::chrono::steady_clock::now(), publisher_);
   EXPECT_EQ(node.active_streams(), 0u);
+  // The held frames, then the end the source never sent: the last pose one frame later.
   const std::vector<msgs::RobotFrame> late = Published();
-  ASSERT_EQ(late.size(), preview);
+  ASSERT_EQ(late.size(), preview + 1);
+  EXPECT_TRUE(late.back().end_of_stream);
+  EXPECT_EQ(late.back().end_reason.rfind("producer lost: no frames for", 0), 0u)
+      << late.back().end_reason;
+  EXPECT_EQ(late.back().joint_positions, late[late.size() - 2].joint_positions);
   frames.insert(frames.end(), late.begin(), late.end());
   std::map<std::string, std::vector<uint64_t>> order;
   for (size_t k = 0; k < frames.size(); ++k) {
     EXPECT_EQ(frames[k].seq, k);
     order[frames[k].stream].push_back(frames[k].frame);
   }
+  ASSERT_EQ(order["ends"].size(), 10u);
+  ASSERT_EQ(order["idles"].size(), 11u);
   for (const auto& [stream, indices] : order) {
-    ASSERT_EQ(indices.size(), 10u) << stream;
-    for (uint64_t i = 0; i < 10; ++i) EXPECT_EQ(indices[i], i) << stream;
+    for (uint64_t i = 0; i < indices.size(); ++i) EXPECT_EQ(indices[i], i) << stream;
   }
   EXPECT_TRUE(frames[9].end_of_stream);
+  EXPECT_EQ(frames[9].end_reason, "");
+  EXPECT_EQ(node.health().counters.extra.at("streams_ended_here"), 1u);
   EXPECT_EQ(node.health().counters.dropped, 0u);
   // A node that stops publishes what it holds.
   for (uint64_t i = 0; i < 10; ++i) node.Handle(Message("stops", i, seq++), publisher_);
@@ -182,7 +190,35 @@ TEST_F(NodeLogicTest, CapacityTimeoutsRejectionsAndJoinsAreCountedNotFatal) {
   EXPECT_EQ(node.active_streams(), 0u);
   node.Handle(Message("c", 0, seq++), publisher_);
   EXPECT_EQ(node.active_streams(), 1u);
-  EXPECT_EQ(Published().size(), 3u);  // a:0, b:7, c:0
+  // a:0, b:7, their ends made at the timeout (a:1, b:8), c:0.
+  const std::vector<msgs::RobotFrame> frames = Published();
+  ASSERT_EQ(frames.size(), 5u);
+  std::map<std::string, uint64_t> ends;
+  for (const msgs::RobotFrame& f : frames) {
+    if (f.end_of_stream) ends[f.stream] = f.frame;
+  }
+  EXPECT_EQ(ends, (std::map<std::string, uint64_t>{{"a", 1}, {"b", 8}}));
+}
+
+TEST_F(NodeLogicTest, FrameZeroAgainEndsTheOldStreamFirst) {
+  RetargetNode node(model_, {}, QuietLogger(), 99);
+  uint64_t seq = 0;
+  for (uint64_t i = 0; i < 3; ++i) node.Handle(Message("a", i, seq++), publisher_);
+  // The producer restarted (a new incarnation) and started "a" again.
+  msgs::SmplFrame again = testing::ClipFrames()[0];
+  again.stream = "a";
+  again.seq = 0;
+  again.incarnation = 1234;
+  node.Handle({std::string(msgs::kSmplFrameTopic), msgs::Encode(again), 0}, publisher_);
+  const std::vector<msgs::RobotFrame> frames = Published();
+  ASSERT_EQ(frames.size(), 5u);  // 0 1 2, the old stream's end (3), the new stream's 0
+  EXPECT_TRUE(frames[3].end_of_stream);
+  EXPECT_EQ(frames[3].frame, 3u);
+  EXPECT_EQ(frames[3].end_reason, "producer lost: it restarted");
+  EXPECT_FALSE(frames[4].end_of_stream);
+  EXPECT_EQ(frames[4].frame, 0u);
+  for (const msgs::RobotFrame& f : frames) EXPECT_EQ(f.incarnation, 99u);
+  EXPECT_EQ(node.active_streams(), 1u);
 }
 
 TEST_F(NodeLogicTest, NaNFramesAndWrongJointCountsAreCountedAndDropped) {

@@ -1,0 +1,225 @@
+#!/usr/bin/env python3
+"""Soak test of the pipeline under faults: opt-in, not part of ctest (it takes an hour).
+
+Runs launch/pipeline.yaml, starts, appends and stops streams at random and kills a random node
+with SIGKILL now and then, for --duration seconds. Then checks:
+  * no node crashed on its own (every exit the launcher reports is one of our kills);
+  * every accepted stream ended exactly once downstream (one end-of-stream robot frame, one final
+    sim report), and every frame of it is accounted for: validated by the sim or counted missing;
+  * no leak: each node process that lived long enough kept its RSS within 5 % of what it had
+    after warming up.
+Prints a JSON summary; exit status 0 when every check holds, 1 otherwise.
+
+  python3 tests/faults/soak.py --build build [--duration 3600] [--kill-every 300] [--seed 1]
+"""
+import argparse
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import msgpack
+import zmq
+
+
+def command(socket, stream, action, text="", seed=None):
+    body = {"type": "motion_command", "v": 1, "stream": stream, "action": action}
+    if text:
+        body["text"] = text
+    if seed is not None:
+        body["seed"] = seed
+    socket.send(msgpack.packb(body))
+    if socket.poll(2000) == 0:
+        return None
+    return msgpack.unpackb(socket.recv(), raw=False)
+
+
+def rss_kb(pid):
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+PROMPTS = ["a person walks forward", "a person turns left", "a person jumps", "a person waves",
+           "a person squats", "a person stands still", "a person runs", "a person claps"]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--build", default="build", help="the build folder (its nodes/ programs)")
+    parser.add_argument("--duration", type=float, default=3600, help="seconds of faults")
+    parser.add_argument("--kill-every", type=float, default=300,
+                        help="mean seconds between kills of a random node")
+    parser.add_argument("--model", help="model.yaml (default: a random-weight model)")
+    parser.add_argument("--seed", type=int, default=1)
+    args = parser.parse_args()
+    rng = random.Random(args.seed)
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    bins = os.path.join(os.path.abspath(args.build), "nodes")
+    run_dir = tempfile.mkdtemp(prefix="kinema_soak_")
+    model = args.model
+    if not model:
+        subprocess.run([f"{bins}/kinema_generation", "--write-random-model", f"{run_dir}/model"],
+                       check=True, capture_output=True)
+        model = f"{run_dir}/model/model.yaml"
+    # The shipped launch file, with restarts allowed for as many kills as the run makes.
+    with open(f"{root}/launch/pipeline.yaml") as f:
+        launch_file = f.read().replace("max_restarts: 3", "max_restarts: 100000")
+    with open(f"{run_dir}/pipeline.yaml", "w") as f:
+        f.write(launch_file)
+    log = open(f"{run_dir}/launch.log", "w")
+    launcher = subprocess.Popen([f"{bins}/kinema_launch", f"{run_dir}/pipeline.yaml",
+                                 "--set", f"run_dir={run_dir}", "--set", f"model={model}",
+                                 "--set", f"assets={root}/assets"],
+                                stdout=log, stderr=subprocess.STDOUT)
+    context = zmq.Context()
+    frames = context.socket(zmq.SUB)
+    frames.setsockopt(zmq.RCVHWM, 100000)
+    frames.connect(f"ipc://{run_dir}/retarget.pub")
+    frames.setsockopt(zmq.SUBSCRIBE, b"robot/frame")
+    reports = context.socket(zmq.SUB)
+    reports.connect(f"ipc://{run_dir}/sim.pub")
+    for topic in (b"sim/report", b"sim/status"):
+        reports.setsockopt(zmq.SUBSCRIBE, topic)
+    statuses = context.socket(zmq.SUB)
+    for node in ("generation", "retarget"):
+        statuses.connect(f"ipc://{run_dir}/{node}.pub")
+        statuses.setsockopt(zmq.SUBSCRIBE, f"{node}/status".encode())
+    statuses.connect(f"ipc://{run_dir}/sim.pub")
+    statuses.setsockopt(zmq.SUBSCRIBE, b"sim/status")
+
+    def new_client():
+        s = context.socket(zmq.REQ)
+        s.setsockopt(zmq.LINGER, 0)
+        s.connect(f"ipc://{run_dir}/generation.cmd")
+        return s
+
+    client = new_client()
+    accepted = {}     # stream id -> start time
+    active = set()
+    ends = {}         # stream id -> end-of-stream robot frames seen
+    last_frame = {}   # stream id -> last robot frame index
+    finals = {}       # stream id -> final sim reports
+    pids = {}         # node -> current pid (from its status)
+    rss = {}          # pid -> [(t, kB)]
+    kills = 0
+    next_kill = time.monotonic() + rng.expovariate(1 / args.kill_every)
+    next_action = time.monotonic() + 5
+    next_rss = time.monotonic()
+    start = time.monotonic()
+    counter = 0
+    poller = zmq.Poller()
+    for s in (frames, reports, statuses):
+        poller.register(s, zmq.POLLIN)
+    while time.monotonic() - start < args.duration:
+        for s, _ in poller.poll(50):
+            while True:
+                try:
+                    topic, body = s.recv_multipart(zmq.NOBLOCK)
+                except zmq.Again:
+                    break
+                m = msgpack.unpackb(body, raw=False)
+                if topic == b"robot/frame":
+                    last_frame[m["stream"]] = m["frame"]
+                    if m["eos"]:
+                        ends[m["stream"]] = ends.get(m["stream"], 0) + 1
+                        active.discard(m["stream"])
+                elif topic == b"sim/report" and m["final"]:
+                    finals.setdefault(m["stream"], []).append(m)
+                elif topic.endswith(b"/status"):
+                    pids[m["node"]] = m["pid"]
+        now = time.monotonic()
+        if now >= next_action:
+            next_action = now + rng.uniform(0.5, 3.0)
+            action = rng.choice(["start", "append", "stop"]) if active else "start"
+            if action == "start" and len(active) < 3:
+                counter += 1
+                stream = f"soak-{counter}"
+                reply = command(client, stream, "start", rng.choice(PROMPTS), rng.randrange(1000))
+                if reply is None:
+                    client.close()
+                    client = new_client()  # the node is restarting: a new socket, no stuck REQ
+                elif reply["accepted"]:
+                    accepted[stream] = now
+                    active.add(stream)
+            elif action in ("append", "stop") and active:
+                stream = rng.choice(sorted(active))
+                reply = command(client, stream, action, rng.choice(PROMPTS))
+                if reply is None:
+                    client.close()
+                    client = new_client()
+        if now >= next_kill and pids:
+            node = rng.choice(sorted(pids))
+            try:
+                os.kill(pids.pop(node), signal.SIGKILL)
+                kills += 1
+            except ProcessLookupError:
+                pass
+            next_kill = now + rng.expovariate(1 / args.kill_every)
+        if now >= next_rss:
+            next_rss = now + 10
+            for pid in set(pids.values()):
+                kb = rss_kb(pid)
+                if kb:
+                    rss.setdefault(pid, []).append((now, kb))
+    for stream in sorted(active):
+        command(client, stream, "stop")
+    drain_until = time.monotonic() + 15
+    while time.monotonic() < drain_until:
+        for s, _ in poller.poll(100):
+            while True:
+                try:
+                    topic, body = s.recv_multipart(zmq.NOBLOCK)
+                except zmq.Again:
+                    break
+                m = msgpack.unpackb(body, raw=False)
+                if topic == b"robot/frame" and m["eos"]:
+                    ends[m["stream"]] = ends.get(m["stream"], 0) + 1
+                elif topic == b"sim/report" and m["final"]:
+                    finals.setdefault(m["stream"], []).append(m)
+    launcher.send_signal(signal.SIGTERM)
+    launcher.wait(60)
+    log.close()
+    launch_log = open(f"{run_dir}/launch.log").read()
+
+    problems = []
+    crashes = launch_log.count("crashed") - kills
+    if crashes > 0:
+        problems.append(f"{crashes} node exits that were not our kills")
+    for stream in accepted:
+        if ends.get(stream, 0) != 1:
+            problems.append(f"stream {stream}: {ends.get(stream, 0)} end-of-stream frames")
+        got = finals.get(stream, [])
+        if len(got) != 1:
+            problems.append(f"stream {stream}: {len(got)} final sim reports")
+            continue
+        metrics = got[0]["metrics"]
+        covered = metrics["input_frames_accepted"] + metrics["input_frames_missing"]
+        expected = last_frame.get(stream, 0) + 1 - metrics["input_first_frame"]
+        if covered + metrics.get("input_frames_rejected", 0) < expected:
+            problems.append(f"stream {stream}: {expected - covered} frames unaccounted for")
+    leaks = {}
+    for pid, samples in rss.items():
+        warm = [kb for t, kb in samples if t - samples[0][0] >= 120]
+        if samples[-1][0] - samples[0][0] >= 600 and len(warm) >= 2:
+            growth = warm[-1] / warm[0] - 1
+            leaks[pid] = round(growth * 100, 1)
+            if growth > 0.05:
+                problems.append(f"pid {pid}: RSS grew {growth * 100:.1f} % after warming up")
+    summary = {"duration_s": args.duration, "streams": len(accepted), "kills": kills,
+               "rss_growth_percent": leaks, "problems": problems, "run_dir": run_dir}
+    print(json.dumps(summary, indent=2))
+    return 1 if problems else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
