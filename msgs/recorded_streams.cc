@@ -6,7 +6,6 @@
 #include <set>
 
 #include "msgs/decode_error.h"
-#include "msgs/recording.h"
 #include "msgs/topics.h"
 
 namespace kinema::msgs {
@@ -18,12 +17,14 @@ std::string Quoted(const std::vector<std::string>& names) {
   return out;
 }
 
-// The frames of every stream on `topic`, in recording order; other topics go to `other`.
+// The frames of every stream on `topic`, in recording order; other topics go to `other`, what
+// the reader skipped to `damage`.
 template <typename Frame, typename Decode, typename Other>
 std::map<std::string, std::vector<Frame>> ReadTopic(const std::string& path, std::string_view topic,
                                                     Decode decode, Other other,
                                                     std::vector<std::string>* order,
-                                                    uint64_t* undecodable) {
+                                                    uint64_t* undecodable,
+                                                    RecordingDamage* damage) {
   std::map<std::string, std::vector<Frame>> streams;
   RecordingReader reader(path);
   while (std::optional<Record> record = reader.Next()) {
@@ -42,6 +43,7 @@ std::map<std::string, std::vector<Frame>> ReadTopic(const std::string& path, std
     if (inserted) order->push_back(frame.stream);
     it->second.push_back(std::move(frame));
   }
+  *damage = reader.damage();
   return streams;
 }
 
@@ -50,11 +52,13 @@ template <typename Frame>
 std::vector<Frame> Choose(const std::string& path, std::string_view topic,
                           std::map<std::string, std::vector<Frame>>& streams,
                           const std::vector<std::string>& order, const std::string& requested,
-                          std::string* chosen, uint64_t* duplicates) {
+                          const RecordingDamage& damage, std::string* chosen,
+                          uint64_t* duplicates) {
   if (streams.empty()) {
-    throw RecordedStreamError(path + ": no " + std::string(topic) +
-                              " messages in the recording (was the publisher's endpoint "
-                              "recorded?)");
+    throw RecordedStreamError(path + ": no " + std::string(topic) + " messages in the recording " +
+                              (damage.any()
+                                   ? "(it is damaged: " + DescribeDamage(damage) + ")"
+                                   : std::string("(was the publisher's endpoint recorded?)")));
   }
   if (requested.empty() && streams.size() > 1) {
     throw RecordedStreamError(path + ": " + std::to_string(streams.size()) + " streams on " +
@@ -83,9 +87,9 @@ RecordedSmplStream ReadSmplStream(const std::string& path, const std::string& st
   RecordedSmplStream result;
   auto streams = ReadTopic<SmplFrame>(
       path, kSmplFrameTopic, DecodeSmplFrame, [](const Record&) {}, &result.streams,
-      &result.undecodable);
-  result.frames = Choose(path, kSmplFrameTopic, streams, result.streams, stream, &result.stream,
-                         &result.duplicates);
+      &result.undecodable, &result.damage);
+  result.frames = Choose(path, kSmplFrameTopic, streams, result.streams, stream, result.damage,
+                         &result.stream, &result.duplicates);
   if (result.frames.front().fps > 0.0f) result.fps = result.frames.front().fps;
   return result;
 }
@@ -108,9 +112,9 @@ RecordedRobotStream ReadRobotStream(const std::string& path, const std::string& 
           if (record.topic == kRobotDescriptionTopic) ++result.undecodable;
         }
       },
-      &result.streams, &result.undecodable);
-  result.frames = Choose(path, kRobotFrameTopic, streams, result.streams, stream, &result.stream,
-                         &result.duplicates);
+      &result.streams, &result.undecodable, &result.damage);
+  result.frames = Choose(path, kRobotFrameTopic, streams, result.streams, stream, result.damage,
+                         &result.stream, &result.duplicates);
 
   const std::string& hash = result.frames.front().model_hash;
   const auto match = std::find_if(descriptions.rbegin(), descriptions.rend(),

@@ -5,7 +5,9 @@
 // chosen by id; with no id given, the recording must hold exactly one, and the error otherwise
 // lists the ones it holds. Frames come back in frame order (sorted by their frame index; a
 // frame index recorded twice, e.g. after a new "start" of the same id, keeps its first frame and
-// is counted in `duplicates`). Undecodable records of the topic are skipped and counted.
+// is counted in `duplicates`). Undecodable records of the topic are skipped and counted, and so
+// is damage to the file (msgs/recording.h): the frames are those of the intact records, and
+// `damage` says what was skipped (callers warn about it).
 #pragma once
 
 #include <cstdint>
@@ -13,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "msgs/recording.h"
 #include "msgs/robot_description.h"
 #include "msgs/smpl_frame.h"
 
@@ -33,6 +36,7 @@ struct RecordedSmplStream {
   uint64_t undecodable = 0;          // motion/smpl records that did not decode (all streams)
   uint64_t duplicates = 0;           // frames left out: their frame index was already there
   std::vector<std::string> streams;  // every stream id of the topic, in order of appearance
+  RecordingDamage damage;            // what the reader skipped (the whole file)
 };
 
 // The motion/smpl frames of `stream` (empty: the only stream). Throws RecordingError (not a
@@ -51,6 +55,7 @@ struct RecordedRobotStream {
   uint64_t undecodable = 0;  // robot/frame and robot/description records that did not decode
   uint64_t duplicates = 0;   // frames left out: their frame index was already there
   std::vector<std::string> streams;  // every stream id of the topic, in order of appearance
+  RecordingDamage damage;            // what the reader skipped (the whole file)
 };
 
 // The robot/frame frames of `stream` (empty: the only stream) and the robot description they

@@ -5,6 +5,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <map>
@@ -118,6 +119,15 @@ void RecordingWriter::Write(const Record& record) {
 
 // ---- RecordingReader ------------------------------------------------------------------------
 
+std::string DescribeDamage(const RecordingDamage& damage) {
+  if (!damage.any()) return "no damage";
+  return std::to_string(damage.skipped_bytes) + " bytes skipped in " +
+         (damage.regions == 1
+              ? std::string("1 damaged region at offset ")
+              : std::to_string(damage.regions) + " damaged regions, the first at offset ") +
+         std::to_string(damage.first_offset);
+}
+
 RecordingReader::RecordingReader(const std::string& path) : path_(path) {
   fd_ = UniqueFd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (!fd_.valid()) throw RecordingError(path + ": cannot open: " + ErrnoText());
@@ -140,46 +150,95 @@ RecordingReader::RecordingReader(const std::string& path) : path_(path) {
 
 void RecordingReader::Rewind() {
   offset_ = kFileHeaderSize;
-  damaged_offset_ = damaged_bytes_ = 0;
+  damage_ = {};
 }
 
-std::optional<Record> RecordingReader::Next() {
-  if (offset_ >= size_) return std::nullopt;
-  const auto damaged = [&]() -> std::optional<Record> {
-    damaged_offset_ = offset_;
-    damaged_bytes_ = size_ - offset_;
-    offset_ = size_;
-    return std::nullopt;
-  };
+uint64_t RecordingReader::RecordAt(uint64_t offset, Record* out) {
+  if (offset > size_ || size_ - offset < kRecordHeaderSize + 4) return 0;
   unsigned char head[kRecordHeaderSize];
-  if (size_ - offset_ < kRecordHeaderSize || !ReadAt(fd_.get(), offset_, head, sizeof(head))) {
-    return damaged();
-  }
+  if (!ReadAt(fd_.get(), offset, head, sizeof(head))) return 0;
   const uint32_t magic = Get<uint32_t>(head);
   const uint32_t topic_size = Get<uint32_t>(head + 4);
   const uint32_t body_size = Get<uint32_t>(head + 8);
   if (magic != kRecordMagic || topic_size > kMaxRecordTopic || body_size > kMaxRecordBody) {
-    return damaged();
+    return 0;
   }
   const uint64_t total = kRecordHeaderSize + uint64_t{topic_size} + body_size + 4;
-  if (size_ - offset_ < total) return damaged();
-  std::string bytes(static_cast<size_t>(total), '\0');
-  if (!ReadAt(fd_.get(), offset_, bytes.data(), bytes.size())) return damaged();
-  const uint32_t stored_crc =
-      Get<uint32_t>(reinterpret_cast<const unsigned char*>(bytes.data()) + total - 4);
-  bytes.resize(static_cast<size_t>(total - 4));
-  if (Crc(bytes) != stored_crc) return damaged();
+  if (size_ - offset < total) return 0;
+  buffer_.resize(static_cast<size_t>(total - kRecordHeaderSize));
+  if (!ReadAt(fd_.get(), offset + kRecordHeaderSize, buffer_.data(), buffer_.size())) return 0;
+  const size_t payload = buffer_.size() - 4;  // topic and body
+  uLong crc = crc32(0L, head, static_cast<uInt>(sizeof(head)));
+  crc = crc32(crc, reinterpret_cast<const Bytef*>(buffer_.data()), static_cast<uInt>(payload));
+  const uint32_t stored =
+      Get<uint32_t>(reinterpret_cast<const unsigned char*>(buffer_.data()) + payload);
+  if (static_cast<uint32_t>(crc) != stored) return 0;
+  if (out != nullptr) {
+    out->receive_wall_ns = Get<int64_t>(head + 12);
+    out->receive_mono_ns = Get<int64_t>(head + 20);
+    out->topic.assign(buffer_.data(), topic_size);
+    out->body.assign(buffer_.data() + topic_size, body_size);
+  }
+  return total;
+}
+
+uint64_t RecordingReader::FindRecord(uint64_t from, Record* out, uint64_t* size) {
+  // Reads the file in windows and checks only the offsets where the magic's bytes are, found
+  // with memchr. Consecutive windows overlap by three bytes, so a magic cut by a window's end is
+  // found whole in the next one.
+  constexpr size_t kWindow = 64 << 10;
+  constexpr size_t kMagicSize = 4;
+  const char magic[kMagicSize] = {'K', 'R', 'E', 'C'};  // kRecordMagic, little-endian
+  scan_.resize(kWindow);
+  uint64_t window = from;
+  while (window < size_ && size_ - window >= kRecordHeaderSize + 4) {
+    const size_t n = static_cast<size_t>(std::min<uint64_t>(kWindow, size_ - window));
+    if (!ReadAt(fd_.get(), window, scan_.data(), n)) break;
+    const char* const begin = scan_.data();
+    const char* const last = begin + n - kMagicSize;  // the last offset a whole magic fits at
+    for (const char* p = begin; p <= last; ++p) {
+      p = static_cast<const char*>(std::memchr(p, magic[0], static_cast<size_t>(last - p) + 1));
+      if (p == nullptr) break;
+      if (std::memcmp(p, magic, kMagicSize) != 0) continue;
+      const uint64_t candidate = window + static_cast<uint64_t>(p - begin);
+      *size = RecordAt(candidate, out);
+      if (*size > 0) return candidate;
+    }
+    window += n - (kMagicSize - 1);
+  }
+  *size = 0;
+  return size_;
+}
+
+std::optional<Record> RecordingReader::Next() {
+  if (offset_ >= size_) return std::nullopt;
   Record record;
-  record.receive_wall_ns = Get<int64_t>(head + 12);
-  record.receive_mono_ns = Get<int64_t>(head + 20);
-  record.topic = bytes.substr(kRecordHeaderSize, topic_size);
-  record.body = bytes.substr(kRecordHeaderSize + topic_size, body_size);
-  offset_ += total;
+  uint64_t size = RecordAt(offset_, &record);
+  if (size == 0) {
+    const uint64_t next = FindRecord(offset_ + 1, &record, &size);
+    if (!damage_.any()) damage_.first_offset = offset_;
+    ++damage_.regions;
+    damage_.skipped_bytes += next - offset_;
+    offset_ = next;
+    if (size == 0) return std::nullopt;
+  }
+  offset_ += size;
   return record;
 }
 
+RecordingDamage RecordingReader::CheckAll() {
+  Rewind();
+  while (Next()) {
+  }
+  const RecordingDamage damage = damage_;
+  Rewind();
+  return damage;
+}
+
 uint64_t RecordingReader::CountRecords() {
-  // The index is trusted only if its last offset points at a record that ends at the file end.
+  const uint64_t saved_offset = offset_;
+  const RecordingDamage saved_damage = damage_;
+  // The index is trusted only if its last offset holds an intact record ending at the file end.
   const std::string index_path = path_ + ".idx";
   const UniqueFd index(::open(index_path.c_str(), O_RDONLY | O_CLOEXEC));
   if (index.valid()) {
@@ -187,21 +246,17 @@ uint64_t RecordingReader::CountRecords() {
     ::fstat(index.get(), &info);
     const uint64_t entries = static_cast<uint64_t>(info.st_size) / 8;
     unsigned char last[8];
-    bool consistent = false;
     if (entries > 0 && ReadAt(index.get(), (entries - 1) * 8, last, 8)) {
-      const uint64_t saved = offset_;
-      offset_ = Get<uint64_t>(last);
-      consistent = Next().has_value() && offset_ == size_;
-      offset_ = saved;
-      damaged_offset_ = damaged_bytes_ = 0;
+      const uint64_t offset = Get<uint64_t>(last);
+      const uint64_t size = offset >= kFileHeaderSize ? RecordAt(offset, nullptr) : 0;
+      if (size > 0 && offset + size == size_) return entries;
     }
-    if (consistent) return entries;
   }
-  const uint64_t saved = offset_;
   Rewind();
   uint64_t count = 0;
   while (Next()) ++count;
-  offset_ = saved;
+  offset_ = saved_offset;
+  damage_ = saved_damage;
   return count;
 }
 
@@ -227,7 +282,7 @@ RecordingSummary SummarizeRecording(const std::string& path) {
     ++summary.topics[it->second].count;
   }
   summary.duration_s = static_cast<double>(last - first) / 1e9;
-  summary.damaged_bytes = reader.damaged_bytes();
+  summary.damage = reader.damage();
   return summary;
 }
 

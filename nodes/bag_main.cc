@@ -9,6 +9,9 @@ int main(int argc, char** argv) {
   kinema::msgs::ShutdownSignal shutdown;  // first: threads inherit the blocked signals
   CLI::App app("Record and play back kinema topics.");
   app.require_subcommand(1);
+  app.footer(
+      "Exit status: 0 success, 1 failure (info and play: also a damaged recording, one whose "
+      "records had to be skipped, unless --force), 2 bad command line.");
 
   kinema::msgs::RecordOptions record;
   CLI::App* record_cmd = app.add_subcommand("record", "record messages to a file until Ctrl-C");
@@ -32,16 +35,20 @@ int main(int argc, char** argv) {
   play_cmd->add_option("--wait-subscribers", play.wait_subscribers,
                        "wait for this many subscribers first (0 = don't wait)");
   play_cmd->add_option("--wait-timeout", play.wait_timeout_s, "seconds to wait for them");
+  play_cmd->add_flag("--force", play.force,
+                     "play a damaged recording's intact records (refused otherwise)");
 
-  std::string info_path;
-  CLI::App* info_cmd = app.add_subcommand("info", "summarise a recording");
-  info_cmd->add_option("file", info_path, "recording")->required()->check(CLI::ExistingFile);
+  kinema::msgs::InfoOptions info;
+  CLI::App* info_cmd = app.add_subcommand(
+      "info", "summarise a recording; exits 1 if it is damaged (records had to be skipped)");
+  info_cmd->add_option("file", info.path, "recording")->required()->check(CLI::ExistingFile);
+  info_cmd->add_flag("--force", info.force, "exit 0 for a damaged recording too");
 
   const auto stop = [&] { return shutdown.Requested(); };
   return kinema::msgs::RunProgram("kinema_bag", app, argc, argv, [&] {
     zmq::context_t context;
     if (*record_cmd) return kinema::msgs::RunRecord(context, record, stop, std::cout, std::cerr);
     if (*play_cmd) return kinema::msgs::RunPlay(context, play, stop, std::cout, std::cerr);
-    return kinema::msgs::RunBagInfo(info_path, std::cout, std::cerr);
+    return kinema::msgs::RunBagInfo(info, std::cout, std::cerr);
   });
 }

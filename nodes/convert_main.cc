@@ -67,9 +67,17 @@ int main(int argc, char** argv) {
   return msgs::RunProgram("kinema_convert", app, argc, argv, [&] {
     if (bvh_cmd->parsed()) {
       if (*fps_in_option) bvh.fps_in = fps_in;
-      std::printf("%s\n", model::ConvertToBvh(bvh).c_str());
+      std::string warning;
+      std::printf("%s\n", model::ConvertToBvh(bvh, &warning).c_str());
+      if (!warning.empty()) std::fprintf(stderr, "kinema_convert: warning: %s\n", warning.c_str());
     } else if (csv->parsed()) {
       const msgs::RecordedRobotStream rec = msgs::ReadRobotStream(input, stream);
+      if (rec.damage.any()) {
+        std::fprintf(
+            stderr,
+            "kinema_convert: warning: %s is damaged: %s; its intact records were converted\n",
+            input.c_str(), msgs::DescribeDamage(rec.damage).c_str());
+      }
       const double fps = csv_fps > 0.0 ? csv_fps : rec.fps;
       retarget::WriteRobotCsv(output, rec.description, rec.frames, fps);
       std::printf("%s: %zu frames of stream \"%s\" at %g fps, robot %s (%zu joints)\n",

@@ -63,6 +63,12 @@ int main(int argc, char** argv) {
       return retarget::RunRetargetNode({context, shutdown, log}, model, node_config);
     }
     const model::MotionInput motion = model::LoadMotion(input, io);
+    if (motion.damage.any()) {
+      std::fprintf(stderr,
+                   "kinema_retarget: warning: %s is damaged: %s; its intact records were "
+                   "retargeted\n",
+                   input.c_str(), msgs::DescribeDamage(motion.damage).c_str());
+    }
     const retarget::BatchResult result =
         retarget::RetargetMotion(model, motion.frames, motion.fps, metrics->parsed());
     if (metrics->parsed()) {

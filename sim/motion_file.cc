@@ -112,10 +112,9 @@ FeedSummary FeedRecording(const std::string& path, const std::string& stream, co
       }
       validation->Add(frame);
     }
-    if (reader.damaged_bytes() > 0) {
-      summary.warnings.push_back("damaged tail of " + std::to_string(reader.damaged_bytes()) +
-                                 " bytes at offset " + std::to_string(reader.damaged_offset()) +
-                                 " ignored");
+    if (reader.damage().any()) {
+      summary.warnings.push_back(path + " is damaged: " + msgs::DescribeDamage(reader.damage()) +
+                                 "; its intact records were validated");
     }
   } catch (const msgs::RecordingError& e) {
     throw MotionFileError(e.what());

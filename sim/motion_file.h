@@ -39,7 +39,7 @@ struct FeedSummary {
   uint64_t records = 0;                    // recording records read (all topics)
   std::vector<std::string> other_streams;  // recording: streams seen but not validated
   uint64_t descriptions = 0;               // recording: robot_description records
-  std::vector<std::string> warnings;       // e.g. a damaged tail, a mismatching description
+  std::vector<std::string> warnings;       // e.g. damage skipped, a mismatching description
 };
 
 // The stream ids of a recording's robot frames, in order of first appearance (undecodable

@@ -15,8 +15,9 @@
 namespace kinema::model {
 namespace {
 
-// The recording's stream as poses; `fps` becomes its frame rate.
-std::vector<SmplPose> RecordedPoses(const BvhConversion& c, double* fps) {
+// The recording's stream as poses; `fps` becomes its frame rate, `warning` says what damage to
+// the file was skipped.
+std::vector<SmplPose> RecordedPoses(const BvhConversion& c, double* fps, std::string* warning) {
   if (!c.mean.empty() || c.fps_in) {
     throw std::invalid_argument("--mean, --std and --fps-in apply to .npy input only");
   }
@@ -24,6 +25,10 @@ std::vector<SmplPose> RecordedPoses(const BvhConversion& c, double* fps) {
   std::vector<SmplPose> poses;
   for (const msgs::SmplFrame& frame : recording.frames) poses.push_back(SmplFrameToPose(frame));
   *fps = recording.fps;
+  if (recording.damage.any()) {
+    *warning = c.input + " is damaged: " + msgs::DescribeDamage(recording.damage) +
+               "; its intact records were converted";
+  }
   return poses;
 }
 
@@ -36,10 +41,11 @@ std::vector<SmplPose> FeaturePoses(const BvhConversion& c) {
 
 }  // namespace
 
-std::string ConvertToBvh(const BvhConversion& c) {
+std::string ConvertToBvh(const BvhConversion& c, std::string* warning) {
+  warning->clear();
   double fps_in = c.fps_in.value_or(30.0);
   std::vector<SmplPose> poses =
-      msgs::EndsWith(c.input, ".kbag") ? RecordedPoses(c, &fps_in) : FeaturePoses(c);
+      msgs::EndsWith(c.input, ".kbag") ? RecordedPoses(c, &fps_in, warning) : FeaturePoses(c);
   const double fps_out = c.fps_out > 0.0 ? c.fps_out : fps_in;
   if (fps_out != fps_in) poses = ResampleMotion(poses, fps_in, fps_out);
   BvhExportOptions options;

@@ -22,7 +22,9 @@ struct BvhConversion {
 };
 // Throws std::invalid_argument for options that do not apply to the input (--mean, --std or
 // --fps-in with a recording, --stream with features), and the readers' errors naming the file.
-std::string ConvertToBvh(const BvhConversion& conversion);
+// A damaged recording is converted from its intact records, and `warning` says what was skipped
+// (it is left empty otherwise).
+std::string ConvertToBvh(const BvhConversion& conversion, std::string* warning);
 
 // AMASS .npz -> features .npy (float64 [T, 272]) at options.target_fps.
 std::string ConvertAmassToFeatures(const std::string& input, const std::string& output,

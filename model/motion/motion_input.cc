@@ -93,6 +93,7 @@ MotionInput LoadMotion(const std::string& path, const MotionInputOptions& option
     if (input.skipped_records > 0) {
       input.description += " (" + std::to_string(input.skipped_records) + " other records skipped)";
     }
+    input.damage = reader.damage();
     return input;
   }
   throw std::invalid_argument(path +

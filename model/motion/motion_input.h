@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "model/motion/smpl_body.h"
+#include "msgs/recording.h"
 #include "msgs/robot_description.h"
 #include "msgs/smpl_frame.h"
 
@@ -25,6 +26,7 @@ struct MotionInput {
   double fps = 30.0;                    // Hz
   std::string description;              // e.g. "clip.npy: 1287 frames at 60 fps -> 644 at 30 fps"
   int skipped_records = 0;              // .kbag: records of other topics or undecodable ones
+  msgs::RecordingDamage damage;         // .kbag: damage skipped (the frames are the intact ones)
 };
 
 struct MotionInputOptions {

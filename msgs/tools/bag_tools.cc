@@ -20,6 +20,11 @@ bool MatchesAny(const std::string& topic, const std::vector<std::string>& prefix
   return false;
 }
 
+// "FILE is damaged: 120 bytes skipped in 1 damaged region at offset 5000"
+std::string Damaged(const std::string& path, const RecordingDamage& damage) {
+  return path + " is damaged: " + DescribeDamage(damage);
+}
+
 }  // namespace
 
 int RunRecord(zmq::context_t& context, const RecordOptions& options, const StopRequested& stop,
@@ -61,6 +66,14 @@ int RunPlay(zmq::context_t& context, const PlayOptions& options, const StopReque
     return 1;
   }
   RecordingReader reader(options.path);
+  if (!options.force) {
+    const RecordingDamage damage = reader.CheckAll();
+    if (damage.any()) {
+      err << "kinema_bag: error: " << Damaged(options.path, damage)
+          << "; not playing it (--force plays its intact records)\n";
+      return 1;
+    }
+  }
   PublisherOptions pub_options{options.endpoint, options.allow_remote};
   pub_options.send_hwm = 100000;  // fast replay must not outrun a subscriber that keeps up
   pub_options.linger_ms = 2000;   // let the last messages go out before exiting
@@ -110,28 +123,34 @@ int RunPlay(zmq::context_t& context, const PlayOptions& options, const StopReque
   } while (options.loop && !stop());
   out << "played " << played << " messages"
       << (loops > 1 ? " in " + std::to_string(loops) + " loops" : "");
-  if (reader.damaged_bytes() > 0) {
-    out << "; the last " << reader.damaged_bytes() << " bytes were a partial record (skipped)";
-  }
   out << std::endl;
+  if (reader.damage().any()) {
+    err << "kinema_bag: warning: " << Damaged(options.path, reader.damage())
+        << "; the records there were not played\n";
+  }
   return 0;
 }
 
-int RunBagInfo(const std::string& path, std::ostream& out, std::ostream& err) {
-  const RecordingSummary s = SummarizeRecording(path);
-  out << "path:      " << path << "\n"
+int RunBagInfo(const InfoOptions& options, std::ostream& out, std::ostream& err) {
+  const RecordingSummary s = SummarizeRecording(options.path);
+  out << "path:      " << options.path << "\n"
       << "records:   " << s.records << "\n"
       << "bytes:     " << s.bytes << "\n"
       << "duration:  " << s.duration_s << " s\n"
+      << "damage:    " << DescribeDamage(s.damage) << "\n"
       << "topics:\n";
   for (const auto& t : s.topics) {
     out << "  " << t.topic << "  (" << t.type << ")  " << t.count << " messages\n";
   }
-  if (s.damaged_bytes > 0) {
-    err << "warning: the last " << s.damaged_bytes
-        << " bytes are a partial or corrupt record (ignored); every record before them is intact\n";
+  if (!s.damage.any()) return 0;
+  if (options.force) {
+    err << "kinema_bag: warning: " << Damaged(options.path, s.damage)
+        << "; the summary counts its intact records only\n";
+    return 0;
   }
-  return 0;
+  err << "kinema_bag: error: " << Damaged(options.path, s.damage)
+      << "; the summary counts its intact records only (--force to accept it)\n";
+  return 1;
 }
 
 }  // namespace kinema::msgs

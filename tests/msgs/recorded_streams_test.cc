@@ -152,6 +152,43 @@ TEST_F(RecordingStreamsTest, RobotFramesWithoutAFittingDescriptionAreAnError) {
       << count;
 }
 
+// Flips one byte of the file at `offset`.
+void FlipByte(const std::string& path, long offset) {
+  FILE* f = std::fopen(path.c_str(), "r+b");
+  ASSERT_NE(f, nullptr);
+  std::fseek(f, offset, SEEK_SET);
+  const int byte = std::fgetc(f);
+  std::fseek(f, offset, SEEK_SET);
+  std::fputc(byte ^ 0x01, f);
+  std::fclose(f);
+}
+
+TEST_F(RecordingStreamsTest, DamageLosesTheFramesItTouchesAndIsReported) {
+  Write({{kSmplFrameTopic, Encode(Smpl("s", 0))},
+         {kSmplFrameTopic, Encode(Smpl("s", 1))},
+         {kSmplFrameTopic, Encode(Smpl("s", 2))}});
+  const RecordedSmplStream intact = ReadSmplStream(path_, "");
+  EXPECT_FALSE(intact.damage.any());
+  const long second =
+      static_cast<long>(12 + 32 + kSmplFrameTopic.size() + Encode(Smpl("s", 0)).size());
+  FlipByte(path_, second + 50);
+  const RecordedSmplStream s = ReadSmplStream(path_, "");
+  ASSERT_EQ(s.frames.size(), 2u);
+  EXPECT_EQ(s.frames[0].frame, 0u);
+  EXPECT_EQ(s.frames[1].frame, 2u);
+  EXPECT_EQ(s.damage.regions, 1u);
+  EXPECT_EQ(s.damage.first_offset, static_cast<uint64_t>(second));
+  EXPECT_EQ(s.damage.skipped_bytes, 32 + kSmplFrameTopic.size() + Encode(Smpl("s", 1)).size());
+
+  // When the damage took every frame, the error says the file is damaged.
+  Write({{kSmplFrameTopic, Encode(Smpl("s", 0))}});
+  FlipByte(path_, 12 + 40);
+  const std::string error = Error([&] { ReadSmplStream(path_, ""); });
+  EXPECT_NE(error.find("no motion/smpl messages in the recording (it is damaged: "),
+            std::string::npos)
+      << error;
+}
+
 TEST_F(RecordingStreamsTest, NotARecordingIsARecordingError) {
   FILE* f = std::fopen(path_.c_str(), "w");
   ASSERT_NE(f, nullptr);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 
 #include "msgs/recording.h"
 #include "msgs/topics.h"
@@ -152,6 +153,43 @@ TEST_F(MotionFileTest, RecordingsGiveTheirStreamAndCountTheRest) {
   ASSERT_EQ(fed.warnings.size(), 1u);
   EXPECT_NE(fed.warnings[0].find("other_robot"), std::string::npos);
   EXPECT_THROW(RecordingStreams(WriteText("fake.kbag", "KINEMABAG\n\x09\x00")), MotionFileError);
+}
+
+TEST_F(MotionFileTest, ADamagedRecordingIsValidatedPastTheDamageWithAWarning) {
+  const std::string path = Path("damaged.kbag");
+  const std::vector<MotionFrame> frames = testing::StandMotion(robot_, 0.5);
+  std::vector<uint64_t> offsets;
+  {
+    msgs::RecordingWriter writer(path);
+    writer.Write(
+        {std::string(msgs::kRobotDescriptionTopic), msgs::Encode(robot_.robot().Describe()), 1, 1});
+    for (size_t i = 0; i < frames.size(); ++i) {
+      offsets.push_back(writer.bytes());
+      writer.Write({std::string(msgs::kRobotFrameTopic),
+                    msgs::Encode(testing::ToRobotFrame(robot_, frames[i], i, "walk")), 2, 2});
+    }
+    offsets.push_back(writer.bytes());
+  }
+  {  // One flipped byte in the body of frame 3, and the last frame cut short.
+    std::string bytes;
+    {
+      std::ifstream in(path, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    bytes[offsets[3] + 60] ^= 0x01;
+    bytes.resize(offsets[frames.size() - 1] + 10);
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  }
+  Validation v(robot_, "walk", Validation::Mode::kDeferred);
+  const FeedSummary fed = FeedRecording(path, "walk", robot_, &v);
+  v.Run(1);
+  EXPECT_EQ(v.Result().input.accepted, frames.size() - 2);
+  ASSERT_EQ(fed.warnings.size(), 1u);
+  const uint64_t skipped = (offsets[4] - offsets[3]) + 10;
+  EXPECT_EQ(fed.warnings[0], path + " is damaged: " + std::to_string(skipped) +
+                                 " bytes skipped in 2 damaged regions, the first at offset " +
+                                 std::to_string(offsets[3]) +
+                                 "; its intact records were validated");
 }
 
 }  // namespace

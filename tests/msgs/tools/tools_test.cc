@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <sstream>
 #include <thread>
 
@@ -81,7 +82,10 @@ TEST(ToolsTest, RecordSurvivesKillNineAndPlayReproducesEveryRecordByteForByte) {
     ASSERT_EQ(records[i].topic, kSmplFrameTopic);
     ASSERT_EQ(records[i].body, sent[i]) << "record " << i;  // nothing lost, nothing altered
   }
-  EXPECT_LT(reader.damaged_bytes(), 32 + records[0].topic.size() + records[0].body.size());
+  // At most the last record is partial: one damaged region, shorter than a record.
+  EXPECT_LE(reader.damage().regions, 1u);
+  EXPECT_LT(reader.damage().skipped_bytes, 32 + records[0].topic.size() + records[0].body.size());
+  const bool partial_tail = reader.damage().any();
 
   // Play it back as fast as possible to a subscriber of ours.
   const std::string play_endpoint = "ipc://" + Scratch("play.pub");
@@ -89,7 +93,9 @@ TEST(ToolsTest, RecordSurvivesKillNineAndPlayReproducesEveryRecordByteForByte) {
   sub_options.endpoints = {play_endpoint};
   sub_options.receive_hwm = 1000000;
   Subscriber sub(context, sub_options);
-  ChildProcess player({KINEMA_BAG_BIN, "play", bag, "--endpoint", play_endpoint, "--fast"});
+  // A partial last record is damage: playing it needs --force.
+  ChildProcess player(
+      {KINEMA_BAG_BIN, "play", bag, "--endpoint", play_endpoint, "--fast", "--force"});
   for (size_t i = 0; i < records.size(); ++i) {
     const std::optional<ReceivedMessage> m = sub.Receive(seconds(10));
     ASSERT_TRUE(m.has_value()) << "played " << i << " of " << records.size() << ": "
@@ -103,10 +109,90 @@ TEST(ToolsTest, RecordSurvivesKillNineAndPlayReproducesEveryRecordByteForByte) {
       << player.stdout_text();
 
   ChildProcess info({KINEMA_BAG_BIN, "info", bag});
-  EXPECT_EQ(info.Wait(seconds(10)), 0);
+  EXPECT_EQ(info.Wait(seconds(10)), partial_tail ? 1 : 0) << info.stderr_text();
   EXPECT_NE(info.stdout_text().find("motion/smpl  (smpl_frame)  " + std::to_string(records.size())),
             std::string::npos)
       << info.stdout_text();
+}
+
+TEST(ToolsTest, InfoAndPlayRefuseADamagedRecordingUnlessForced) {
+  const std::string bag = Scratch("damaged.kbag");
+  std::vector<std::string> bodies;
+  std::vector<uint64_t> offsets;
+  {
+    RecordingWriter writer(bag);
+    for (uint64_t seq = 0; seq < 50; ++seq) {
+      bodies.push_back(Encode(Frame(seq)));
+      offsets.push_back(writer.bytes());
+      writer.Write({std::string(kSmplFrameTopic), bodies.back(), 1, 1000 + int64_t(seq)});
+    }
+    offsets.push_back(writer.bytes());
+  }
+  ChildProcess intact({KINEMA_BAG_BIN, "info", bag});
+  EXPECT_EQ(intact.Wait(seconds(10)), 0) << intact.stderr_text();
+  EXPECT_NE(intact.stdout_text().find("damage:    no damage"), std::string::npos)
+      << intact.stdout_text();
+
+  {  // Flip one byte of record 20's body.
+    std::FILE* file = std::fopen(bag.c_str(), "r+b");
+    ASSERT_NE(file, nullptr);
+    std::fseek(file, static_cast<long>(offsets[20] + 100), SEEK_SET);
+    const int byte = std::fgetc(file);
+    std::fseek(file, static_cast<long>(offsets[20] + 100), SEEK_SET);
+    std::fputc(byte ^ 0x01, file);
+    std::fclose(file);
+  }
+  const std::string damage = std::to_string(offsets[21] - offsets[20]) +
+                             " bytes skipped in 1 damaged region at offset " +
+                             std::to_string(offsets[20]);
+
+  ChildProcess info({KINEMA_BAG_BIN, "info", bag});
+  EXPECT_EQ(info.Wait(seconds(10)), 1);
+  EXPECT_NE(info.stderr_text().find(bag + " is damaged: " + damage), std::string::npos)
+      << info.stderr_text();
+  EXPECT_NE(info.stderr_text().find("--force"), std::string::npos) << info.stderr_text();
+  EXPECT_NE(info.stdout_text().find("records:   49\n"), std::string::npos) << info.stdout_text();
+  EXPECT_NE(info.stdout_text().find("damage:    " + damage), std::string::npos)
+      << info.stdout_text();
+
+  ChildProcess forced({KINEMA_BAG_BIN, "info", bag, "--force"});
+  EXPECT_EQ(forced.Wait(seconds(10)), 0) << forced.stderr_text();
+  EXPECT_NE(forced.stderr_text().find("warning: " + bag + " is damaged: " + damage),
+            std::string::npos)
+      << forced.stderr_text();
+  EXPECT_NE(forced.stdout_text().find("motion/smpl  (smpl_frame)  49 messages"), std::string::npos)
+      << forced.stdout_text();
+
+  const std::string endpoint = "ipc://" + Scratch("damaged-play.pub");
+  ChildProcess refused(
+      {KINEMA_BAG_BIN, "play", bag, "--endpoint", endpoint, "--fast", "--wait-subscribers", "0"});
+  EXPECT_EQ(refused.Wait(seconds(10)), 1);
+  EXPECT_NE(refused.stderr_text().find(bag + " is damaged: " + damage + "; not playing it"),
+            std::string::npos)
+      << refused.stderr_text();
+  EXPECT_EQ(refused.stdout_text().find("played"), std::string::npos) << refused.stdout_text();
+
+  // With --force every intact record is played, byte for byte, and the damage is reported.
+  zmq::context_t context;
+  SubscriberOptions sub_options;
+  sub_options.endpoints = {endpoint};
+  sub_options.receive_hwm = 100000;
+  Subscriber sub(context, sub_options);
+  ChildProcess player({KINEMA_BAG_BIN, "play", bag, "--endpoint", endpoint, "--fast", "--force"});
+  for (size_t i = 0; i < bodies.size(); ++i) {
+    if (i == 20) continue;
+    const std::optional<ReceivedMessage> m = sub.Receive(seconds(10));
+    ASSERT_TRUE(m.has_value()) << "message " << i << ": " << player.stderr_text();
+    ASSERT_EQ(m->body, bodies[i]) << "message " << i;
+  }
+  EXPECT_EQ(player.Wait(seconds(10)), 0) << player.stderr_text();
+  EXPECT_NE(player.stdout_text().find("played 49 messages"), std::string::npos)
+      << player.stdout_text();
+  EXPECT_NE(player.stderr_text().find("warning: " + bag + " is damaged: " + damage),
+            std::string::npos)
+      << player.stderr_text();
+  ::unlink(bag.c_str());
+  ::unlink((bag + ".idx").c_str());
 }
 
 TEST(ToolsTest, EchoReportsBadMessagesAndKeepsPrintingGoodOnes) {
