@@ -5,3 +5,5 @@ kinema_test(faults/node_kill_test LIBS kinema::msgs nlohmann_json::nlohmann_json
             BINS kinema_launch kinema_generation kinema_retarget kinema_sim kinema_topic)
 kinema_test(faults/slow_subscriber_test LIBS kinema::msgs kinema::dataset LABELS faults
             BINS kinema_retarget)
+# A recording with a flipped byte in the middle: one record lost, the damage reported.
+kinema_test(faults/damaged_recording_test LIBS kinema::msgs LABELS faults BINS kinema_bag)
