@@ -1,9 +1,11 @@
 #include "msgs/transport.h"
 
+#include <cerrno>
 #include <filesystem>
 #include <stdexcept>
 
 #include "msgs/clock.h"
+#include "msgs/endpoint_lock.h"
 #include "msgs/strings.h"
 
 namespace kinema::msgs {
@@ -20,11 +22,19 @@ void CreateIpcDirectory(const std::string& endpoint) {
   if (!dir.empty()) std::filesystem::create_directories(dir);
 }
 
-void Bind(zmq::socket_t& socket, const std::string& endpoint) {
+// Creates an ipc endpoint's folder, takes the endpoint's lock and binds. Throws
+// std::runtime_error naming the endpoint, and its holder when another process has it.
+EndpointLock Bind(zmq::socket_t& socket, const std::string& endpoint) {
   try {
     CreateIpcDirectory(endpoint);
+    EndpointLock lock(endpoint);
     socket.bind(endpoint);
+    return lock;
   } catch (const zmq::error_t& e) {
+    if (e.num() == EADDRINUSE) {
+      throw std::runtime_error(endpoint + " is in use by " + DescribeEndpointHolder(endpoint) +
+                               ": " + e.what());
+    }
     throw std::runtime_error("cannot bind " + endpoint + ": " + e.what());
   } catch (const std::filesystem::filesystem_error& e) {
     throw std::runtime_error("cannot bind " + endpoint + ": " + e.what());
@@ -69,7 +79,7 @@ Publisher::Publisher(zmq::context_t& context, const PublisherOptions& options)
   // Report every subscribe and unsubscribe, also repeated ones from further subscribers, so
   // each late subscriber gets the latched messages and Subscribers() counts them all.
   socket_.set(zmq::sockopt::xpub_verboser, 1);
-  Bind(socket_, options.endpoint);
+  lock_ = Bind(socket_, options.endpoint);
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
 }
 
@@ -247,7 +257,7 @@ CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoin
   CheckEndpoint(endpoint, allow_remote);
   socket_.set(zmq::sockopt::maxmsgsize, max_message_bytes);
   socket_.set(zmq::sockopt::linger, 200);
-  Bind(socket_, endpoint);
+  lock_ = Bind(socket_, endpoint);
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
 }
 

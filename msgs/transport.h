@@ -5,6 +5,9 @@
 // are move-only, and must be used from one thread at a time (ZeroMQ sockets are not
 // thread-safe); the zmq::context_t they are created with must outlive them.
 //
+// Bind endpoints are exclusive (msgs/endpoint_lock.h): a Publisher or CommandServer refuses an
+// endpoint another live process holds, naming that process, instead of binding over it.
+//
 // Loss and back-pressure, as ZeroMQ behaves (the transport tests show each):
 //  * A publisher never blocks: when a subscriber's queue (send HWM + receive HWM, plus kernel
 //    buffers on tcp) is full, that subscriber loses messages; others are unaffected. Losses are
@@ -30,6 +33,8 @@
 #include <vector>
 #include <zmq.hpp>
 
+#include "msgs/endpoint_lock.h"
+
 namespace kinema::msgs {
 
 // Throws std::invalid_argument unless `endpoint` is ipc://, inproc:// or tcp:// on a loopback
@@ -48,8 +53,11 @@ struct PublisherOptions {
 // handshake and to re-send latched messages to late subscribers.
 class Publisher {
  public:
-  // Binds; for ipc:// creates the socket's directory. Throws std::runtime_error naming the
-  // endpoint when it cannot bind, std::invalid_argument when it may not (see CheckEndpoint).
+  // Binds; for ipc:// creates the socket's directory. Endpoints are exclusive
+  // (msgs/endpoint_lock.h): one another live process holds is refused. Throws
+  // std::runtime_error naming the endpoint when it cannot bind ("... is in use by pid 1234
+  // (kinema_sim)..." when another process has it), std::invalid_argument when it may not (see
+  // CheckEndpoint).
   Publisher(zmq::context_t& context, const PublisherOptions& options);
   Publisher(Publisher&&) = default;
   Publisher& operator=(Publisher&&) = default;
@@ -79,6 +87,7 @@ class Publisher {
   zmq::socket_t& socket() { return socket_; }        // for zmq::poll (readable: subscriptions)
 
  private:
+  EndpointLock lock_;  // before socket_: released after the socket is closed
   zmq::socket_t socket_;
   std::string endpoint_;
   std::map<std::string, int> subscriptions_;    // prefix -> active count
@@ -171,6 +180,7 @@ class CommandServer {
   std::optional<std::string> ReceiveRequest(std::chrono::milliseconds timeout);
   void SendReply(const std::string& reply);
 
+  EndpointLock lock_;  // before socket_: released after the socket is closed
   zmq::socket_t socket_;
   std::string endpoint_;
 };

@@ -1,12 +1,21 @@
 // The transport over real sockets: ipc:// and tcp:// on loopback with ephemeral ports, explicit
-// subscription handshakes (no sleeps), loss accounting, latching, request/reply.
+// subscription handshakes (no sleeps), loss accounting, latching, request/reply, and
+// exclusive endpoints (a second bind refused naming the holder; a dead holder's leftovers taken
+// over).
 #include "msgs/transport.h"
 
 #include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <thread>
 
 #include "msgs/decode_error.h"
@@ -364,6 +373,174 @@ TEST(TransportTest, EndpointsAreLocalUnlessAllowed) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("/proc/kinema-cannot-bind-here/x"), std::string::npos);
   }
+}
+
+// ---- Exclusive endpoints ----------------------------------------------------------------------
+
+// What a holder of `endpoint` is called in the error: "pid 1234 (msgs_transport_test)".
+std::string ThisProcess() {
+  return "pid " + std::to_string(::getpid()) + " (" + ProgramName(::getpid()) + ")";
+}
+
+// The message of the std::runtime_error `bind` throws, or "" if it throws none.
+template <typename Bind>
+std::string BindError(Bind&& bind) {
+  try {
+    bind();
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string FileText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// Publishes one heartbeat on `pub` and returns whether `sub` (subscribed to it) receives it.
+bool Serves(Publisher& pub, Subscriber& sub) {
+  if (!pub.WaitForSubscribers("", 1, seconds(5))) return false;
+  pub.Publish("x/status", "ping");
+  const std::optional<ReceivedMessage> m = sub.Receive(seconds(5));
+  return m.has_value() && m->body == "ping";
+}
+
+TEST(EndpointLockTest, ASecondBindOfAnIpcPathIsRefusedNamingTheHolder) {
+  zmq::context_t context;
+  const std::string endpoint = Ipc("twice.pub");
+  const std::string path = endpoint.substr(6);
+  {
+    Publisher first(context, {endpoint});
+    EXPECT_EQ(FileText(path + ".lock"),
+              std::to_string(::getpid()) + " " + ProgramName(::getpid()) + "\n");
+    const std::string error = BindError([&] { Publisher second(context, {endpoint}); });
+    EXPECT_EQ(error.rfind(endpoint + " is in use by " + ThisProcess(), 0), 0u) << error;
+    EXPECT_NE(error.find(path + ".lock"), std::string::npos) << error;
+    // A command server is refused the same way, and the first publisher still serves.
+    EXPECT_NE(BindError([&] { CommandServer server(context, endpoint); }).find("is in use by"),
+              std::string::npos);
+    Subscriber sub = Subscribe(context, endpoint);
+    EXPECT_TRUE(Serves(first, sub));
+    // Moving keeps the claim: the moved-from publisher's end releases nothing.
+    Publisher moved = std::move(first);
+    {
+      Publisher gone = std::move(moved);
+      first = std::move(gone);
+    }
+    EXPECT_NE(BindError([&] { Publisher third(context, {endpoint}); }), "");
+  }
+  // The first is gone: the endpoint is free again, and the new publisher really serves it.
+  Publisher again(context, {endpoint});
+  Subscriber sub = Subscribe(context, endpoint);
+  EXPECT_TRUE(Serves(again, sub));
+}
+
+TEST(EndpointLockTest, CommandServersAreExclusiveToo) {
+  zmq::context_t context;
+  const std::string endpoint = Ipc("twice.cmd");
+  std::optional<CommandServer> first(std::in_place, context, endpoint);
+  const std::string error = BindError([&] { CommandServer second(context, endpoint); });
+  EXPECT_EQ(error.rfind(endpoint + " is in use by " + ThisProcess(), 0), 0u) << error;
+  first.reset();
+  EXPECT_NO_THROW(CommandServer(context, endpoint));
+}
+
+// A child process takes the endpoint's lock and binds a unix socket at its path, as a node
+// does, and waits until told to end; it ends with _exit, leaving both files behind.
+TEST(EndpointLockTest, ALiveHolderInAnotherProcessIsNamedAndADeadOnesFilesAreTakenOver) {
+  const std::string endpoint = Ipc("stale.pub");
+  const std::string path = endpoint.substr(6);
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  int ready[2], finish[2];
+  ASSERT_EQ(pipe(ready), 0);
+  ASSERT_EQ(pipe(finish), 0);
+  // Forked before this test makes a ZeroMQ context: the child has no threads to lose.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    close(ready[0]);
+    close(finish[1]);  // else its own copy keeps the pipe open: no end of file
+    EndpointLock lock(endpoint);
+    const int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::strncpy(address.sun_path, path.c_str(), sizeof(address.sun_path) - 1);
+    ::unlink(path.c_str());
+    const bool bound = fd >= 0 &&
+                       bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)) == 0 &&
+                       listen(fd, 1) == 0;
+    char byte = bound ? 'y' : 'n';
+    if (write(ready[1], &byte, 1) != 1) _exit(2);
+    while (read(finish[0], &byte, 1) > 0) {
+    }
+    _exit(0);  // no destructors: the lock file and the socket file stay
+  }
+  close(ready[1]);
+  close(finish[0]);
+  char bound = 0;
+  ASSERT_EQ(read(ready[0], &bound, 1), 1);
+  close(ready[0]);
+  EXPECT_EQ(bound, 'y');
+
+  zmq::context_t context;
+  // While the child lives, its claim holds.
+  const std::string error = BindError([&] { Publisher pub(context, {endpoint}); });
+  EXPECT_EQ(error.rfind(endpoint + " is in use by pid " + std::to_string(child), 0), 0u) << error;
+
+  close(finish[1]);  // the child ends
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  // What it left: a lock file naming it and a socket file nobody listens on.
+  EXPECT_EQ(FileText(path + ".lock").rfind(std::to_string(child) + " ", 0), 0u);
+  struct stat info {};
+  ASSERT_EQ(stat(path.c_str(), &info), 0);
+  EXPECT_TRUE(S_ISSOCK(info.st_mode));
+
+  // Both are taken over, and the new publisher serves its subscribers.
+  Publisher pub(context, {endpoint});
+  EXPECT_EQ(FileText(path + ".lock").rfind(std::to_string(::getpid()) + " ", 0), 0u);
+  Subscriber sub = Subscribe(context, endpoint);
+  EXPECT_TRUE(Serves(pub, sub));
+}
+
+TEST(EndpointLockTest, ATcpPortInUseNamesTheEndpointAndTheProcessListening) {
+  zmq::context_t context;
+  Publisher first(context, {"tcp://127.0.0.1:*"});
+  const std::string endpoint = first.endpoint();  // the port the wildcard resolved to
+  const std::string error = BindError([&] { Publisher second(context, {endpoint}); });
+  EXPECT_EQ(error.rfind(endpoint + " is in use by " + ThisProcess(), 0), 0u) << error;
+  EXPECT_NE(error.find("Address already in use"), std::string::npos) << error;
+  const std::string command = BindError([&] { CommandServer server(context, endpoint); });
+  EXPECT_EQ(command.rfind(endpoint + " is in use by " + ThisProcess(), 0), 0u) << command;
+  // Wildcards never collide, and the first publisher still serves.
+  EXPECT_NO_THROW(Publisher(context, {"tcp://127.0.0.1:*"}));
+  Subscriber sub = Subscribe(context, endpoint);
+  EXPECT_TRUE(Serves(first, sub));
+}
+
+TEST(EndpointLockTest, OnlyIpcPathsHaveALockFile) {
+  EXPECT_EQ(EndpointLockPath("ipc:///tmp/k/x.pub"), "/tmp/k/x.pub.lock");
+  EXPECT_EQ(EndpointLockPath("ipc://@abstract"), "");
+  EXPECT_EQ(EndpointLockPath("ipc://*"), "");
+  EXPECT_EQ(EndpointLockPath("tcp://127.0.0.1:5555"), "");
+  EXPECT_EQ(EndpointLockPath("inproc://x"), "");
+  EXPECT_FALSE(EndpointLock("inproc://x").held());
+  // inproc names are refused by ZeroMQ itself, within one context.
+  zmq::context_t context;
+  Publisher first(context, {"inproc://twice"});
+  EXPECT_EQ(BindError([&] {
+              Publisher second(context, {"inproc://twice"});
+            }).rfind("inproc://twice is in use by another socket of this process", 0),
+            0u);
+  EXPECT_FALSE(EndpointLock("tcp://127.0.0.1:5555").held());
+  // A folder where no lock file can be created: the error names the endpoint and the file.
+  const std::string error = BindError([] { EndpointLock lock("ipc:///proc/self/x.pub"); });
+  EXPECT_NE(error.find("cannot bind ipc:///proc/self/x.pub"), std::string::npos) << error;
+  EXPECT_NE(error.find("/proc/self/x.pub.lock"), std::string::npos) << error;
 }
 
 TEST(SequenceTrackerTest, CountsGapsDuplicatesAndRestarts) {
