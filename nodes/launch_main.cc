@@ -3,13 +3,15 @@
 //
 //   kinema_launch launch/pipeline.yaml [--set NAME=VALUE]... [--only NODE] [--print]
 //
-// Exit status: 0 all nodes finished or stopped cleanly, 1 a node failed, 2 a bad command line
-// or launch file.
+// Exit status: 0 all nodes finished or stopped cleanly, 1 a node failed or another launcher
+// runs a node of the file in the same run directory (msgs/launch/run_dir_lock.h), 2 a bad
+// command line or launch file.
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 
+#include "msgs/launch/run_dir_lock.h"
 #include "msgs/launch/supervisor.h"
 #include "msgs/runtime/logging.h"
 #include "msgs/runtime/program.h"
@@ -33,7 +35,8 @@ int main(int argc, char** argv) {
   app.footer(
       "Examples:\n  kinema_launch launch/pipeline.yaml\n"
       "  kinema_launch launch/pipeline.yaml --set run_dir=/tmp/kinema2 --only retarget\n"
-      "Exit status: 0 clean, 1 a node failed (or needed SIGKILL), 2 bad command line or file.");
+      "Exit status: 0 clean, 1 a node failed (or needed SIGKILL) or another launcher runs it in\n"
+      "the same run_dir, 2 bad command line or file.");
   return kinema::msgs::RunProgram("kinema_launch", app, argc, argv, [&] {
     using namespace kinema::msgs;  // NOLINT: a main
     const std::string bin_dir = std::filesystem::read_symlink("/proc/self/exe").parent_path();
@@ -51,7 +54,10 @@ int main(int argc, char** argv) {
       }
       return 0;
     }
+    // Before any node starts: a second launcher on this run_dir ends here (status 1).
+    const RunDirectoryLock claim(file);
     const auto log = MakeLogger("launch", log_level);
+    if (!claim.run_dir().empty()) log->debug("run directory {} claimed", claim.run_dir());
     return RunLaunch(file, shutdown, *log, STDOUT_FILENO, STDERR_FILENO);
   });
 }

@@ -4,7 +4,8 @@
 // A launch file (launch/README.md, launch/pipeline.yaml) is YAML:
 //
 //   variables:                      # optional; "${name}" in any later string is replaced
-//     run_dir: /tmp/kinema          # kinema_launch FILE --set run_dir=/tmp/other overrides it
+//     run_dir: /tmp/kinema          # kinema_launch FILE --set run_dir=/tmp/other overrides it;
+//                                   # where the launcher locks its nodes (run_dir_lock.h)
 //   stop_timeout_s: 5               # SIGTERM, then SIGKILL after this long (default 5 s)
 //   nodes:                          # started in file order, all at once
 //     retarget:                     # the name: [a-z0-9_-]+, the prefix of its output lines
