@@ -7,3 +7,7 @@ kinema_test(faults/slow_subscriber_test LIBS kinema::msgs kinema::dataset LABELS
             BINS kinema_retarget)
 # A recording with a flipped byte in the middle: one record lost, the damage reported.
 kinema_test(faults/damaged_recording_test LIBS kinema::msgs LABELS faults BINS kinema_bag)
+# A second kinema_launch on a run directory in use, and a second node on an ipc endpoint in use:
+# refused at once naming the first, which goes on serving.
+kinema_test(faults/two_launchers_test LIBS kinema::msgs LABELS faults
+            BINS kinema_launch kinema_topic kinema_retarget)
