@@ -12,7 +12,7 @@
 #   --max-duration S     seconds of motion per prompt (default 5)
 #   --model FILE         the model config (default: the shipped assets/models/default/model.yaml)
 #   --preset NAME        an offered sampling preset for the model (docs/fast_sampling/)
-#   --stream ID          the stream id (default demo; letters, digits, - _ .)
+#   --stream ID          the stream id (default demo; 1 to 64 letters, digits, _ - .)
 #   --seed N             sampling seed (default 1)
 #   --interactive        keep the pipeline running and read prompts from stdin
 #   --report-timeout S   how long to wait for the sim report after the stop (default 60)
@@ -71,8 +71,10 @@ done
   bad "--max-duration must be a positive number of seconds, got '$duration'"
 [[ "$report_timeout" =~ ^[0-9]+$ ]] || bad "--report-timeout must be whole seconds, got '$report_timeout'"
 [[ "$seed" =~ ^[0-9]+$ ]] || bad "--seed must be a non-negative integer, got '$seed'"
-[[ "$stream" =~ ^[A-Za-z0-9_.-]+$ ]] && [ "$stream" != . ] && [ "$stream" != .. ] ||
-  bad "--stream must be letters, digits, '-', '_' or '.', got '$stream'"
+# A stream id (msgs/README.md): 1 to 64 ASCII letters, digits, '_', '-', '.', not starting with
+# '.' or '-'.
+[[ "$stream" =~ ^[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}$ ]] ||
+  bad "--stream must be 1 to 64 letters, digits, '_', '-' or '.', not starting with '.' or '-', got '$stream'"
 if [ "$interactive" -eq 1 ] && [ ${#prompts[@]} -gt 0 ]; then
   bad "--interactive reads the prompts from stdin: give no prompts on the command line"
 fi

@@ -1,16 +1,28 @@
 #include "msgs/motion_command.h"
 
+#include <cmath>
+#include <cstdio>
+
+#include "msgs/limits.h"
+#include "msgs/text_rules.h"
 #include "msgs/wire/reader.h"
 #include "msgs/wire/writer.h"
 
 namespace kinema::msgs {
 namespace {
 
-constexpr size_t kMaxStreamId = 256;
-constexpr size_t kMaxText = 4096;
-constexpr size_t kMaxEmbedding = 16384;
-constexpr uint64_t kMaxSteps = 1000;
-constexpr size_t kMaxSamplerName = 32;
+constexpr size_t kMaxActionName = 16;
+
+// A DecodeError for `key` of a motion_command.
+[[noreturn]] void Fail(const std::string& key, const std::string& problem) {
+  throw DecodeError(std::string(MotionCommand::kType) + "." + key, problem);
+}
+
+std::string Number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%g", value);
+  return text;
+}
 
 }  // namespace
 
@@ -44,9 +56,8 @@ std::string Encode(const MotionCommand& c) {
 MotionCommand DecodeMotionCommand(std::string_view bytes) {
   const wire::Reader r(bytes, MotionCommand::kType, MotionCommand::kVersion);
   MotionCommand c;
-  c.stream = r.String("stream", kMaxStreamId);
-  if (c.stream.empty()) r.Fail("stream", "expected a non-empty stream id");
-  const std::string action = r.String("action", 16);
+  c.stream = r.String("stream", kMaxStreamIdBytes);
+  const std::string action = r.String("action", kMaxActionName);
   if (action == "start") {
     c.action = CommandAction::kStart;
   } else if (action == "append") {
@@ -54,47 +65,76 @@ MotionCommand DecodeMotionCommand(std::string_view bytes) {
   } else if (action == "stop") {
     c.action = CommandAction::kStop;
   } else {
-    r.Fail("action", "expected \"start\", \"append\" or \"stop\", found \"" + action + "\"");
+    r.Fail("action",
+           "expected \"start\", \"append\" or \"stop\", found \"" + wire::Printable(action) + "\"");
   }
-  c.text = r.Find("text") != nullptr ? r.String("text", kMaxText) : "";
-  if (c.action != CommandAction::kStop && c.text.empty() && r.Find("embedding") == nullptr) {
-    r.Fail("text", std::string("expected a prompt for \"") + action + "\", found none");
-  }
+  c.text = r.Find("text") != nullptr ? r.String("text", kMaxPromptBytes) : "";
   if (r.Find("embedding") != nullptr) {
-    c.embedding = r.FloatVector("embedding", kMaxEmbedding, /*finite=*/true);
-    if (c.embedding->empty()) r.Fail("embedding", "expected a non-empty array");
+    c.embedding = r.FloatVector("embedding", kMaxEmbeddingValues, /*finite=*/true);
   }
   if (r.Find("seed") != nullptr) c.seed = r.Uint("seed");
-  if (r.Find("guidance") != nullptr) {
-    const float g = r.Float("guidance", /*finite=*/true);
-    if (g < 0) r.Fail("guidance", "expected a scale >= 0, found " + std::to_string(g));
-    c.guidance_scale = g;
-  }
+  if (r.Find("guidance") != nullptr) c.guidance_scale = r.Float("guidance", /*finite=*/true);
   if (r.Find("steps") != nullptr) {
     const uint64_t steps = r.Uint("steps");
-    if (steps < 1 || steps > kMaxSteps) {
-      r.Fail("steps",
-             "expected 1 to " + std::to_string(kMaxSteps) + ", found " + std::to_string(steps));
+    if (steps < 1 || steps > kMaxSamplingSteps) {
+      r.Fail("steps", "expected 1 to " + std::to_string(kMaxSamplingSteps) + ", found " +
+                          std::to_string(steps));
     }
     c.sampling_steps = static_cast<uint32_t>(steps);
   }
-  if (r.Find("sampler") != nullptr) {
-    c.sampler = r.String("sampler", kMaxSamplerName);
-    if (c.sampler->empty()) r.Fail("sampler", "expected a sampler name, found an empty string");
-  }
-  if (r.Find("max_duration") != nullptr) {
-    // Checked as float32: a positive float64 below its smallest value would arrive as 0.
-    const float d = r.Float("max_duration", /*finite=*/true);
-    if (!(d > 0)) r.Fail("max_duration", "expected seconds > 0, found " + std::to_string(d));
-    c.max_duration = d;
-  }
+  if (r.Find("sampler") != nullptr) c.sampler = r.String("sampler", kMaxSamplerNameBytes);
+  // Checked as float32: a positive float64 below its smallest value would arrive as 0.
+  if (r.Find("max_duration") != nullptr) c.max_duration = r.Float("max_duration", true);
   if (const msgpack::object* options = r.Find("options")) {
     if (options->type != msgpack::type::MAP) {
       r.Fail("options", "expected a map, found " + wire::Describe(*options));
     }
     c.options_msgpack = r.RawValue(*options);
   }
+  CheckMotionCommand(c);
   return c;
+}
+
+void CheckMotionCommand(const MotionCommand& c) {
+  if (std::string problem = StreamIdProblem(c.stream); !problem.empty()) Fail("stream", problem);
+  if (std::string problem = PromptProblem(c.text); !problem.empty()) Fail("text", problem);
+  if (c.action != CommandAction::kStop && c.text.empty() && !c.embedding) {
+    Fail("text",
+         std::string("expected a prompt for \"") + CommandActionName(c.action) + "\", found none");
+  }
+  if (c.embedding) {
+    if (c.embedding->empty()) Fail("embedding", "expected a non-empty array");
+    if (c.embedding->size() > kMaxEmbeddingValues) {
+      Fail("embedding", "expected at most " + std::to_string(kMaxEmbeddingValues) +
+                            " values, found " + std::to_string(c.embedding->size()));
+    }
+    for (size_t i = 0; i < c.embedding->size(); ++i) {
+      if (!std::isfinite((*c.embedding)[i])) {
+        Fail("embedding", "element " + std::to_string(i) + ": expected a finite number, found " +
+                              Number((*c.embedding)[i]));
+      }
+    }
+  }
+  if (c.guidance_scale && !(*c.guidance_scale >= 0 && *c.guidance_scale <= kMaxGuidanceScale)) {
+    Fail("guidance", "expected a guidance scale from 0 to " + Number(kMaxGuidanceScale) +
+                         ", found " + Number(*c.guidance_scale));
+  }
+  if (c.sampling_steps && (*c.sampling_steps < 1 || *c.sampling_steps > kMaxSamplingSteps)) {
+    Fail("steps", "expected 1 to " + std::to_string(kMaxSamplingSteps) + ", found " +
+                      std::to_string(*c.sampling_steps));
+  }
+  if (c.sampler) {
+    if (c.sampler->empty()) Fail("sampler", "expected a sampler name, found an empty string");
+    if (c.sampler->size() > kMaxSamplerNameBytes) {
+      Fail("sampler", "expected at most " + std::to_string(kMaxSamplerNameBytes) +
+                          " bytes, found " + std::to_string(c.sampler->size()));
+    }
+    if (std::string problem = Utf8Problem(*c.sampler); !problem.empty()) Fail("sampler", problem);
+  }
+  if (c.max_duration && !(*c.max_duration > 0 && *c.max_duration <= kMaxDurationSeconds)) {
+    Fail("max_duration", "expected seconds > 0 and at most " + Number(kMaxDurationSeconds) +
+                             ", found " + Number(*c.max_duration));
+  }
 }
 
 std::string Encode(const CommandReply& reply) {
@@ -109,8 +149,13 @@ CommandReply DecodeCommandReply(std::string_view bytes) {
   const wire::Reader r(bytes, CommandReply::kType, CommandReply::kVersion);
   CommandReply reply;
   reply.accepted = r.Bool("accepted");
-  reply.reason = r.String("reason", kMaxText);
-  reply.stream = r.String("stream", kMaxStreamId);
+  reply.reason = r.String("reason", kMaxReasonBytes);
+  reply.stream = r.String("stream", kMaxStreamIdBytes);
+  // Empty when the command could not be decoded; else the command's stream id.
+  if (std::string problem = StreamIdProblem(reply.stream);
+      !reply.stream.empty() && !problem.empty()) {
+    r.Fail("stream", problem);
+  }
   return reply;
 }
 

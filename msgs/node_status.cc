@@ -1,14 +1,11 @@
 #include "msgs/node_status.h"
 
+#include "msgs/limits.h"
 #include "msgs/wire/reader.h"
 #include "msgs/wire/writer.h"
 
 namespace kinema::msgs {
 namespace {
-
-constexpr size_t kMaxName = 256;
-constexpr size_t kMaxErrorText = 4096;
-constexpr size_t kMaxEntries = 1024;
 
 constexpr NodeState kStates[] = {NodeState::kStarting, NodeState::kRunning, NodeState::kDegraded,
                                  NodeState::kStopping, NodeState::kError};
@@ -54,7 +51,7 @@ std::string Encode(const NodeStatus& s) {
 NodeStatus DecodeNodeStatus(std::string_view bytes) {
   const wire::Reader r(bytes, NodeStatus::kType, NodeStatus::kVersion);
   NodeStatus s;
-  s.node = r.String("node", kMaxName);
+  s.node = r.String("node", kMaxNameBytes);
   const uint64_t pid = r.Uint("pid");
   if (pid > UINT32_MAX) r.Fail("pid", "expected a process id, found " + std::to_string(pid));
   s.pid = static_cast<uint32_t>(pid);
@@ -73,7 +70,7 @@ NodeStatus DecodeNodeStatus(std::string_view bytes) {
   s.uptime_s = r.Number("uptime", /*finite=*/true);
   s.seq = r.Uint("seq");
   s.t_wall_ns = r.Int("t_wall");
-  std::map<std::string, uint64_t> counters = r.UintMap("counters", kMaxEntries);
+  std::map<std::string, uint64_t> counters = r.UintMap("counters", kMaxMapEntries);
   const auto counter = [&](const char* name) {
     const auto it = counters.find(name);
     if (it == counters.end()) r.Fail(std::string("counters.") + name, "missing required key");
@@ -87,9 +84,9 @@ NodeStatus DecodeNodeStatus(std::string_view bytes) {
     counters.erase(standard);
   }
   s.counters.extra = std::move(counters);
-  s.last_errors = r.StringMap("errors", kMaxEntries, kMaxErrorText);
-  s.endpoint = r.String("endpoint", kMaxName);
-  s.topics = r.StringVector("topics", kMaxEntries, kMaxName);
+  s.last_errors = r.StringMap("errors", kMaxMapEntries, kMaxErrorTextBytes);
+  s.endpoint = r.String("endpoint", kMaxNameBytes);
+  s.topics = r.StringVector("topics", kMaxMapEntries, kMaxNameBytes);
   return s;
 }
 
@@ -109,14 +106,14 @@ std::string Encode(const SimReport& report) {
 SimReport DecodeSimReport(std::string_view bytes) {
   const wire::Reader r(bytes, SimReport::kType, SimReport::kVersion);
   SimReport report;
-  report.stream = r.String("stream", kMaxName);
+  report.stream = r.StreamId("stream");
   report.seq = r.Uint("seq");
   report.t_wall_ns = r.Int("t_wall");
   report.frames = r.Uint("frames");
   report.final = r.Bool("final");
   report.passed = r.Bool("passed");
-  report.metrics = r.DoubleMap("metrics", kMaxEntries);
-  report.checks = r.BoolMap("checks", kMaxEntries);
+  report.metrics = r.DoubleMap("metrics", kMaxMapEntries);
+  report.checks = r.BoolMap("checks", kMaxMapEntries);
   return report;
 }
 

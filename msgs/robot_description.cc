@@ -6,11 +6,6 @@
 #include "msgs/wire/writer.h"
 
 namespace kinema::msgs {
-namespace {
-
-constexpr size_t kMaxName = 256;
-
-}  // namespace
 
 std::string Encode(const RobotDescription& d) {
   wire::Writer w(RobotDescription::kType, RobotDescription::kVersion);
@@ -29,8 +24,8 @@ std::string Encode(const RobotDescription& d) {
 RobotDescription DecodeRobotDescription(std::string_view bytes) {
   const wire::Reader r(bytes, RobotDescription::kType, RobotDescription::kVersion);
   RobotDescription d;
-  d.robot = r.String("robot", kMaxName);
-  d.joint_names = r.StringVector("joints", kMaxRobotJoints, kMaxName);
+  d.robot = r.String("robot", kMaxNameBytes);
+  d.joint_names = r.StringVector("joints", kMaxRobotJoints, kMaxNameBytes);
   for (size_t i = 0; i < d.joint_names.size(); ++i) {
     if (d.joint_names[i].empty()) r.Fail("joints", "joint " + std::to_string(i) + " has no name");
   }
@@ -46,10 +41,10 @@ RobotDescription DecodeRobotDescription(std::string_view bytes) {
                           std::to_string(d.upper_limits[i]));
     }
   }
-  d.root_body = r.String("root_body", kMaxName);
+  d.root_body = r.String("root_body", kMaxNameBytes);
   d.axes = r.String("axes", 16);
   if (d.axes != "z_up") r.Fail("axes", "expected \"z_up\", found \"" + d.axes + "\"");
-  d.model_hash = r.String("model_hash", kMaxName);
+  d.model_hash = r.String("model_hash", kMaxNameBytes);
   d.seq = r.Uint("seq");
   d.t_wall_ns = r.Int("t_wall");
   return d;
@@ -77,7 +72,7 @@ std::string Encode(const RobotFrame& f) {
 RobotFrame DecodeRobotFrame(std::string_view bytes) {
   const wire::Reader r(bytes, RobotFrame::kType, RobotFrame::kVersion);
   RobotFrame f;
-  f.stream = r.String("stream", kMaxName);
+  f.stream = r.StreamId("stream");
   f.seq = r.Uint("seq");
   f.source_seq = r.Uint("source_seq");
   f.frame = r.Uint("frame");
@@ -99,7 +94,7 @@ RobotFrame DecodeRobotFrame(std::string_view bytes) {
                      std::to_string(f.joint_velocities.size()));
   }
   f.residual = r.Float("residual", /*finite=*/true);
-  f.model_hash = r.String("model_hash", kMaxName);
+  f.model_hash = r.String("model_hash", kMaxNameBytes);
   f.end_of_stream = r.Bool("eos");
   return f;
 }

@@ -11,9 +11,9 @@
 #include <string_view>
 #include <vector>
 
-namespace kinema::msgs {
+#include "msgs/limits.h"
 
-inline constexpr size_t kMaxRobotJoints = 256;
+namespace kinema::msgs {
 
 struct RobotDescription {
   static constexpr char kType[] = "robot_description";

@@ -8,7 +8,6 @@
 namespace kinema::msgs {
 namespace {
 
-constexpr size_t kMaxStreamId = 256;
 constexpr float kQuaternionNormTolerance = 1e-3f;
 
 void CheckUnitQuaternions(const wire::Reader& r, std::string_view key, const float* q, int count) {
@@ -44,7 +43,7 @@ std::string Encode(const SmplFrame& f) {
 SmplFrame DecodeSmplFrame(std::string_view bytes) {
   const wire::Reader r(bytes, SmplFrame::kType, SmplFrame::kVersion);
   SmplFrame f;
-  f.stream = r.String("stream", kMaxStreamId);
+  f.stream = r.StreamId("stream");
   f.seq = r.Uint("seq");
   f.frame = r.Uint("frame");
   const uint64_t segment = r.Uint("segment");

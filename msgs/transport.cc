@@ -251,16 +251,23 @@ CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoin
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
 }
 
-std::optional<std::string> CommandServer::ReceiveRequest(std::chrono::milliseconds timeout) {
+std::optional<CommandServer::Request> CommandServer::ReceiveRequest(
+    std::chrono::milliseconds timeout) {
   zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
   if (zmq::poll(&item, 1, timeout) <= 0) return std::nullopt;
   zmq::message_t first;
   if (!socket_.recv(first, zmq::recv_flags::dontwait)) return std::nullopt;
-  std::string request(static_cast<const char*>(first.data()), first.size());
+  Request request;
+  request.bytes = first.size();
+  request.frames = 1;
+  if (first.size() <= kMaxRequestBytes) {
+    request.body.assign(static_cast<const char*>(first.data()), first.size());
+  }
   bool more = first.more();
   zmq::message_t extra;
-  while (more) {  // a request is one frame; further frames are ignored
+  while (more) {  // a request is one frame: further frames are counted and dropped
     if (!socket_.recv(extra, zmq::recv_flags::none)) break;
+    ++request.frames;
     more = extra.more();
   }
   return request;
@@ -287,6 +294,12 @@ void CommandClient::Connect() {
 
 std::optional<std::string> CommandClient::Request(std::string_view request,
                                                   std::chrono::milliseconds timeout) {
+  if (request.size() > kMaxRequestFrameBytes) {
+    throw std::length_error("a request of " + std::to_string(request.size()) +
+                            " bytes exceeds the transport's limit of " +
+                            std::to_string(kMaxRequestFrameBytes) + " bytes (" + endpoint_ +
+                            " would drop the connection without a reply); nothing was sent");
+  }
   if (awaiting_reply_) Connect();
   socket_.send(zmq::buffer(request), zmq::send_flags::none);
   awaiting_reply_ = true;

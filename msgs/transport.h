@@ -30,6 +30,8 @@
 #include <vector>
 #include <zmq.hpp>
 
+#include "msgs/limits.h"
+
 namespace kinema::msgs {
 
 // Throws std::invalid_argument unless `endpoint` is ipc://, inproc:// or tcp:// on a loopback
@@ -87,11 +89,11 @@ class Publisher {
 };
 
 struct SubscriberOptions {
-  std::vector<std::string> endpoints;   // connect to each (publishers may start later)
-  std::vector<std::string> topics;      // topic prefixes; empty = every topic
-  int receive_hwm = 1000;               // messages queued before newer ones are lost
-  int64_t max_message_bytes = 4 << 20;  // ZMQ_MAXMSGSIZE: ZeroMQ refuses larger frames
-                                        // (and drops that connection) before we see them
+  std::vector<std::string> endpoints;  // connect to each (publishers may start later)
+  std::vector<std::string> topics;     // topic prefixes; empty = every topic
+  int receive_hwm = 1000;              // messages queued before newer ones are lost
+  // ZMQ_MAXMSGSIZE: ZeroMQ refuses larger frames (and drops that connection) before we see them.
+  int64_t max_message_bytes = kMaxPublishedMessageBytes;
   int socket_buffer_bytes = 0;  // kernel SO_RCVBUF on tcp; 0 = OS default. Small values bound
                                 // the tcp backlog (and so the latency) of a slow reader
 };
@@ -150,29 +152,56 @@ class SequenceTracker {
   uint64_t out_of_order_ = 0;
 };
 
-// Request/reply server (a REP socket): one reply per request, in order.
+// What one CommandServer::ServeOne call did.
+enum class ServeOutcome {
+  kIdle,       // no request arrived within the timeout
+  kServed,     // the handler's reply was sent
+  kOversized,  // the request exceeded kMaxRequestBytes: answered with a rejection
+  kMalformed,  // the request was not one frame: answered with a rejection
+  kFailed,     // the handler threw: answered with a rejection ("internal error: ...")
+};
+
+// Request/reply server (a REP socket): one reply per request, in order. Every request that
+// reaches the node gets a reply (msgs/README.md): one over kMaxRequestBytes (msgs/limits.h) or
+// of more than one frame is answered by `reject` without reaching the handler, and counted.
+// ZeroMQ itself drops the connection of a client whose request exceeds max_message_bytes
+// (kMaxRequestFrameBytes), before anything arrives here: such a request gets no reply.
 class CommandServer {
  public:
   // Binds like Publisher (same errors).
   CommandServer(zmq::context_t& context, const std::string& endpoint, bool allow_remote = false,
-                int64_t max_message_bytes = 1 << 20);
+                int64_t max_message_bytes = kMaxRequestFrameBytes);
   CommandServer(CommandServer&&) = default;
   CommandServer& operator=(CommandServer&&) = default;
 
   const std::string& endpoint() const { return endpoint_; }
-  // Waits up to `timeout` for one request; if one arrives, replies with handler(request) and
-  // returns true. The handler must not throw (the reply is mandatory on a REP socket); an
-  // exception escaping it is answered with `error_reply(what)` instead.
-  template <typename Handler, typename ErrorReply>
-  bool ServeOne(std::chrono::milliseconds timeout, Handler&& handler, ErrorReply&& error_reply);
+  // Waits up to `timeout` for one request; if one arrives, replies with handler(request) (a
+  // std::string_view of one frame of at most kMaxRequestBytes). `reject(reason)` makes the reply
+  // for a request the handler does not see: "request of N bytes exceeds the limit of M bytes",
+  // "expected one frame, found N", or "internal error: ..." when the handler threw (the reply is
+  // mandatory on a REP socket).
+  template <typename Handler, typename Reject>
+  ServeOutcome ServeOne(std::chrono::milliseconds timeout, Handler&& handler, Reject&& reject);
   zmq::socket_t& socket() { return socket_; }
 
+  // Requests answered by `reject` because they were too large, or not one frame.
+  uint64_t requests_oversized() const { return requests_oversized_; }
+  uint64_t requests_malformed() const { return requests_malformed_; }
+
  private:
-  std::optional<std::string> ReceiveRequest(std::chrono::milliseconds timeout);
+  // One received request: its first frame (unless oversized), its size and its frame count.
+  struct Request {
+    std::string body;
+    size_t bytes = 0;
+    size_t frames = 0;
+  };
+  std::optional<Request> ReceiveRequest(std::chrono::milliseconds timeout);
   void SendReply(const std::string& reply);
 
   zmq::socket_t socket_;
   std::string endpoint_;
+  uint64_t requests_oversized_ = 0;
+  uint64_t requests_malformed_ = 0;
 };
 
 // Request/reply client (a REQ socket). After a timed-out request the socket is replaced by a new
@@ -186,7 +215,9 @@ class CommandClient {
   CommandClient(zmq::context_t& context, const std::string& endpoint);
   CommandClient(CommandClient&&) = default;
   CommandClient& operator=(CommandClient&&) = default;
-  // Sends `request` and waits up to `timeout` for the reply; nullopt on timeout.
+  // Sends `request` and waits up to `timeout` for the reply; nullopt on timeout. Throws
+  // std::length_error, sending nothing, for a request over kMaxRequestFrameBytes (a server
+  // would drop the connection without a reply).
   std::optional<std::string> Request(std::string_view request, std::chrono::milliseconds timeout);
 
  private:
@@ -200,19 +231,32 @@ class CommandClient {
 
 // ---- implementation of the template -------------------------------------------------------
 
-template <typename Handler, typename ErrorReply>
-bool CommandServer::ServeOne(std::chrono::milliseconds timeout, Handler&& handler,
-                             ErrorReply&& error_reply) {
-  std::optional<std::string> request = ReceiveRequest(timeout);
-  if (!request) return false;
+template <typename Handler, typename Reject>
+ServeOutcome CommandServer::ServeOne(std::chrono::milliseconds timeout, Handler&& handler,
+                                     Reject&& reject) {
+  std::optional<Request> request = ReceiveRequest(timeout);
+  if (!request) return ServeOutcome::kIdle;
+  if (request->frames != 1) {
+    ++requests_malformed_;
+    SendReply(reject("expected one frame, found " + std::to_string(request->frames)));
+    return ServeOutcome::kMalformed;
+  }
+  if (request->bytes > kMaxRequestBytes) {
+    ++requests_oversized_;
+    SendReply(reject("request of " + std::to_string(request->bytes) +
+                     " bytes exceeds the limit of " + std::to_string(kMaxRequestBytes) + " bytes"));
+    return ServeOutcome::kOversized;
+  }
   std::string reply;
+  ServeOutcome outcome = ServeOutcome::kServed;
   try {
-    reply = handler(std::string_view(*request));
+    reply = handler(std::string_view(request->body));
   } catch (const std::exception& e) {
-    reply = error_reply(e.what());
+    reply = reject(std::string("internal error: ") + e.what());
+    outcome = ServeOutcome::kFailed;
   }
   SendReply(reply);
-  return true;
+  return outcome;
 }
 
 }  // namespace kinema::msgs

@@ -3,8 +3,10 @@
 
 #include <iostream>
 
+#include "msgs/limits.h"
 #include "msgs/runtime/program.h"
 #include "msgs/runtime/shutdown_signal.h"
+#include "msgs/text_rules.h"
 #include "msgs/tools/prompt_tool.h"
 
 int main(int argc, char** argv) {
@@ -27,7 +29,12 @@ int main(int argc, char** argv) {
 
   app.add_option("-e,--endpoint", options.endpoint, "the generation node's command endpoint")
       ->capture_default_str();
-  app.add_option("--stream", options.stream, "stream id")->capture_default_str();
+  app.add_option("--stream", options.stream,
+                 "stream id: 1 to " + std::to_string(kinema::msgs::kMaxStreamIdBytes) +
+                     " ASCII letters, digits, '_', '-', '.', not starting with '.' or '-'")
+      ->check(CLI::Validator(
+          [](const std::string& id) { return kinema::msgs::StreamIdProblem(id); }, "ID"))
+      ->capture_default_str();
   uint64_t seed = 0;
   float max_duration = 0, guidance = 0;
   uint32_t steps = 0;

@@ -32,6 +32,7 @@ import json
 import logging
 import math
 import os
+import re
 import sys
 import time
 
@@ -52,6 +53,12 @@ SIM_PUB_ENDPOINT = "ipc:///tmp/kinema/sim.pub"
 
 SCHEMA_VERSION = 1  # the newest "v" of every message type this client understands
 MAX_MESSAGE_BYTES = 4 << 20  # ZeroMQ drops larger frames (as msgs::SubscriberOptions does)
+# The wire's limits (msgs/README.md, "Limits"; msgs/limits.h).
+MAX_STREAM_ID_BYTES = 64
+MAX_PROMPT_BYTES = 1024
+# The command socket drops the connection of a larger request without a reply.
+MAX_REQUEST_FRAME_BYTES = 64 << 20
+STREAM_ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,%d}" % (MAX_STREAM_ID_BYTES - 1), re.ASCII)
 
 _LOG = logging.getLogger("kinema_client")
 
@@ -68,18 +75,30 @@ class KinemaDecodeError(KinemaError, ValueError):
     """Bytes that are not a message of the expected type and version."""
 
 
+def _is_control(char):
+    """C0, DEL and C1: not allowed in a prompt."""
+    return ord(char) < 0x20 or 0x7F <= ord(char) <= 0x9F
+
+
 def encode_motion_command(stream, action, text="", seed=None, max_duration=None):
     """One motion_command body, as msgs/motion_command.cc's Encode writes it.
 
     Keys in its order: type v stream action text [seed] [max_duration]; seed is an unsigned
     integer, max_duration a float32 (seconds of motion for this prompt, > 0).
     """
-    if not isinstance(stream, str) or not 1 <= len(stream.encode()) <= 256:
-        raise ValueError(f"stream: expected an id of 1 to 256 bytes, found {stream!r}")
+    if not isinstance(stream, str) or not STREAM_ID.fullmatch(stream):
+        raise ValueError(f"stream: expected 1 to {MAX_STREAM_ID_BYTES} ASCII letters, digits, "
+                         f"'_', '-' or '.', not starting with '.' or '-', found {stream!r:.80}")
     if action not in ("start", "append", "stop"):
         raise ValueError(f'action: expected "start", "append" or "stop", found {action!r}')
-    if not isinstance(text, str) or len(text.encode()) > 4096:
-        raise ValueError(f"text: expected a prompt of at most 4096 bytes, found {text!r:.80}")
+    if not isinstance(text, str) or len(text.encode("utf-8", "surrogatepass")) > MAX_PROMPT_BYTES:
+        raise ValueError(f"text: expected a prompt of at most {MAX_PROMPT_BYTES} bytes, "
+                         f"found {text!r:.80}")
+    if any(_is_control(c) or 0xD800 <= ord(c) <= 0xDFFF for c in text):
+        raise ValueError(f"text: control characters and lone surrogates are not allowed, "
+                         f"found {text!r:.80}")
+    if text and text.isspace():
+        raise ValueError("text: expected a prompt, found only white space")
     command = {"type": "motion_command", "v": SCHEMA_VERSION, "stream": stream,
                "action": action, "text": text}
     if seed is not None:
@@ -161,6 +180,10 @@ class KinemaClient:
 
     def request(self, body):
         """Sends one encoded motion_command and returns the decoded command_reply."""
+        if len(body) > MAX_REQUEST_FRAME_BYTES:
+            raise KinemaError(f"a request of {len(body)} bytes exceeds the transport's limit of "
+                              f"{MAX_REQUEST_FRAME_BYTES} bytes (the node would drop the "
+                              f"connection without a reply); nothing was sent")
         self._socket.send(body)
         if not self._socket.poll(math.ceil(self.timeout_s * 1000), zmq.POLLIN):
             self._connect()  # a REQ socket that awaits a reply could never send again

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 #include "msgs/decode_error.h"
 #include "msgs/strings.h"
@@ -34,7 +35,14 @@ Outcome Send(CommandClient& client, const PromptOptions& options, const MotionCo
              std::ostream& out, std::ostream& err) {
   const auto timeout = std::chrono::milliseconds(
       static_cast<int64_t>(std::ceil(std::max(options.timeout_s, 0.0) * 1000.0)));
-  const std::optional<std::string> bytes = client.Request(Encode(command), timeout);
+  std::optional<std::string> bytes;
+  try {
+    bytes = client.Request(Encode(command), timeout);
+  } catch (const std::length_error& e) {  // too large to send at all
+    err << "kinema_prompt: " << CommandActionName(command.action) << " on stream \""
+        << command.stream << "\" not sent: " << e.what() << "\n";
+    return Outcome::kRejected;
+  }
   if (!bytes) {
     err << "kinema_prompt: no reply from " << options.endpoint << " within "
         << SecondsText(options.timeout_s)

@@ -1,14 +1,18 @@
 #include "msgs/wire/reader.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 
+#include "msgs/limits.h"
+#include "msgs/text_rules.h"
+
 namespace kinema::msgs::wire {
 namespace {
 
-constexpr size_t kMaxDepth = 8;
-constexpr size_t kMaxKeySize = 256;
+constexpr size_t kMaxDepth = kMaxNestingDepth;
+constexpr size_t kMaxKeySize = kMaxKeyBytes;
 
 // Rejects declared sizes the input cannot hold: every array element or map entry takes at
 // least one byte (two for a key/value pair), so their total is at most the input size.
@@ -48,6 +52,64 @@ class BudgetVisitor : public msgpack::null_visitor {
   std::string problem_;
 };
 
+// One step from a message's root to a value (a map key or an array index), for errors.
+struct PathStep {
+  const PathStep* parent;
+  std::string_view key;  // a map key, or empty for an array element
+  size_t index;          // the array index when `key` is empty
+};
+
+// "smpl_frame.options.x[2]": `what` and the steps to the value, keys made printable.
+std::string PathText(const std::string& what, const PathStep* step) {
+  if (step == nullptr) return what;
+  const std::string parent = PathText(what, step->parent);
+  if (step->key.empty()) return parent + "[" + std::to_string(step->index) + "]";
+  return parent + "." + Printable(step->key);
+}
+
+// Every string (keys and values, at any depth) is valid UTF-8, every map key is a string and
+// no map has a key twice. Throws DecodeError naming the value's path.
+void CheckStringsAndKeys(const msgpack::object& o, const std::string& what, const PathStep* at) {
+  if (o.type == msgpack::type::STR) {
+    const std::string problem = Utf8Problem(std::string_view(o.via.str.ptr, o.via.str.size));
+    if (!problem.empty()) throw DecodeError(PathText(what, at), problem);
+  } else if (o.type == msgpack::type::ARRAY) {
+    for (uint32_t i = 0; i < o.via.array.size; ++i) {
+      const msgpack::object& e = o.via.array.ptr[i];
+      if (e.type != msgpack::type::STR && e.type != msgpack::type::ARRAY &&
+          e.type != msgpack::type::MAP) {
+        continue;  // numbers: nothing to check (frames are mostly float arrays)
+      }
+      const PathStep step{at, {}, i};
+      CheckStringsAndKeys(e, what, &step);
+    }
+  } else if (o.type == msgpack::type::MAP) {
+    std::vector<std::string_view> keys;
+    keys.reserve(o.via.map.size);
+    for (uint32_t i = 0; i < o.via.map.size; ++i) {
+      const msgpack::object& k = o.via.map.ptr[i].key;
+      if (k.type != msgpack::type::STR) {
+        throw DecodeError(PathText(what, at), "expected string keys, found the key " + Describe(k) +
+                                                  " (entry " + std::to_string(i) + ")");
+      }
+      const std::string_view key(k.via.str.ptr, k.via.str.size);
+      const std::string problem = Utf8Problem(key);
+      if (!problem.empty()) {
+        throw DecodeError(PathText(what, at), "the key \"" + Printable(key) + "\": " + problem);
+      }
+      keys.push_back(key);
+      const PathStep step{at, key.empty() ? std::string_view("\"\"") : key, 0};
+      CheckStringsAndKeys(o.via.map.ptr[i].val, what, &step);
+    }
+    std::sort(keys.begin(), keys.end());
+    const auto twice = std::adjacent_find(keys.begin(), keys.end());
+    if (twice != keys.end()) {
+      throw DecodeError(PathText(what, at),
+                        "duplicate key \"" + Printable(*twice) + "\": a map has each key once");
+    }
+  }
+}
+
 msgpack::object_handle ParseBounded(std::string_view bytes, const std::string& what) {
   if (bytes.empty()) throw DecodeError(what, "empty message");
   BudgetVisitor budget(bytes.size());
@@ -59,11 +121,14 @@ msgpack::object_handle ParseBounded(std::string_view bytes, const std::string& w
     throw DecodeError(
         what, std::to_string(bytes.size() - offset) + " trailing bytes after the msgpack object");
   }
+  msgpack::object_handle handle;
   try {
-    return msgpack::unpack(bytes.data(), bytes.size());
+    handle = msgpack::unpack(bytes.data(), bytes.size());
   } catch (const std::exception& e) {
     throw DecodeError(what, std::string("malformed msgpack (") + e.what() + ")");
   }
+  CheckStringsAndKeys(handle.get(), what, nullptr);
+  return handle;
 }
 
 const msgpack::object* FindIn(const msgpack::object_map& map, std::string_view key) {
@@ -183,8 +248,7 @@ Reader::Reader(std::string_view bytes, std::string_view type, uint64_t version)
   if (root.type != msgpack::type::MAP) Fail("message", "expected a map, found " + Describe(root));
   fields_.reserve(root.via.map.size);
   for (uint32_t i = 0; i < root.via.map.size; ++i) {
-    const msgpack::object& k = root.via.map.ptr[i].key;
-    if (k.type != msgpack::type::STR) continue;  // not ours: ignored like any unknown key
+    const msgpack::object& k = root.via.map.ptr[i].key;  // a string: ParseBounded checked
     fields_.emplace_back(std::string_view(k.via.str.ptr, k.via.str.size), &root.via.map.ptr[i].val);
   }
   const msgpack::object& tag = Require("type");
@@ -233,6 +297,13 @@ std::string Reader::ToString(const msgpack::object& o, std::string_view key,
 
 std::string Reader::String(std::string_view key, size_t max_size) const {
   return ToString(Require(key), key, max_size);
+}
+
+std::string Reader::StreamId(std::string_view key) const {
+  std::string id = String(key, kMaxStreamIdBytes);
+  const std::string problem = StreamIdProblem(id);
+  if (!problem.empty()) Fail(key, problem);
+  return id;
 }
 
 uint64_t Reader::ToUint(const msgpack::object& o, std::string_view key) const {

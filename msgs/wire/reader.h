@@ -1,8 +1,10 @@
 // Internal: total, bounds-checked reading of one message (a msgpack map with string keys).
 //
 // Only msgs/*.cc use this. Every accessor throws DecodeError naming "<type>.<key>" and the
-// expected versus found value; nothing else escapes. Before msgpack-cxx builds its object tree
-// (which allocates per declared element), a pass with a counting visitor rejects inputs whose
+// expected versus found value; nothing else escapes. Every string of a message (keys and values,
+// at any depth) must be valid UTF-8, every map key a string, and no map may hold a key twice:
+// the parse rejects the message otherwise, naming the key. Before msgpack-cxx builds its object
+// tree (which allocates per declared element), a pass with a counting visitor rejects inputs whose
 // declared array and map sizes exceed what the bytes could hold, so a tiny message cannot make
 // the decoder allocate without bound.
 #pragma once
@@ -46,6 +48,8 @@ class Reader {
   // Conversions; `key` only names the field in errors.
   std::string String(std::string_view key, size_t max_size) const;
   std::string ToString(const msgpack::object& o, std::string_view key, size_t max_size) const;
+  // The stream id at `key`, checked against the stream id rules (msgs/text_rules.h).
+  std::string StreamId(std::string_view key) const;
   uint64_t Uint(std::string_view key) const;
   uint64_t ToUint(const msgpack::object& o, std::string_view key) const;
   int64_t Int(std::string_view key) const;

@@ -346,7 +346,7 @@ TEST(SdkTest, PythonCommandsAreTheBytesMsgsEncodes) {
   commands[0].text = "a person waves";
   commands[0].seed = 3;
   commands[0].max_duration = 5.5f;
-  commands[1].stream = std::string(200, 's');  // a str8 and a uint16
+  commands[1].stream = std::string(64, 's');  // a str8 (the longest stream id) and a uint16
   commands[1].text = std::string(40, 't');
   commands[1].seed = 300;
   commands[2].stream = "demo";
@@ -357,7 +357,7 @@ TEST(SdkTest, PythonCommandsAreTheBytesMsgsEncodes) {
   commands[3].action = msgs::CommandAction::kStop;
   const Finished python = RunPython(
       "print(k.encode_motion_command('demo', 'start', 'a person waves', 3, 5.5).hex())\n"
-      "print(k.encode_motion_command('s' * 200, 'start', 't' * 40, seed=300).hex())\n"
+      "print(k.encode_motion_command('s' * 64, 'start', 't' * 40, seed=300).hex())\n"
       "print(k.encode_motion_command('demo', 'append', 'then turns left', "
       "max_duration=0.1).hex())\n"
       "print(k.encode_motion_command('demo', 'stop').hex())\n");

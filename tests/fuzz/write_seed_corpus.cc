@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "msgs/decode_error.h"
+#include "msgs/limits.h"
 #include "msgs/motion_command.h"
 #include "msgs/node_status.h"
 #include "msgs/robot_description.h"
@@ -186,7 +187,7 @@ void AddSmplFrames(std::vector<Seed>& seeds) {
   last.seq = UINT64_MAX;
   last.t_mono_ns = std::numeric_limits<int64_t>::min();
   last.fps = 120.0f;
-  last.stream = std::string(256, 'x');  // the longest stream id allowed
+  last.stream = std::string(kMaxStreamIdBytes, 'x');  // the longest stream id allowed
   seeds.push_back({t, "extremes_eos", Encode(last), true});
   // Numbers as msgpack integers and float64, and an unknown key: all accepted.
   std::string loose = WithKey(Encode(IdentityFrame()), "fps", [](auto& p) { p.pack(30); });

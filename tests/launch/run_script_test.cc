@@ -8,6 +8,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "model/motion/bvh.h"
 #include "msgs/recorded_streams.h"
@@ -139,6 +141,15 @@ TEST(LaunchRunScriptTest, BadCommandLinesExitTwoNamingTheOption) {
   testing::ChildProcess unknown({"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--fast"});
   EXPECT_EQ(unknown.Wait(30s), 2);
   EXPECT_NE(unknown.stderr_text().find("unknown option '--fast'"), std::string::npos);
+  // A stream id must be a file name on every node (msgs/README.md).
+  for (const std::string& id :
+       std::vector<std::string>{".hidden", "-x", "a b", std::string(65, 'a')}) {
+    testing::ChildProcess stream(
+        {"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--no-setup", "--stream", id});
+    EXPECT_EQ(stream.Wait(30s), 2) << id;
+    EXPECT_NE(stream.stderr_text().find("--stream must be 1 to 64 letters"), std::string::npos)
+        << stream.stderr_text();
+  }
 }
 
 }  // namespace

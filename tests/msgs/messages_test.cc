@@ -4,18 +4,24 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <functional>
 #include <limits>
 #include <map>
 #include <msgpack.hpp>
 #include <random>
+#include <regex>
+#include <set>
+#include <sstream>
 #include <string>
 
 #include "msgs/decode_error.h"
+#include "msgs/limits.h"
 #include "msgs/motion_command.h"
 #include "msgs/node_status.h"
 #include "msgs/robot_description.h"
 #include "msgs/smpl_frame.h"
+#include "msgs/text_rules.h"
 
 namespace kinema::msgs {
 namespace {
@@ -298,7 +304,7 @@ TEST(MessagesTest, SmplFrameRejectsEachKindOfBadField) {
   ExpectDecodeError(decode(WithKey(good, "type", [](auto& p) { p.pack("robot_frame"); })),
                     "smpl_frame.type", "expected \"smpl_frame\", found \"robot_frame\"");
   ExpectDecodeError(decode(WithKey(good, "stream", [](auto& p) { p.pack(std::string(300, 's')); })),
-                    "smpl_frame.stream", "expected at most 256 bytes, found 300");
+                    "smpl_frame.stream", "expected at most 64 bytes, found 300");
 }
 
 TEST(MessagesTest, ValidQuaternionsOfAnyDirectionAreAccepted) {
@@ -455,6 +461,406 @@ TEST(MessagesTest, UntrustedTextInErrorsIsEscapedAndBounded) {
     EXPECT_NE(what.find("...\""), std::string::npos) << what;
     EXPECT_EQ(what.find('\x1b'), std::string::npos);
     EXPECT_LT(what.size(), 160u);
+  }
+}
+
+// ---- Text rules: stream ids, prompts, UTF-8 everywhere ------------------------------------
+
+// `bytes` (a message map) with one more entry, written as is: a key may repeat or not be a
+// string.
+std::string WithExtraEntry(const std::string& bytes, const ValueWriter& key,
+                           const ValueWriter& value) {
+  const msgpack::object_handle h = msgpack::unpack(bytes.data(), bytes.size());
+  const msgpack::object_map& map = h.get().via.map;
+  msgpack::sbuffer out;
+  msgpack::packer<msgpack::sbuffer> p(out);
+  p.pack_map(map.size + 1);
+  for (uint32_t i = 0; i < map.size; ++i) {
+    p.pack(map.ptr[i].key);
+    p.pack(map.ptr[i].val);
+  }
+  key(p);
+  value(p);
+  return std::string(out.data(), out.size());
+}
+
+ValueWriter Str(const std::string& text) {
+  return [text](auto& p) {
+    p.pack_str(static_cast<uint32_t>(text.size()));
+    p.pack_str_body(text.data(), static_cast<uint32_t>(text.size()));
+  };
+}
+
+// The messages with a stream id: type, an encoding and its decoder.
+struct StreamMessage {
+  std::string type;
+  std::string bytes;
+  std::function<void(std::string_view)> decode;
+};
+
+std::vector<StreamMessage> StreamMessages() {
+  MotionCommand stop;
+  stop.stream = "demo";
+  stop.action = CommandAction::kStop;
+  return {
+      {SmplFrame::kType, Encode(SampleFrame()), [](std::string_view b) { DecodeSmplFrame(b); }},
+      {MotionCommand::kType, Encode(SampleCommand()),
+       [](std::string_view b) { DecodeMotionCommand(b); }},
+      {MotionCommand::kType, Encode(stop), [](std::string_view b) { DecodeMotionCommand(b); }},
+      {RobotFrame::kType, Encode(SampleRobotFrame()),
+       [](std::string_view b) { DecodeRobotFrame(b); }},
+      {SimReport::kType, Encode(SampleReport()), [](std::string_view b) { DecodeSimReport(b); }},
+  };
+}
+
+TEST(MessagesTest, StreamIdsAreFileNamesOfAtMost64Bytes) {
+  const std::vector<std::string> good = {
+      "demo", std::string(kMaxStreamIdBytes, 'x'), "a", "_x", "Walk-1.take_2", "0"};
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"", "expected a stream id, found an empty string"},
+      {std::string(kMaxStreamIdBytes + 1, 'x'), "expected at most 64 bytes, found 65"},
+      {"a b", "byte 1 ( ) is not allowed in a stream id"},
+      {std::string("a\0b", 3), "byte 1 (\\x00) is not allowed in a stream id"},
+      {"a/b", "byte 1 (/) is not allowed"},
+      {"..", "byte 0 (.): a stream id may not start with '.' or '-'"},
+      {".hidden", "may not start with '.' or '-'"},
+      {"-rf", "may not start with '.' or '-'"},
+      {"caf\xc3\xa9", "byte 3 (\\xc3) is not allowed in a stream id"},
+      {"x\xff", "invalid UTF-8 at byte 1 (\\xff)"},
+  };
+  for (const StreamMessage& m : StreamMessages()) {
+    for (const std::string& id : good) {
+      EXPECT_NO_THROW(m.decode(WithKey(m.bytes, "stream", Str(id)))) << m.type << " " << id;
+    }
+    for (const auto& [id, needle] : bad) {
+      const std::string bytes = WithKey(m.bytes, "stream", Str(id));
+      ExpectDecodeError([&] { m.decode(bytes); }, m.type + ".stream", needle);
+    }
+  }
+  // A command_reply names the command's stream, or none when the command did not decode.
+  EXPECT_NO_THROW(DecodeCommandReply(Encode(CommandReply{false, "malformed", ""})));
+  ExpectDecodeError(
+      [] {
+        DecodeCommandReply(Encode(CommandReply{false, "no", "a b"}));
+      },
+      "command_reply.stream", "not allowed in a stream id");
+  EXPECT_EQ(StreamIdProblem(std::string(kMaxStreamIdBytes, 'a')), "");
+}
+
+TEST(MessagesTest, PromptsAreUtf8WithoutControlsAndNotBlank) {
+  MotionCommand start;
+  start.stream = "demo";
+  start.action = CommandAction::kStart;
+  const std::string good = Encode(start);  // no text yet: rejected, tested below
+  const auto decode = [](const std::string& b) { return [b] { DecodeMotionCommand(b); }; };
+  // Other scripts, and exactly the limit in multi-byte characters (3 bytes each).
+  const std::string kana = "\xe6\xad\xa9\xe3\x81\x8f";  // "歩く"
+  std::string at_limit;
+  while (at_limit.size() + 3 <= kMaxPromptBytes) at_limit += "\xe6\xad\xa9";
+  at_limit += std::string(kMaxPromptBytes - at_limit.size(), 'a');
+  for (const std::string& text :
+       {std::string("a person walks"), kana, std::string("\xd0\xb8\xd0\xb4\xd1\x82\xd0\xb8"),
+        std::string("walks \xf0\x9f\x9a\xb6"), std::string("  a person waves  "), at_limit}) {
+    EXPECT_EQ(DecodeMotionCommand(WithKey(good, "text", Str(text))).text, text);
+  }
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"", "expected a prompt for \"start\", found none"},
+      {std::string(kMaxPromptBytes + 1, 'a'), "expected at most 1024 bytes, found 1025"},
+      {"   ", "found only white space"},
+      {"\xc2\xa0\xe3\x80\x80 ", "found only white space"},  // no-break and ideographic spaces
+      {"a\tb", "byte 1 (\\x09) is a control character"},
+      {"walk\n", "byte 4 (\\x0a) is a control character"},
+      {std::string("a\0", 2), "byte 1 (\\x00) is a control character"},
+      {"a\x7f", "byte 1 (\\x7f) is a control character"},
+      {"a\xc2\x85", "byte 1 (\\xc2\\x85) is a control character"},  // C1: NEL
+      {"a\xc0\xaf", "invalid UTF-8 at byte 1 (\\xc0): an overlong encoding"},
+      {"\xe0\x80\xaf", "an overlong encoding"},
+      {"\xf0\x80\x80\xaf", "an overlong encoding"},
+      {"\xed\xa0\x80", "a UTF-16 surrogate"},
+      {"\xf4\x90\x80\x80", "a code point beyond U+10FFFF"},
+      {"\xf5\x80\x80\x80", "a code point beyond U+10FFFF"},
+      {"ab\xe3\x81", "invalid UTF-8 at byte 2 (\\xe3): a truncated sequence"},
+      {"\x80", "a continuation byte without a lead byte"},
+      {"\xff", "a byte that UTF-8 never uses"},
+  };
+  for (const auto& [text, needle] : bad) {
+    ExpectDecodeError(decode(WithKey(good, "text", Str(text))), "motion_command.text", needle);
+  }
+  // The same rules for a command built in code.
+  MotionCommand blank = start;
+  blank.text = " ";
+  ExpectDecodeError([&] { CheckMotionCommand(blank); }, "motion_command.text", "white space");
+  blank.text = "a person walks";
+  EXPECT_NO_THROW(CheckMotionCommand(blank));
+}
+
+TEST(MessagesTest, EveryStringOfEveryMessageIsUtf8) {
+  const std::string invalid = "ab\xc3";
+  const std::string s = Encode(SampleStatus());
+  ExpectDecodeError([&] { DecodeNodeStatus(WithKey(s, "node", Str(invalid))); }, "node_status.node",
+                    "invalid UTF-8 at byte 2 (\\xc3): a truncated sequence");
+  ExpectDecodeError(
+      [&] {
+        DecodeNodeStatus(WithKey(s, "errors", [&](auto& p) {
+          p.pack_map(1);
+          p.pack("decode");
+          Str(invalid)(p);
+        }));
+      },
+      "node_status.errors.decode", "invalid UTF-8");
+  ExpectDecodeError(
+      [&] {
+        DecodeNodeStatus(WithKey(s, "topics", [&](auto& p) {
+          p.pack_array(2);
+          p.pack("robot/frame");
+          Str(invalid)(p);
+        }));
+      },
+      "node_status.topics[1]", "invalid UTF-8");
+  const std::string d = Encode(SampleDescription());
+  ExpectDecodeError(
+      [&] {
+        DecodeRobotDescription(WithKey(d, "joints", [&](auto& p) {
+          p.pack_array(3);
+          p.pack("a");
+          Str("\xed\xbf\xbf")(p);
+          p.pack("c");
+        }));
+      },
+      "robot_description.joints[1]", "a UTF-16 surrogate");
+  ExpectDecodeError(
+      [&] {
+        DecodeCommandReply(Encode(CommandReply{false, "\xc0\x80", "x"}));
+      },
+      "command_reply.reason", "overlong");
+  ExpectDecodeError(
+      [&] {
+        DecodeSimReport(WithKey(Encode(SampleReport()), "metrics", [&](auto& p) {
+          p.pack_map(1);
+          Str("bad\xff")(p);
+          p.pack(1.0);
+        }));
+      },
+      "sim_report.metrics", "the key \"bad\\xff\": invalid UTF-8 at byte 3");
+  // Inside `options`, at any depth, and in a key the decoder does not know.
+  ExpectDecodeError(
+      [&] {
+        DecodeMotionCommand(WithKey(Encode(SampleCommand()), "options", [&](auto& p) {
+          p.pack_map(1);
+          p.pack("nested");
+          p.pack_array(1);
+          Str(invalid)(p);
+        }));
+      },
+      "motion_command.options.nested[0]", "invalid UTF-8");
+  ExpectDecodeError(
+      [&] { DecodeSmplFrame(WithKey(Encode(SampleFrame()), "future", Str(invalid))); },
+      "smpl_frame.future", "invalid UTF-8");
+  EXPECT_EQ(Utf8Problem("\xf4\x8f\xbf\xbf"), "");  // U+10FFFF itself
+  EXPECT_EQ(Utf8Problem("\xef\xbf\xbf"), "");      // U+FFFF
+}
+
+TEST(MessagesTest, DuplicateAndNonStringKeysAreRejectedAnywhere) {
+  const std::string c = Encode(SampleCommand());
+  ExpectDecodeError([&] { DecodeMotionCommand(WithExtraEntry(c, Str("stream"), Str("other"))); },
+                    "motion_command", "duplicate key \"stream\"");
+  ExpectDecodeError(
+      [&] { DecodeSmplFrame(WithExtraEntry(Encode(SampleFrame()), Str("seq"), Str("x"))); },
+      "smpl_frame", "duplicate key \"seq\"");
+  ExpectDecodeError(
+      [&] {
+        DecodeMotionCommand(WithExtraEntry(
+            c, [](auto& p) { p.pack(7); }, Str("x")));
+      },
+      "motion_command", "expected string keys, found the key integer 7");
+  ExpectDecodeError(
+      [&] {
+        DecodeMotionCommand(WithKey(c, "options", [](auto& p) {
+          p.pack_map(2);
+          p.pack("idle_prompt");
+          p.pack("a");
+          p.pack("idle_prompt");
+          p.pack("b");
+        }));
+      },
+      "motion_command.options", "duplicate key \"idle_prompt\"");
+  ExpectDecodeError(
+      [&] {
+        DecodeMotionCommand(WithKey(c, "options", [](auto& p) {
+          p.pack_map(1);
+          p.pack(1);
+          p.pack("a");
+        }));
+      },
+      "motion_command.options", "expected string keys, found the key integer 1");
+  ExpectDecodeError(
+      [&] {
+        DecodeMotionCommand(WithKey(c, "options", [](auto& p) {
+          p.pack_map(1);
+          p.pack("inner");
+          p.pack_map(2);
+          p.pack("k");
+          p.pack(1);
+          p.pack("k");
+          p.pack(2);
+        }));
+      },
+      "motion_command.options.inner", "duplicate key \"k\"");
+  ExpectDecodeError(
+      [&] {
+        DecodeNodeStatus(WithKey(Encode(SampleStatus()), "counters", [](auto& p) {
+          p.pack_map(5);
+          for (const char* k : {"received", "published", "dropped", "decode_errors", "dropped"}) {
+            p.pack(k);
+            p.pack(1);
+          }
+        }));
+      },
+      "node_status.counters", "duplicate key \"dropped\"");
+  ExpectDecodeError(
+      [&] {
+        DecodeSimReport(WithKey(Encode(SampleReport()), "checks", [](auto& p) {
+          p.pack_map(1);
+          p.pack(true);
+          p.pack(true);
+        }));
+      },
+      "sim_report.checks", "expected string keys, found the key true");
+}
+
+TEST(MessagesTest, CommandNumbersStayWithinTheWireLimits) {
+  const std::string c = Encode(SampleCommand());
+  const auto command = [&](const std::string& key, double value) {
+    return WithKey(c, key, [value](auto& p) { p.pack(value); });
+  };
+  EXPECT_FLOAT_EQ(*DecodeMotionCommand(command("guidance", kMaxGuidanceScale)).guidance_scale,
+                  static_cast<float>(kMaxGuidanceScale));
+  EXPECT_FLOAT_EQ(*DecodeMotionCommand(command("guidance", 0)).guidance_scale, 0.0f);
+  ExpectDecodeError([&] { DecodeMotionCommand(command("guidance", 20.5)); },
+                    "motion_command.guidance",
+                    "expected a guidance scale from 0 to 20, found 20.5");
+  ExpectDecodeError([&] { DecodeMotionCommand(command("guidance", -1)); },
+                    "motion_command.guidance", "found -1");
+  EXPECT_FLOAT_EQ(*DecodeMotionCommand(command("max_duration", kMaxDurationSeconds)).max_duration,
+                  static_cast<float>(kMaxDurationSeconds));
+  ExpectDecodeError([&] { DecodeMotionCommand(command("max_duration", 601)); },
+                    "motion_command.max_duration", "at most 600, found 601");
+  ExpectDecodeError([&] { DecodeMotionCommand(command("max_duration", 0)); },
+                    "motion_command.max_duration", "expected seconds > 0");
+  ExpectDecodeError(
+      [&] { DecodeMotionCommand(WithKey(c, "steps", [](auto& p) { p.pack(uint64_t{1} << 32); })); },
+      "motion_command.steps", "expected 1 to 1000, found 4294967296");
+  EXPECT_EQ(*DecodeMotionCommand(WithKey(c, "steps", [](auto& p) { p.pack(1000); })).sampling_steps,
+            1000u);
+  ExpectDecodeError(
+      [&] {
+        DecodeMotionCommand(WithKey(
+            c, "sampler", [](auto& p) { p.pack(std::string(kMaxSamplerNameBytes + 1, 's')); }));
+      },
+      "motion_command.sampler", "expected at most 32 bytes, found 33");
+  ExpectDecodeError(
+      [&] {
+        DecodeMotionCommand(WithKey(c, "embedding", [](auto& p) {
+          p.pack(std::vector<float>(kMaxEmbeddingValues + 1, 0.0f));
+        }));
+      },
+      "motion_command.embedding", "at most 16384 numbers");
+  // The same limits for a command built in code.
+  MotionCommand built = SampleCommand();
+  built.guidance_scale = 21.0f;
+  ExpectDecodeError([&] { CheckMotionCommand(built); }, "motion_command.guidance", "found 21");
+  built = SampleCommand();
+  built.sampling_steps = 0;
+  ExpectDecodeError([&] { CheckMotionCommand(built); }, "motion_command.steps", "found 0");
+  built = SampleCommand();
+  built.embedding = std::vector<float>{std::numeric_limits<float>::quiet_NaN()};
+  ExpectDecodeError([&] { CheckMotionCommand(built); }, "motion_command.embedding",
+                    "element 0: expected a finite number");
+}
+
+// ---- The documented limits are the code's ------------------------------------------------
+
+std::string ReadSource(const std::string& path) {
+  std::ifstream in(std::string(KINEMA_SOURCE_DIR) + "/" + path);
+  EXPECT_TRUE(in.good()) << path;
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The value of each constant of msgs/limits.h.
+const std::map<std::string, double>& LimitConstants() {
+  static const auto* constants = new std::map<std::string, double>{
+      {"kMaxStreamIdBytes", kMaxStreamIdBytes},
+      {"kMaxPromptBytes", kMaxPromptBytes},
+      {"kMaxEmbeddingValues", kMaxEmbeddingValues},
+      {"kMaxSamplingSteps", static_cast<double>(kMaxSamplingSteps)},
+      {"kMaxSamplerNameBytes", kMaxSamplerNameBytes},
+      {"kMaxGuidanceScale", kMaxGuidanceScale},
+      {"kMaxDurationSeconds", kMaxDurationSeconds},
+      {"kMaxReasonBytes", kMaxReasonBytes},
+      {"kMaxRequestBytes", kMaxRequestBytes},
+      {"kMaxRequestFrameBytes", kMaxRequestFrameBytes},
+      {"kMaxNameBytes", kMaxNameBytes},
+      {"kMaxRobotJoints", kMaxRobotJoints},
+      {"kMaxErrorTextBytes", kMaxErrorTextBytes},
+      {"kMaxMapEntries", kMaxMapEntries},
+      {"kMaxKeyBytes", kMaxKeyBytes},
+      {"kMaxNestingDepth", kMaxNestingDepth},
+      {"kMaxPublishedMessageBytes", kMaxPublishedMessageBytes},
+  };
+  return *constants;
+}
+
+TEST(MessagesTest, TheReadmeLimitsTableIsLimitsH) {
+  // Every constant declared in msgs/limits.h is in LimitConstants() (so in the check below).
+  const std::string header = ReadSource("msgs/limits.h");
+  const std::regex declaration(R"(inline constexpr \w+ (k\w+) = )");
+  std::set<std::string> declared;
+  for (auto it = std::sregex_iterator(header.begin(), header.end(), declaration);
+       it != std::sregex_iterator(); ++it) {
+    declared.insert((*it)[1]);
+  }
+  std::set<std::string> known;
+  for (const auto& [name, value] : LimitConstants()) known.insert(name);
+  EXPECT_EQ(declared, known);
+
+  // The README's table: "| what | limit | `kName` |", one row per constant, values equal.
+  const std::string readme = ReadSource("msgs/README.md");
+  const size_t section = readme.find("\n### Limits\n");
+  ASSERT_NE(section, std::string::npos) << "msgs/README.md has no \"### Limits\" section";
+  std::istringstream lines(readme.substr(section));
+  std::string line;
+  bool in_table = false;
+  std::map<std::string, double> documented;
+  const std::regex row(R"(^\| [^|]+ \| ([0-9.]+) \| `(k\w+)` \|$)");
+  while (std::getline(lines, line)) {
+    if (line.rfind("|", 0) != 0) {
+      if (in_table) break;  // the end of the table
+      continue;
+    }
+    in_table = true;
+    if (line.rfind("| what", 0) == 0 || line.rfind("| ---", 0) == 0) continue;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_match(line, m, row)) << "not a limit row: " << line;
+    EXPECT_EQ(documented.count(m[2]), 0u) << m[2] << " is documented twice";
+    documented[m[2]] = std::stod(m[1]);
+  }
+  EXPECT_EQ(documented, LimitConstants());
+
+  // The Python client's copies.
+  const std::string client = ReadSource("examples/python/kinema_client.py");
+  const std::map<std::string, std::string> python = {
+      {"MAX_STREAM_ID_BYTES", "kMaxStreamIdBytes"},
+      {"MAX_PROMPT_BYTES", "kMaxPromptBytes"},
+      {"MAX_REQUEST_FRAME_BYTES", "kMaxRequestFrameBytes"},
+      {"MAX_MESSAGE_BYTES", "kMaxPublishedMessageBytes"}};
+  for (const auto& [name, constant] : python) {
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(client, m, std::regex("\n" + name + R"( = (\d+)(?: << (\d+))?)")))
+        << name;
+    const double value = std::stod(m[1]) * (m[2].matched ? std::pow(2.0, std::stod(m[2])) : 1.0);
+    EXPECT_EQ(value, LimitConstants().at(constant)) << name;
   }
 }
 

@@ -7,9 +7,12 @@
 
 #include <atomic>
 #include <filesystem>
+#include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include "msgs/decode_error.h"
+#include "msgs/limits.h"
 #include "msgs/motion_command.h"
 #include "msgs/node_status.h"
 #include "msgs/robot_description.h"
@@ -57,6 +60,7 @@ TEST(TransportTest, EveryMessageTypeCrossesIpc) {
   d.lower_limits = {-1};
   d.upper_limits = {1};
   RobotFrame rf;
+  rf.stream = "s";
   rf.joint_positions = {0.5f};
   rf.joint_velocities = {0.0f};
   MotionCommand c;
@@ -65,6 +69,7 @@ TEST(TransportTest, EveryMessageTypeCrossesIpc) {
   NodeStatus s;
   s.node = "n";
   SimReport report;
+  report.stream = "s";
   report.metrics = {{"m", 1.0}};
   const std::vector<std::pair<std::string, std::string>> sent = {
       {"motion/smpl", Encode(Frame(3))},
@@ -321,6 +326,104 @@ TEST(TransportTest, CommandServerAnswersEveryRequestAndSurvivesGarbage) {
   EXPECT_EQ(DecodeCommandReply(*ok).stream, "s1");
   EXPECT_EQ(decode_errors.load(), static_cast<int>(garbage.size()));
   stop = true;
+  serving.join();
+}
+
+// Every request that reaches the server is answered: one beyond kMaxRequestBytes and one of
+// two frames by the transport itself (counted), the others by the handler; one beyond the
+// socket's own limit is dropped by ZeroMQ with its connection, and the server goes on.
+TEST(TransportTest, CommandServerAnswersOversizedAndMultiFrameRequests) {
+  zmq::context_t context;
+  CommandServer server(context, Ipc("limits.cmd"));
+  std::atomic<bool> stop{false};
+  std::atomic<int> handled{0};
+  std::vector<ServeOutcome> outcomes;
+  std::thread serving([&] {
+    while (!stop) {
+      const ServeOutcome outcome = server.ServeOne(
+          milliseconds(20),
+          [&](std::string_view request) {
+            ++handled;
+            return "handled " + std::to_string(request.size());
+          },
+          [](const std::string& reason) { return "rejected: " + reason; });
+      if (outcome != ServeOutcome::kIdle) outcomes.push_back(outcome);
+    }
+  });
+  const auto ask = [&](const std::vector<std::string>& frames) -> std::optional<std::string> {
+    zmq::socket_t req(context, zmq::socket_type::req);
+    req.set(zmq::sockopt::linger, 0);
+    req.connect(server.endpoint());
+    for (size_t i = 0; i < frames.size(); ++i) {
+      req.send(zmq::buffer(frames[i]),
+               i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+    }
+    zmq::pollitem_t item{req.handle(), 0, ZMQ_POLLIN, 0};
+    if (zmq::poll(&item, 1, seconds(10)) <= 0) return std::nullopt;
+    zmq::message_t reply;
+    if (!req.recv(reply, zmq::recv_flags::none)) return std::nullopt;
+    return reply.to_string();
+  };
+  EXPECT_EQ(ask({std::string(kMaxRequestBytes, 'x')}), "handled 1048576");
+  EXPECT_EQ(ask({std::string(2 * kMaxRequestBytes, 'x')}),
+            "rejected: request of 2097152 bytes exceeds the limit of 1048576 bytes");
+  EXPECT_EQ(ask({"a", "b"}), "rejected: expected one frame, found 2");
+  EXPECT_EQ(ask({"a", "b", std::string(3 * kMaxRequestBytes, 'c')}),
+            "rejected: expected one frame, found 3");
+  // Beyond the socket's limit: no reply (ZeroMQ drops the connection), and nothing is counted.
+  {
+    zmq::socket_t req(context, zmq::socket_type::req);
+    req.set(zmq::sockopt::linger, 0);
+    req.connect(server.endpoint());
+    req.send(zmq::buffer(std::string(kMaxRequestFrameBytes + 1, 'z')), zmq::send_flags::none);
+    zmq::pollitem_t item{req.handle(), 0, ZMQ_POLLIN, 0};
+    EXPECT_EQ(zmq::poll(&item, 1, milliseconds(500)), 0);
+  }
+  EXPECT_EQ(ask({"after"}), "handled 5");
+  stop = true;
+  serving.join();
+  EXPECT_EQ(handled.load(), 2);
+  EXPECT_EQ(server.requests_oversized(), 1u);
+  EXPECT_EQ(server.requests_malformed(), 2u);
+  EXPECT_EQ(outcomes, (std::vector<ServeOutcome>{ServeOutcome::kServed, ServeOutcome::kOversized,
+                                                 ServeOutcome::kMalformed, ServeOutcome::kMalformed,
+                                                 ServeOutcome::kServed}));
+}
+
+// A handler that throws is answered through `reject`, never left without a reply.
+TEST(TransportTest, AHandlerThatThrowsIsAnsweredAsAnInternalError) {
+  zmq::context_t context;
+  CommandServer server(context, Ipc("throws.cmd"));
+  std::thread serving([&] {
+    server.ServeOne(
+        seconds(10), [](std::string_view) -> std::string { throw std::runtime_error("boom"); },
+        [](const std::string& reason) { return reason; });
+  });
+  CommandClient client(context, server.endpoint());
+  EXPECT_EQ(client.Request("x", seconds(10)), "internal error: boom");
+  serving.join();
+}
+
+// The client refuses, without sending, a request the server could never answer.
+TEST(TransportTest, ClientRefusesRequestsBeyondTheSocketLimit) {
+  zmq::context_t context;
+  CommandServer server(context, Ipc("refuse.cmd"));
+  std::thread serving([&] {
+    server.ServeOne(
+        seconds(10), [](std::string_view r) { return "echo:" + std::string(r); },
+        [](const std::string& w) { return w; });
+  });
+  CommandClient client(context, server.endpoint());
+  try {
+    client.Request(std::string(kMaxRequestFrameBytes + 1, 'x'), seconds(1));
+    ADD_FAILURE() << "sent";
+  } catch (const std::length_error& e) {
+    EXPECT_NE(std::string(e.what()).find("a request of 67108865 bytes exceeds the transport's "
+                                         "limit of 67108864 bytes"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(client.Request("next", seconds(10)), "echo:next");  // the client is not stuck
   serving.join();
 }
 

@@ -118,10 +118,13 @@ TEST_F(PromptToolTest, BadRequestsAreRejectedWithTheNodesReason) {
   EXPECT_EQ(Run(CommandAction::kAppend, "a person waves", &out, &err), 1);
   EXPECT_NE(err.find("rejected: "), std::string::npos) << err;
   EXPECT_NE(err.find("prompt-test"), std::string::npos) << err;
-  // A duration beyond the node's limit names the limit.
+  // A duration beyond the wire's limit names the limit.
   options_.max_duration_s = 1e6f;
   EXPECT_EQ(Run(CommandAction::kStart, "a person walks forward", &out, &err), 1);
-  EXPECT_NE(err.find("beyond this node's limit"), std::string::npos) << err;
+  EXPECT_NE(err.find("motion_command.max_duration: expected seconds > 0 and at most 600, found "
+                     "1e+06"),
+            std::string::npos)
+      << err;
 }
 
 TEST_F(PromptToolTest, NoNodeGivesATimeoutNamingTheEndpoint) {
@@ -181,6 +184,12 @@ TEST_F(PromptToolTest, CommandLineExitStatuses) {
   EXPECT_EQ(unknown.Wait(10s), 2);
   ChildProcess negative({bin, "--max-duration", "-1", "start", "x"});
   EXPECT_EQ(negative.Wait(10s), 2);
+  // A stream id the nodes would refuse is a bad command line, named before anything is sent.
+  ChildProcess bad_id({bin, "--stream", "../x", "stop"});
+  EXPECT_EQ(bad_id.Wait(10s), 2);
+  EXPECT_NE(bad_id.stderr_text().find("--stream: byte 2 (/) is not allowed in a stream id"),
+            std::string::npos)
+      << bad_id.stderr_text();
 
   ChildProcess nobody({bin, "-e", options_.endpoint, "--timeout", "0.2", "stop"});
   EXPECT_EQ(nobody.Wait(10s), 1);
