@@ -145,7 +145,6 @@ ThroughputRun Throughput(const MotionStreamer& model, int streams, int max_batch
   settings.max_batch = max_batch;
   settings.on_motion_end = OnMotionEnd::kEnd;
   settings.default_duration_s = 0;  // until stopped
-  settings.max_duration_s = 1e6;
   GenerationService service(model, model.text_encoder(), settings);
   const double motion_s = (block - 1) * 3 / 4 * frames_per_latent / settings.fps;
   std::map<std::string, int64_t> frames;

@@ -22,8 +22,7 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
                                  "allow_remote", "send_hwm", "heartbeat_period_s"});
   config.CheckKnownKeys(
       "generation", {"pacing", "buffer_frames", "publish_lead_frames", "max_streams", "max_batch",
-                     "max_text_bytes", "max_guidance_scale", "max_duration_s", "default_duration_s",
-                     "on_motion_end", "idle_prompt"});
+                     "default_duration_s", "on_motion_end", "idle_prompt"});
   c.model = config.GetString("node.model", c.model);
   c.preset = config.GetString("node.preset", c.preset);
   c.threads = static_cast<int>(config.GetInt("node.threads", c.threads));
@@ -55,23 +54,13 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   }
   g.max_streams = static_cast<int>(config.GetInt("generation.max_streams", g.max_streams));
   g.max_batch = static_cast<int>(config.GetInt("generation.max_batch", g.max_batch));
-  const int64_t max_text =
-      config.GetInt("generation.max_text_bytes", static_cast<int64_t>(g.max_text_bytes));
-  g.max_guidance_scale =
-      static_cast<float>(config.GetDouble("generation.max_guidance_scale", g.max_guidance_scale));
-  g.max_duration_s = config.GetDouble("generation.max_duration_s", g.max_duration_s);
   g.default_duration_s = config.GetDouble("generation.default_duration_s", g.default_duration_s);
   g.idle_prompt = config.GetString("generation.idle_prompt", g.idle_prompt);
-  if (g.buffer_frames < 1 || g.max_streams < 1 || g.max_batch < 1 || max_text < 1 ||
-      max_text > 4096 || !(g.max_guidance_scale >= 0) || !(g.max_duration_s > 0) ||
-      !(g.default_duration_s >= 0)) {
+  if (g.buffer_frames < 1 || g.max_streams < 1 || g.max_batch < 1 || !(g.default_duration_s >= 0)) {
     throw msgs::ConfigError(source +
                             ": generation: buffer_frames, max_streams and max_batch must be "
-                            ">= 1, "
-                            "max_text_bytes in [1, 4096], max_guidance_scale >= 0, "
-                            "max_duration_s > 0, default_duration_s >= 0");
+                            ">= 1, default_duration_s >= 0");
   }
-  g.max_text_bytes = static_cast<size_t>(max_text);
   return c;
 }
 
@@ -124,7 +113,7 @@ class GenerationNode {
 
  private:
   void ServeCommand() {
-    server_.ServeOne(
+    const msgs::ServeOutcome outcome = server_.ServeOne(
         std::chrono::milliseconds(0),
         [&](std::string_view request) {
           const msgs::CommandReply reply = service_.HandleCommand(request);
@@ -135,9 +124,13 @@ class GenerationNode {
           }
           return msgs::Encode(reply);
         },
-        [&](const std::string& what) {
-          return msgs::Encode(msgs::CommandReply{false, "internal error: " + what, ""});
+        [&](const std::string& reason) {
+          // A request the service never saw: too large, not one frame, or an internal error.
+          node_.log->warn("request rejected: {}", reason);
+          last_request_error_ = reason;
+          return msgs::Encode(msgs::CommandReply{false, reason, ""});
         });
+    if (outcome == msgs::ServeOutcome::kFailed) ++requests_failed_;
   }
 
   // Publishes the status: running (degraded while underruns or failed streams grew since the
@@ -145,7 +138,11 @@ class GenerationNode {
   void Beat(bool running) {
     const GenerationCounters c = service_.counters();
     msgs::NodeHealth h;
-    h.counters.received = c.commands_accepted + c.commands_rejected;
+    // Requests the transport answered itself are rejected commands too.
+    const uint64_t oversized = server_.requests_oversized();
+    const uint64_t malformed = server_.requests_malformed();
+    const uint64_t rejected = c.commands_rejected + oversized + malformed + requests_failed_;
+    h.counters.received = c.commands_accepted + rejected;
     h.counters.published = publisher_.published();
     h.counters.dropped = c.frames_discarded;
     h.counters.decode_errors = c.commands_malformed;
@@ -156,8 +153,11 @@ class GenerationNode {
                         {"streams_failed", c.streams_failed},
                         {"latents", c.latents},
                         {"frames_published", c.frames_published},
-                        {"commands_rejected", c.commands_rejected}};
+                        {"commands_rejected", rejected},
+                        {"requests_oversized", oversized},
+                        {"requests_malformed", malformed}};
     h.last_errors = service_.errors();
+    if (!last_request_error_.empty()) h.last_errors["request"] = last_request_error_;
     const bool degraded = c.underruns > underruns_ || c.streams_failed > failures_;
     underruns_ = c.underruns;
     failures_ = c.streams_failed;
@@ -178,6 +178,8 @@ class GenerationNode {
   Clock::time_point last_beat_;
   uint64_t seq_ = 0;
   uint64_t underruns_ = 0, failures_ = 0;  // at the last heartbeat
+  uint64_t requests_failed_ = 0;           // the service threw (answered "internal error")
+  std::string last_request_error_;         // why the last request answered by `reject` was
 };
 
 }  // namespace

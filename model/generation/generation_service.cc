@@ -30,9 +30,6 @@ void CheckSettings(const GenerationSettings& s) {
   require(s.publish_lead_frames >= 0, "publish_lead_frames must be >= 0");
   require(s.max_streams >= 1, "max_streams must be >= 1");
   require(s.max_batch >= 1, "max_batch must be >= 1 (1: no batching)");
-  require(s.max_text_bytes >= 1, "max_text_bytes must be >= 1");
-  require(s.max_guidance_scale >= 0, "max_guidance_scale must be >= 0");
-  require(s.max_duration_s > 0, "max_duration_s must be > 0");
   require(s.default_duration_s >= 0, "default_duration_s must be >= 0 (0: until the end latent)");
   require(s.fps > 0, "fps must be > 0");
   require(s.underrun_tolerance.count() >= 0, "underrun_tolerance must be >= 0");
@@ -120,16 +117,12 @@ int64_t LatentLimit(const msgs::MotionCommand& command, const GenerationSettings
                       : 0;
 }
 
-// Everything about a start's or an append's prompt that is checked without the lock: the
-// text's size, the embedding or the text's encoding, the sampler, steps and duration. Fills
-// `change`; returns why the command is refused, or "" when it is not.
+// Everything about a start's or an append's prompt that the model decides, checked without the
+// lock: the embedding or the text's encoding, the sampler, steps and duration (the wire's limits
+// are checked before). Fills `change`; returns why the command is refused, or "" when it is not.
 std::string PreparePrompt(const msgs::MotionCommand& command, const GenerationSettings& settings,
                           const State& s, PromptChange* change) {
   const ModelConfig& model = s.generator.config();
-  if (command.text.size() > settings.max_text_bytes) {
-    return "the text has " + std::to_string(command.text.size()) +
-           " bytes; this node accepts at most " + std::to_string(settings.max_text_bytes);
-  }
   if (command.embedding) {
     if (static_cast<int>(command.embedding->size()) != model.transformer.text_dim) {
       return "the embedding has " + std::to_string(command.embedding->size()) +
@@ -156,10 +149,6 @@ std::string PreparePrompt(const msgs::MotionCommand& command, const GenerationSe
       return e.what();
     }
   }
-  if (command.max_duration && *command.max_duration > settings.max_duration_s) {
-    return "max_duration " + std::to_string(*command.max_duration) +
-           " s is beyond this node's limit of " + std::to_string(settings.max_duration_s) + " s";
-  }
   change->latent_limit = LatentLimit(command, settings, model);
   return "";
 }
@@ -170,15 +159,7 @@ msgs::CommandReply StartStream(State& s, const GenerationSettings& settings,
   const std::string& id = command.stream;
   StreamOptions options = s.generator.DefaultStreamOptions();
   options.max_latents = 0;  // the service counts latents per prompt itself
-  if (command.guidance_scale) {
-    if (*command.guidance_scale > settings.max_guidance_scale) {
-      return Refuse(s, id,
-                    "guidance_scale " + std::to_string(*command.guidance_scale) +
-                        " is beyond this node's limit of " +
-                        std::to_string(settings.max_guidance_scale));
-    }
-    options.cfg_scale = *command.guidance_scale;
-  }
+  if (command.guidance_scale) options.cfg_scale = *command.guidance_scale;
   options.seed = command.seed ? *command.seed : std::random_device{}();
   if (command.sampler) options.sampler = ParseSamplingMethod(*command.sampler);
   if (command.sampling_steps) options.sampling_steps = static_cast<int>(*command.sampling_steps);
@@ -243,7 +224,12 @@ msgs::CommandReply StopStream(State& s, const std::string& id) {
 msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& command) {
   PromptChange change;
   std::string refusal;
-  if (command.action != msgs::CommandAction::kStop) {
+  try {
+    msgs::CheckMotionCommand(command);  // the wire's rules, for a command built in code
+  } catch (const msgs::DecodeError& e) {
+    refusal = e.what();
+  }
+  if (refusal.empty() && command.action != msgs::CommandAction::kStop) {
     refusal = PreparePrompt(command, settings_, *state_, &change);
   }
   if (refusal.empty() && command.action != msgs::CommandAction::kStart &&

@@ -84,9 +84,6 @@ struct GenerationSettings {
   int max_streams = 8;             // concurrent streams; a start beyond is rejected
   int max_batch = 8;               // streams sampled together in one batched model step
                                    // (MotionGenerator::NextBatch); 1: one stream at a time
-  size_t max_text_bytes = 1024;    // longest accepted prompt, bytes (UTF-8)
-  float max_guidance_scale = 20;   // largest accepted guidance_scale
-  double max_duration_s = 600;     // largest accepted max_duration of one prompt, s
   double default_duration_s = 20;  // a prompt's motion when the command gives no max_duration,
                                    // unless the model ends it sooner (0: until the end latent)
   OnMotionEnd on_motion_end = OnMotionEnd::kIdle;
@@ -126,7 +123,10 @@ class GenerationService {
   GenerationService& operator=(const GenerationService&) = delete;
 
   // Decodes and validates a MotionCommand and queues it. Never throws: a malformed or refused
-  // command gets a reply with accepted = false and the reason.
+  // command gets a reply with accepted = false and the reason. The limits of a command (prompt
+  // bytes, guidance scale, max_duration, ...) are the wire's (msgs/limits.h, checked by
+  // msgs::CheckMotionCommand, also for a command given as a struct); the node adds its model's
+  // (text width, diffusion steps, samplers) and its capacity.
   msgs::CommandReply HandleCommand(std::string_view bytes);
   msgs::CommandReply HandleCommand(const msgs::MotionCommand& command);
 

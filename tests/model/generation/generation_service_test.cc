@@ -18,6 +18,7 @@
 #include "model/motion/smpl_frame_conversion.h"
 #include "model/random_model.h"
 #include "model/torch/motionstreamer.h"
+#include "msgs/limits.h"
 #include "msgs/motion_command.h"
 #include "tests/support/poisoned_noise.h"
 
@@ -442,7 +443,6 @@ TEST(GenerationServiceTest, AFrameReadyInTimeButPublishedLateIsALatePublishNotAn
 TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   GenerationSettings settings = BatchSettings();
   settings.max_streams = 2;
-  settings.max_text_bytes = 64;
   GenerationService service(Model(), Model().text_encoder(), settings);
   Collector c;
   ASSERT_TRUE(service.HandleCommand(Start("run", kPrompts[0], 5)).accepted);
@@ -456,12 +456,17 @@ TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   expect_rejected(service.HandleCommand(Command("nope", CommandAction::kAppend, kPrompts[1])),
                   "no such stream");
   expect_rejected(service.HandleCommand(Command("nope", CommandAction::kStop)), "no such stream");
-  expect_rejected(service.HandleCommand(Start("x", std::string(65, 'a'), 1)), "accepts at most 64");
+  // The wire's limits hold for a command built in code too (msgs::CheckMotionCommand).
+  expect_rejected(service.HandleCommand(Start("x", std::string(msgs::kMaxPromptBytes + 1, 'a'), 1)),
+                  "motion_command.text: expected a prompt of at most 1024 bytes, found 1025");
+  expect_rejected(service.HandleCommand(Start("x", "   ", 1)), "only white space");
+  expect_rejected(service.HandleCommand(Start("bad id", kPrompts[0], 1)),
+                  "not allowed in a stream id");
   expect_rejected(service.HandleCommand(Start("x", "a person does a backflip", 1)),
                   "'a person does a backflip'");
   MotionCommand guidance = Start("x", kPrompts[0], 1);
   guidance.guidance_scale = 50;
-  expect_rejected(service.HandleCommand(guidance), "guidance_scale");
+  expect_rejected(service.HandleCommand(guidance), "motion_command.guidance");
   MotionCommand steps = Start("x", kPrompts[0], 1);
   steps.sampling_steps = 900;
   expect_rejected(service.HandleCommand(steps), "has 10 diffusion steps");
@@ -473,7 +478,7 @@ TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   expect_rejected(service.HandleCommand(embedding), "has 768");
   MotionCommand duration = Start("x", kPrompts[0], 1);
   duration.max_duration = 1e6f;
-  expect_rejected(service.HandleCommand(duration), "max_duration");
+  expect_rejected(service.HandleCommand(duration), "motion_command.max_duration");
   MotionCommand seeded_append = Command("run", CommandAction::kAppend, kPrompts[1]);
   seeded_append.seed = 3;
   expect_rejected(service.HandleCommand(seeded_append), "at start");
@@ -504,7 +509,7 @@ TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["run"].size() >= before + 8; }));
   ExpectConsecutive(c.frames["run"], /*ended=*/false);
   const GenerationCounters counters = service.counters();
-  EXPECT_EQ(counters.commands_rejected, 13u);
+  EXPECT_EQ(counters.commands_rejected, 15u);
   EXPECT_EQ(counters.commands_malformed, 1u);
   EXPECT_NE(service.errors().at("command").find("set per stream"), std::string::npos);
 }
