@@ -2,14 +2,13 @@
 
 #include <cmath>
 
+#include "msgs/limits.h"
 #include "msgs/wire/reader.h"
 #include "msgs/wire/writer.h"
 
 namespace kinema::msgs {
 namespace {
 
-constexpr size_t kMaxStreamId = 256;
-constexpr size_t kMaxEndReason = 1024;
 constexpr float kQuaternionNormTolerance = 1e-3f;
 
 void CheckUnitQuaternions(const wire::Reader& r, std::string_view key, const float* q, int count) {
@@ -47,7 +46,7 @@ std::string Encode(const SmplFrame& f) {
 SmplFrame DecodeSmplFrame(std::string_view bytes) {
   const wire::Reader r(bytes, SmplFrame::kType, SmplFrame::kVersion);
   SmplFrame f;
-  f.stream = r.String("stream", kMaxStreamId);
+  f.stream = r.StreamId("stream");
   f.seq = r.Uint("seq");
   f.frame = r.Uint("frame");
   const uint64_t segment = r.Uint("segment");
@@ -66,7 +65,7 @@ SmplFrame DecodeSmplFrame(std::string_view bytes) {
   CheckUnitQuaternions(r, "rot", f.local_rotations.data(), kSmplJointCount);
   r.Floats("pos", f.joint_positions.data(), f.joint_positions.size(), true);
   f.end_of_stream = r.Bool("eos");
-  if (r.Find("end_reason") != nullptr) f.end_reason = r.String("end_reason", kMaxEndReason);
+  if (r.Find("end_reason") != nullptr) f.end_reason = r.String("end_reason", kMaxEndReasonBytes);
   if (r.Find("incarnation") != nullptr) f.incarnation = r.Uint("incarnation");
   return f;
 }

@@ -11,3 +11,7 @@ kinema_test(faults/damaged_recording_test LIBS kinema::msgs LABELS faults BINS k
 # refused at once naming the first, which goes on serving.
 kinema_test(faults/two_launchers_test LIBS kinema::msgs LABELS faults
             BINS kinema_launch kinema_topic kinema_retarget)
+# Malformed and edge-case commands against a real kinema_generation over a REQ socket, and
+# malformed smpl_frame messages into a real kinema_retarget.
+kinema_test(faults/command_corpus_test LIBS kinema::msgs LABELS faults
+            BINS kinema_generation kinema_retarget)
