@@ -12,13 +12,14 @@
 #include "msgs/node_status.h"
 #include "msgs/robot_description.h"
 #include "msgs/smpl_frame.h"
+#include "msgs/smpl_kinematics.h"
 
 namespace kinema::bench {
 
 constexpr double kPi = 3.14159265358979323846;
 
 // Frame `index` of a 30 fps walk on stream `stream`: each joint swings about its own axis by up
-// to 0.5 rad, the pelvis moves forward at 1.2 m/s, positions follow the rest skeleton.
+// to 0.5 rad, the pelvis moves forward at 1.2 m/s, positions are the posed neutral skeleton.
 inline msgs::SmplFrame WalkFrame(uint64_t index, const std::string& stream = "bench-walk") {
   msgs::SmplFrame f;
   f.stream = stream;
@@ -37,14 +38,10 @@ inline msgs::SmplFrame WalkFrame(uint64_t index, const std::string& stream = "be
     const float q[4] = {static_cast<float>(std::cos(half)), static_cast<float>(s * ax),
                         static_cast<float>(s * ay), static_cast<float>(s * az)};
     for (int k = 0; k < 4; ++k) f.local_rotations[4 * j + k] = q[k];
-    const int parent = msgs::kSmplParents[j];
-    for (int k = 0; k < 3; ++k) {
-      const double base = parent < 0 ? f.root_translation[k] : f.joint_positions[3 * parent + k];
-      f.joint_positions[3 * j + k] =
-          static_cast<float>(base + msgs::kSmplRestOffsets[j][k] * (1.0 + 0.05 * std::sin(t + k)));
-    }
   }
   for (int k = 0; k < 4; ++k) f.root_orientation[k] = f.local_rotations[k];
+  f.joint_positions =
+      msgs::SmplForwardKinematics(f.root_translation, f.root_orientation, f.local_rotations);
   return f;
 }
 

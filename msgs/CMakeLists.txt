@@ -4,8 +4,8 @@
 # (tools/).
 kinema_library(msgs
   SOURCES message_types.cc motion_command.cc node_status.cc recorded_streams.cc recording.cc
-          robot_description.cc smpl_frame.cc smpl_skeleton.cc strings.cc transport.cc wire/reader.cc
-          wire/writer.cc
+          robot_description.cc smpl_frame.cc smpl_kinematics.cc smpl_skeleton.cc strings.cc
+          transport.cc wire/reader.cc wire/writer.cc
   PUBLIC_DEPS cppzmq msgpackc-cxx Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE_DEPS ZLIB::ZLIB)
 target_compile_definitions(msgs PUBLIC MSGPACK_NO_BOOST)

@@ -30,7 +30,10 @@ struct SmplFrame {
   // [22][w, x, y, z]: each joint's rotation relative to its parent, SMPL joint order
   // (kSmplJointNames). Joint 0's parent is the world, so it equals root_orientation.
   std::array<float, 4 * kSmplJointCount> local_rotations{};
-  // [22][x, y, z]: global joint positions, world, m.
+  // [22][x, y, z]: global joint positions, world, m: the stream's rigid skeleton (the neutral
+  // one for generated streams) posed by root_translation, root_orientation and local_rotations
+  // (SmplForwardKinematics in msgs/smpl_kinematics.h), so joint 0 is at root_translation and
+  // the bones keep their lengths.
   std::array<float, 3 * kSmplJointCount> joint_positions{};
   bool end_of_stream = false;  // the last frame of the stream
 };

@@ -47,8 +47,9 @@ extern const std::array<std::string_view, kSmplJointCount> kSmplJointNames;
 extern const std::array<int, kSmplJointCount> kSmplParents;
 
 // Neutral rest offset of each joint from its parent, metres, [x, y, z] (Y up, facing +Z). The
-// pelvis row is the pelvis position relative to the body-model origin. Real bodies differ by a
-// few centimetres; a consumer that needs exact bone lengths measures them from the positions.
+// pelvis row is the pelvis position relative to the body-model origin. A generated stream's
+// SmplFrame joint positions are this skeleton posed by the frame's rotations
+// (msgs/smpl_kinematics.h); a real body differs by a few centimetres.
 extern const std::array<std::array<double, 3>, kSmplJointCount> kSmplRestOffsets;
 
 // The joint mirrored left/right (left_hip <-> right_hip; the spine maps to itself).

@@ -70,7 +70,10 @@ void Decode(const GenerationService::State& state, const GenerationSettings& set
   FeatureMatrix features(n, frame_dim);
   for (int64_t i = 0; i < n * frame_dim; ++i) features.data()[i] = slot.chunk.frames[i];
   slot.decoder.DecodeChunk(features, &slot.poses);
-  for (const SmplPose& pose : slot.poses) {
+  for (SmplPose& pose : slot.poses) {
+    // The frames carry the neutral skeleton: it stands where the model's body stood at frame 0.
+    if (slot.next_frame == 0) slot.lift = NeutralSkeletonLift(pose);
+    pose.root_position.y() += slot.lift;
     msgs::SmplFrame frame;
     frame.stream = slot.id;
     frame.frame = slot.next_frame++;

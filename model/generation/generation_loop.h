@@ -45,6 +45,7 @@ struct StreamSlot {
   std::vector<SmplPose> poses;           // [gen] reused
   uint32_t segment = 0;                  // [gen] segment of the frames being generated
   uint64_t next_frame = 0;               // [gen] index of the next generated frame
+  double lift = 0.0;                     // [gen] m on the root height: frame 0's lift
   int64_t segment_latents = 0;           // [gen] latents generated for the current prompt
   int64_t latent_limit = 0;              // [gen] of the current prompt; 0: none
 

@@ -31,9 +31,14 @@ MotionInput FromPoses(const std::vector<SmplPose>& poses, double source_fps,
   MotionInput input;
   input.fps = options.fps;
   input.frames.reserve(resampled.size());
+  // The frames carry the motion's own body: the skeleton of its (mirrored) first frame.
+  Skeleton body = NeutralSkeleton();
+  if (!resampled.empty()) {
+    body = MeasureSkeleton(options.mirror ? MirrorPose(resampled.front()) : resampled.front());
+  }
   for (size_t i = 0; i < resampled.size(); ++i) {
     const SmplPose pose = options.mirror ? MirrorPose(resampled[i]) : resampled[i];
-    input.frames.push_back(ToSmplFrame(pose, i, options.fps, options.stream));
+    input.frames.push_back(ToSmplFrame(pose, body, i, options.fps, options.stream));
   }
   if (!input.frames.empty()) input.frames.back().end_of_stream = true;
   input.description = what + ": " + std::to_string(poses.size()) + " frames at " +
@@ -44,15 +49,15 @@ MotionInput FromPoses(const std::vector<SmplPose>& poses, double source_fps,
 
 }  // namespace
 
-msgs::SmplFrame ToSmplFrame(const SmplPose& pose, uint64_t index, double fps,
-                            const std::string& stream) {
+msgs::SmplFrame ToSmplFrame(const SmplPose& pose, const Skeleton& skeleton, uint64_t index,
+                            double fps, const std::string& stream) {
   msgs::SmplFrame frame;
   frame.stream = stream;
   frame.seq = index;
   frame.frame = index;
   frame.fps = static_cast<float>(fps);
   frame.t_wall_ns = static_cast<int64_t>(std::llround(1e9 * static_cast<double>(index) / fps));
-  PoseToSmplFrame(pose, &frame);
+  PoseToSmplFrame(pose, skeleton, &frame);
   return frame;
 }
 

@@ -8,7 +8,11 @@
 //   .kbag  a recording; its motion/smpl messages, in order (other topics are skipped)
 //
 // .npy and .npz motions are resampled to `fps` (rotations slerped; an integer ratio copies
-// frames), never decimated by dropping feature rows.
+// frames), never decimated by dropping feature rows. Their frames carry the motion's own body:
+// joint_positions are the forward kinematics of the rotations on the skeleton measured from the
+// first frame (MeasureSkeleton: a real clip's subject, a few centimetres off the neutral body;
+// an AMASS import's is the neutral one), so each frame is that rigid body, as a generated
+// stream's frames are the neutral one.
 #pragma once
 
 #include <string>
@@ -37,9 +41,10 @@ struct MotionInputOptions {
 // Throws std::runtime_error (the codec's, .npz or recording errors) naming the file.
 MotionInput LoadMotion(const std::string& path, const MotionInputOptions& options = {});
 
-// One decoded pose as a wire frame (rotations as quaternions w x y z, positions = route A).
-msgs::SmplFrame ToSmplFrame(const SmplPose& pose, uint64_t index, double fps,
-                            const std::string& stream);
+// One decoded pose as a wire frame (PoseToSmplFrame: rotations as quaternions w x y z,
+// positions by forward kinematics on `skeleton`).
+msgs::SmplFrame ToSmplFrame(const SmplPose& pose, const Skeleton& skeleton, uint64_t index,
+                            double fps, const std::string& stream);
 
 // Writes robot frames as an uncompressed .npz (np.load reads it):
 //   time [T] s (frame index / fps), root_pos [T, 3] m (world, Z up), root_quat [T, 4] (w x y z),

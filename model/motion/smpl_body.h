@@ -59,7 +59,9 @@ Skeleton NeutralSkeleton();
 // Forward kinematics: global positions from the pelvis position and local rotations.
 //   p[0] = root_position; G[0] = local_rotations[0];
 //   p[j] = p[parent] + G[parent] * offsets[j];  G[j] = G[parent] * local_rotations[j].
-// `global_rotations` may be null; otherwise it receives G.
+// `global_rotations` may be null; otherwise it receives G. (A SmplFrame's joint positions are the
+// same chain from its float quaternions, msgs::SmplForwardKinematics, which PoseToSmplFrame
+// uses.)
 void ForwardKinematics(const Skeleton& skeleton, const Eigen::Vector3d& root_position,
                        const JointRotations& local_rotations, JointPositions* positions,
                        JointRotations* global_rotations = nullptr);

@@ -1,10 +1,16 @@
 #include "model/motion/smpl_frame_conversion.h"
 
+#include <algorithm>
+
 #include "model/motion/rotation.h"
+#include "msgs/smpl_kinematics.h"
 
 namespace kinema::model {
 
-void PoseToSmplFrame(const SmplPose& pose, msgs::SmplFrame* frame) {
+namespace {
+
+// Writes the root and the rotations; the positions are the caller's.
+void RotationsToSmplFrame(const SmplPose& pose, msgs::SmplFrame* frame) {
   for (int k = 0; k < 3; ++k)
     frame->root_translation[k] = static_cast<float>(pose.root_position[k]);
   const Eigen::Quaterniond root = QuaternionFromMatrix(pose.root_orientation);
@@ -16,10 +22,36 @@ void PoseToSmplFrame(const SmplPose& pose, msgs::SmplFrame* frame) {
     frame->local_rotations[4 * j + 1] = static_cast<float>(q.x());
     frame->local_rotations[4 * j + 2] = static_cast<float>(q.y());
     frame->local_rotations[4 * j + 3] = static_cast<float>(q.z());
-    for (int k = 0; k < 3; ++k) {
-      frame->joint_positions[3 * j + k] = static_cast<float>(pose.positions[j][k]);
-    }
   }
+}
+
+}  // namespace
+
+void PoseToSmplFrame(const SmplPose& pose, msgs::SmplFrame* frame) {
+  RotationsToSmplFrame(pose, frame);
+  frame->joint_positions = msgs::SmplForwardKinematics(
+      frame->root_translation, frame->root_orientation, frame->local_rotations);
+}
+
+void PoseToSmplFrame(const SmplPose& pose, const Skeleton& skeleton, msgs::SmplFrame* frame) {
+  RotationsToSmplFrame(pose, frame);
+  msgs::SmplOffsets offsets;
+  for (int j = 0; j < kJointCount; ++j) {
+    for (int k = 0; k < 3; ++k) offsets[j][k] = skeleton.offsets[j][k];
+  }
+  frame->joint_positions = msgs::SmplForwardKinematics(
+      frame->root_translation, frame->root_orientation, frame->local_rotations, offsets);
+}
+
+double NeutralSkeletonLift(const SmplPose& pose) {
+  JointPositions neutral;
+  ForwardKinematics(NeutralSkeleton(), pose.root_position, pose.local_rotations, &neutral);
+  double own_lowest = pose.positions[0].y(), neutral_lowest = neutral[0].y();
+  for (int j = 1; j < kJointCount; ++j) {
+    own_lowest = std::min(own_lowest, pose.positions[j].y());
+    neutral_lowest = std::min(neutral_lowest, neutral[j].y());
+  }
+  return own_lowest - neutral_lowest;
 }
 
 SmplPose SmplFrameToPose(const msgs::SmplFrame& frame) {
@@ -34,6 +66,7 @@ SmplPose SmplFrameToPose(const msgs::SmplFrame& frame) {
     pose.local_rotations[j] = quaternion.toRotationMatrix();
     for (int k = 0; k < 3; ++k) pose.positions[j][k] = frame.joint_positions[3 * j + k];
   }
+  pose.fk_positions = pose.positions;
   pose.root_orientation = pose.local_rotations[0];
   return pose;
 }

@@ -1,6 +1,7 @@
 # kinema::motion: the 272-dim codec, the SMPL body and motion files.
 foreach(test IN ITEMS amass_test bvh_test codec_bad_input_test decoder_alloc_test motion_codec_test
-                      normalizer_test npy_test npz_test resample_test rotation_test smpl_body_test)
+                      normalizer_test npy_test npz_test resample_test rotation_test smpl_body_test
+                      smpl_frame_conversion_test)
   kinema_test(model/motion/${test} LIBS kinema::motion LABELS unit)
 endforeach()
 

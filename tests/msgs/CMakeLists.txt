@@ -1,5 +1,6 @@
 kinema_test(msgs/msgpack_round_trip_test LIBS kinema::msgs LABELS unit)
 kinema_test(msgs/smpl_skeleton_test LIBS kinema::msgs LABELS unit)
+kinema_test(msgs/smpl_kinematics_test LIBS kinema::msgs LABELS unit)
 kinema_test(msgs/messages_test LIBS kinema::msgs LABELS unit)
 kinema_test(msgs/transport_test LIBS kinema::msgs LABELS integration)
 kinema_test(msgs/recording_test LIBS kinema::msgs LABELS unit)

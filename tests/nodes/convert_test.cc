@@ -42,7 +42,7 @@ SmplPose PoseAt(int i) {
     const Eigen::Vector3d axis_angle(0.3 * std::sin(0.2 * i + j), 0.1 * j / kJointCount, 0.0);
     pose.local_rotations[j] = MatrixFromAxisAngle(axis_angle);
     pose.local_quaternions[j] = QuaternionFromAxisAngle(axis_angle);
-    pose.positions[j] = pose.root_position + Eigen::Vector3d(0.0, 0.05 * j, 0.0);
+    pose.positions[j] = pose.root_position + Eigen::Vector3d(0.0, 0.05 * j, 0.0);  // not sent
   }
   pose.root_orientation = pose.local_rotations[0];
   return pose;
@@ -92,13 +92,17 @@ TEST(SmplFrameToPoseTest, InvertsPoseToSmplFrame) {
   msgs::SmplFrame frame;
   PoseToSmplFrame(pose, &frame);
   const SmplPose back = SmplFrameToPose(frame);
+  // The frame's positions are the neutral skeleton posed by the rotations, not pose.positions.
+  JointPositions posed;
+  ForwardKinematics(NeutralSkeleton(), pose.root_position, pose.local_rotations, &posed);
   EXPECT_LT((back.root_position - pose.root_position).norm(), 1e-6);
   EXPECT_LT((back.root_orientation - pose.root_orientation).norm(), 1e-6);
   for (int j = 0; j < kJointCount; ++j) {
     EXPECT_LT((back.local_rotations[j] - pose.local_rotations[j]).norm(), 1e-6) << j;
     EXPECT_NEAR(back.local_quaternions[j].norm(), 1.0, 1e-12);
     EXPECT_GE(back.local_quaternions[j].w(), 0.0);
-    EXPECT_LT((back.positions[j] - pose.positions[j]).norm(), 1e-6) << j;
+    EXPECT_LT((back.positions[j] - posed[j]).norm(), 1e-5) << j;
+    EXPECT_EQ(back.fk_positions[j], back.positions[j]) << j;
   }
 }
 

@@ -26,7 +26,7 @@ inline std::vector<msgs::SmplFrame> SynthesizedFrames(const std::string& family,
   const model::SynthesizedClip clip = model::SynthesizeClip(model::SampleClipSpec(rng, config));
   std::vector<msgs::SmplFrame> frames(clip.poses.size());
   for (size_t i = 0; i < frames.size(); ++i) {
-    model::PoseToSmplFrame(clip.poses[i], &frames[i]);
+    model::PoseToSmplFrame(clip.poses[i], clip.skeleton, &frames[i]);  // the clip's own body
     frames[i].stream = family;
     frames[i].frame = i;
   }

@@ -19,6 +19,7 @@
 #include "model/random_model.h"
 #include "model/torch/motionstreamer.h"
 #include "msgs/motion_command.h"
+#include "msgs/smpl_kinematics.h"
 #include "tests/support/poisoned_noise.h"
 
 namespace kinema::model {
@@ -151,6 +152,7 @@ TEST(GenerationServiceTest, StartAppendStopGivesOneContinuousStream) {
   StreamingDecoder decoder(DecoderConfig{NeutralSkeleton(), false});
   MotionChunk chunk;
   std::vector<SmplPose> poses;
+  double lift = 0.0;  // the neutral skeleton stands where frame 0's decoded body stood
   for (size_t latent = 0; 4 * latent + 4 < frames.size(); ++latent) {
     if (static_cast<int64_t>(latent) == switch_latent) reference->Append(kPrompts[1]);
     ASSERT_EQ(reference->Next(&chunk), StreamStatus::kLatent);
@@ -158,11 +160,20 @@ TEST(GenerationServiceTest, StartAppendStopGivesOneContinuousStream) {
     for (int i = 0; i < 4 * kFeatureDim; ++i) features.data()[i] = chunk.frames[i];
     decoder.DecodeChunk(features, &poses);
     for (int i = 0; i < 4; ++i) {
+      if (latent == 0 && i == 0) lift = NeutralSkeletonLift(poses[0]);
+      poses[i].root_position.y() += lift;
       SmplFrame expected;
       PoseToSmplFrame(poses[i], &expected);
       const SmplFrame& got = frames[4 * latent + i];
       ASSERT_EQ(got.joint_positions, expected.joint_positions) << "frame " << 4 * latent + i;
       ASSERT_EQ(got.local_rotations, expected.local_rotations) << "frame " << 4 * latent + i;
+      // pos is the neutral skeleton posed by the frame's root and rotations, not the model's
+      // position channels.
+      ASSERT_EQ(got.joint_positions,
+                msgs::SmplForwardKinematics(got.root_translation, got.root_orientation,
+                                            got.local_rotations))
+          << "frame " << 4 * latent + i;
+      for (int k = 0; k < 3; ++k) ASSERT_EQ(got.joint_positions[k], got.root_translation[k]);
     }
   }
   // The frame after stop is the last: the stop took effect within the buffered frames.

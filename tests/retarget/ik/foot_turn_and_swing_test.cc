@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,20 @@ double MaxHipYawStep(const RetargetModel& model, const std::vector<msgs::RobotFr
   return step;
 }
 
+// How close a joint named *hip_yaw* comes to one of its limits over the run, rad.
+double HipYawLimitMargin(const RetargetModel& model, const std::vector<msgs::RobotFrame>& frames) {
+  double margin = std::numeric_limits<double>::infinity();
+  const auto& joints = model.robot().joints();
+  for (size_t j = 0; j < joints.size(); ++j) {
+    if (joints[j].name.find("hip_yaw") == std::string::npos) continue;
+    for (const msgs::RobotFrame& frame : frames) {
+      const double q = frame.joint_positions[j];
+      margin = std::min({margin, q - joints[j].lower, joints[j].upper - q});
+    }
+  }
+  return margin;
+}
+
 TEST(FootTurnAndSwingTest, APlantedFootPivotsInATurnInsteadOfWindingTheHipUp) {
   const std::vector<msgs::SmplFrame> turn = kinema::testing::SynthesizedFrames("turn_in_place", 3);
   const RetargetModel pivoting = testing::LoadRobot("kinema");
@@ -39,9 +54,18 @@ TEST(FootTurnAndSwingTest, APlantedFootPivotsInATurnInsteadOfWindingTheHipUp) {
   const BatchResult without = RetargetMotion(holding, turn, 30.0, true);
   const double pivot_step = MaxHipYawStep(pivoting, with_pivot.frames);
   const double held_step = MaxHipYawStep(holding, without.frames);
+  const double pivot_margin = HipYawLimitMargin(pivoting, with_pivot.frames);
+  const double held_margin = HipYawLimitMargin(holding, without.frames);
   std::printf("largest hip-yaw step per frame: %.3f rad pivoting, %.3f rad holding the heading\n",
               pivot_step, held_step);
-  EXPECT_LT(pivot_step, 0.5 * held_step);
+  std::printf("closest hip yaw to its limit: %.3f rad pivoting, %.3f rad holding the heading\n",
+              pivot_margin, held_margin);
+  // Holding the heading winds a hip up to its yaw limit, where it snaps round; pivoting keeps both
+  // hips well inside their range and never snaps as far. (How far the reference snaps from the
+  // limit depends on the last bits of the input, so only the limits are compared with a margin.)
+  EXPECT_LT(held_margin, 1e-3);
+  EXPECT_GT(pivot_margin, 0.1);
+  EXPECT_LT(pivot_step, held_step);
   // The pivot keeps the feet on the ground: planted corners neither sink nor float, and they
   // move only as a turn about the planted part does.
   const QualityMetrics& m = with_pivot.metrics;
