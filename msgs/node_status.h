@@ -21,10 +21,14 @@ enum class NodeState {
 const char* NodeStateName(NodeState state);
 
 struct NodeCounters {
-  uint64_t received = 0;       // messages received (all topics)
-  uint64_t published = 0;      // messages published (all topics)
-  uint64_t dropped = 0;        // messages lost: sequence gaps seen, or refused by a full queue
-  uint64_t decode_errors = 0;  // received messages that failed to decode (then dropped)
+  uint64_t received = 0;   // messages received (all topics it takes in)
+  uint64_t published = 0;  // messages published on its topics, its status heartbeats not counted
+  // Messages received or produced that were lost or rejected: lost on the way in (sequence
+  // gaps), refused (undecodable, invalid, over a limit) or refused by the publisher. What a node
+  // skips by design (frames generated ahead and not needed, superseded frames) is not dropped:
+  // it has a counter of its own. A clean stream leaves it at 0. msgs/README.md has every node's.
+  uint64_t dropped = 0;
+  uint64_t decode_errors = 0;  // received messages that failed to decode (dropped too)
   // The node's own counters (e.g. the generation node's "underruns"), sent in the same wire
   // map as the four above; names must differ from theirs.
   std::map<std::string, uint64_t> extra;

@@ -89,7 +89,7 @@ class GenerationNode {
         publisher_(node.zmq, {config.pub_endpoint, config.allow_remote, config.send_hwm}),
         server_(node.zmq, config.command_endpoint, config.allow_remote),
         heartbeat_(
-            "generation", {std::string(msgs::kSmplFrameTopic), msgs::StatusTopic("generation")},
+            "generation", {std::string(msgs::kSmplFrameTopic)},
             std::chrono::milliseconds(static_cast<int64_t>(config.heartbeat_period_s * 1000))),
         period_(std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double>(config.heartbeat_period_s))) {}
@@ -101,7 +101,11 @@ class GenerationNode {
     Beat(/*running=*/true);
     const auto sink = [&](msgs::SmplFrame& frame) {
       frame.seq = seq_++;
-      publisher_.Publish(msgs::kSmplFrameTopic, msgs::Encode(frame));
+      if (publisher_.Publish(msgs::kSmplFrameTopic, msgs::Encode(frame))) {
+        ++frames_sent_;
+      } else {
+        ++frames_refused_;
+      }
     };
     while (true) {
       const Clock::time_point next_due = service_.PumpFrames(Clock::now(), sink);
@@ -146,11 +150,14 @@ class GenerationNode {
     const GenerationCounters c = service_.counters();
     msgs::NodeHealth h;
     h.counters.received = c.commands_accepted + c.commands_rejected;
-    h.counters.published = publisher_.published();
-    h.counters.dropped = c.frames_discarded;
+    h.counters.published = frames_sent_;
+    // Lost or rejected messages only: malformed commands and frames the publisher refused. The
+    // frames generated ahead and not needed at a stop or a stream's end are no loss.
+    h.counters.dropped = c.commands_malformed + frames_refused_;
     h.counters.decode_errors = c.commands_malformed;
     h.counters.extra = {{"underruns", c.underruns},
                         {"late_publishes", c.late_publishes},
+                        {"frames_discarded", c.frames_discarded},
                         {"streams_active", c.streams_active},
                         {"streams_started", c.streams_started},
                         {"streams_failed", c.streams_failed},
@@ -177,7 +184,8 @@ class GenerationNode {
   const Clock::duration period_;
   Clock::time_point last_beat_;
   uint64_t seq_ = 0;
-  uint64_t underruns_ = 0, failures_ = 0;  // at the last heartbeat
+  uint64_t frames_sent_ = 0, frames_refused_ = 0;  // by the publisher
+  uint64_t underruns_ = 0, failures_ = 0;          // at the last heartbeat
 };
 
 }  // namespace

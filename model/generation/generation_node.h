@@ -6,9 +6,11 @@
 //
 // One thread serves commands, publishes frames when due and sends the 1 Hz heartbeat; the
 // service's own thread generates. NodeStatus carries the standard counters (received =
-// commands, published = messages, decode_errors = malformed commands, dropped = generated frames
-// discarded on stop or replacement) plus, under counters, the node's own: underruns,
-// streams_active, streams_started, streams_failed, latents, commands_rejected. The state is
+// commands, published = frames sent on motion/smpl, decode_errors = malformed commands, dropped
+// = malformed commands and frames the publisher refused) plus, under counters, the node's own:
+// underruns, late_publishes, frames_discarded (generated ahead, not needed at a stop, a stream's
+// end or its replacement), streams_active, streams_started, streams_failed, latents,
+// frames_published, commands_rejected (msgs/README.md says what each counts). The state is
 // "degraded" while underruns grow (generation behind real time) or a stream failed in the last
 // heartbeat period.
 #pragma once

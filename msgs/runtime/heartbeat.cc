@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <stdexcept>
+
 #include "msgs/topics.h"
 
 namespace kinema::msgs {
@@ -23,6 +25,15 @@ Heartbeat::Heartbeat(std::string node, std::vector<std::string> topics,
   status_.pid = static_cast<uint32_t>(::getpid());
   status_.topics = std::move(topics);
   status_.topics.push_back(StatusTopic(status_.node));
+  for (size_t i = 0; i < status_.topics.size(); ++i) {
+    for (size_t k = 0; k < i; ++k) {
+      if (status_.topics[k] == status_.topics[i]) {
+        throw std::invalid_argument("heartbeat of " + status_.node + ": topic \"" +
+                                    status_.topics[i] +
+                                    "\" listed twice (the status topic is added by the heartbeat)");
+      }
+    }
+  }
 }
 
 bool Heartbeat::MaybePublish(Publisher& publisher, NodeState state, const NodeHealth& health) {

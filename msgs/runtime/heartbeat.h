@@ -24,8 +24,13 @@ struct NodeHealth {
 // Publishes NodeStatus on "<node>/status" every `period`.
 class Heartbeat {
  public:
+  // `topics`: what the node publishes besides its status topic, each once; the status topic is
+  // added here, so NodeStatus::topics lists every topic exactly once. Throws
+  // std::invalid_argument if `topics` repeats a topic or holds the status topic.
   Heartbeat(std::string node, std::vector<std::string> topics,
             std::chrono::milliseconds period = std::chrono::milliseconds(1000));
+  // The topics the status lists: `topics`, then "<node>/status".
+  const std::vector<std::string>& topics() const { return status_.topics; }
   // Publishes if `period` has passed since the last heartbeat (or none was sent yet); returns
   // whether it did. Call it from the node loop at least every `period`.
   bool MaybePublish(Publisher& publisher, NodeState state, const NodeHealth& health);

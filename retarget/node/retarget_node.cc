@@ -58,7 +58,9 @@ RetargetNodeConfig ParseNodeConfig(const msgs::Config& config, const std::string
 
 RetargetNode::RetargetNode(const RetargetModel& model, RetargetNodeConfig config,
                            std::shared_ptr<spdlog::logger> logger)
-    : model_(model), config_(std::move(config)), logger_(std::move(logger)) {}
+    : model_(model), config_(std::move(config)), logger_(std::move(logger)) {
+  health_.counters.extra["frames_superseded"] = 0;
+}
 
 void RetargetNode::CountGap(const std::string& what, uint64_t lost) {
   ++gaps_;
@@ -95,7 +97,7 @@ void RetargetNode::Handle(const msgs::ReceivedMessage& message, msgs::Publisher&
       if (it->second.end_of_stream) {
         Process(it->second, publisher);  // an end of stream is never skipped
       } else {
-        ++health_.counters.dropped;  // superseded by a newer frame of the same stream
+        ++health_.counters.extra["frames_superseded"];  // by design: a newer frame came
       }
     }
     pending_[frame.stream] = std::move(frame);
@@ -230,6 +232,15 @@ int RunRetargetNode(const msgs::NodeContext& node_context, const RetargetModel& 
       "retarget", {std::string(msgs::kRobotDescriptionTopic), std::string(msgs::kRobotFrameTopic)},
       Milliseconds(config.heartbeat_period_s));
   RetargetNode node(model, config, logger);
+  // The node's counters with what the sockets saw: the descriptions sent, and the messages
+  // that were not a topic and a body (undecodable, so dropped too).
+  const auto status_health = [&] {
+    msgs::NodeHealth health = node.health();
+    health.counters.published += description.seq;
+    health.counters.decode_errors += subscriber.malformed();
+    health.counters.dropped += subscriber.malformed();
+    return health;
+  };
   logger->info("robot {} ({} joints, hash {}) on {}; motion/smpl from {}; mode {}",
                model.robot().name(), model.robot().joints().size(), model.robot().hash(),
                publisher.endpoint(), msgs::Join(config.input_endpoints),
@@ -254,13 +265,10 @@ int RunRetargetNode(const msgs::NodeContext& node_context, const RetargetModel& 
       publish_description();
       last_description = now;
     }
-    msgs::NodeHealth health = node.health();
-    health.counters.published += description.seq;
-    health.counters.decode_errors += subscriber.malformed();
-    heartbeat.MaybePublish(publisher, msgs::NodeState::kRunning, health);
+    heartbeat.MaybePublish(publisher, msgs::NodeState::kRunning, status_health());
   }
   node.FlushStreams(publisher);  // frames the balance filter still held are not lost
-  heartbeat.PublishNow(publisher, msgs::NodeState::kStopping, node.health());
+  heartbeat.PublishNow(publisher, msgs::NodeState::kStopping, status_health());
   logger->info("stopping: {} frames published, {} input gaps", node.frames_published(),
                node.gaps());
   return 0;

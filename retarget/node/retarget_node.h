@@ -15,14 +15,16 @@
 //
 // Bad input never stops the node: a message that does not decode is counted in decode_errors
 // (and dropped); a frame Retarget rejects (e.g. a position beyond 1e4 m), a frame of a stream
-// over capacity and a frame lost in a sequence gap are counted in dropped. Gaps are found from
+// over capacity, a frame lost in a sequence gap and a robot frame the publisher refused are
+// counted in dropped. Gaps are found from
 // the publisher's seq on motion/smpl and from each stream's frame index, logged, and described in
 // the status's errors ("gap"); the frame after a gap is retargeted as it is (its velocity spans
 // the gap), never interpolated.
 //
 // Modes: "reliable" retargets every frame in arrival order; "latest" (real time, for a consumer
 // that only wants the newest pose) drains the queue and retargets only the newest frame of each
-// stream (and every end-of-stream frame), counting the skipped ones as dropped.
+// stream (and every end-of-stream frame), counting the skipped ones in the status's own
+// counter frames_superseded (skipped by design, so not dropped).
 //
 // Threading: one thread; the sockets belong to the thread that runs the node.
 #pragma once

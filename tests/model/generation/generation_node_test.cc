@@ -1,12 +1,15 @@
 // kinema_generation end to end, as a separate process over real sockets: a client sends start,
 // append and stop; frames arrive with consecutive sequence numbers, 30 fps timestamps, the
 // segment switching at the append and the end flag; two streams stay independent; bad commands
-// are rejected while a stream runs; the status heartbeat carries the counters; SIGTERM stops it.
+// are rejected while a stream runs; the status heartbeat carries the counters and lists each topic
+// once, and clean streams drop nothing; every frame's pos is the forward kinematics of its
+// rotations; SIGTERM stops it.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <set>
@@ -16,6 +19,7 @@
 #include "msgs/motion_command.h"
 #include "msgs/node_status.h"
 #include "msgs/smpl_frame.h"
+#include "msgs/smpl_kinematics.h"
 #include "msgs/transport.h"
 #include "tests/support/child_process.h"
 
@@ -89,6 +93,26 @@ msgs::MotionCommand Command(const std::string& stream, msgs::CommandAction actio
   c.text = text;
   c.seed = seed;
   return c;
+}
+
+// Every frame's pos is the neutral skeleton posed by its root_pos, root_rot and rot: joint 0 at
+// root_pos, each bone at its rest length.
+void ExpectForwardKinematics(const msgs::SmplFrame& f) {
+  EXPECT_EQ(f.joint_positions,
+            msgs::SmplForwardKinematics(f.root_translation, f.root_orientation, f.local_rotations))
+      << "frame " << f.frame;
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(f.joint_positions[k], f.root_translation[k]);
+  for (int j = 1; j < msgs::kSmplJointCount; ++j) {
+    const int parent = msgs::kSmplParents[j];
+    double bone = 0.0, rest = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double d = f.joint_positions[3 * j + k] - f.joint_positions[3 * parent + k];
+      bone += d * d;
+      rest += msgs::kSmplRestOffsets[j][k] * msgs::kSmplRestOffsets[j][k];
+    }
+    EXPECT_NEAR(std::sqrt(bone), std::sqrt(rest), 1e-5)
+        << "frame " << f.frame << " " << msgs::kSmplJointNames[j];
+  }
 }
 
 TEST_F(GenerationNodeTest, StartAppendStopOverRealSockets) {
@@ -172,6 +196,74 @@ TEST_F(GenerationNodeTest, StartAppendStopOverRealSockets) {
   EXPECT_GE(status.counters.extra.at("streams_started"), 2u);
   EXPECT_GE(status.counters.decode_errors, 1u);
   EXPECT_GE(status.counters.extra.at("commands_rejected"), 3u);
+  // The malformed command is the only message lost; the frames of "a" generated ahead of its
+  // stop are discarded, not dropped.
+  EXPECT_EQ(status.counters.dropped, status.counters.decode_errors);
+  EXPECT_EQ(status.topics, (std::vector<std::string>{"motion/smpl", "generation/status"}));
+  for (const auto& [stream, list] : got) {
+    for (const msgs::SmplFrame& f : list) ExpectForwardKinematics(f);
+  }
+
+  node->Signal(SIGTERM);
+  EXPECT_EQ(node->Wait(10s), 0) << node->stderr_text();
+}
+
+TEST_F(GenerationNodeTest, CleanStreamsDropNothingAndTheStatusListsEachTopicOnce) {
+  auto node = StartNode({"--set", "generation.on_motion_end=end"});
+  msgs::Subscriber sub(context_, {{pub_}, {"motion/smpl", "generation/status"}});
+  msgs::CommandClient client(context_, cmd_);
+  std::optional<msgs::ReceivedMessage> first;
+  for (int i = 0; i < 300 && !first; ++i) first = sub.Receive(100ms);
+  ASSERT_TRUE(first) << "no status from the node: " << node->stderr_text();
+  // "ends" runs out its one second of motion; "stopped" is stopped by its client while the node
+  // holds frames generated ahead of it (discarded: no loss).
+  msgs::MotionCommand ends = Command("ends", msgs::CommandAction::kStart, "walk", 3);
+  ends.max_duration = 1.0f;
+  ASSERT_TRUE(Send(client, ends).accepted);
+  ASSERT_TRUE(Send(client, Command("stopped", msgs::CommandAction::kStart, "wave", 4)).accepted);
+
+  std::map<std::string, std::vector<msgs::SmplFrame>> got;
+  std::optional<msgs::NodeStatus> after;  // a status once both streams are over
+  bool stop_sent = false;
+  const auto over = [&](const std::string& stream) {
+    return !got[stream].empty() && got[stream].back().end_of_stream;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (std::chrono::steady_clock::now() < deadline && !after) {
+    auto message = sub.Receive(100ms);
+    if (!message) continue;
+    if (message->topic == "generation/status") {
+      msgs::NodeStatus status = msgs::DecodeNodeStatus(message->body);
+      if (over("ends") && over("stopped") && status.counters.extra.at("streams_active") == 0) {
+        after = std::move(status);
+      }
+      continue;
+    }
+    const msgs::SmplFrame f = msgs::DecodeSmplFrame(message->body);
+    got[f.stream].push_back(f);
+    if (!stop_sent && got["stopped"].size() >= 20) {
+      ASSERT_TRUE(Send(client, Command("stopped", msgs::CommandAction::kStop)).accepted);
+      stop_sent = true;
+    }
+  }
+  ASSERT_TRUE(after) << "the streams did not end: " << node->stderr_text();
+  size_t frames = 0;
+  for (const auto& [stream, list] : got) {
+    for (size_t i = 0; i < list.size(); ++i) {
+      EXPECT_EQ(list[i].frame, i) << stream;
+      ExpectForwardKinematics(list[i]);
+    }
+    frames += list.size();
+  }
+  EXPECT_GE(got["ends"].size(), 30u) << "at least one second at 30 fps";
+  const msgs::NodeStatus& status = *after;
+  EXPECT_EQ(status.topics, (std::vector<std::string>{"motion/smpl", "generation/status"}));
+  EXPECT_EQ(status.counters.dropped, 0u);
+  EXPECT_EQ(status.counters.decode_errors, 0u);
+  EXPECT_EQ(status.counters.published, frames) << "every frame sent, no heartbeat counted";
+  EXPECT_EQ(status.counters.extra.at("frames_published"), frames);
+  EXPECT_GT(status.counters.extra.at("frames_discarded"), 0u) << "the stop discarded look-ahead";
+  EXPECT_EQ(status.counters.extra.at("streams_failed"), 0u);
 
   node->Signal(SIGTERM);
   EXPECT_EQ(node->Wait(10s), 0) << node->stderr_text();

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <stdexcept>
 
 #include "msgs/runtime/config.h"
 #include "msgs/runtime/heartbeat.h"
@@ -139,6 +140,21 @@ TEST(HeartbeatTest, PublishesNodeStatusAtMostOncePerPeriod) {
   const NodeStatus second = DecodeNodeStatus(sub.Receive(std::chrono::seconds(5))->body);
   EXPECT_EQ(second.state, NodeState::kStopping);
   EXPECT_EQ(second.seq, first.seq + 1);
+}
+
+TEST(HeartbeatTest, ListsEachTopicOnceAndRefusesARepeatedOne) {
+  const Heartbeat heartbeat("tester", {"a/topic", "b/topic"});
+  EXPECT_EQ(heartbeat.topics(), (std::vector<std::string>{"a/topic", "b/topic", "tester/status"}));
+  // The status topic is the heartbeat's to add; a node passing it too is a mistake named at
+  // construction, not a status listing it twice.
+  try {
+    Heartbeat twice("tester", {"a/topic", "tester/status"});
+    ADD_FAILURE() << "a repeated status topic was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("\"tester/status\" listed twice"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(Heartbeat("tester", {"a/topic", "a/topic"}), std::invalid_argument);
 }
 
 }  // namespace

@@ -109,6 +109,9 @@ TEST(RetargetNodeTest, ServesStreamsCountsGapsAndGarbageAndStopsCleanly) {
   EXPECT_EQ(status.state, msgs::NodeState::kRunning);
   EXPECT_EQ(status.counters.decode_errors, 1u);
   EXPECT_EQ(status.counters.dropped, 6u);  // the 5 lost messages and the garbage one
+  EXPECT_EQ(status.counters.extra.at("frames_superseded"), 0u);  // reliable mode skips nothing
+  EXPECT_EQ(status.topics,
+            (std::vector<std::string>{"robot/description", "robot/frame", "retarget/status"}));
   ASSERT_TRUE(status.last_errors.count("gap"));
   EXPECT_NE(status.last_errors.at("gap").find("5 messages lost"), std::string::npos)
       << status.last_errors.at("gap");

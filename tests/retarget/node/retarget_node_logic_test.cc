@@ -146,7 +146,9 @@ TEST_F(NodeLogicTest, LatestModeKeepsTheNewestFrameOfEachStreamAndEveryEnd) {
   EXPECT_TRUE(frames[0].end_of_stream);
   EXPECT_EQ(frames[1].stream, "a");
   EXPECT_EQ(frames[1].frame, 4u);  // only the newest of a's five
-  EXPECT_EQ(node.health().counters.dropped, 4u);
+  // Skipped by design: counted as superseded, not dropped.
+  EXPECT_EQ(node.health().counters.extra.at("frames_superseded"), 4u);
+  EXPECT_EQ(node.health().counters.dropped, 0u);
   EXPECT_EQ(node.gaps(), 0u);  // superseded frames are not gaps
 }
 

@@ -125,7 +125,12 @@ TEST_F(SimNodeTest, StreamsReportsPerStreamAndCountsWhatItCannotUse) {
     }
     return false;
   };
-  ASSERT_TRUE(receive("sim/status", [](const std::string&) { return true; })) << node.stderr_text();
+  std::vector<std::string> topics;
+  ASSERT_TRUE(receive("sim/status", [&](const std::string& body) {
+    topics = msgs::DecodeNodeStatus(body).topics;
+    return true;
+  })) << node.stderr_text();
+  EXPECT_EQ(topics, (std::vector<std::string>{"sim/report", "sim/status"})) << "each once";
   retarget.PublishLatched(msgs::kRobotDescriptionTopic, msgs::Encode(robot_.robot().Describe()));
 
   const auto publish_stream = [&](const std::string& stream, int count, bool faults) {
