@@ -78,8 +78,7 @@ class GenerationNode {
         publisher_(node.zmq, {config.pub_endpoint, config.allow_remote, config.send_hwm}),
         server_(node.zmq, config.command_endpoint, config.allow_remote),
         heartbeat_(
-            "generation", {std::string(msgs::kSmplFrameTopic), msgs::StatusTopic("generation")},
-            node.incarnation,
+            "generation", {std::string(msgs::kSmplFrameTopic)}, node.incarnation,
             std::chrono::milliseconds(static_cast<int64_t>(config.heartbeat_period_s * 1000))),
         period_(std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double>(config.heartbeat_period_s))) {}
@@ -92,7 +91,11 @@ class GenerationNode {
     const auto sink = [&](msgs::SmplFrame& frame) {
       frame.seq = seq_++;
       frame.incarnation = node_.incarnation;
-      publisher_.Publish(msgs::kSmplFrameTopic, msgs::Encode(frame));
+      if (publisher_.Publish(msgs::kSmplFrameTopic, msgs::Encode(frame))) {
+        ++frames_sent_;
+      } else {
+        ++frames_refused_;
+      }
     };
     while (true) {
       const Clock::time_point next_due = service_.PumpFrames(Clock::now(), sink);
@@ -145,11 +148,14 @@ class GenerationNode {
     const uint64_t malformed = server_.requests_malformed();
     const uint64_t rejected = c.commands_rejected + oversized + malformed + requests_failed_;
     h.counters.received = c.commands_accepted + rejected;
-    h.counters.published = publisher_.published();
-    h.counters.dropped = c.frames_discarded;
+    h.counters.published = frames_sent_;
+    // Lost or rejected messages only: malformed commands and frames the publisher refused. The
+    // frames generated ahead and not needed at a stop or a stream's end are no loss.
+    h.counters.dropped = c.commands_malformed + frames_refused_;
     h.counters.decode_errors = c.commands_malformed;
     h.counters.extra = {{"underruns", c.underruns},
                         {"late_publishes", c.late_publishes},
+                        {"frames_discarded", c.frames_discarded},
                         {"streams_active", c.streams_active},
                         {"streams_started", c.streams_started},
                         {"streams_failed", c.streams_failed},
@@ -179,9 +185,10 @@ class GenerationNode {
   const Clock::duration period_;
   Clock::time_point last_beat_;
   uint64_t seq_ = 0;
-  uint64_t underruns_ = 0, failures_ = 0;  // at the last heartbeat
-  uint64_t requests_failed_ = 0;           // the service threw (answered "internal error")
-  std::string last_request_error_;         // why the last request answered by `reject` was
+  uint64_t frames_sent_ = 0, frames_refused_ = 0;  // by the publisher
+  uint64_t underruns_ = 0, failures_ = 0;          // at the last heartbeat
+  uint64_t requests_failed_ = 0;                   // the service threw (answered "internal error")
+  std::string last_request_error_;                 // why the last request answered by `reject` was
 };
 
 }  // namespace
