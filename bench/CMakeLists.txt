@@ -34,6 +34,8 @@ kinema_bench(motionstreamer_bench PROGRAM LIBS kinema::model)
 kinema_bench(fast_sampling_bench PROGRAM LIBS kinema::model)
 # Commands to frames in-process: first-frame latency, throughput at 1/4/8 streams, soak.
 kinema_bench(generation_bench PROGRAM LIBS kinema::generation)
+# The service's resident memory before, at the peak of and after N streams (JSON).
+kinema_bench(generation_memory PROGRAM LIBS kinema::generation)
 # Retargeting (frames/s per robot on the real clip) and validation.
 kinema_bench(retarget_bench LIBS kinema::retarget kinema::motion)
 kinema_bench(sim_bench LIBS kinema::sim)

@@ -12,7 +12,8 @@
 //    past it (see Regime);
 //  * the model step alone, by stage (transformer, head, decode), for those stream counts with
 //    NextBatch and with Next() on each stream, young (block_size / 4 latents) and sliding;
-//  * a real-time soak: --soak-streams streams paced at 30 fps for --soak-seconds; underruns.
+//  * a real-time soak: --soak-streams streams paced at 30 fps for --soak-seconds (those the
+//    real-time capacity admits); underruns.
 // The socket hop is not included (about 0.07 ms over ipc, bench/transport_latency).
 //
 //   cmake --build build --target generation_bench
@@ -302,14 +303,19 @@ nlohmann::json Soak(const MotionStreamer& model, int streams, double seconds) {
   GenerationService service(model, model.text_encoder(), settings);
   int64_t frames = 0;
   const auto sink = [&](msgs::SmplFrame&) { ++frames; };
-  for (int i = 0; i < streams; ++i) service.HandleCommand(Start("r" + std::to_string(i), i + 1));
+  int admitted = 0;  // the real-time capacity may refuse some
+  for (int i = 0; i < streams; ++i) {
+    admitted += service.HandleCommand(Start("r" + std::to_string(i), i + 1)).accepted ? 1 : 0;
+  }
   Pump(
       service, sink, [] { return false; }, Seconds(seconds));
   const GenerationCounters c = service.counters();
   return {{"streams", streams},
+          {"admitted", admitted},
+          {"capacity", c.capacity},
           {"seconds", seconds},
           {"frames", frames},
-          {"expected_frames", static_cast<int64_t>(streams * seconds * 30)},
+          {"expected_frames", static_cast<int64_t>(admitted * seconds * 30)},
           {"underruns", c.underruns},
           {"late_publishes", c.late_publishes},
           {"streams_failed", c.streams_failed}};

@@ -148,6 +148,12 @@ class MotionGenerator {
   virtual void NextBatch(const std::vector<MotionStream*>& streams,
                          const std::vector<MotionChunk*>& chunks,
                          std::vector<StreamStatus>* statuses) const;
+
+  // Frees what the generator keeps between calls only for speed (MotionStreamer: the batched
+  // denoisers of NextBatch, whose buffers grow to the largest batch), e.g. when no stream runs.
+  // Thread-safe, also while other threads generate; later calls rebuild what they need. The
+  // default keeps nothing.
+  virtual void ReleaseCaches() const {}
 };
 
 // The checks every NextBatch makes: sizes, null entries, repeated streams. Throws

@@ -1,6 +1,7 @@
 // The generation thread: picks up to max_batch streams with the least buffered motion, applies
 // their queued prompt changes, samples one latent for each in one batched model step and decodes
-// them into SmplFrames, outside the mutex.
+// them into SmplFrames, outside the mutex. It times every round (the real-time capacity) and,
+// when no stream is left, gives the memory back. Also the start-up calibration of round costs.
 #include "model/generation/generation_loop.h"
 
 #include <algorithm>
@@ -8,36 +9,61 @@
 #include <exception>
 #include <string>
 #include <vector>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "model/motion/smpl_frame_conversion.h"
 
 namespace kinema::model {
 namespace {
 
-bool Eligible(const StreamSlot& slot, const GenerationSettings& settings) {
-  if (slot.busy || slot.retired || slot.generation_done || slot.stop_requested) return false;
-  return !slot.changes.empty() ||
-         (slot.stream && static_cast<int>(slot.buffer.size()) < settings.buffer_frames);
+// Whether the generation thread may work on the stream: not taken, not ending.
+bool Servable(const StreamSlot& slot) {
+  return !slot.busy && !slot.retired && !slot.generation_done && !slot.stop_requested &&
+         (slot.stream || !slot.changes.empty());
 }
 
-// Up to max_batch eligible streams, those with the fewest buffered frames first; ties go to
-// the least recently served, then to the smaller id.
+// Whether the stream needs its next latent: a prompt change, or room in its buffer.
+bool NeedsWork(const StreamSlot& slot, const GenerationSettings& settings) {
+  return Servable(slot) &&
+         (!slot.changes.empty() || static_cast<int>(slot.buffer.size()) < settings.buffer_frames);
+}
+
+// Up to max_batch streams for the next round: those that need work, the fewest buffered frames
+// first (ties: the least recently served, then the smaller id); then, to fill the batch, those
+// that will need a latent within the next latent's frames. That keeps streams started apart in
+// the same rounds, which the batched model step serves at less than the cost of one round each
+// (the real-time capacity counts on it). None when no stream needs work.
 std::vector<std::shared_ptr<StreamSlot>> PickStreams(GenerationService::State& state,
                                                      const GenerationSettings& settings) {
-  std::vector<std::shared_ptr<StreamSlot>> eligible;
+  const int frames_per_latent = state.generator.config().tae.frames_per_latent();
+  std::vector<std::shared_ptr<StreamSlot>> needy, joining;
   for (auto& [id, slot] : state.streams) {
-    if (Eligible(*slot, settings)) eligible.push_back(slot);
+    if (NeedsWork(*slot, settings)) {
+      needy.push_back(slot);
+    } else if (Servable(*slot) &&
+               static_cast<int>(slot->buffer.size()) < settings.buffer_frames + frames_per_latent) {
+      joining.push_back(slot);
+    }
   }
+  if (needy.empty()) return needy;
   const auto first = [](const std::shared_ptr<StreamSlot>& a,
                         const std::shared_ptr<StreamSlot>& b) {
     if (a->buffer.size() != b->buffer.size()) return a->buffer.size() < b->buffer.size();
     if (a->last_served != b->last_served) return a->last_served < b->last_served;
     return a->id < b->id;
   };
-  const size_t n = std::min(eligible.size(), static_cast<size_t>(settings.max_batch));
-  std::partial_sort(eligible.begin(), eligible.begin() + n, eligible.end(), first);
-  eligible.resize(n);
-  return eligible;
+  const auto take = [&](std::vector<std::shared_ptr<StreamSlot>>& from, size_t n) {
+    n = std::min(n, from.size());
+    std::partial_sort(from.begin(), from.begin() + n, from.end(), first);
+    from.resize(n);
+  };
+  const size_t max_batch = static_cast<size_t>(settings.max_batch);
+  take(needy, max_batch);
+  take(joining, max_batch - needy.size());
+  needy.insert(needy.end(), joining.begin(), joining.end());
+  return needy;
 }
 
 // What one round of work on a stream produced.
@@ -60,6 +86,7 @@ void ApplyChange(const GenerationService::State& state, StreamSlot& slot, Prompt
   }
   slot.segment_latents = 0;
   slot.latent_limit = change.latent_limit;
+  slot.idle = change.idle;
 }
 
 // The frames of the latent in slot.chunk, and the prompt's latent count.
@@ -132,18 +159,43 @@ std::vector<RoundResult> GenerateBatch(const GenerationService::State& state,
   return results;
 }
 
+// Gives the memory the streams held back to the system: the model's caches (sized for the
+// largest batch so far), then the free pages of the heap. glibc keeps what a thread freed in
+// that thread's arena, so the tensors and buffers of ended streams (allocated by the generation
+// thread, freed by whichever thread dropped the stream) would otherwise stay resident.
+void ReleaseFreeMemory(const MotionGenerator& generator) {
+  generator.ReleaseCaches();
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
+
+double MillisecondsSince(std::chrono::steady_clock::time_point begin) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin)
+      .count();
+}
+
 }  // namespace
 
 void RunGenerationLoop(GenerationService::State& state, const GenerationSettings& settings) {
   std::unique_lock<std::mutex> lock(state.mutex);
+  bool release_due = true;  // the calibration's streams, then each time the last stream ends
   while (true) {
     std::vector<std::shared_ptr<StreamSlot>> slots;
     state.work.wait(lock, [&] {
       if (state.shutdown) return true;
       slots = PickStreams(state, settings);
-      return !slots.empty();
+      return !slots.empty() || (release_due && state.streams.empty() && state.replaced.empty());
     });
     if (state.shutdown) return;
+    if (slots.empty()) {  // no stream left (their slots are gone): their memory goes back
+      release_due = false;
+      lock.unlock();
+      ReleaseFreeMemory(state.generator);
+      lock.lock();
+      continue;
+    }
+    release_due = true;
 
     std::vector<std::deque<PromptChange>> changes(slots.size());
     for (size_t i = 0; i < slots.size(); ++i) {
@@ -152,8 +204,19 @@ void RunGenerationLoop(GenerationService::State& state, const GenerationSettings
       changes[i].swap(slots[i]->changes);
     }
     lock.unlock();
+    const auto begin = std::chrono::steady_clock::now();
     std::vector<RoundResult> results = GenerateBatch(state, settings, slots, changes);
+    const double round_ms = MillisecondsSince(begin);
     lock.lock();
+    // A round that starts a stream also makes it (its caches, the prompt's first positions): a
+    // one-off, not what serving the streams costs from then on.
+    const bool starts = std::any_of(changes.begin(), changes.end(), [](const auto& queued) {
+      return std::any_of(queued.begin(), queued.end(),
+                         [](const PromptChange& c) { return c.starts_stream; });
+    });
+    if (settings.pacing == Pacing::kRealTime && !starts) {
+      state.costs.Record(static_cast<int>(slots.size()), round_ms);
+    }
 
     for (size_t i = 0; i < slots.size(); ++i) {
       StreamSlot& slot = *slots[i];
@@ -171,13 +234,53 @@ void RunGenerationLoop(GenerationService::State& state, const GenerationSettings
         ++state.counters.streams_failed;
         state.errors["generation"] = "stream '" + slot.id + "' ended: " + result.error;
       } else if (result.prompt_over && slot.changes.empty()) {
-        if (settings.on_motion_end == OnMotionEnd::kIdle) {
-          slot.changes.push_back({false, state.idle_feature, 0});
+        // An idle prompt whose motion ended at once would end again at once, round after
+        // round, without a frame: the stream ends instead.
+        if (settings.on_motion_end == OnMotionEnd::kIdle &&
+            !(slot.idle && slot.segment_latents == 0)) {
+          slot.changes.push_back({false, state.idle_feature, 0, /*idle=*/true});
         } else {
           slot.generation_done = true;
         }
       }
     }
+  }
+}
+
+void CalibrateRoundCosts(GenerationService::State& state, const GenerationSettings& settings,
+                         int rounds) {
+  const int largest = std::min(settings.max_batch, settings.max_streams);
+  std::vector<int> sizes;
+  for (int n = 1; n < largest; n *= 2) sizes.push_back(n);
+  sizes.push_back(largest);
+  StreamOptions options = state.generator.DefaultStreamOptions();
+  options.end_threshold = 0;  // the motion must not end mid-measurement
+  options.max_latents = 0;
+  const std::vector<float> feature(state.generator.config().transformer.text_dim, 0.0f);
+  std::vector<std::shared_ptr<StreamSlot>> slots;
+  std::vector<std::deque<PromptChange>> starts(largest);
+  for (int i = 0; i < largest; ++i) {
+    slots.push_back(std::make_shared<StreamSlot>(DecoderConfig{NeutralSkeleton(), false}));
+    slots.back()->id = "calibration " + std::to_string(i);
+    slots.back()->options = options;
+    slots.back()->options.seed = i + 1;
+    starts[i].push_back({true, feature, 0});
+  }
+  GenerateBatch(state, settings, slots, starts);  // untimed: the streams start, buffers grow
+  // Largest first: the smaller sizes reuse what the larger ones allocated. (Costs need not grow
+  // with the size: a batched round may cost less than one of a single stream, which takes
+  // another code path; every size is timed.)
+  for (auto n = sizes.rbegin(); n != sizes.rend(); ++n) {
+    const std::vector<std::shared_ptr<StreamSlot>> batch(slots.begin(), slots.begin() + *n);
+    std::vector<std::deque<PromptChange>> none(batch.size());
+    std::vector<double> ms;
+    for (int r = 0; r < std::max(rounds, 1); ++r) {
+      const auto begin = std::chrono::steady_clock::now();
+      GenerateBatch(state, settings, batch, none);
+      ms.push_back(MillisecondsSince(begin));
+    }
+    std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
+    state.costs.SetCalibrated(*n, std::max(ms[ms.size() / 2], 1e-3), static_cast<int>(ms.size()));
   }
 }
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "model/generation/generation_service.h"
+#include "model/generation/round_costs.h"
 #include "model/motion/motion_codec.h"
 
 namespace kinema::model {
@@ -24,6 +25,7 @@ struct PromptChange {
   bool starts_stream = false;  // Start (a new motion) rather than Append
   std::vector<float> feature;  // the prompt's text feature
   int64_t latent_limit = 0;    // latents for this prompt before its motion ends; 0: none
+  bool idle = false;           // the idle prompt, appended by on_motion_end: idle
 };
 
 // A generated frame waiting to be published, with when it became ready: a frame published late
@@ -47,6 +49,7 @@ struct StreamSlot {
   uint64_t next_frame = 0;               // [gen] index of the next generated frame
   int64_t segment_latents = 0;           // [gen] latents generated for the current prompt
   int64_t latent_limit = 0;              // [gen] of the current prompt; 0: none
+  bool idle = false;                     // [gen] the current prompt is the idle prompt
 
   std::deque<PromptChange> changes;  // queued prompt changes, applied in order
   std::deque<BufferedFrame> buffer;  // generated, not yet published
@@ -67,16 +70,21 @@ struct StreamSlot {
 };
 
 struct GenerationService::State {
-  State(const MotionGenerator& generator, const TextEncoder& text_encoder)
-      : generator(generator), text_encoder(text_encoder) {}
+  State(const MotionGenerator& generator, const TextEncoder& text_encoder, int max_batch)
+      : generator(generator), text_encoder(text_encoder), costs(max_batch) {}
 
   const MotionGenerator& generator;
   const TextEncoder& text_encoder;
   std::vector<float> idle_feature;  // empty unless on_motion_end is kIdle
+  msgs::SmplFrame rest_frame;       // the pose of a stream that produced no motion (its pose only)
 
   mutable std::mutex mutex;
   std::condition_variable work;  // a stream became eligible, or shutdown
   std::map<std::string, std::shared_ptr<StreamSlot>> streams;
+  // Streams replaced by a start of the same id, retired: their end-of-stream frame goes out at
+  // the next PumpFrames, before any frame of the stream that replaced them.
+  std::vector<std::shared_ptr<StreamSlot>> replaced;
+  RoundCosts costs;  // real-time pacing: calibrated at construction, updated by every round
   GenerationCounters counters;
   std::map<std::string, std::string> errors;
   uint64_t rounds = 0;
@@ -85,7 +93,14 @@ struct GenerationService::State {
 };
 
 // The generation thread's loop (model/generation/generation_loop.cc): runs until
-// state.shutdown.
+// state.shutdown. When it has no stream left, it gives the memory they held back to the system.
 void RunGenerationLoop(GenerationService::State& state, const GenerationSettings& settings);
+
+// Times rounds of throwaway streams (a zero text feature, the model's default sampler, never
+// ending) as the generation loop runs them: one untimed round that starts them all, then the
+// median of `rounds` timed rounds at min(max_batch, max_streams) streams and at ..., 4, 2, 1.
+// Fills state.costs. Run before the generation thread starts.
+void CalibrateRoundCosts(GenerationService::State& state, const GenerationSettings& settings,
+                         int rounds = 3);
 
 }  // namespace kinema::model

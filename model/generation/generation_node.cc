@@ -23,7 +23,7 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   config.CheckKnownKeys(
       "generation", {"pacing", "buffer_frames", "publish_lead_frames", "max_streams", "max_batch",
                      "max_text_bytes", "max_guidance_scale", "max_duration_s", "default_duration_s",
-                     "on_motion_end", "idle_prompt"});
+                     "on_motion_end", "idle_prompt", "capacity_margin"});
   c.model = config.GetString("node.model", c.model);
   c.preset = config.GetString("node.preset", c.preset);
   c.threads = static_cast<int>(config.GetInt("node.threads", c.threads));
@@ -62,6 +62,11 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   g.max_duration_s = config.GetDouble("generation.max_duration_s", g.max_duration_s);
   g.default_duration_s = config.GetDouble("generation.default_duration_s", g.default_duration_s);
   g.idle_prompt = config.GetString("generation.idle_prompt", g.idle_prompt);
+  g.capacity_margin = config.GetDouble("generation.capacity_margin", g.capacity_margin);
+  if (!(g.capacity_margin > 0 && g.capacity_margin <= 1)) {
+    throw msgs::ConfigError(source + ": generation.capacity_margin must be in (0, 1], found " +
+                            std::to_string(g.capacity_margin));
+  }
   if (g.buffer_frames < 1 || g.max_streams < 1 || g.max_batch < 1 || max_text < 1 ||
       max_text > 4096 || !(g.max_guidance_scale >= 0) || !(g.max_duration_s > 0) ||
       !(g.default_duration_s >= 0)) {
@@ -98,6 +103,8 @@ class GenerationNode {
     node_.log->info("publishing {} on {}; commands on {}; pacing {}", msgs::kSmplFrameTopic,
                     publisher_.endpoint(), server_.endpoint(),
                     config_.generation.pacing == Pacing::kRealTime ? "realtime" : "batch");
+    const Capacity capacity = service_.capacity();
+    node_.log->info("capacity: {} {}", CapacityHeadline(capacity), CapacityDetail(capacity));
     Beat(/*running=*/true);
     const auto sink = [&](msgs::SmplFrame& frame) {
       frame.seq = seq_++;
@@ -118,6 +125,7 @@ class GenerationNode {
       if (Clock::now() - last_beat_ >= period_) Beat(/*running=*/true);
     }
     node_.log->info("stopping (signal {})", node_.shutdown.signal_number());
+    service_.EndAllStreams(Clock::now(), sink);  // every stream's end_of_stream frame
     Beat(/*running=*/false);
     return 0;
   }
@@ -156,7 +164,9 @@ class GenerationNode {
                         {"streams_failed", c.streams_failed},
                         {"latents", c.latents},
                         {"frames_published", c.frames_published},
-                        {"commands_rejected", c.commands_rejected}};
+                        {"commands_rejected", c.commands_rejected},
+                        {"capacity", c.capacity},
+                        {"streams_refused_capacity", c.streams_refused_capacity}};
     h.last_errors = service_.errors();
     const bool degraded = c.underruns > underruns_ || c.streams_failed > failures_;
     underruns_ = c.underruns;

@@ -8,7 +8,8 @@
 // service's own thread generates. NodeStatus carries the standard counters (received =
 // commands, published = messages, decode_errors = malformed commands, dropped = generated frames
 // discarded on stop or replacement) plus, under counters, the node's own: underruns,
-// streams_active, streams_started, streams_failed, latents, commands_rejected. The state is
+// streams_active, streams_started, streams_failed, latents, commands_rejected, capacity (the
+// streams a start may bring it to) and streams_refused_capacity. The state is
 // "degraded" while underruns grow (generation behind real time) or a stream failed in the last
 // heartbeat period.
 #pragma once
@@ -39,9 +40,9 @@ struct GenerationNodeConfig {
 // Reads the sections "node" (model, preset, threads, pub_endpoint, command_endpoint, allow_remote,
 // send_hwm, heartbeat_period_s) and "generation" (pacing: realtime|batch, buffer_frames,
 // publish_lead_frames, max_streams, max_batch, max_text_bytes, max_guidance_scale, max_duration_s,
-// default_duration_s, on_motion_end: idle|end, idle_prompt; each key's meaning and default:
-// GenerationSettings in model/generation/generation_service.h). Throws msgs::ConfigError for
-// unknown keys, wrong types and out-of-range values, naming them.
+// default_duration_s, on_motion_end: idle|end, idle_prompt, capacity_margin; each key's meaning
+// and default: GenerationSettings in model/generation/generation_service.h). Throws
+// msgs::ConfigError for unknown keys, wrong types and out-of-range values, naming them.
 GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
                                                const std::string& source);
 

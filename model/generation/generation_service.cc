@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "model/generation/generation_loop.h"
+#include "model/motion/smpl_frame_conversion.h"
 #include "msgs/clock.h"
 #include "msgs/decode_error.h"
 
@@ -30,12 +31,28 @@ void CheckSettings(const GenerationSettings& s) {
   require(s.publish_lead_frames >= 0, "publish_lead_frames must be >= 0");
   require(s.max_streams >= 1, "max_streams must be >= 1");
   require(s.max_batch >= 1, "max_batch must be >= 1 (1: no batching)");
+  require(s.capacity_margin > 0 && s.capacity_margin <= 1, "capacity_margin must be in (0, 1]");
   require(s.max_text_bytes >= 1, "max_text_bytes must be >= 1");
   require(s.max_guidance_scale >= 0, "max_guidance_scale must be >= 0");
   require(s.max_duration_s > 0, "max_duration_s must be > 0");
   require(s.default_duration_s >= 0, "default_duration_s must be >= 0 (0: until the end latent)");
   require(s.fps > 0, "fps must be > 0");
   require(s.underrun_tolerance.count() >= 0, "underrun_tolerance must be >= 0");
+}
+
+// The pose of a stream that ended before any motion (generation_service.h): the neutral
+// skeleton's rest pose at the origin, facing +Z, its lowest joint at y = 0. Pose fields only.
+msgs::SmplFrame RestFrame() {
+  SmplPose pose;  // identity rotations, root at the origin
+  ForwardKinematics(NeutralSkeleton(), pose.root_position, pose.local_rotations, &pose.positions);
+  double lowest = pose.positions[0].y();
+  for (const Eigen::Vector3d& p : pose.positions) lowest = std::min(lowest, p.y());
+  for (Eigen::Vector3d& p : pose.positions) p.y() -= lowest;
+  pose.root_position = pose.positions[0];
+  pose.fk_positions = pose.positions;
+  msgs::SmplFrame frame;
+  PoseToSmplFrame(pose, &frame);
+  return frame;
 }
 
 }  // namespace
@@ -54,8 +71,10 @@ OnMotionEnd ParseOnMotionEnd(const std::string& name) {
 
 GenerationService::GenerationService(const MotionGenerator& generator,
                                      const TextEncoder& text_encoder, GenerationSettings settings)
-    : settings_(std::move(settings)), state_(std::make_unique<State>(generator, text_encoder)) {
+    : settings_(std::move(settings)) {
   CheckSettings(settings_);
+  state_ = std::make_unique<State>(generator, text_encoder, settings_.max_batch);
+  state_->rest_frame = RestFrame();
   if (text_encoder.dim() != generator.config().transformer.text_dim) {
     throw std::invalid_argument("the text encoder gives " + std::to_string(text_encoder.dim()) +
                                 " values; the model expects " +
@@ -70,6 +89,7 @@ GenerationService::GenerationService(const MotionGenerator& generator,
                              e.what());
     }
   }
+  if (settings_.pacing == Pacing::kRealTime) CalibrateRoundCosts(*state_, settings_);
   state_->thread = std::thread([this] { RunGenerationLoop(*state_, settings_); });
 }
 
@@ -99,6 +119,26 @@ msgs::CommandReply GenerationService::HandleCommand(std::string_view bytes) {
 namespace {
 
 using State = GenerationService::State;
+
+// The capacity now (see Admission in generation_service.h). Mutex held.
+Capacity CurrentCapacity(const State& s, const GenerationSettings& settings) {
+  if (settings.pacing == Pacing::kBatch) {
+    Capacity c;
+    c.streams = settings.max_streams;
+    c.paced = false;
+    c.max_batch = settings.max_batch;
+    return c;
+  }
+  const double latent_ms = s.generator.config().tae.frames_per_latent() / settings.fps * 1000;
+  return RealTimeCapacity(s.costs, settings.max_streams, latent_ms, settings.capacity_margin);
+}
+
+// "3 streams in real time, 2 running (round of 3: 95 ms of 133 ms)".
+std::string DescribeLoad(const Capacity& capacity, int running) {
+  const std::string detail = CapacityDetail(capacity);
+  return CapacityHeadline(capacity) + ", " + std::to_string(running) + " running" +
+         (detail.empty() ? "" : " " + detail);
+}
 
 // A refused command, counted and kept as the node's last command error. Call with the mutex held.
 msgs::CommandReply Refuse(State& s, const std::string& id, const std::string& reason) {
@@ -184,18 +224,20 @@ msgs::CommandReply StartStream(State& s, const GenerationSettings& settings,
   if (command.sampling_steps) options.sampling_steps = static_cast<int>(*command.sampling_steps);
   const auto it = s.streams.find(id);
   const bool replaces = it != s.streams.end();
-  if (!replaces && static_cast<int>(s.streams.size()) >= settings.max_streams) {
-    return Refuse(s, id,
-                  "the node is at capacity (" + std::to_string(settings.max_streams) +
-                      " streams); stop one first");
+  const int running = static_cast<int>(s.streams.size());
+  const Capacity capacity = CurrentCapacity(s, settings);
+  if (!replaces && running >= capacity.streams) {
+    ++s.counters.streams_refused_capacity;
+    return Refuse(s, id, "at capacity: " + DescribeLoad(capacity, running) + "; stop one first");
   }
-  std::string note = "started";
-  if (replaces) {
+  std::string note = "started; ";
+  if (replaces) {  // it ends at the next PumpFrames, before the new stream's first frame
     it->second->retired = true;
-    s.counters.frames_discarded += it->second->buffer.size();
+    s.replaced.push_back(it->second);
     s.streams.erase(it);
-    note = "started; replaced the running stream of this id";
+    note += "replaced the running stream of this id; ";
   }
+  note += "capacity " + DescribeLoad(capacity, replaces ? running : running + 1);
   auto slot = std::make_shared<StreamSlot>(DecoderConfig{NeutralSkeleton(), false});
   slot->id = id;
   slot->options = options;
@@ -300,10 +342,22 @@ class FramePump {
       if (last) return true;
     }
     if (slot.generation_done && slot.buffer.empty() && !slot.busy) {
-      RepeatLastPose(slot);  // everything went out before the end was known
+      PublishFinalPose(slot);  // everything went out before the end was known, or nothing came
       return true;
     }
     return false;
+  }
+
+  // Ends the stream now: its next buffered frame (the others are discarded), else its final
+  // pose, flagged end_of_stream. For a stream that is retired, or ended without waiting.
+  void End(StreamSlot& slot) {
+    if (slot.buffer.empty()) {
+      PublishFinalPose(slot);
+      return;
+    }
+    Publish(slot, std::move(slot.buffer.front().frame), slot.buffer.front().ready, true);
+    s_.counters.frames_discarded += slot.buffer.size() - 1;
+    slot.buffer.clear();
   }
 
   std::vector<msgs::SmplFrame>& frames() { return out_; }
@@ -312,21 +366,25 @@ class FramePump {
  private:
   // A stream asked to stop: its next frame, flagged end_of_stream, is its last.
   bool PumpStopping(StreamSlot& slot) {
-    if (!slot.buffer.empty()) {
-      Publish(slot, std::move(slot.buffer.front().frame), slot.buffer.front().ready, true);
-      s_.counters.frames_discarded += slot.buffer.size() - 1;
-      return true;
-    }
-    if (slot.busy) return false;
-    RepeatLastPose(slot);  // nothing buffered or coming
+    if (slot.buffer.empty() && slot.busy) return false;  // the frame being generated is the last
+    End(slot);
     return true;
   }
 
-  // The last published pose once more, flagged end_of_stream (nothing when none was published).
-  void RepeatLastPose(StreamSlot& slot) {
-    if (!slot.published_any) return;
-    msgs::SmplFrame frame = slot.last_published;
-    ++frame.frame;
+  // The last published pose once more or, when the stream published nothing, the rest pose as
+  // its frame 0; flagged end_of_stream.
+  void PublishFinalPose(StreamSlot& slot) {
+    msgs::SmplFrame frame;
+    if (slot.published_any) {
+      frame = slot.last_published;
+      ++frame.frame;
+    } else {
+      frame = s_.rest_frame;
+      frame.stream = slot.id;
+      frame.frame = 0;
+      frame.segment = 0;
+      frame.fps = static_cast<float>(settings_.fps);
+    }
     Publish(slot, std::move(frame), now_, true);
   }
 
@@ -382,6 +440,8 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
   FramePump pump(s, settings_, now);
   {
     std::lock_guard<std::mutex> lock(s.mutex);
+    for (const std::shared_ptr<StreamSlot>& slot : s.replaced) pump.End(*slot);
+    s.replaced.clear();
     for (auto it = s.streams.begin(); it != s.streams.end();) {
       StreamSlot& slot = *it->second;
       if (pump.Pump(slot)) {
@@ -398,10 +458,33 @@ Clock::time_point GenerationService::PumpFrames(Clock::time_point now, const Fra
   return pump.next_due();
 }
 
+void GenerationService::EndAllStreams(Clock::time_point now, const FrameSink& sink) {
+  State& s = *state_;
+  FramePump pump(s, settings_, now);
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    for (const std::shared_ptr<StreamSlot>& slot : s.replaced) pump.End(*slot);
+    s.replaced.clear();
+    for (auto& [id, slot] : s.streams) {
+      slot->retired = true;  // a latent being generated goes nowhere
+      pump.End(*slot);
+    }
+    s.streams.clear();
+    s.work.notify_all();
+  }
+  for (msgs::SmplFrame& frame : pump.frames()) sink(frame);
+}
+
+Capacity GenerationService::capacity() const {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  return CurrentCapacity(*state_, settings_);
+}
+
 GenerationCounters GenerationService::counters() const {
   std::lock_guard<std::mutex> lock(state_->mutex);
   GenerationCounters c = state_->counters;
   c.streams_active = state_->streams.size();
+  c.capacity = static_cast<uint64_t>(CurrentCapacity(*state_, settings_).streams);
   return c;
 }
 

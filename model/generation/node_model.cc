@@ -98,7 +98,10 @@ std::string CheckNodeModel(const GenerationNodeConfig& config) {
   report += DescribeTextEncoder(streamer->text_encoder(), bundle.text_encoder,
                                 config.generation.idle_prompt);
   // Throws, as the node would, when on_motion_end is idle and the idle prompt cannot be encoded.
-  const GenerationService service(*streamer, streamer->text_encoder(), config.generation);
+  // (In batch pacing: the real-time calibration of the node's start-up is not part of the check.)
+  GenerationSettings settings = config.generation;
+  settings.pacing = Pacing::kBatch;
+  const GenerationService service(*streamer, streamer->text_encoder(), settings);
   return report + "ok: the generation node can serve this model\n";
 }
 

@@ -615,6 +615,14 @@ void MotionStreamer::NextBatch(const std::vector<MotionStream*>& streams,
   for (size_t i : sampling) (*statuses)[i] = batch[i]->Finish(chunks[i]);
 }
 
+void MotionStreamer::ReleaseCaches() const {
+  std::vector<std::unique_ptr<torch_impl::BatchHeadDenoiser>> released;
+  {
+    std::lock_guard<std::mutex> lock(impl_->pool_mutex);
+    released.swap(impl_->pool);
+  }
+}  // (freed here, outside the lock)
+
 MotionStreamer::Encoding MotionStreamer::Encode(const FloatArray& frames) const {
   c10::InferenceMode inference;
   if (frames.shape.size() != 2) {

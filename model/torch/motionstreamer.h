@@ -74,6 +74,8 @@ class MotionStreamer final : public MotionGenerator {
   // batch with a single sampling stream is Next().
   void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
                  std::vector<StreamStatus>* statuses) const override;
+  // Frees the pooled batched denoisers (those in use by a NextBatch stay theirs).
+  void ReleaseCaches() const override;
 
   // --- components ---
   struct Encoding {

@@ -47,6 +47,7 @@ kinema_test(model/evaluation/evaluation_test LIBS kinema::evaluation nlohmann_js
 kinema_test(model/evaluation/quality_guard_test LIBS kinema::evaluation LABELS model)
 
 # kinema::generation: the service in-process, and kinema_generation over real sockets.
+kinema_test(model/generation/round_costs_test LIBS kinema::generation LABELS unit)
 kinema_test(model/generation/generation_service_test LIBS kinema::generation LABELS model)
 kinema_test(model/generation/generation_node_test LIBS kinema::generation LABELS integration
             BINS kinema_generation)

@@ -211,6 +211,8 @@ TEST(MotionGeneratorTest, NextBatchGivesWhatNextGivesEachStream) {
   expected_round2[9] = StreamStatus::kFailed;
 
   for (int round = 1; round <= 4; ++round) {
+    // Caches released between rounds (as the generation node does when idle) are rebuilt.
+    if (round == 3) Model().ReleaseCaches();
     std::vector<StreamStatus> statuses;
     Model().NextBatch(streams, chunks, &statuses);
     ASSERT_EQ(statuses.size(), specs.size());

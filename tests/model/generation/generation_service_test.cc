@@ -9,9 +9,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <thread>
 
 #include "model/motion/motion_codec.h"
@@ -105,13 +107,18 @@ bool PumpUntil(GenerationService& service, Collector& collector, const std::func
 }
 
 // Numbered from 0 without gaps; only the last one flagged end_of_stream, if `ended`.
-void ExpectConsecutive(const std::vector<SmplFrame>& frames, bool ended = true) {
+void ExpectConsecutive(const std::vector<SmplFrame>& frames, bool ended = true, float fps = 30) {
   for (size_t i = 0; i < frames.size(); ++i) {
     ASSERT_EQ(frames[i].frame, i) << "frames are numbered from 0 without gaps";
     EXPECT_EQ(frames[i].end_of_stream, ended && i + 1 == frames.size()) << "frame " << i;
-    EXPECT_FLOAT_EQ(frames[i].fps, 30.0f);
+    EXPECT_FLOAT_EQ(frames[i].fps, fps);
   }
 }
+
+// The frame rate of real-time tests that run several streams at once, with capacity_margin 1: a
+// latent lasts 0.8 s, so that the real-time capacity admits them even on a machine so loaded
+// that a round of the small model takes a hundred times its few milliseconds.
+constexpr float kSlowFps = 5;
 
 TEST(GenerationServiceTest, StartAppendStopGivesOneContinuousStream) {
   GenerationService service(Model(), Model().text_encoder(), BatchSettings());
@@ -478,7 +485,7 @@ TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   seeded_append.seed = 3;
   expect_rejected(service.HandleCommand(seeded_append), "at start");
   ASSERT_TRUE(service.HandleCommand(Start("second", kPrompts[1], 6)).accepted);
-  expect_rejected(service.HandleCommand(Start("third", kPrompts[1], 6)), "at capacity (2 streams)");
+  expect_rejected(service.HandleCommand(Start("third", kPrompts[1], 6)), "at capacity: 2 streams");
 
   // A precomputed embedding of the right size is accepted instead of the text.
   MotionCommand with_feature = Start("second", "anything", 6);
@@ -509,17 +516,17 @@ TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   EXPECT_NE(service.errors().at("command").find("set per stream"), std::string::npos);
 }
 
-// The real model, with NaN injected into one stream's noise: that stream ends (its last frame
-// flagged), the error is kept, and another stream is unaffected.
+// The real model, with NaN injected into the noise of the streams of seed 666 at draw `poison`
+// (1-based): the real code path by which a stream's sampling fails.
 class PoisonedGenerator final : public MotionGenerator {
  public:
-  explicit PoisonedGenerator(const MotionGenerator& inner) : inner_(inner) {}
+  PoisonedGenerator(const MotionGenerator& inner, int poison) : inner_(inner), poison_(poison) {}
   const ModelConfig& config() const override { return inner_.config(); }
   StreamOptions DefaultStreamOptions() const override { return inner_.DefaultStreamOptions(); }
   std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
                                           std::unique_ptr<NoiseSource> noise) const override {
     if (options.seed == 666)
-      noise = std::make_unique<testing::PoisonedNoise>(options.seed, 3 * 11 + 1);
+      noise = std::make_unique<testing::PoisonedNoise>(options.seed, poison_);
     return inner_.NewStream(options, std::move(noise));
   }
   void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
@@ -529,10 +536,13 @@ class PoisonedGenerator final : public MotionGenerator {
 
  private:
   const MotionGenerator& inner_;
+  const int poison_;
 };
 
+// NaN injected into one stream's noise: that stream ends (its last frame flagged), the error is
+// kept, and another stream is unaffected.
 TEST(GenerationServiceTest, NanInGenerationEndsThatStreamWithAnError) {
-  const PoisonedGenerator generator(Model());
+  const PoisonedGenerator generator(Model(), 3 * 11 + 1);
   GenerationService service(generator, Model().text_encoder(), BatchSettings());
   Collector c;
   ASSERT_TRUE(service.HandleCommand(Start("bad", kPrompts[0], 666)).accepted);
@@ -550,6 +560,354 @@ TEST(GenerationServiceTest, NanInGenerationEndsThatStreamWithAnError) {
   EXPECT_FALSE(c.frames["good"].back().end_of_stream);
   EXPECT_EQ(service.counters().streams_failed, 1u);
   EXPECT_NE(service.errors().at("generation").find("'bad'"), std::string::npos);
+}
+
+// Every accepted stream ends with exactly one end_of_stream frame, also one that produced no
+// motion: then a single frame 0, the rest pose at the origin, with its lowest joint on the floor.
+void ExpectRestPoseEnd(const std::vector<SmplFrame>& frames, const std::string& what,
+                       float fps = 30) {
+  ASSERT_EQ(frames.size(), 1u) << what;
+  const SmplFrame& f = frames[0];
+  EXPECT_EQ(f.frame, 0u) << what;
+  EXPECT_EQ(f.segment, 0u) << what;
+  EXPECT_TRUE(f.end_of_stream) << what;
+  EXPECT_FLOAT_EQ(f.fps, fps) << what;
+  EXPECT_FLOAT_EQ(f.root_translation[0], 0.0f) << what;
+  EXPECT_FLOAT_EQ(f.root_translation[2], 0.0f) << what;
+  EXPECT_GT(f.root_translation[1], 0.5f) << what << ": the pelvis stands above the floor";
+  float lowest = f.joint_positions[1];
+  for (size_t j = 1; j < f.joint_positions.size(); j += 3)
+    lowest = std::min(lowest, f.joint_positions[j]);
+  EXPECT_NEAR(lowest, 0.0f, 1e-6f) << what;
+  for (size_t j = 0; j < f.local_rotations.size(); j += 4) {
+    EXPECT_FLOAT_EQ(f.local_rotations[j], 1.0f) << what << ": the rest pose, joint " << j / 4;
+  }
+}
+
+// The real model whose end detection ends every latent it samples (an end threshold no latent
+// is beyond): every stream's first latent is its end latent, as a trained model's may be.
+class EndsAtOnceGenerator final : public MotionGenerator {
+ public:
+  explicit EndsAtOnceGenerator(const MotionGenerator& inner) : inner_(inner) {}
+  const ModelConfig& config() const override { return inner_.config(); }
+  StreamOptions DefaultStreamOptions() const override {
+    StreamOptions options = inner_.DefaultStreamOptions();
+    options.end_threshold = 1e9f;
+    return options;
+  }
+  std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
+                                          std::unique_ptr<NoiseSource> noise) const override {
+    return inner_.NewStream(options, std::move(noise));
+  }
+  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
+                 std::vector<StreamStatus>* statuses) const override {
+    inner_.NextBatch(streams, chunks, statuses);
+  }
+
+ private:
+  const MotionGenerator& inner_;
+};
+
+TEST(GenerationServiceTest, AStreamWhoseFirstLatentIsTheEndLatentStillEndsWithAFrame) {
+  const EndsAtOnceGenerator generator(Model());
+  GenerationSettings realtime;
+  realtime.on_motion_end = OnMotionEnd::kEnd;
+  GenerationSettings idle = BatchSettings();
+  idle.on_motion_end = OnMotionEnd::kIdle;  // the idle prompt ends at once too
+  idle.idle_prompt = kPrompts[2];
+  for (const GenerationSettings& settings : {BatchSettings(), realtime, idle}) {
+    const std::string what = std::string(settings.pacing == Pacing::kBatch ? "batch" : "realtime") +
+                             (settings.on_motion_end == OnMotionEnd::kIdle ? ", idle" : ", end");
+    GenerationService service(generator, Model().text_encoder(), settings);
+    Collector c;
+    const msgs::CommandReply reply = service.HandleCommand(Start("s", kPrompts[0], 2));
+    ASSERT_TRUE(reply.accepted) << reply.reason;
+    ASSERT_TRUE(PumpUntil(service, c, [&] { return !service.HasStream("s"); })) << what;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    service.PumpFrames(Clock::now(), c.Sink());
+    ExpectRestPoseEnd(c.frames["s"], what);
+    EXPECT_EQ(service.counters().frames_published, 1u) << what;
+    EXPECT_EQ(service.counters().latents, 0u) << what;
+  }
+}
+
+TEST(GenerationServiceTest, AStreamWhoseFirstLatentFailsEndsWithAFrame) {
+  const PoisonedGenerator generator(Model(), 1);  // NaN in the first latent's first draw
+  GenerationService service(generator, Model().text_encoder(), BatchSettings());
+  Collector c;
+  ASSERT_TRUE(service.HandleCommand(Start("bad", kPrompts[0], 666)).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return !service.HasStream("bad"); }));
+  ExpectRestPoseEnd(c.frames["bad"], "NaN in the first latent");
+  EXPECT_EQ(service.counters().streams_failed, 1u);
+  EXPECT_NE(service.errors().at("generation").find("'bad'"), std::string::npos);
+}
+
+// The real model, its decoded frames pushed out of the codec's range (a value beyond
+// kMaxAbsFeature, as a diverging model would give): the codec rejects the first latent's frames.
+class OutOfRangeGenerator final : public MotionGenerator {
+ public:
+  explicit OutOfRangeGenerator(const MotionGenerator& inner) : inner_(inner) {}
+  const ModelConfig& config() const override { return inner_.config(); }
+  StreamOptions DefaultStreamOptions() const override { return inner_.DefaultStreamOptions(); }
+  std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
+                                          std::unique_ptr<NoiseSource> noise) const override {
+    return inner_.NewStream(options, std::move(noise));
+  }
+  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
+                 std::vector<StreamStatus>* statuses) const override {
+    inner_.NextBatch(streams, chunks, statuses);
+    for (size_t i = 0; i < chunks.size(); ++i) {
+      if ((*statuses)[i] == StreamStatus::kLatent) chunks[i]->frames[0] = 1e7f;
+    }
+  }
+
+ private:
+  const MotionGenerator& inner_;
+};
+
+TEST(GenerationServiceTest, AStreamWhoseFirstFramesTheCodecRejectsEndsWithAFrame) {
+  const OutOfRangeGenerator generator(Model());
+  GenerationService service(generator, Model().text_encoder(), BatchSettings());
+  Collector c;
+  ASSERT_TRUE(service.HandleCommand(Start("far", kPrompts[0], 3)).accepted);
+  ASSERT_TRUE(PumpUntil(service, c, [&] { return !service.HasStream("far"); }));
+  ExpectRestPoseEnd(c.frames["far"], "the codec rejected the first latent");
+  EXPECT_EQ(service.counters().streams_failed, 1u);
+  EXPECT_NE(service.errors().at("generation").find("'far'"), std::string::npos);
+}
+
+// The real model, except that making a stream of seed 999 waits until the test opens the gate:
+// the generation thread is held in that round, so that other streams are certainly not being
+// generated.
+class GatedGenerator final : public MotionGenerator {
+ public:
+  explicit GatedGenerator(const MotionGenerator& inner) : inner_(inner) {}
+  const ModelConfig& config() const override { return inner_.config(); }
+  StreamOptions DefaultStreamOptions() const override { return inner_.DefaultStreamOptions(); }
+  std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
+                                          std::unique_ptr<NoiseSource> noise) const override {
+    if (options.seed == 999) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      held_ = true;
+      changed_.notify_all();
+      changed_.wait(lock, [&] { return open_; });
+    }
+    return inner_.NewStream(options, std::move(noise));
+  }
+  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
+                 std::vector<StreamStatus>* statuses) const override {
+    inner_.NextBatch(streams, chunks, statuses);
+  }
+  bool WaitUntilHeld() const {
+    std::unique_lock<std::mutex> lock(mutex_);
+    return changed_.wait_for(lock, std::chrono::seconds(30), [&] { return held_; });
+  }
+  void Open() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    open_ = true;
+    changed_.notify_all();
+  }
+
+ private:
+  const MotionGenerator& inner_;
+  mutable std::mutex mutex_;
+  mutable std::condition_variable changed_;
+  mutable bool held_ = false, open_ = false;
+};
+
+TEST(GenerationServiceTest, AStreamStoppedOrReplacedBeforeItsFirstFrameEndsWithAFrame) {
+  for (const Pacing pacing : {Pacing::kBatch, Pacing::kRealTime}) {
+    const std::string what = pacing == Pacing::kBatch ? "batch" : "realtime";
+    const GatedGenerator generator(Model());
+    GenerationSettings settings = BatchSettings();
+    settings.pacing = pacing;
+    settings.fps = kSlowFps;
+    settings.capacity_margin = 1;
+    settings.max_batch = 1;  // the held round has only the gate's stream
+    GenerationService service(generator, Model().text_encoder(), settings);
+    struct OpenAtExit {  // before the service's destructor joins its thread, whatever failed
+      const GatedGenerator& gate;
+      ~OpenAtExit() { gate.Open(); }
+    } open_at_exit{generator};
+    Collector c;
+    ASSERT_TRUE(service.HandleCommand(Start("gate", kPrompts[0], 999)).accepted);
+    ASSERT_TRUE(generator.WaitUntilHeld());
+    // The generation thread is held: these streams get no latent before they end.
+    ASSERT_TRUE(service.HandleCommand(Start("stopped", kPrompts[0], 1)).accepted);
+    ASSERT_TRUE(service.HandleCommand(Command("stopped", CommandAction::kStop)).accepted);
+    const msgs::CommandReply first = service.HandleCommand(Start("replaced", kPrompts[0], 2));
+    ASSERT_TRUE(first.accepted) << first.reason;
+    const msgs::CommandReply again = service.HandleCommand(Start("replaced", kPrompts[1], 3));
+    ASSERT_TRUE(again.accepted) << again.reason;
+    EXPECT_NE(again.reason.find("replaced"), std::string::npos) << again.reason;
+    service.PumpFrames(Clock::now(), c.Sink());
+    ExpectRestPoseEnd(c.frames["stopped"], what + ", stopped", kSlowFps);
+    EXPECT_FALSE(service.HasStream("stopped"));
+    ExpectRestPoseEnd(c.frames["replaced"], what + ", replaced", kSlowFps);
+    EXPECT_TRUE(service.HasStream("replaced")) << "the new stream runs";
+    generator.Open();
+    ASSERT_TRUE(PumpUntil(service, c, [&] { return c.frames["replaced"].size() >= 9; }));
+    const auto& replaced = c.frames["replaced"];
+    // The new stream's frames follow the old one's end, numbered from 0 again.
+    for (size_t i = 1; i < replaced.size(); ++i) {
+      EXPECT_EQ(replaced[i].frame, i - 1) << what;
+      EXPECT_FLOAT_EQ(replaced[i].fps, kSlowFps) << what;
+      EXPECT_FALSE(replaced[i].end_of_stream) << what;
+    }
+    EXPECT_EQ(c.frames["stopped"].size(), 1u) << what << ": nothing after the end";
+  }
+}
+
+TEST(GenerationServiceTest, AReplacedStreamEndsWithAFrameBeforeTheNewStreamBegins) {
+  GenerationService service(Model(), Model().text_encoder(), BatchSettings());
+  std::vector<SmplFrame> order;  // every frame, in publication order
+  const auto sink = [&](SmplFrame& f) { order.push_back(f); };
+  const auto pump_until = [&](const std::function<bool()>& done) {
+    const auto deadline = Clock::now() + std::chrono::seconds(60);
+    while (!done() && Clock::now() < deadline) {
+      service.PumpFrames(Clock::now(), sink);
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return done();
+  };
+  ASSERT_TRUE(service.HandleCommand(Start("r", kPrompts[0], 1)).accepted);
+  ASSERT_TRUE(pump_until([&] { return order.size() >= 10; }));
+  const size_t first_run = order.size();
+  const msgs::CommandReply reply = service.HandleCommand(Start("r", kPrompts[1], 2));
+  ASSERT_TRUE(reply.accepted) << reply.reason;
+  ASSERT_TRUE(pump_until([&] { return order.back().frame >= 8 && order.size() > first_run + 8; }));
+  // One run 0..k ending in its end_of_stream frame, then a new run from 0.
+  size_t restart = 0;
+  for (size_t i = 1; i < order.size(); ++i) {
+    if (order[i].frame == 0) {
+      ASSERT_EQ(restart, 0u) << "a second restart at " << i;
+      restart = i;
+    }
+  }
+  ASSERT_GT(restart, first_run - 1);
+  ExpectConsecutive(std::vector<SmplFrame>(order.begin(), order.begin() + restart));
+  ExpectConsecutive(std::vector<SmplFrame>(order.begin() + restart, order.end()), false);
+  EXPECT_EQ(service.counters().streams_started, 2u);
+}
+
+TEST(GenerationServiceTest, EndAllStreamsGivesEachStreamItsEndOfStreamFrame) {
+  for (const Pacing pacing : {Pacing::kBatch, Pacing::kRealTime}) {
+    const std::string what = pacing == Pacing::kBatch ? "batch" : "realtime";
+    GenerationSettings settings = BatchSettings();
+    settings.pacing = pacing;
+    settings.fps = kSlowFps;
+    settings.capacity_margin = 1;
+    settings.on_motion_end = OnMotionEnd::kIdle;
+    settings.idle_prompt = kPrompts[2];
+    GenerationService service(Model(), Model().text_encoder(), settings);
+    Collector c;
+    ASSERT_TRUE(service.HandleCommand(Start("a", kPrompts[0], 1)).accepted);
+    ASSERT_TRUE(service.HandleCommand(Start("b", kPrompts[1], 2)).accepted);
+    ASSERT_TRUE(PumpUntil(service, c,
+                          [&] { return c.frames["a"].size() >= 8 && c.frames["b"].size() >= 8; }));
+    ASSERT_TRUE(service.HandleCommand(Start("b", kPrompts[0], 3)).accepted);  // b replaced
+    service.EndAllStreams(Clock::now(), c.Sink());
+    EXPECT_FALSE(service.HasStream("a")) << what;
+    EXPECT_FALSE(service.HasStream("b")) << what;
+    ExpectConsecutive(c.frames["a"], true, kSlowFps);
+    // b: its first run ends, then the new stream ends at once with one frame 0 (the rest pose,
+    // or its first frame if its first latent was made in the meantime).
+    const auto& b = c.frames["b"];
+    ASSERT_GE(b.size(), 2u) << what;
+    ExpectConsecutive(std::vector<SmplFrame>(b.begin(), b.end() - 1), true, kSlowFps);
+    EXPECT_EQ(b.back().frame, 0u) << what;
+    EXPECT_TRUE(b.back().end_of_stream) << what;
+    const GenerationCounters counters = service.counters();
+    EXPECT_EQ(counters.streams_active, 0u) << what;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    const size_t total = c.frames["a"].size() + b.size();
+    service.PumpFrames(Clock::now(), c.Sink());
+    EXPECT_EQ(c.frames["a"].size() + c.frames["b"].size(), total) << what << ": nothing more";
+  }
+}
+
+TEST(GenerationServiceTest, StartsBeyondTheRealTimeCapacityAreRefusedSayingSo) {
+  {
+    // A margin no round fits in: one stream is admitted (not in real time), the next refused.
+    GenerationSettings settings;
+    settings.capacity_margin = 1e-9;
+    GenerationService service(Model(), Model().text_encoder(), settings);
+    const Capacity capacity = service.capacity();
+    EXPECT_EQ(capacity.streams, 1);
+    EXPECT_FALSE(capacity.real_time);
+    EXPECT_GT(capacity.period_ms, 0.0);
+    EXPECT_NEAR(capacity.budget_ms, 4 / 30.0 * 1000, 1e-9);
+    const msgs::CommandReply first = service.HandleCommand(Start("one", kPrompts[0], 1));
+    ASSERT_TRUE(first.accepted) << first.reason;
+    EXPECT_NE(first.reason.find("capacity 1 stream, not in real time, 1 running (round of 1: "),
+              std::string::npos)
+        << first.reason;
+    const msgs::CommandReply second = service.HandleCommand(Start("two", kPrompts[0], 2));
+    EXPECT_FALSE(second.accepted);
+    EXPECT_EQ(
+        second.reason.find("at capacity: 1 stream, not in real time, 1 running (round of 1: "), 0u)
+        << second.reason;
+    EXPECT_NE(second.reason.find(" ms of 133 ms); stop one first"), std::string::npos)
+        << second.reason;
+    // Replacing the running stream is not a new stream: admitted.
+    EXPECT_TRUE(service.HandleCommand(Start("one", kPrompts[1], 3)).accepted);
+    GenerationCounters counters = service.counters();
+    EXPECT_EQ(counters.capacity, 1u);
+    EXPECT_EQ(counters.streams_refused_capacity, 1u);
+    EXPECT_EQ(counters.commands_rejected, 1u);
+    // Once the stream has ended, a start is admitted again.
+    ASSERT_TRUE(service.HandleCommand(Command("one", CommandAction::kStop)).accepted);
+    Collector c;
+    ASSERT_TRUE(PumpUntil(service, c, [&] { return !service.HasStream("one"); }));
+    EXPECT_TRUE(service.HandleCommand(Start("two", kPrompts[0], 2)).accepted);
+  }
+  {
+    // The whole budget: the small model serves every stream up to max_streams; each reply says
+    // the capacity and the load.
+    GenerationSettings settings;
+    settings.capacity_margin = 1;
+    settings.max_streams = 3;
+    GenerationService service(Model(), Model().text_encoder(), settings);
+    const Capacity capacity = service.capacity();
+    EXPECT_GE(capacity.streams, 1);
+    EXPECT_LE(capacity.streams, 3);
+    int admitted = 0;
+    for (int i = 0; i < 5; ++i) {
+      const msgs::CommandReply reply =
+          service.HandleCommand(Start("s" + std::to_string(i), kPrompts[0], i + 1));
+      if (reply.accepted) {
+        ++admitted;
+        EXPECT_NE(reply.reason.find(std::to_string(admitted) + " running"), std::string::npos)
+            << reply.reason;
+      } else {
+        EXPECT_EQ(reply.reason.find("at capacity: "), 0u) << reply.reason;
+      }
+    }
+    EXPECT_GE(admitted, 1);
+    EXPECT_LE(admitted, 3) << "max_streams stays an upper bound";
+    EXPECT_EQ(service.counters().streams_refused_capacity, static_cast<uint64_t>(5 - admitted));
+  }
+  {
+    // Batch pacing: only max_streams limits, whatever the margin.
+    GenerationSettings settings = BatchSettings();
+    settings.capacity_margin = 1e-9;
+    settings.max_streams = 2;
+    GenerationService service(Model(), Model().text_encoder(), settings);
+    EXPECT_EQ(service.capacity().streams, 2);
+    EXPECT_EQ(service.counters().capacity, 2u);
+    EXPECT_TRUE(service.HandleCommand(Start("a", kPrompts[0], 1)).accepted);
+    EXPECT_TRUE(service.HandleCommand(Start("b", kPrompts[0], 2)).accepted);
+    const msgs::CommandReply third = service.HandleCommand(Start("c", kPrompts[0], 3));
+    EXPECT_FALSE(third.accepted);
+    EXPECT_EQ(third.reason,
+              "at capacity: 2 streams, the max_streams of batch pacing, 2 running; "
+              "stop one first");
+  }
+  GenerationSettings bad;
+  bad.capacity_margin = 0;
+  EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
+  bad.capacity_margin = 1.5;
+  EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
 }
 
 TEST(GenerationServiceTest, SettingsAndIdlePromptAreChecked) {
