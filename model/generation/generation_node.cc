@@ -22,7 +22,7 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
                                  "allow_remote", "send_hwm", "heartbeat_period_s"});
   config.CheckKnownKeys(
       "generation", {"pacing", "buffer_frames", "publish_lead_frames", "max_streams", "max_batch",
-                     "default_duration_s", "on_motion_end", "idle_prompt"});
+                     "default_duration_s", "on_motion_end", "idle_prompt", "capacity_margin"});
   c.model = config.GetString("node.model", c.model);
   c.preset = config.GetString("node.preset", c.preset);
   c.threads = static_cast<int>(config.GetInt("node.threads", c.threads));
@@ -56,6 +56,11 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   g.max_batch = static_cast<int>(config.GetInt("generation.max_batch", g.max_batch));
   g.default_duration_s = config.GetDouble("generation.default_duration_s", g.default_duration_s);
   g.idle_prompt = config.GetString("generation.idle_prompt", g.idle_prompt);
+  g.capacity_margin = config.GetDouble("generation.capacity_margin", g.capacity_margin);
+  if (!(g.capacity_margin > 0 && g.capacity_margin <= 1)) {
+    throw msgs::ConfigError(source + ": generation.capacity_margin must be in (0, 1], found " +
+                            std::to_string(g.capacity_margin));
+  }
   if (g.buffer_frames < 1 || g.max_streams < 1 || g.max_batch < 1 || !(g.default_duration_s >= 0)) {
     throw msgs::ConfigError(source +
                             ": generation: buffer_frames, max_streams and max_batch must be "
@@ -87,6 +92,8 @@ class GenerationNode {
     node_.log->info("publishing {} on {}; commands on {}; pacing {}", msgs::kSmplFrameTopic,
                     publisher_.endpoint(), server_.endpoint(),
                     config_.generation.pacing == Pacing::kRealTime ? "realtime" : "batch");
+    const Capacity capacity = service_.capacity();
+    node_.log->info("capacity: {} {}", CapacityHeadline(capacity), CapacityDetail(capacity));
     Beat(/*running=*/true);
     const auto sink = [&](msgs::SmplFrame& frame) {
       frame.seq = seq_++;
@@ -112,6 +119,7 @@ class GenerationNode {
       if (Clock::now() - last_beat_ >= period_) Beat(/*running=*/true);
     }
     node_.log->info("stopping (signal {})", node_.shutdown.signal_number());
+    service_.EndAllStreams(Clock::now(), sink);  // every stream's end_of_stream frame
     Beat(/*running=*/false);
     return 0;
   }
@@ -163,7 +171,9 @@ class GenerationNode {
                         {"frames_published", c.frames_published},
                         {"commands_rejected", rejected},
                         {"requests_oversized", oversized},
-                        {"requests_malformed", malformed}};
+                        {"requests_malformed", malformed},
+                        {"capacity", c.capacity},
+                        {"streams_refused_capacity", c.streams_refused_capacity}};
     h.last_errors = service_.errors();
     if (!last_request_error_.empty()) h.last_errors["request"] = last_request_error_;
     const bool degraded = c.underruns > underruns_ || c.streams_failed > failures_;

@@ -12,7 +12,8 @@
 // end or its replacement), streams_active, streams_started, streams_failed, latents,
 // frames_published, commands_rejected (every rejected request, those below included),
 // requests_oversized (over msgs::kMaxRequestBytes) and requests_malformed (not one frame), both
-// answered by the transport (msgs/README.md says what each counts). The state is
+// answered by the transport, capacity (the streams a start may bring it to) and
+// streams_refused_capacity (msgs/README.md says what each counts). The state is
 // "degraded" while underruns grow (generation behind real time) or a stream failed in the last
 // heartbeat period.
 #pragma once
@@ -43,7 +44,7 @@ struct GenerationNodeConfig {
 // Reads the sections "node" (model, preset, threads, pub_endpoint, command_endpoint, allow_remote,
 // send_hwm, heartbeat_period_s) and "generation" (pacing: realtime|batch, buffer_frames,
 // publish_lead_frames, max_streams, max_batch, default_duration_s, on_motion_end: idle|end,
-// idle_prompt; each key's meaning and default: GenerationSettings in
+// idle_prompt, capacity_margin; each key's meaning and default: GenerationSettings in
 // model/generation/generation_service.h; a command's limits are the wire's, msgs/limits.h).
 // Throws msgs::ConfigError for unknown keys, wrong types and out-of-range values, naming them.
 GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,

@@ -15,3 +15,6 @@ kinema_test(faults/two_launchers_test LIBS kinema::msgs LABELS faults
 # malformed smpl_frame messages into a real kinema_retarget.
 kinema_test(faults/command_corpus_test LIBS kinema::msgs LABELS faults
             BINS kinema_generation kinema_retarget)
+# 200 starts at once against kinema_generation: replies, refusals by capacity, real time kept,
+# one end-of-stream frame per stream (stop and shutdown).
+kinema_test(faults/start_flood_test LIBS kinema::msgs LABELS faults BINS kinema_generation)
