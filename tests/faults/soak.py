@@ -5,7 +5,8 @@ Runs launch/pipeline.yaml, starts, appends and stops streams at random and kills
 with SIGKILL now and then, for --duration seconds. Then checks:
   * no node crashed on its own (every exit the launcher reports is one of our kills);
   * every accepted stream ended exactly once downstream (one end-of-stream robot frame, one final
-    sim report), and every frame of it is accounted for: validated by the sim or counted missing;
+    sim report, unless it ended while the sim was down), and every frame of it is accounted for:
+    validated by the sim, counted missing, or before the frame where a restarted sim joined it;
   * no leak: each node process that lived long enough kept its RSS within 5 % of what it had
     after warming up.
 Prints a JSON summary; exit status 0 when every check holds, 1 otherwise.
@@ -59,18 +60,14 @@ def main():
     parser.add_argument("--duration", type=float, default=3600, help="seconds of faults")
     parser.add_argument("--kill-every", type=float, default=300,
                         help="mean seconds between kills of a random node")
-    parser.add_argument("--model", help="model.yaml (default: a random-weight model)")
+    parser.add_argument("--model", help="model.yaml (default: the shipped model)")
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
     rng = random.Random(args.seed)
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     bins = os.path.join(os.path.abspath(args.build), "nodes")
     run_dir = tempfile.mkdtemp(prefix="kinema_soak_")
-    model = args.model
-    if not model:
-        subprocess.run([f"{bins}/kinema_generation", "--write-random-model", f"{run_dir}/model"],
-                       check=True, capture_output=True)
-        model = f"{run_dir}/model/model.yaml"
+    model = args.model or f"{root}/assets/models/default/model.yaml"
     # The shipped launch file, with restarts allowed for as many kills as the run makes.
     with open(f"{root}/launch/pipeline.yaml") as f:
         launch_file = f.read().replace("max_restarts: 3", "max_restarts: 100000")
@@ -110,6 +107,8 @@ def main():
     last_frame = {}   # stream id -> last robot frame index
     finals = {}       # stream id -> final sim reports
     pids = {}         # node -> current pid (from its status)
+    end_times = {}    # stream id -> when its end-of-stream robot frame came
+    sim_down = []     # [kill time, time the next sim's status came] of each sim kill
     rss = {}          # pid -> [(t, kB)]
     kills = 0
     next_kill = time.monotonic() + rng.expovariate(1 / args.kill_every)
@@ -132,10 +131,13 @@ def main():
                     last_frame[m["stream"]] = m["frame"]
                     if m["eos"]:
                         ends[m["stream"]] = ends.get(m["stream"], 0) + 1
+                        end_times[m["stream"]] = time.monotonic()
                         active.discard(m["stream"])
                 elif topic == b"sim/report" and m["final"]:
                     finals.setdefault(m["stream"], []).append(m)
                 elif topic.endswith(b"/status"):
+                    if m["node"] == "sim" and sim_down and sim_down[-1][1] is None:
+                        sim_down[-1][1] = time.monotonic()
                     pids[m["node"]] = m["pid"]
         now = time.monotonic()
         if now >= next_action:
@@ -162,6 +164,8 @@ def main():
             try:
                 os.kill(pids.pop(node), signal.SIGKILL)
                 kills += 1
+                if node == "sim":
+                    sim_down.append([time.monotonic(), None])
             except ProcessLookupError:
                 pass
             next_kill = now + rng.expovariate(1 / args.kill_every)
@@ -192,6 +196,7 @@ def main():
     launch_log = open(f"{run_dir}/launch.log").read()
 
     problems = []
+    ended_unseen = 0
     crashes = launch_log.count("crashed") - kills
     if crashes > 0:
         problems.append(f"{crashes} node exits that were not our kills")
@@ -199,14 +204,22 @@ def main():
         if ends.get(stream, 0) != 1:
             problems.append(f"stream {stream}: {ends.get(stream, 0)} end-of-stream frames")
         got = finals.get(stream, [])
+        ended = end_times.get(stream)
+        if not got and ended is not None and any(
+                down <= ended + 1.0 and (up is None or ended <= up + 1.0)
+                for down, up in sim_down):
+            ended_unseen += 1  # every frame it still had came while no sim was listening
+            continue
         if len(got) != 1:
             problems.append(f"stream {stream}: {len(got)} final sim reports")
             continue
         metrics = got[0]["metrics"]
         covered = metrics["input_frames_accepted"] + metrics["input_frames_missing"]
         expected = last_frame.get(stream, 0) + 1 - metrics["input_first_frame"]
-        if covered + metrics.get("input_frames_rejected", 0) < expected:
-            problems.append(f"stream {stream}: {expected - covered} frames unaccounted for")
+        covered += metrics.get("input_frames_rejected", 0)
+        if covered != expected:
+            problems.append(f"stream {stream}: {expected} frames from where the sim joined, "
+                            f"{covered} validated, rejected or counted missing")
     leaks = {}
     for pid, samples in rss.items():
         warm = [kb for t, kb in samples if t - samples[0][0] >= 120]
@@ -216,6 +229,7 @@ def main():
             if growth > 0.05:
                 problems.append(f"pid {pid}: RSS grew {growth * 100:.1f} % after warming up")
     summary = {"duration_s": args.duration, "streams": len(accepted), "kills": kills,
+               "streams_ended_while_sim_down": ended_unseen,
                "rss_growth_percent": leaks, "problems": problems, "run_dir": run_dir}
     print(json.dumps(summary, indent=2))
     return 1 if problems else 0
