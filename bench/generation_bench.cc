@@ -32,6 +32,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/random_bench_model.h"
 #include "model/generation/generation_service.h"
 #include "model/random_model.h"
 #include "model/torch/blas_info.h"
@@ -353,27 +354,7 @@ int main(int argc, char** argv) {
   app.add_option("--soak-seconds", soak_seconds, "length of the real-time soak, s")
       ->check(CLI::PositiveNumber);
   return kinema::msgs::RunProgram("generation_bench", app, argc, argv, [&] {
-    if (model_path.empty()) {
-      const std::string configs = std::string(KINEMA_SOURCE_DIR) + "/assets/configs/";
-      ModelConfig config =
-          random == "small"
-              ? SmallRandomModelConfig()
-              : LoadModelBundle(configs + (random == "default" ? "kinema_default.yaml"
-                                                               : "motionstreamer_published.yaml"))
-                    .config;
-      config.name = "random-" + random;
-      config.sampling.end_threshold = 0;  // random weights: the motion never ends by itself
-      RandomModelOptions options;
-      options.prompts = {kPrompt, "a person stands still"};
-      options.feature_std = 0.001f;
-      const std::string folder = dir + "/" + random;
-      model_path = folder + "/model.yaml";
-      if (!std::filesystem::exists(model_path)) {
-        std::fprintf(stderr, "writing random %s weights to %s ...\n", random.c_str(),
-                     folder.c_str());
-        WriteRandomModel(config, folder, options);
-      }
-    }
+    if (model_path.empty()) model_path = kinema::bench::RandomBenchModel(random, dir, kPrompt);
     const std::unique_ptr<MotionStreamer> model =
         MotionStreamer::Load(LoadModelBundle(model_path), {threads});
     nlohmann::json out;

@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/random_bench_model.h"
 #include "model/generation/generation_service.h"
 #include "model/random_model.h"
 #include "model/torch/motionstreamer.h"
@@ -97,21 +98,7 @@ int main(int argc, char** argv) {
                  "batch (as fast as generated: every stream admitted) or realtime (as the node)")
       ->check(CLI::IsMember({"batch", "realtime"}));
   return msgs::RunProgram("generation_memory", app, argc, argv, [&] {
-    if (model_path.empty()) {
-      ModelConfig config = random == "small"
-                               ? SmallRandomModelConfig()
-                               : LoadModelBundle(std::string(KINEMA_SOURCE_DIR) +
-                                                 "/assets/configs/kinema_default.yaml")
-                                     .config;
-      config.name = "random-" + random;
-      config.sampling.end_threshold = 0;  // random weights: the motion never ends by itself
-      RandomModelOptions options;
-      options.prompts = {kPrompt, "a person stands still"};
-      options.feature_std = 0.001f;
-      model_path = dir + "/" + random + "/model.yaml";
-      if (!std::filesystem::exists(model_path))
-        WriteRandomModel(config, dir + "/" + random, options);
-    }
+    if (model_path.empty()) model_path = kinema::bench::RandomBenchModel(random, dir, kPrompt);
     const std::unique_ptr<MotionStreamer> model =
         MotionStreamer::Load(LoadModelBundle(model_path), {threads});
     GenerationSettings settings;

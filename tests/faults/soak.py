@@ -119,8 +119,10 @@ def main():
     poller = zmq.Poller()
     for s in (frames, reports, statuses):
         poller.register(s, zmq.POLLIN)
-    while time.monotonic() - start < args.duration:
-        for s, _ in poller.poll(50):
+
+    def take(timeout_ms):
+        """Reads what the subscribers have, waiting up to timeout_ms for the first message."""
+        for s, _ in poller.poll(timeout_ms):
             while True:
                 try:
                     topic, body = s.recv_multipart(zmq.NOBLOCK)
@@ -139,6 +141,9 @@ def main():
                     if m["node"] == "sim" and sim_down and sim_down[-1][1] is None:
                         sim_down[-1][1] = time.monotonic()
                     pids[m["node"]] = m["pid"]
+
+    while time.monotonic() - start < args.duration:
+        take(50)
         now = time.monotonic()
         if now >= next_action:
             next_action = now + rng.uniform(0.5, 3.0)
@@ -179,17 +184,7 @@ def main():
         command(client, stream, "stop")
     drain_until = time.monotonic() + 15
     while time.monotonic() < drain_until:
-        for s, _ in poller.poll(100):
-            while True:
-                try:
-                    topic, body = s.recv_multipart(zmq.NOBLOCK)
-                except zmq.Again:
-                    break
-                m = msgpack.unpackb(body, raw=False)
-                if topic == b"robot/frame" and m["eos"]:
-                    ends[m["stream"]] = ends.get(m["stream"], 0) + 1
-                elif topic == b"sim/report" and m["final"]:
-                    finals.setdefault(m["stream"], []).append(m)
+        take(100)
     launcher.send_signal(signal.SIGTERM)
     launcher.wait(60)
     log.close()
