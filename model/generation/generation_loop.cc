@@ -234,6 +234,7 @@ void RunGenerationLoop(GenerationService::State& state, const GenerationSettings
       for (msgs::SmplFrame& frame : result.frames) slot.buffer.push_back({std::move(frame), ready});
       if (!result.error.empty()) {
         slot.generation_done = true;
+        slot.end_reason = "failed: " + result.error;
         ++state.counters.streams_failed;
         state.errors["generation"] = "stream '" + slot.id + "' ended: " + result.error;
       } else if (result.prompt_over && slot.changes.empty()) {

@@ -58,7 +58,10 @@ struct StreamSlot {
   bool stop_requested = false;       // publish one more frame, flagged end_of_stream
   bool generation_done = false;      // nothing more will be generated (ended or failed)
   bool retired = false;              // replaced or finished: no longer in the stream map
-  uint64_t last_served = 0;          // round counter when last generated (fairness)
+  // On its end-of-stream frame: why it ended when not normally ("replaced", "failed: ...",
+  // "shutdown"); empty for a stop or the motion's end.
+  std::string end_reason;
+  uint64_t last_served = 0;  // round counter when last generated (fairness)
 
   // Publishing.
   bool published_any = false;

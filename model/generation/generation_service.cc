@@ -214,6 +214,7 @@ msgs::CommandReply StartStream(State& s, const GenerationSettings& settings,
   std::string note = "started; ";
   if (replaces) {  // it ends at the next PumpFrames, before the new stream's first frame
     it->second->retired = true;
+    it->second->end_reason = "replaced";
     s.replaced.push_back(it->second);
     s.streams.erase(it);
     note += "replaced the running stream of this id; ";
@@ -405,6 +406,7 @@ class FramePump {
         slot.wall_anchor_ns +
         std::chrono::duration_cast<std::chrono::nanoseconds>(DueOf(slot, k) - slot.anchor).count();
     frame.end_of_stream = last;
+    frame.end_reason = last ? slot.end_reason : "";
     slot.published_any = true;
     slot.last_published = frame;
     ++s_.counters.frames_published;
@@ -453,6 +455,7 @@ void GenerationService::EndAllStreams(Clock::time_point now, const FrameSink& si
     s.replaced.clear();
     for (auto& [id, slot] : s.streams) {
       slot->retired = true;  // a latent being generated goes nowhere
+      slot->end_reason = "shutdown";
       pump.End(*slot);
     }
     s.streams.clear();

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -241,6 +242,10 @@ TEST_F(PipelineUnderFaults, RetargetKilledMidStreamLossIsCountedDownstream) {
                         &lost, &reordered, &restarts, &total),
             4)
       << line;
+  std::printf(
+      "retarget killed: stream of %llu frames; the sim validated %.0f and counted %.0f "
+      "missing; kinema_topic hz got %llu and counted %llu lost, %llu restart\n",
+      static_cast<unsigned long long>(end->frame + 1), accepted, missing, total, lost, restarts);
   EXPECT_EQ(restarts, 1u) << line;
   EXPECT_EQ(reordered, 0u) << line;
   EXPECT_GT(lost, 0u) << line;
@@ -260,6 +265,8 @@ TEST_F(PipelineUnderFaults, GenerationKilledMidStreamEndsTheStreamOnceWithAReaso
   const msgs::RobotFrame* end = RobotEnd("walk");
   ASSERT_NE(end, nullptr) << "the retarget node did not end the stream";
   EXPECT_EQ(end->end_reason.rfind("producer lost", 0), 0u) << end->end_reason;
+  std::printf("generation killed: the stream ended at frame %llu, \"%s\"\n",
+              static_cast<unsigned long long>(end->frame), end->end_reason.c_str());
   std::vector<msgs::SimReport> reports = FinalReportsOf("walk");
   ASSERT_EQ(reports.size(), 1u);
   EXPECT_EQ(reports.front().end_reason.rfind("producer lost", 0), 0u) << reports.front().end_reason;
@@ -302,6 +309,12 @@ TEST_F(PipelineUnderFaults, SimKilledMidStreamItsSuccessorReportsFromWhereItJoin
   const msgs::RobotFrame* end = RobotEnd("walk");
   ASSERT_NE(end, nullptr);
   const double first = Metric(reports.front(), "input_first_frame");
+  std::printf(
+      "sim killed: its successor joined at frame %.0f of %llu, validated %.0f, counted %.0f "
+      "missing\n",
+      first, static_cast<unsigned long long>(end->frame + 1),
+      Metric(reports.front(), "input_frames_accepted"),
+      Metric(reports.front(), "input_frames_missing"));
   EXPECT_GT(first, 40);
   EXPECT_EQ(Metric(reports.front(), "input_frames_accepted") +
                 Metric(reports.front(), "input_frames_missing"),

@@ -573,6 +573,8 @@ TEST(GenerationServiceTest, NanInGenerationEndsThatStreamWithAnError) {
   for (const SmplFrame& f : c.frames["bad"]) {
     for (float v : f.joint_positions) ASSERT_TRUE(std::isfinite(v));
   }
+  EXPECT_EQ(c.frames["bad"].back().end_reason.rfind("failed: ", 0), 0u)
+      << c.frames["bad"].back().end_reason;
   EXPECT_FALSE(c.frames["good"].back().end_of_stream);
   EXPECT_EQ(service.counters().streams_failed, 1u);
   EXPECT_NE(service.errors().at("generation").find("'bad'"), std::string::npos);
@@ -801,6 +803,8 @@ TEST(GenerationServiceTest, AReplacedStreamEndsWithAFrameBeforeTheNewStreamBegin
     }
   }
   ASSERT_GT(restart, first_run - 1);
+  EXPECT_TRUE(order[restart - 1].end_of_stream);
+  EXPECT_EQ(order[restart - 1].end_reason, "replaced");
   ExpectConsecutive(std::vector<SmplFrame>(order.begin(), order.begin() + restart));
   ExpectConsecutive(std::vector<SmplFrame>(order.begin() + restart, order.end()), false);
   EXPECT_EQ(service.counters().streams_started, 2u);
@@ -826,6 +830,7 @@ TEST(GenerationServiceTest, EndAllStreamsGivesEachStreamItsEndOfStreamFrame) {
     EXPECT_FALSE(service.HasStream("a")) << what;
     EXPECT_FALSE(service.HasStream("b")) << what;
     ExpectConsecutive(c.frames["a"], true, kSlowFps);
+    EXPECT_EQ(c.frames["a"].back().end_reason, "shutdown") << what;
     // b: its first run ends, then the new stream ends at once with one frame 0 (the rest pose,
     // or its first frame if its first latent was made in the meantime).
     const auto& b = c.frames["b"];
@@ -833,6 +838,8 @@ TEST(GenerationServiceTest, EndAllStreamsGivesEachStreamItsEndOfStreamFrame) {
     ExpectConsecutive(std::vector<SmplFrame>(b.begin(), b.end() - 1), true, kSlowFps);
     EXPECT_EQ(b.back().frame, 0u) << what;
     EXPECT_TRUE(b.back().end_of_stream) << what;
+    EXPECT_EQ(b.back().end_reason, "shutdown") << what;
+    EXPECT_EQ(b[b.size() - 2].end_reason, "replaced") << what;
     const GenerationCounters counters = service.counters();
     EXPECT_EQ(counters.streams_active, 0u) << what;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
