@@ -37,14 +37,15 @@ namespace kinema::msgs::fuzz {
 }
 
 // Runs `call`, returning its value, or nullopt (with the error in *error) on a DecodeError whose
-// field is `field` or below it. Any other exception is a finding.
+// field is `field` or below it ("field.key", "field[3]"). Any other exception is a finding.
 template <typename Call>
 auto OnlyDecodeError(const std::string& field, Call&& call, std::string* error = nullptr)
     -> std::optional<decltype(call())> {
   try {
     return call();
   } catch (const DecodeError& e) {
-    if (e.field() != field && e.field().rfind(field + ".", 0) != 0) {
+    if (e.field() != field && e.field().rfind(field + ".", 0) != 0 &&
+        e.field().rfind(field + "[", 0) != 0) {
       Finding(field + " threw a DecodeError naming the field \"" + e.field() + "\": " + e.what());
     }
     if (error != nullptr) *error = e.what();
