@@ -35,11 +35,17 @@ void MakeDirectories(const std::string& path) {
   }
 }
 
+// Written beside and renamed into place, so that whoever watches the folder (a test, a dashboard)
+// sees either no file or the whole of it.
 void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  const std::string partial = path + ".partial";
+  std::ofstream out(partial, std::ios::binary | std::ios::trunc);
   out << text;
   out.close();
-  if (!out) throw std::runtime_error(path + ": cannot write the file");
+  if (!out) throw std::runtime_error(partial + ": cannot write the file");
+  if (std::rename(partial.c_str(), path.c_str()) != 0) {
+    throw std::runtime_error(path + ": cannot write the file: " + std::strerror(errno));
+  }
 }
 
 PlotSeries Series(const std::optional<MetricSeries>& series, const char* channel,
