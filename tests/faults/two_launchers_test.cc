@@ -15,6 +15,7 @@
 #include <string>
 
 #include "tests/support/child_process.h"
+#include "tests/support/temp_dir.h"
 
 namespace kinema {
 namespace {
@@ -23,23 +24,10 @@ using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 using testing::ChildProcess;
 
-// A temporary folder, removed at the end of the test.
-class TempDir {
+// A temporary folder of this test's, removed at its end.
+class TempDir : public testing::TempDir {
  public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "kinema_faults_XXXXXX").string();
-    path_ = mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string Write(const std::string& name, const std::string& text) const {
-    const std::string file = (fs::path(path_) / name).string();
-    std::ofstream(file) << text;
-    return file;
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+  TempDir() : testing::TempDir("kinema_faults") {}
 };
 
 std::string FileText(const std::string& path) {

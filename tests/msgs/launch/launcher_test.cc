@@ -12,6 +12,7 @@
 
 #include "msgs/launch/supervisor.h"
 #include "tests/support/child_process.h"
+#include "tests/support/temp_dir.h"
 
 namespace kinema::msgs {
 namespace {
@@ -19,23 +20,10 @@ namespace {
 using namespace std::chrono_literals;
 namespace fs = std::filesystem;
 
-// A temporary folder, removed at the end of the test.
-class TempDir {
+// A temporary folder of this test's, removed at its end.
+class TempDir : public testing::TempDir {
  public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "kinema_launch_XXXXXX").string();
-    path_ = mkdtemp(pattern.data());
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  std::string Write(const std::string& name, const std::string& text) const {
-    const std::string file = (fs::path(path_) / name).string();
-    std::ofstream(file) << text;
-    return file;
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
+  TempDir() : testing::TempDir("kinema_launch") {}
 };
 
 std::string BinDir() { return fs::path(KINEMA_LAUNCH_BIN).parent_path().string(); }
