@@ -38,6 +38,7 @@
 #include "msgs/topics.h"
 #include "msgs/transport.h"
 #include "tests/support/child_process.h"
+#include "tests/support/generation_node_command.h"
 
 namespace kinema {
 namespace {
@@ -666,11 +667,9 @@ TEST_F(CommandCorpusTest, EveryCommandIsAnsweredAndEveryRejectionCounted) {
   const std::string model = WriteModel();
   const std::string cmd = "ipc://" + dir_ + "/generation.cmd";
   const std::string pub = "ipc://" + dir_ + "/generation.pub";
-  testing::ChildProcess node({KINEMA_GENERATION_BIN, "--model", model, "--threads", "1", "--set",
-                              "node.pub_endpoint=" + pub, "--set", "node.command_endpoint=" + cmd,
-                              "--set", "node.heartbeat_period_s=0.2", "--set",
-                              "generation.max_streams=64", "--set",
-                              "generation.on_motion_end=end"});
+  testing::ChildProcess node(testing::GenerationNodeCommand(
+      KINEMA_GENERATION_BIN, model, pub, cmd,
+      {"--set", "generation.max_streams=64", "--set", "generation.on_motion_end=end"}));
   msgs::Subscriber status(context_, {{pub}, {msgs::StatusTopic("generation")}});
   ASSERT_TRUE(WaitForStatus(
       status, "generation", 120s, [](auto&) { return true; }, node))

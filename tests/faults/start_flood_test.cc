@@ -24,6 +24,7 @@
 #include "msgs/smpl_frame.h"
 #include "msgs/transport.h"
 #include "tests/support/child_process.h"
+#include "tests/support/generation_node_command.h"
 
 namespace kinema {
 namespace {
@@ -51,19 +52,8 @@ class StartFloodTest : public ::testing::Test {
   std::unique_ptr<testing::ChildProcess> StartNode(msgs::Subscriber& subscriber,
                                                    msgs::NodeStatus* status,
                                                    const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {KINEMA_GENERATION_BIN,
-                                     "--model",
-                                     dir_ + "/model/model.yaml",
-                                     "--threads",
-                                     "1",
-                                     "--set",
-                                     "node.pub_endpoint=" + pub_,
-                                     "--set",
-                                     "node.command_endpoint=" + cmd_,
-                                     "--set",
-                                     "node.heartbeat_period_s=0.2"};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    auto node = std::make_unique<testing::ChildProcess>(argv);
+    auto node = std::make_unique<testing::ChildProcess>(testing::GenerationNodeCommand(
+        KINEMA_GENERATION_BIN, dir_ + "/model/model.yaml", pub_, cmd_, extra));
     const auto deadline = Clock::now() + 60s;
     while (Clock::now() < deadline) {
       const std::optional<msgs::ReceivedMessage> m = subscriber.Receive(100ms);

@@ -22,6 +22,7 @@
 #include "msgs/smpl_kinematics.h"
 #include "msgs/transport.h"
 #include "tests/support/child_process.h"
+#include "tests/support/generation_node_command.h"
 
 namespace kinema::model {
 namespace {
@@ -54,19 +55,8 @@ class GenerationNodeTest : public ::testing::Test {
   void TearDown() override { std::filesystem::remove_all(dir_); }
 
   std::unique_ptr<testing::ChildProcess> StartNode(const std::vector<std::string>& extra = {}) {
-    std::vector<std::string> argv = {KINEMA_GENERATION_BIN,
-                                     "--model",
-                                     model_,
-                                     "--threads",
-                                     "1",
-                                     "--set",
-                                     "node.pub_endpoint=" + pub_,
-                                     "--set",
-                                     "node.command_endpoint=" + cmd_,
-                                     "--set",
-                                     "node.heartbeat_period_s=0.2"};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    return std::make_unique<testing::ChildProcess>(argv);
+    return std::make_unique<testing::ChildProcess>(
+        testing::GenerationNodeCommand(KINEMA_GENERATION_BIN, model_, pub_, cmd_, extra));
   }
 
   // Sends a command, retrying while the node starts; the reply.
