@@ -532,26 +532,41 @@ TEST(GenerationServiceTest, BadCommandsAreRejectedWithAReasonAndStreamsGoOn) {
   EXPECT_NE(service.errors().at("command").find("set per stream"), std::string::npos);
 }
 
-// The real model, with NaN injected into the noise of the streams of seed 666 at draw `poison`
-// (1-based): the real code path by which a stream's sampling fails.
-class PoisonedGenerator final : public MotionGenerator {
+// The real model, every call passed on (its streams are the real model's, so NextBatch batches
+// them): the test generators below change one thing each.
+class DelegatingGenerator : public MotionGenerator {
  public:
-  PoisonedGenerator(const MotionGenerator& inner, int poison) : inner_(inner), poison_(poison) {}
+  explicit DelegatingGenerator(const MotionGenerator& inner) : inner_(inner) {}
   const ModelConfig& config() const override { return inner_.config(); }
   StreamOptions DefaultStreamOptions() const override { return inner_.DefaultStreamOptions(); }
+  std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
+                                          std::unique_ptr<NoiseSource> noise) const override {
+    return inner_.NewStream(options, std::move(noise));
+  }
+  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
+                 std::vector<StreamStatus>* statuses) const override {
+    inner_.NextBatch(streams, chunks, statuses);
+  }
+  void ReleaseCaches() const override { inner_.ReleaseCaches(); }
+
+ protected:
+  const MotionGenerator& inner_;
+};
+
+// The real model, with NaN injected into the noise of the streams of seed 666 at draw `poison`
+// (1-based): the real code path by which a stream's sampling fails.
+class PoisonedGenerator final : public DelegatingGenerator {
+ public:
+  PoisonedGenerator(const MotionGenerator& inner, int poison)
+      : DelegatingGenerator(inner), poison_(poison) {}
   std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
                                           std::unique_ptr<NoiseSource> noise) const override {
     if (options.seed == 666)
       noise = std::make_unique<testing::PoisonedNoise>(options.seed, poison_);
     return inner_.NewStream(options, std::move(noise));
   }
-  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
-                 std::vector<StreamStatus>* statuses) const override {
-    inner_.NextBatch(streams, chunks, statuses);  // the streams are the real model's: batched
-  }
 
  private:
-  const MotionGenerator& inner_;
   const int poison_;
 };
 
@@ -604,26 +619,14 @@ void ExpectRestPoseEnd(const std::vector<SmplFrame>& frames, const std::string& 
 
 // The real model whose end detection ends every latent it samples (an end threshold no latent
 // is beyond): every stream's first latent is its end latent, as a trained model's may be.
-class EndsAtOnceGenerator final : public MotionGenerator {
+class EndsAtOnceGenerator final : public DelegatingGenerator {
  public:
-  explicit EndsAtOnceGenerator(const MotionGenerator& inner) : inner_(inner) {}
-  const ModelConfig& config() const override { return inner_.config(); }
+  using DelegatingGenerator::DelegatingGenerator;
   StreamOptions DefaultStreamOptions() const override {
     StreamOptions options = inner_.DefaultStreamOptions();
     options.end_threshold = 1e9f;
     return options;
   }
-  std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
-                                          std::unique_ptr<NoiseSource> noise) const override {
-    return inner_.NewStream(options, std::move(noise));
-  }
-  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
-                 std::vector<StreamStatus>* statuses) const override {
-    inner_.NextBatch(streams, chunks, statuses);
-  }
-
- private:
-  const MotionGenerator& inner_;
 };
 
 TEST(GenerationServiceTest, AStreamWhoseFirstLatentIsTheEndLatentStillEndsWithAFrame) {
@@ -662,15 +665,9 @@ TEST(GenerationServiceTest, AStreamWhoseFirstLatentFailsEndsWithAFrame) {
 
 // The real model, its decoded frames pushed out of the codec's range (a value beyond
 // kMaxAbsFeature, as a diverging model would give): the codec rejects the first latent's frames.
-class OutOfRangeGenerator final : public MotionGenerator {
+class OutOfRangeGenerator final : public DelegatingGenerator {
  public:
-  explicit OutOfRangeGenerator(const MotionGenerator& inner) : inner_(inner) {}
-  const ModelConfig& config() const override { return inner_.config(); }
-  StreamOptions DefaultStreamOptions() const override { return inner_.DefaultStreamOptions(); }
-  std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
-                                          std::unique_ptr<NoiseSource> noise) const override {
-    return inner_.NewStream(options, std::move(noise));
-  }
+  using DelegatingGenerator::DelegatingGenerator;
   void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
                  std::vector<StreamStatus>* statuses) const override {
     inner_.NextBatch(streams, chunks, statuses);
@@ -678,9 +675,6 @@ class OutOfRangeGenerator final : public MotionGenerator {
       if ((*statuses)[i] == StreamStatus::kLatent) chunks[i]->frames[0] = 1e7f;
     }
   }
-
- private:
-  const MotionGenerator& inner_;
 };
 
 TEST(GenerationServiceTest, AStreamWhoseFirstFramesTheCodecRejectsEndsWithAFrame) {
@@ -697,11 +691,9 @@ TEST(GenerationServiceTest, AStreamWhoseFirstFramesTheCodecRejectsEndsWithAFrame
 // The real model, except that making a stream of seed 999 waits until the test opens the gate:
 // the generation thread is held in that round, so that other streams are certainly not being
 // generated.
-class GatedGenerator final : public MotionGenerator {
+class GatedGenerator final : public DelegatingGenerator {
  public:
-  explicit GatedGenerator(const MotionGenerator& inner) : inner_(inner) {}
-  const ModelConfig& config() const override { return inner_.config(); }
-  StreamOptions DefaultStreamOptions() const override { return inner_.DefaultStreamOptions(); }
+  using DelegatingGenerator::DelegatingGenerator;
   std::unique_ptr<MotionStream> NewStream(const StreamOptions& options,
                                           std::unique_ptr<NoiseSource> noise) const override {
     if (options.seed == 999) {
@@ -711,10 +703,6 @@ class GatedGenerator final : public MotionGenerator {
       changed_.wait(lock, [&] { return open_; });
     }
     return inner_.NewStream(options, std::move(noise));
-  }
-  void NextBatch(const std::vector<MotionStream*>& streams, const std::vector<MotionChunk*>& chunks,
-                 std::vector<StreamStatus>* statuses) const override {
-    inner_.NextBatch(streams, chunks, statuses);
   }
   bool WaitUntilHeld() const {
     std::unique_lock<std::mutex> lock(mutex_);
@@ -727,7 +715,6 @@ class GatedGenerator final : public MotionGenerator {
   }
 
  private:
-  const MotionGenerator& inner_;
   mutable std::mutex mutex_;
   mutable std::condition_variable changed_;
   mutable bool held_ = false, open_ = false;
