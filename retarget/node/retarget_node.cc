@@ -172,10 +172,8 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
     }
     stream.next_frame = std::max(stream.next_frame, frame.frame + 1);
     stream.lost_at_last_frame = seq_lost_counted_;
-    const RetargetResult result = stream.retargeter->Push(frame, [&](const RetargetedFrame& ready) {
-      PublishFrame(ready, publisher);
-      stream.last_published = out_;
-    });
+    const RetargetResult result = stream.retargeter->Push(
+        frame, [&](const RetargetedFrame& ready) { PublishFrame(ready, stream, publisher); });
     if (result.status == RetargetStatus::kInvalidInput) {
       ++health_.counters.dropped;
       health_.RecordError("invalid", "stream \"" + frame.stream + "\" frame " +
@@ -197,12 +195,13 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
   }
 }
 
-void RetargetNode::PublishFrame(const RetargetedFrame& ready, msgs::Publisher& publisher) {
+void RetargetNode::PublishFrame(const RetargetedFrame& ready, Stream& stream,
+                                msgs::Publisher& publisher) {
   if (ready.result.status == RetargetStatus::kRecovered) {
     health_.RecordError("solver", ready.result.reason);
   }
-  out_ = ready.frame;
-  Publish(out_, publisher);
+  stream.last_published = ready.frame;  // assigned into the stream's own frame: no allocation
+  Publish(*stream.last_published, publisher);
 }
 
 void RetargetNode::Publish(msgs::RobotFrame& frame, msgs::Publisher& publisher) {
@@ -219,10 +218,8 @@ void RetargetNode::Publish(msgs::RobotFrame& frame, msgs::Publisher& publisher) 
 
 void RetargetNode::EndStream(const std::string& id, Stream& stream, const std::string& reason,
                              msgs::Publisher& publisher) {
-  stream.retargeter->Flush([&](const RetargetedFrame& ready) {
-    PublishFrame(ready, publisher);
-    stream.last_published = out_;
-  });
+  stream.retargeter->Flush(
+      [&](const RetargetedFrame& ready) { PublishFrame(ready, stream, publisher); });
   if (!stream.last_published || stream.last_published->end_of_stream) return;
   // The last pose once more, one frame later, still: the end the source never sent.
   msgs::RobotFrame end = *stream.last_published;
@@ -239,10 +236,8 @@ void RetargetNode::EndStream(const std::string& id, Stream& stream, const std::s
 
 void RetargetNode::FlushStreams(msgs::Publisher& publisher) {
   for (auto& [id, stream] : streams_) {
-    stream.retargeter->Flush([&](const RetargetedFrame& ready) {
-      PublishFrame(ready, publisher);
-      stream.last_published = out_;
-    });
+    stream.retargeter->Flush(
+        [&](const RetargetedFrame& ready) { PublishFrame(ready, stream, publisher); });
   }
 }
 

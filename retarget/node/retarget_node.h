@@ -110,7 +110,8 @@ class RetargetNode {
     std::optional<msgs::RobotFrame> last_published;  // for an end-of-stream frame made here
   };
   void Process(const msgs::SmplFrame& frame, msgs::Publisher& publisher);
-  void PublishFrame(const RetargetedFrame& ready, msgs::Publisher& publisher);
+  // Publishes `ready` and keeps it as the stream's last published frame.
+  void PublishFrame(const RetargetedFrame& ready, Stream& stream, msgs::Publisher& publisher);
   void Publish(msgs::RobotFrame& frame, msgs::Publisher& publisher);
   // Publishes what `stream` holds, then its end-of-stream frame (with `reason`) unless its last
   // published frame was one; the caller drops the stream.
@@ -125,7 +126,6 @@ class RetargetNode {
   msgs::LossTracker losses_;
   std::map<std::string, Stream> streams_;
   std::map<std::string, msgs::SmplFrame> pending_;  // "latest" mode: newest frame per stream
-  msgs::RobotFrame out_;                            // reused for every frame
   uint64_t published_frames_ = 0;
   uint64_t gaps_ = 0;
   uint64_t lost_ = 0;              // frames lost in gaps
