@@ -16,8 +16,8 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string> kTopKeys = {"variables", "stop_timeout_s", "nodes"};
 const std::vector<std::string> kNodeKeys = {
-    "executable",         "args", "prepare", "restart", "max_restarts", "restart_delay_s",
-    "max_restart_delay_s"};
+    "executable",          "args",          "prepare", "restart", "max_restarts", "restart_delay_s",
+    "max_restart_delay_s", "stable_after_s"};
 
 // Replaces each ${name} in `text` by its value; `where` names the key in errors.
 std::string Substitute(const std::string& text, const std::map<std::string, std::string>& vars,
@@ -174,6 +174,9 @@ LaunchFile LoadLaunchFile(const std::string& path, const std::vector<std::string
     restart.max_delay_s =
         NonNegative(config.GetDouble(key + ".max_restart_delay_s", restart.max_delay_s),
                     where + ".max_restart_delay_s");
+    restart.stable_after_s =
+        NonNegative(config.GetDouble(key + ".stable_after_s", restart.stable_after_s),
+                    where + ".stable_after_s");
     file.nodes.push_back(std::move(node));
   }
   if (file.nodes.empty()) throw ConfigError(path + ": nodes: no nodes to launch");

@@ -34,9 +34,12 @@ enum class RestartPolicy { kNever, kOnFailure };
 
 struct RestartSettings {
   RestartPolicy policy = RestartPolicy::kNever;
-  int max_restarts = 3;      // restarts allowed over the whole run (not per crash)
+  int max_restarts = 3;      // restarts allowed in a row, each run shorter than stable_after_s
   double delay_s = 0.5;      // before the first restart, s; doubles after each restart
   double max_delay_s = 5.0;  // cap of the restart delay, s
+  // A run at least this long counts as healthy: a crash after it starts the count of restarts
+  // and the delay afresh, so rare crashes over a long run are restarted quickly and forever.
+  double stable_after_s = 10.0;
 };
 
 // One node of a launch file, with every ${variable} substituted.

@@ -31,8 +31,10 @@ struct NodeSlot {
   LinePrefixer err;
   std::optional<NodeProcess> process;
   Phase phase = Phase::kRunning;
-  int restarts = 0;
+  int restarts = 0;           // over the whole run, for the summary
+  int restarts_in_a_row = 0;  // since the last run that lasted stable_after_s
   double next_delay_s = 0;
+  Clock::time_point started_at;
   Clock::time_point restart_at;
   std::string outcome;  // for the summary: the last exit status
   bool killed = false;  // needed SIGKILL at stop
@@ -63,6 +65,7 @@ void Start(NodeSlot& slot, spdlog::logger& log) {
   argv.insert(argv.end(), slot.node->args.begin(), slot.node->args.end());
   slot.process.emplace(argv);
   slot.phase = Phase::kRunning;
+  slot.started_at = Clock::now();
   log.info("started {} (pid {}): {}", slot.node->name, slot.process->pid(),
            CommandLine(slot.node->executable, slot.node->args));
 }
@@ -117,21 +120,26 @@ void HandleExit(NodeSlot& slot, const ExitStatus& status, spdlog::logger& log) {
     return;
   }
   const RestartSettings& policy = slot.node->restart;
-  if (policy.policy == RestartPolicy::kOnFailure && slot.restarts < policy.max_restarts) {
-    if (slot.restarts == 0) slot.next_delay_s = policy.delay_s;
+  const double ran_s = std::chrono::duration<double>(Clock::now() - slot.started_at).count();
+  if (ran_s >= policy.stable_after_s) slot.restarts_in_a_row = 0;
+  if (policy.policy == RestartPolicy::kOnFailure && slot.restarts_in_a_row < policy.max_restarts) {
+    if (slot.restarts_in_a_row == 0) slot.next_delay_s = policy.delay_s;
+    ++slot.restarts_in_a_row;
     ++slot.restarts;
-    log.warn("{} crashed ({}); restart {} of {} in {:.2f} s", slot.node->name, slot.outcome,
-             slot.restarts, policy.max_restarts, slot.next_delay_s);
+    log.warn("{} crashed ({}) after {:.1f} s; restart {} of {} in {:.2f} s", slot.node->name,
+             slot.outcome, ran_s, slot.restarts_in_a_row, policy.max_restarts, slot.next_delay_s);
     slot.phase = Phase::kBackoff;
     slot.restart_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                          std::chrono::duration<double>(slot.next_delay_s));
     slot.next_delay_s = std::min(slot.next_delay_s * 2, policy.max_delay_s);
     return;
   }
-  log.error("{} failed ({}){}", slot.node->name, slot.outcome,
-            policy.policy == RestartPolicy::kNever
-                ? "; restart policy: never"
-                : "; no restarts left (" + std::to_string(policy.max_restarts) + " used)");
+  if (policy.policy == RestartPolicy::kNever) {
+    log.error("{} failed ({}); restart policy: never", slot.node->name, slot.outcome);
+  } else {
+    log.error("{} failed ({}); no restarts left ({} used, each run shorter than {:g} s)",
+              slot.node->name, slot.outcome, policy.max_restarts, policy.stable_after_s);
+  }
   slot.phase = Phase::kFailed;
 }
 

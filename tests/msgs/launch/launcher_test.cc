@@ -61,6 +61,7 @@ nodes:
     restart: on-failure
     max_restarts: 5
     restart_delay_s: 0.1
+    stable_after_s: 30
 )");
   const LaunchFile file = LoadLaunchFile(path, {"run_dir=/tmp/b"}, BinDir());
   ASSERT_EQ(file.nodes.size(), 1u);
@@ -71,6 +72,7 @@ nodes:
   EXPECT_EQ(node.restart.policy, RestartPolicy::kOnFailure);
   EXPECT_EQ(node.restart.max_restarts, 5);
   EXPECT_DOUBLE_EQ(node.restart.delay_s, 0.1);
+  EXPECT_DOUBLE_EQ(node.restart.stable_after_s, 30);
 }
 
 TEST(LaunchFileTest, BareNamesAreFoundBesideTheLauncherFirst) {
@@ -248,10 +250,46 @@ nodes:
   testing::ChildProcess launcher({KINEMA_LAUNCH_BIN, path});
   EXPECT_EQ(launcher.Wait(10s), 1) << launcher.stderr_text();
   const std::string& log = launcher.stderr_text();
-  EXPECT_NE(log.find("broken failed (exit 4); no restarts left (1 used)"), std::string::npos)
+  EXPECT_NE(
+      log.find("broken failed (exit 4); no restarts left (1 used, each run shorter than 10 s)"),
+      std::string::npos)
       << log;
   EXPECT_NE(log.find("summary: steady: stopped"), std::string::npos) << log;
   EXPECT_NE(log.find("summary: broken: FAILED (exit 4), restarts 1"), std::string::npos) << log;
+}
+
+TEST(LauncherTest, ANodeThatRanStablyIsRestartedAgainWithTheFirstDelay) {
+  TempDir dir;
+  // Each run lasts 0.4 s, longer than stable_after_s: every crash is a first one, so one restart
+  // allowed in a row is enough for many, each after restart_delay_s (no doubling).
+  const std::string path = dir.Write("f.yaml", R"(
+nodes:
+  flaky:
+    executable: /bin/sh
+    args: [-c, "sleep 0.4; exit 3"]
+    restart: on-failure
+    max_restarts: 1
+    restart_delay_s: 0.1
+    max_restart_delay_s: 10
+    stable_after_s: 0.2
+)");
+  testing::ChildProcess launcher({KINEMA_LAUNCH_BIN, path});
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  size_t restarts = 0;
+  while (restarts < 3 && std::chrono::steady_clock::now() < deadline) {
+    launcher.WaitForStderr("\n\n", 50ms);  // just drains for a moment
+    const std::string& log = launcher.stderr_text();
+    restarts = 0;
+    for (size_t at = log.find("restart 1 of 1 in 0.10 s"); at != std::string::npos;
+         at = log.find("restart 1 of 1 in 0.10 s", at + 1)) {
+      ++restarts;
+    }
+  }
+  EXPECT_EQ(restarts, 3u) << launcher.stderr_text();
+  launcher.Signal(SIGTERM);
+  EXPECT_EQ(launcher.Wait(10s), 0) << launcher.stderr_text();
+  EXPECT_EQ(launcher.stderr_text().find("no restarts left"), std::string::npos)
+      << launcher.stderr_text();
 }
 
 TEST(LauncherTest, OnlyRunsOneNodeAndItsPrepareCommand) {
