@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include "model/motion/motion_input.h"
+#include "msgs/runtime/free_memory.h"
 #include "msgs/runtime/logging.h"
 #include "msgs/runtime/program.h"
 #include "msgs/strings.h"
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
     const retarget::RetargetModel model =
         retarget::RetargetModel::Load(common.config_path, common.overrides, robot);
     if (run->parsed()) {
+      msgs::ReturnLargeBlocksWhenFreed();
       zmq::context_t context;
       return retarget::RunRetargetNode({context, shutdown, log}, model, node_config);
     }

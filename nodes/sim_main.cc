@@ -1,6 +1,7 @@
 // kinema_sim: the sim node (`run`, streaming) and the batch validator (`validate FILE`).
 #include <iostream>
 
+#include "msgs/runtime/free_memory.h"
 #include "msgs/runtime/logging.h"
 #include "msgs/runtime/program.h"
 #include "sim/node/sim_node.h"
@@ -52,6 +53,7 @@ int main(int argc, char** argv) {
     const auto log = msgs::MakeLogger("sim", common.log_level);
     const sim::SimRobot robot = sim::SimRobot::Load(settings);
     if (*validate_cmd) return sim::RunValidate(robot, validate, std::cout, std::cerr, *log);
+    msgs::ReturnLargeBlocksWhenFreed();
     zmq::context_t context;
     return sim::RunSimNode({context, shutdown, log}, robot);
   });

@@ -9,11 +9,9 @@
 #include <exception>
 #include <string>
 #include <vector>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 
 #include "model/motion/smpl_frame_conversion.h"
+#include "msgs/runtime/free_memory.h"
 
 namespace kinema::model {
 namespace {
@@ -168,9 +166,7 @@ std::vector<RoundResult> GenerateBatch(const GenerationService::State& state,
 // thread, freed by whichever thread dropped the stream) would otherwise stay resident.
 void ReleaseFreeMemory(const MotionGenerator& generator) {
   generator.ReleaseCaches();
-#ifdef __GLIBC__
-  malloc_trim(0);
-#endif
+  msgs::ReturnFreeMemory();
 }
 
 double MillisecondsSince(std::chrono::steady_clock::time_point begin) {

@@ -9,6 +9,7 @@
 #include "msgs/clock.h"
 #include "msgs/decode_error.h"
 #include "msgs/robot_description.h"
+#include "msgs/runtime/free_memory.h"
 #include "msgs/smpl_frame.h"
 #include "msgs/strings.h"
 
@@ -133,7 +134,7 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
                 frame.incarnation != it->second.source_incarnation ? "producer lost: it restarted"
                                                                    : "replaced",
                 publisher);
-      streams_.erase(it);
+      DropStream(it);
       it = streams_.end();
     }
     if (it == streams_.end()) {
@@ -186,7 +187,7 @@ void RetargetNode::Process(const msgs::SmplFrame& frame, msgs::Publisher& publis
       if (result.status == RetargetStatus::kInvalidInput) {
         EndStream(it->first, stream, frame.end_reason, publisher);  // its end must still go out
       }
-      streams_.erase(it);
+      DropStream(it);
     }
   } catch (const std::exception& e) {  // nothing in a frame may stop the node
     ++health_.counters.dropped;
@@ -234,6 +235,13 @@ void RetargetNode::EndStream(const std::string& id, Stream& stream, const std::s
   logger_->warn("stream \"{}\" ended here at frame {}: {}", id, end.frame, reason);
 }
 
+std::map<std::string, RetargetNode::Stream>::iterator RetargetNode::DropStream(
+    std::map<std::string, Stream>::iterator it) {
+  const auto next = streams_.erase(it);
+  msgs::ReturnFreeMemory();  // the stream's workspace: MuJoCo data, filters, held frames
+  return next;
+}
+
 void RetargetNode::FlushStreams(msgs::Publisher& publisher) {
   for (auto& [id, stream] : streams_) {
     stream.retargeter->Flush(
@@ -251,7 +259,7 @@ void RetargetNode::ExpireStreams(Clock::time_point now, msgs::Publisher& publish
       std::snprintf(reason, sizeof(reason), "producer lost: no frames for %.1f s",
                     config_.stream_timeout_s);
       EndStream(it->first, it->second, reason, publisher);
-      it = streams_.erase(it);
+      it = DropStream(it);
     } else {
       ++it;
     }

@@ -117,6 +117,8 @@ class RetargetNode {
   // published frame was one; the caller drops the stream.
   void EndStream(const std::string& id, Stream& stream, const std::string& reason,
                  msgs::Publisher& publisher);
+  // Drops a stream and gives the memory it freed back to the system; the next stream.
+  std::map<std::string, Stream>::iterator DropStream(std::map<std::string, Stream>::iterator it);
   void CountGap(const std::string& what, uint64_t lost);
 
   const RetargetModel& model_;

@@ -13,6 +13,7 @@
 #include "msgs/clock.h"
 #include "msgs/decode_error.h"
 #include "msgs/loss_tracker.h"
+#include "msgs/runtime/free_memory.h"
 #include "msgs/runtime/heartbeat.h"
 #include "msgs/topics.h"
 #include "sim/motion_file.h"
@@ -406,7 +407,9 @@ class SimNode {
     if (ended_.size() >= kMaxEndedStreams) ended_.erase(ended_.begin());
     ended_[it->first] = why.empty() ? "end of stream" : why;
     health_.counters.extra["streams_ended"] += 1;
-    return streams_.erase(it);
+    const Streams::iterator next = streams_.erase(it);
+    msgs::ReturnFreeMemory();  // the stream's MuJoCo data and histories
+    return next;
   }
 
   static constexpr size_t kMaxEndedStreams = 4096;  // ended stream ids remembered

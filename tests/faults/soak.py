@@ -7,11 +7,16 @@ with SIGKILL now and then, for --duration seconds. Then checks:
   * every accepted stream ended exactly once downstream (one end-of-stream robot frame, one final
     sim report, unless it ended while the sim was down), and every frame of it is accounted for:
     validated by the sim, counted missing, or before the frame where a restarted sim joined it;
-  * no leak: each node process that lived long enough kept its RSS within 5 % of what it had
-    after warming up.
-Prints a JSON summary; exit status 0 when every check holds, 1 otherwise.
+  * no leak: each node process that lived 12 minutes or more held at most 5 % more memory (RSS
+    peak) in its last 5 minutes than in its first 5 after a 2-minute warm-up.
+Prints a JSON summary; exit status 0 when every check holds, 1 otherwise. The run folder keeps
+the launcher's log (launch.log), the sim's reports and rss.csv, every node's resident memory each
+10 s (total and anonymous kB, with the number of streams active).
 
   python3 tests/faults/soak.py --build build [--duration 3600] [--kill-every 300] [--seed 1]
+
+--launch runs another launch file with the same nodes and sockets, e.g. one that starts a node
+under a memory profiler.
 """
 import argparse
 import json
@@ -40,14 +45,19 @@ def command(socket, stream, action, text="", seed=None):
 
 
 def rss_kb(pid):
+    """(resident kB, of it anonymous kB) of a process, or None when it is gone."""
+    fields = {}
     try:
         with open(f"/proc/{pid}/status") as f:
             for line in f:
-                if line.startswith("VmRSS:"):
-                    return int(line.split()[1])
+                key, _, value = line.partition(":")
+                if key in ("VmRSS", "RssAnon"):
+                    fields[key] = int(value.split()[0])
     except OSError:
         return None
-    return None
+    if "VmRSS" not in fields:
+        return None
+    return fields["VmRSS"], fields.get("RssAnon", 0)
 
 
 PROMPTS = ["a person walks forward", "a person turns left", "a person jumps", "a person waves",
@@ -61,6 +71,7 @@ def main():
     parser.add_argument("--kill-every", type=float, default=300,
                         help="mean seconds between kills of a random node")
     parser.add_argument("--model", help="model.yaml (default: the shipped model)")
+    parser.add_argument("--launch", help="launch file (default: the shipped launch/pipeline.yaml)")
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
     rng = random.Random(args.seed)
@@ -68,13 +79,9 @@ def main():
     bins = os.path.join(os.path.abspath(args.build), "nodes")
     run_dir = tempfile.mkdtemp(prefix="kinema_soak_")
     model = args.model or f"{root}/assets/models/default/model.yaml"
-    # The shipped launch file, with restarts allowed for as many kills as the run makes.
-    with open(f"{root}/launch/pipeline.yaml") as f:
-        launch_file = f.read().replace("max_restarts: 3", "max_restarts: 100000")
-    with open(f"{run_dir}/pipeline.yaml", "w") as f:
-        f.write(launch_file)
     log = open(f"{run_dir}/launch.log", "w")
-    launcher = subprocess.Popen([f"{bins}/kinema_launch", f"{run_dir}/pipeline.yaml",
+    launch_file = args.launch or f"{root}/launch/pipeline.yaml"
+    launcher = subprocess.Popen([f"{bins}/kinema_launch", launch_file,
                                  "--set", f"run_dir={run_dir}", "--set", f"model={model}",
                                  "--set", f"assets={root}/assets"],
                                 stdout=log, stderr=subprocess.STDOUT)
@@ -110,6 +117,9 @@ def main():
     end_times = {}    # stream id -> when its end-of-stream robot frame came
     sim_down = []     # [kill time, time the next sim's status came] of each sim kill
     rss = {}          # pid -> [(t, kB)]
+    node_of = {}      # pid -> node name
+    rss_trace = open(f"{run_dir}/rss.csv", "w")  # t_s,node,pid,rss_kb,anon_kb,streams
+    rss_trace.write("t_s,node,pid,rss_kb,anon_kb,streams\n")
     kills = 0
     next_kill = time.monotonic() + rng.expovariate(1 / args.kill_every)
     next_action = time.monotonic() + 5
@@ -141,6 +151,7 @@ def main():
                     if m["node"] == "sim" and sim_down and sim_down[-1][1] is None:
                         sim_down[-1][1] = time.monotonic()
                     pids[m["node"]] = m["pid"]
+                    node_of[m["pid"]] = m["node"]
 
     while time.monotonic() - start < args.duration:
         take(50)
@@ -179,7 +190,10 @@ def main():
             for pid in set(pids.values()):
                 kb = rss_kb(pid)
                 if kb:
-                    rss.setdefault(pid, []).append((now, kb))
+                    rss.setdefault(pid, []).append((now, kb[0]))
+                    rss_trace.write(f"{now - start:.1f},{node_of[pid]},{pid},{kb[0]},{kb[1]},"
+                                    f"{len(active)}\n")
+            rss_trace.flush()
     for stream in sorted(active):
         command(client, stream, "stop")
     drain_until = time.monotonic() + 15
@@ -188,6 +202,7 @@ def main():
     launcher.send_signal(signal.SIGTERM)
     launcher.wait(60)
     log.close()
+    rss_trace.close()
     launch_log = open(f"{run_dir}/launch.log").read()
 
     problems = []
@@ -215,14 +230,21 @@ def main():
         if covered != expected:
             problems.append(f"stream {stream}: {expected} frames from where the sim joined, "
                             f"{covered} validated, rejected or counted missing")
+    # Memory: the most a process held in its last 5 minutes against the most it held in the 5
+    # minutes after a 2-minute warm-up, for each process that lived 12 minutes or more. Peaks,
+    # so that how many streams happened to be playing at one sample does not count.
     leaks = {}
     for pid, samples in rss.items():
-        warm = [kb for t, kb in samples if t - samples[0][0] >= 120]
-        if samples[-1][0] - samples[0][0] >= 600 and len(warm) >= 2:
-            growth = warm[-1] / warm[0] - 1
-            leaks[pid] = round(growth * 100, 1)
-            if growth > 0.05:
-                problems.append(f"pid {pid}: RSS grew {growth * 100:.1f} % after warming up")
+        begin, end = samples[0][0], samples[-1][0]
+        if end - begin < 720:
+            continue
+        first = max(kb for t, kb in samples if 120 <= t - begin < 420)
+        last = max(kb for t, kb in samples if t >= end - 300)
+        growth = last / first - 1
+        leaks[f"{node_of[pid]} {pid}"] = round(growth * 100, 1)
+        if growth > 0.05:
+            problems.append(f"{node_of[pid]} pid {pid}: RSS peak grew {growth * 100:.1f} % "
+                            f"({first} kB -> {last} kB)")
     summary = {"duration_s": args.duration, "streams": len(accepted), "kills": kills,
                "streams_ended_while_sim_down": ended_unseen,
                "rss_growth_percent": leaks, "problems": problems, "run_dir": run_dir}
