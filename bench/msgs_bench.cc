@@ -83,7 +83,7 @@ void BM_DecodeMotionCommandEmbedding768(benchmark::State& state) {
 BENCHMARK(BM_DecodeMotionCommandEmbedding768)->Unit(benchmark::kMicrosecond);
 
 void BM_DecodeCommandReply(benchmark::State& state) {
-  DecodeLoop(state, Encoded(std::vector{msgs::CommandReply{true, "started", "bench-walk"}}),
+  DecodeLoop(state, Encoded(std::vector{msgs::CommandReply{true, "started", "bench-walk", {}}}),
              msgs::DecodeCommandReply);
 }
 BENCHMARK(BM_DecodeCommandReply)->Unit(benchmark::kMicrosecond);

@@ -22,6 +22,8 @@ inline constexpr double kMaxDurationSeconds = 600;    // `max_duration`: seconds
 
 // ---- command_reply ----------------------------------------------------------------------------
 inline constexpr size_t kMaxReasonBytes = 4096;  // `reason`
+// `unknown_words`: entries (each at most kMaxPromptBytes), as many as a prompt can hold.
+inline constexpr size_t kMaxUnknownWords = kMaxPromptBytes / 2;
 
 // ---- requests (motion/command) ----------------------------------------------------------------
 // A request larger than this is answered with a rejection naming both sizes.

@@ -142,6 +142,7 @@ std::string Encode(const CommandReply& reply) {
   w.Bool("accepted", reply.accepted);
   w.String("reason", reply.reason);
   w.String("stream", reply.stream);
+  if (!reply.unknown_words.empty()) w.StringArray("unknown_words", reply.unknown_words);
   return w.Finish();
 }
 
@@ -155,6 +156,9 @@ CommandReply DecodeCommandReply(std::string_view bytes) {
   if (std::string problem = StreamIdProblem(reply.stream);
       !reply.stream.empty() && !problem.empty()) {
     r.Fail("stream", problem);
+  }
+  if (r.Find("unknown_words") != nullptr) {
+    reply.unknown_words = r.StringVector("unknown_words", kMaxUnknownWords, kMaxPromptBytes);
   }
   return reply;
 }

@@ -69,9 +69,12 @@ struct CommandReply {
   bool accepted = false;
   std::string reason;  // why it was rejected (or a note when accepted), <= kMaxReasonBytes
   std::string stream;  // the command's stream id (empty if the command could not be decoded)
+  // The prompt's words that the model's text encoder has no meaning for (lowercase, in order,
+  // each once; at most kMaxUnknownWords of at most kMaxPromptBytes). Absent on the wire: none.
+  std::vector<std::string> unknown_words;
 };
 
-// Wire keys: type v accepted reason stream.
+// Wire keys: type v accepted reason stream [unknown_words].
 std::string Encode(const CommandReply& reply);
 CommandReply DecodeCommandReply(std::string_view bytes);
 

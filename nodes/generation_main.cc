@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
   msgs::AddCommonOptions(app, &common);
   std::string model_path, pacing, random_dir, preset;
   int threads = -1;
-  bool print_config = false, check_model = false;
+  bool print_config = false, check_model = false, vocabulary = false;
   app.add_option("--model", model_path,
                  "model config file (default: node.model, else the shipped default model)");
   app.add_option("--pacing", pacing, "realtime (30 fps) or batch (as fast as generated)")
@@ -53,10 +53,13 @@ int main(int argc, char** argv) {
   app.add_flag("--print-config", print_config, "print the effective configuration and exit");
   app.add_flag("--check-model", check_model,
                "load the model as the node would, print its sizes and text encoder, and exit");
+  app.add_flag("--vocabulary", vocabulary,
+               "print the words the model's text encoder knows (or its table's prompts) and exit");
   app.add_option("--write-random-model", random_dir,
                  "write a small model with random weights to DIR and exit");
   app.footer(
-      "Exit status: 0 after SIGINT/SIGTERM (or a passed --check-model), 1 when the model "
+      "Exit status: 0 after SIGINT/SIGTERM (or a passed --check-model, --vocabulary), 1 when the "
+      "model "
       "or an endpoint cannot be set up, 2 on a bad command line or configuration.");
   return msgs::RunProgram("kinema_generation", app, argc, argv, [&] {
     if (!random_dir.empty()) return WriteRandomModel(random_dir);
@@ -70,6 +73,10 @@ int main(int argc, char** argv) {
     if (config.model.empty()) config.model = KINEMA_DEFAULT_MODEL_CONFIG;
     if (print_config) {
       std::printf("%s\nmodel: %s\n", file.Dump().c_str(), config.model.c_str());
+      return 0;
+    }
+    if (vocabulary) {
+      std::printf("%s", model::DescribeVocabulary(config).c_str());
       return 0;
     }
     const std::shared_ptr<spdlog::logger> log = msgs::MakeLogger("generation", common.log_level);

@@ -4,8 +4,8 @@
 Needs only Debian's python3-zmq and python3-msgpack. The wire format is msgs/README.md: a
 command is one msgpack map {"type": "motion_command", "v": 1, "stream", "action", "text",
 ["seed"], ["max_duration"]} sent on a REQ socket, and its reply one "command_reply" map
-{"accepted", "reason", "stream"}; every published message is two frames, [topic, msgpack map]
-with "type" and "v" (the schema's major version) in it.
+{"accepted", "reason", "stream", ["unknown_words"]}; every published message is two frames,
+[topic, msgpack map] with "type" and "v" (the schema's major version) in it.
 
 As a module:
 
@@ -138,11 +138,16 @@ def decode_message(body, expected_type=None):
 
 
 def _check_reply(reply):
-    """The command_reply dict, its fields checked (accepted bool, reason and stream str)."""
+    """The command_reply dict, its fields checked (accepted bool, reason and stream str,
+    unknown_words a list of str, [] when absent)."""
     for key, kind in (("accepted", bool), ("reason", str), ("stream", str)):
         if not isinstance(reply.get(key), kind):
             raise KinemaDecodeError(f"command_reply.{key}: expected a {kind.__name__}, "
                                     f"found {reply.get(key)!r}")
+    words = reply.setdefault("unknown_words", [])
+    if not isinstance(words, list) or not all(isinstance(w, str) for w in words):
+        raise KinemaDecodeError(f"command_reply.unknown_words: expected a list of str, "
+                                f"found {words!r}")
     return reply
 
 
@@ -150,7 +155,7 @@ class KinemaClient:
     """Sends motion commands to the generation node over a REQ socket (one request at a time).
 
     Each call returns the decoded command_reply as a dict ({"type", "v", "accepted", "reason",
-    "stream"}): a rejected command is a reply with accepted False and the node's reason. No
+    "stream", "unknown_words"}): a rejected command is a reply with accepted False and the node's reason. No
     reply within timeout_s raises KinemaTimeout; the REQ socket is then closed and a new one
     connected, so the next request goes out on a fresh socket and a late reply is dropped.
     Not thread-safe (ZeroMQ sockets are not); close() it, or use it in a `with` block.
@@ -342,6 +347,9 @@ def _send(args):
         return 1
     note = f" ({reply['reason']})" if reply["reason"] else ""
     print(f"{what}: accepted{note}", flush=True)
+    if reply["unknown_words"]:
+        print(f"{_PROGRAM}: warning: the model knows no meaning for: "
+              f"{', '.join(reply['unknown_words'])}", file=sys.stderr)
     return 0
 
 

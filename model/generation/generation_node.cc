@@ -5,6 +5,7 @@
 
 #include "msgs/runtime/heartbeat.h"
 #include "msgs/smpl_frame.h"
+#include "msgs/strings.h"
 #include "msgs/transport.h"
 
 namespace kinema::model {
@@ -21,8 +22,9 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   config.CheckKnownKeys("node", {"model", "preset", "threads", "pub_endpoint", "command_endpoint",
                                  "allow_remote", "send_hwm", "heartbeat_period_s"});
   config.CheckKnownKeys(
-      "generation", {"pacing", "buffer_frames", "publish_lead_frames", "max_streams", "max_batch",
-                     "default_duration_s", "on_motion_end", "idle_prompt", "capacity_margin"});
+      "generation",
+      {"pacing", "buffer_frames", "publish_lead_frames", "max_streams", "max_batch",
+       "default_duration_s", "on_motion_end", "idle_prompt", "capacity_margin", "unknown_prompts"});
   c.model = config.GetString("node.model", c.model);
   c.preset = config.GetString("node.preset", c.preset);
   c.threads = static_cast<int>(config.GetInt("node.threads", c.threads));
@@ -56,6 +58,12 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
   g.max_batch = static_cast<int>(config.GetInt("generation.max_batch", g.max_batch));
   g.default_duration_s = config.GetDouble("generation.default_duration_s", g.default_duration_s);
   g.idle_prompt = config.GetString("generation.idle_prompt", g.idle_prompt);
+  const std::string unknown_prompts = config.GetString("generation.unknown_prompts", "reject");
+  if (unknown_prompts != "reject" && unknown_prompts != "accept") {
+    throw msgs::ConfigError(source + ": generation.unknown_prompts: expected reject or accept, " +
+                            "found \"" + unknown_prompts + "\"");
+  }
+  g.accept_unknown_prompts = unknown_prompts == "accept";
   g.capacity_margin = config.GetDouble("generation.capacity_margin", g.capacity_margin);
   if (!(g.capacity_margin > 0 && g.capacity_margin <= 1)) {
     throw msgs::ConfigError(source + ": generation.capacity_margin must be in (0, 1], found " +
@@ -132,6 +140,10 @@ class GenerationNode {
           const msgs::CommandReply reply = service_.HandleCommand(request);
           if (reply.accepted) {
             node_.log->info("stream '{}': {}", reply.stream, reply.reason);
+            if (!reply.unknown_words.empty()) {
+              node_.log->warn("stream '{}': the model knows no meaning for: {}", reply.stream,
+                              msgs::Join(reply.unknown_words, ", "));
+            }
           } else {
             node_.log->warn("command rejected (stream '{}'): {}", reply.stream, reply.reason);
           }
@@ -141,7 +153,7 @@ class GenerationNode {
           // A request the service never saw: too large, not one frame, or an internal error.
           node_.log->warn("request rejected: {}", reason);
           last_request_error_ = reason;
-          return msgs::Encode(msgs::CommandReply{false, reason, ""});
+          return msgs::Encode(msgs::CommandReply{false, reason, "", {}});
         });
     if (outcome == msgs::ServeOutcome::kFailed) ++requests_failed_;
   }
@@ -173,7 +185,8 @@ class GenerationNode {
                         {"requests_oversized", oversized},
                         {"requests_malformed", malformed},
                         {"capacity", c.capacity},
-                        {"streams_refused_capacity", c.streams_refused_capacity}};
+                        {"streams_refused_capacity", c.streams_refused_capacity},
+                        {"prompts_with_unknown_words", c.prompts_with_unknown_words}};
     h.last_errors = service_.errors();
     if (!last_request_error_.empty()) h.last_errors["request"] = last_request_error_;
     const bool degraded = c.underruns > underruns_ || c.streams_failed > failures_;

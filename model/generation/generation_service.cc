@@ -9,6 +9,7 @@
 #include "model/motion/smpl_frame_conversion.h"
 #include "msgs/clock.h"
 #include "msgs/decode_error.h"
+#include "msgs/strings.h"
 
 namespace kinema::model {
 namespace {
@@ -16,7 +17,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 msgs::CommandReply Reject(const std::string& stream, const std::string& reason) {
-  return {false, reason, stream};
+  return {false, reason, stream, {}};
 }
 
 int64_t MonoNs(Clock::time_point t) {
@@ -157,11 +158,24 @@ int64_t LatentLimit(const msgs::MotionCommand& command, const GenerationSettings
                       : 0;
 }
 
+// The refusal of a prompt with no word the encoder knows, or "" when it has one (or the settings
+// accept such prompts).
+std::string UnknownPromptRefusal(const PromptWords& words, const GenerationSettings& settings) {
+  if (words.any_known || settings.accept_unknown_prompts) return "";
+  // (A prompt is at most kMaxPromptBytes, so its words fit in the reason.)
+  return std::string("no word the model knows in the prompt") +
+         (words.unknown.empty() ? ": it names no motion"
+                                : " (unknown: " + msgs::Join(words.unknown) + ")") +
+         "; kinema_generation --vocabulary lists the words it knows";
+}
+
 // Everything about a start's or an append's prompt that the model decides, checked without the
-// lock: the embedding or the text's encoding, the sampler, steps and duration (the wire's limits
-// are checked before). Fills `change`; returns why the command is refused, or "" when it is not.
+// lock: the embedding or the text's encoding and its words, the sampler, steps and duration (the
+// wire's limits are checked before). Fills `change` and `unknown_words`; returns why the command
+// is refused, or "" when it is not.
 std::string PreparePrompt(const msgs::MotionCommand& command, const GenerationSettings& settings,
-                          const State& s, PromptChange* change) {
+                          const State& s, PromptChange* change,
+                          std::vector<std::string>* unknown_words) {
   const ModelConfig& model = s.generator.config();
   if (command.embedding) {
     if (static_cast<int>(command.embedding->size()) != model.transformer.text_dim) {
@@ -174,6 +188,12 @@ std::string PreparePrompt(const msgs::MotionCommand& command, const GenerationSe
       change->feature = s.text_encoder.Encode(command.text);
     } catch (const std::exception& e) {
       return e.what();
+    }
+    PromptWords words = s.text_encoder.Words(command.text);
+    if (words.unknown.size() > msgs::kMaxUnknownWords) words.unknown.resize(msgs::kMaxUnknownWords);
+    *unknown_words = words.unknown;
+    if (std::string refusal = UnknownPromptRefusal(words, settings); !refusal.empty()) {
+      return refusal;
     }
   }
   if (command.sampling_steps &&
@@ -229,7 +249,7 @@ msgs::CommandReply StartStream(State& s, const GenerationSettings& settings,
   ++s.counters.streams_started;
   ++s.counters.commands_accepted;
   s.work.notify_all();
-  return {true, note, id};
+  return {true, note, id, {}};
 }
 
 // Queues the next prompt of a running stream. Mutex held.
@@ -249,7 +269,7 @@ msgs::CommandReply AppendPrompt(State& s, const msgs::MotionCommand& command, Pr
   slot.changes.push_back(std::move(change));
   ++s.counters.commands_accepted;
   s.work.notify_all();
-  return {true, "appended", id};
+  return {true, "appended", id, {}};
 }
 
 // Makes the stream's next published frame its last. Mutex held.
@@ -259,13 +279,14 @@ msgs::CommandReply StopStream(State& s, const std::string& id) {
   if (it->second->stop_requested) return Refuse(s, id, "the stream is already stopping");
   it->second->stop_requested = true;
   ++s.counters.commands_accepted;
-  return {true, "stopping", id};
+  return {true, "stopping", id, {}};
 }
 
 }  // namespace
 
 msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& command) {
   PromptChange change;
+  std::vector<std::string> unknown_words;
   std::string refusal;
   try {
     msgs::CheckMotionCommand(command);  // the wire's rules, for a command built in code
@@ -273,23 +294,26 @@ msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& c
     refusal = e.what();
   }
   if (refusal.empty() && command.action != msgs::CommandAction::kStop) {
-    refusal = PreparePrompt(command, settings_, *state_, &change);
+    refusal = PreparePrompt(command, settings_, *state_, &change, &unknown_words);
   }
   if (refusal.empty() && command.action != msgs::CommandAction::kStart &&
       (command.guidance_scale || command.seed)) {
     refusal = "guidance_scale and seed are set per stream, at start";
   }
   std::lock_guard<std::mutex> lock(state_->mutex);
-  if (!refusal.empty()) return Refuse(*state_, command.stream, refusal);
-  switch (command.action) {
-    case msgs::CommandAction::kStart:
-      return StartStream(*state_, settings_, command, std::move(change));
-    case msgs::CommandAction::kAppend:
-      return AppendPrompt(*state_, command, std::move(change));
-    case msgs::CommandAction::kStop:
-      return StopStream(*state_, command.stream);
+  msgs::CommandReply reply;
+  if (!refusal.empty()) {
+    reply = Refuse(*state_, command.stream, refusal);
+  } else if (command.action == msgs::CommandAction::kStart) {
+    reply = StartStream(*state_, settings_, command, std::move(change));
+  } else if (command.action == msgs::CommandAction::kAppend) {
+    reply = AppendPrompt(*state_, command, std::move(change));
+  } else {
+    reply = StopStream(*state_, command.stream);
   }
-  return Refuse(*state_, command.stream, "unknown action");
+  if (!unknown_words.empty()) ++state_->counters.prompts_with_unknown_words;
+  reply.unknown_words = std::move(unknown_words);
+  return reply;
 }
 
 namespace {

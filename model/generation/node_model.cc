@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -103,6 +104,14 @@ std::string CheckNodeModel(const GenerationNodeConfig& config) {
   settings.pacing = Pacing::kBatch;
   const GenerationService service(*streamer, streamer->text_encoder(), settings);
   return report + "ok: the generation node can serve this model\n";
+}
+
+std::string DescribeVocabulary(const GenerationNodeConfig& config) {
+  const ModelBundle bundle = LoadNodeModel(config);
+  std::ostringstream out;
+  out << "model: " << bundle.config.name << " (" << config.model << ")\n";
+  MakeTextEncoder(bundle.text_encoder)->PrintVocabulary(out);
+  return out.str();
 }
 
 }  // namespace kinema::model

@@ -22,4 +22,9 @@ ModelBundle LoadNodeModel(const GenerationNodeConfig& config);
 // loading throws.
 std::string CheckNodeModel(const GenerationNodeConfig& config);
 
+// What the model's text encoder understands (TextEncoder::PrintVocabulary: the default model's
+// words and synonyms, or a table's prompts), read without loading the weights. Throws what
+// loading the config or the encoder throws.
+std::string DescribeVocabulary(const GenerationNodeConfig& config);
+
 }  // namespace kinema::model

@@ -1,5 +1,6 @@
 #include "model/text/hashing_text_encoder.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
@@ -7,6 +8,19 @@
 
 namespace kinema::model {
 namespace {
+
+// Words on indented lines of at most 100 characters.
+void PrintWords(const std::set<std::string>& words, std::ostream& out) {
+  std::string line = " ";
+  for (const std::string& word : words) {
+    if (line.size() + 1 + word.size() > 100) {
+      out << line << "\n";
+      line = " ";
+    }
+    line += " " + word;
+  }
+  if (line.size() > 1) out << line << "\n";
+}
 
 constexpr char kFormat[] = "kinema-hashing-text-encoder";
 constexpr int kVersion = 2;  // 2 added the optional lexicon ("synonyms", "forms")
@@ -46,6 +60,10 @@ void HashingTextEncoderConfig::Validate() const {
     if (it == forms.end() || it->second.count("*") == 0) {
       fail("synonym \"" + from + "\" -> \"" + to + "\": no \"*\" form of \"" + to + "\" in forms");
     }
+    if (!vocabulary.empty() && vocabulary.count(it->second.at("*")) == 0) {
+      fail("synonym \"" + from + "\" -> \"" + to + "\": \"" + it->second.at("*") +
+           "\" is not in the vocabulary");
+    }
   }
 }
 
@@ -63,6 +81,7 @@ HashingTextEncoderConfig DefaultHashingTextEncoderConfig() {
 HashingTextEncoder::HashingTextEncoder(HashingTextEncoderConfig config)
     : config_(std::move(config)) {
   config_.Validate();
+  for (const std::string& word : config_.vocabulary) known_stems_.insert(Stem(word));
 }
 
 std::shared_ptr<const HashingTextEncoder> HashingTextEncoder::Load(const std::string& path) {
@@ -97,6 +116,9 @@ std::shared_ptr<const HashingTextEncoder> HashingTextEncoder::Load(const std::st
       config.forms =
           json.at("forms").get<std::map<std::string, std::map<std::string, std::string>>>();
     }
+    if (json.contains("vocabulary")) {
+      config.vocabulary = json.at("vocabulary").get<std::set<std::string>>();
+    }
   } catch (const nlohmann::json::exception& e) {
     throw TextEncoderError(path + ": not a valid hashing text encoder file: " + e.what());
   }
@@ -123,7 +145,8 @@ void HashingTextEncoder::Save(const std::string& path) const {
                                {"ngram_max", config_.ngram_max},
                                {"stop_words", config_.stop_words},
                                {"synonyms", config_.synonyms},
-                               {"forms", config_.forms}};
+                               {"forms", config_.forms},
+                               {"vocabulary", config_.vocabulary}};
   std::ofstream out(path, std::ios::trunc);
   out << json.dump(2) << "\n";
   if (!out.flush()) throw TextEncoderError(path + ": cannot write the hashing text encoder file");
@@ -134,11 +157,11 @@ std::string HashingTextEncoder::name() const {
          std::to_string(config_.seed) + (source_.empty() ? "" : ", " + source_) + ")";
 }
 
-std::vector<std::string> HashingTextEncoder::ContentWords(const std::string& text) const {
+std::vector<std::string> HashingTextEncoder::Tokens(const std::string& text) const {
   std::vector<std::string> words;
   std::string word;
   const auto flush = [&] {
-    if (!word.empty() && config_.stop_words.count(word) == 0) words.push_back(Substitute(word));
+    if (!word.empty() && config_.stop_words.count(word) == 0) words.push_back(word);
     word.clear();
   };
   for (char c : text) {
@@ -151,6 +174,74 @@ std::vector<std::string> HashingTextEncoder::ContentWords(const std::string& tex
   }
   flush();
   return words;
+}
+
+std::vector<std::string> HashingTextEncoder::ContentWords(const std::string& text) const {
+  std::vector<std::string> words = Tokens(text);
+  for (std::string& word : words) word = Substitute(word);
+  return words;
+}
+
+PromptWords HashingTextEncoder::Words(const std::string& text) const {
+  PromptWords words;
+  words.any_known = false;
+  const auto unknown = [&](const std::string& word) {
+    if (std::find(words.unknown.begin(), words.unknown.end(), word) == words.unknown.end()) {
+      words.unknown.push_back(word);
+    }
+  };
+  // Words here are runs of ASCII letters and digits and of non-ASCII bytes: Encode keeps only
+  // the ASCII parts, so a word with non-ASCII letters ("fünf", any non-Latin script) has no
+  // meaning of its own.
+  std::string word;
+  bool ascii = true;
+  const auto flush = [&] {
+    if (word.empty()) return;
+    if (!ascii) {
+      unknown(word);
+    } else if (config_.stop_words.count(word) == 0) {
+      if (known_stems_.empty() || known_stems_.count(Stem(Substitute(word))) > 0) {
+        words.any_known = true;
+      } else {
+        unknown(word);
+      }
+    }
+    word.clear();
+    ascii = true;
+  };
+  for (char c : text) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (u >= 128) {
+      word.push_back(c);
+      ascii = false;
+    } else if (std::isalnum(u)) {
+      word.push_back(static_cast<char>(std::tolower(u)));
+    } else {
+      flush();
+    }
+  }
+  flush();
+  return words;
+}
+
+void HashingTextEncoder::PrintVocabulary(std::ostream& out) const {
+  out << name() << "\n";
+  if (config_.vocabulary.empty()) {
+    out << "Its file records no vocabulary: every word counts as known (a word the training "
+           "captions did not use has only its character n-grams).\n";
+  } else {
+    out << config_.vocabulary.size()
+        << " words of the training captions (each also with its other endings: walk, walks, "
+           "walked, walking):\n";
+    PrintWords(config_.vocabulary, out);
+  }
+  out << config_.synonyms.size()
+      << " synonyms (the stem of a word -> the training word it is read as):\n";
+  for (const auto& [stem, target] : config_.synonyms) {
+    out << "  " << stem << " -> " << config_.forms.at(target).at("*") << "\n";
+  }
+  out << config_.stop_words.size() << " words left out as naming no motion:\n";
+  PrintWords(config_.stop_words, out);
 }
 
 void HashingTextEncoder::AddHashed(const std::string& item, float weight,

@@ -29,7 +29,7 @@
 // stems are never keys), so a lexicon can be added to a trained model.
 //
 // Its parameters are a small JSON file (format "kinema-hashing-text-encoder", version 2; version
-// 1 files, without a lexicon, still load). Immutable, thread-safe.
+// 1 files, without a lexicon, still load; "vocabulary" is optional). Immutable, thread-safe.
 #pragma once
 
 #include <cstdint>
@@ -58,6 +58,10 @@ struct HashingTextEncoderConfig {
   // words by ending ("", "s", "ed", "ing"; "*": the most frequent one).
   std::map<std::string, std::string> synonyms;
   std::map<std::string, std::map<std::string, std::string>> forms;
+  // The training captions' content words: with their other endings and the synonyms that map
+  // to them, the words the model has a meaning for. Empty: not recorded (files before it), every
+  // word counts as known.
+  std::set<std::string> vocabulary;
 
   // Throws TextEncoderError for a non-positive dim or hashes, negative weights, bad n-grams, or
   // a synonym whose target stem has no "*" form.
@@ -84,6 +88,13 @@ class HashingTextEncoder final : public TextEncoder {
   // The content words of `text` as Encode sees them (lowercased, stop words removed, lexicon
   // synonyms replaced).
   std::vector<std::string> ContentWords(const std::string& text) const;
+  // A content word is known when its stem, after the lexicon's replacement, is the stem of a
+  // vocabulary word; an encoder without a vocabulary cannot tell and knows every word. A word
+  // with non-ASCII letters is always unknown (Encode sees only its ASCII letters).
+  PromptWords Words(const std::string& text) const override;
+  // The vocabulary, then the lexicon's synonyms (a stem -> the training word it is read as) and
+  // the stop words.
+  void PrintVocabulary(std::ostream& out) const override;
   // `word` without an English inflection: -ing, -ed, -es, -s, then a final e or a doubled final
   // consonant ("waving" -> "wav", "waves" -> "wav", "spinning" -> "spin").
   static std::string Stem(const std::string& word);
@@ -92,13 +103,16 @@ class HashingTextEncoder final : public TextEncoder {
   const HashingTextEncoderConfig& config() const { return config_; }
 
  private:
+  // The words of `text`, lowercased, stop words removed: runs of ASCII letters and digits.
+  std::vector<std::string> Tokens(const std::string& text) const;
   // `word`, or its lexicon replacement.
   std::string Substitute(const std::string& word) const;
   // Adds weight * h(item) to `feature`.
   void AddHashed(const std::string& item, float weight, std::vector<float>* feature) const;
 
   HashingTextEncoderConfig config_;
-  std::string source_;  // the file it was loaded from, if any
+  std::set<std::string> known_stems_;  // of the vocabulary
+  std::string source_;                 // the file it was loaded from, if any
 };
 
 }  // namespace kinema::model

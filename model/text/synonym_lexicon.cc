@@ -202,6 +202,7 @@ SynonymLexicon BuildSynonymLexicon(const std::vector<std::string>& training_capt
   for (const auto& [w, n] : vocabulary.word_count) {
     lexicon.found_in_wordnet += search.SearchWord(w) ? 1 : 0;
   }
+  for (const auto& [word, n] : vocabulary.word_count) lexicon.vocabulary.insert(word);
   for (const auto& [key, c] : search.candidates()) {
     lexicon.synonyms[key] = c.target;
     for (const auto& [ending, form] : vocabulary.best_form.at(c.target)) {

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <map>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -34,7 +35,8 @@ class LexiconError : public std::runtime_error {
 struct SynonymLexicon {
   std::map<std::string, std::string> synonyms;                      // unknown stem -> training stem
   std::map<std::string, std::map<std::string, std::string>> forms;  // HashingTextEncoderConfig's
-  size_t training_words = 0;  // distinct content words of the training captions
+  std::set<std::string> vocabulary;  // HashingTextEncoderConfig's: the training words
+  size_t training_words = 0;         // distinct content words of the training captions
   size_t training_stems = 0;
   size_t found_in_wordnet = 0;  // training words with at least one WordNet sense
 };

@@ -105,6 +105,13 @@ std::vector<float> EmbeddingTable::Encode(const std::string& text) const {
   return it->second;
 }
 
+PromptWords TextEncoder::Words(const std::string&) const { return {}; }
+
+void EmbeddingTable::PrintVocabulary(std::ostream& out) const {
+  out << name() << ": these prompts, each matched exactly (byte for byte)\n";
+  for (const auto& [prompt, feature] : table_) out << "  " << prompt << "\n";
+}
+
 std::shared_ptr<const TextEncoder> MakeTextEncoder(const TextEncoderConfig& config) {
   if (config.kind == "table") {
     if (config.path.empty())

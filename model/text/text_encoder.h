@@ -16,6 +16,7 @@
 
 #include <map>
 #include <memory>
+#include <ostream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -30,6 +31,16 @@ class TextEncoderError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What an encoder makes of a prompt's words.
+struct PromptWords {
+  // Whether some word of the prompt means something to the encoder. False for a prompt of only
+  // unknown words and for one with no content word at all ("a person"): its feature would say
+  // nothing about a motion.
+  bool any_known = true;
+  // The content words the encoder has no meaning for, lowercase, in order, each once.
+  std::vector<std::string> unknown;
+};
+
 class TextEncoder {
  public:
   virtual ~TextEncoder() = default;
@@ -37,6 +48,11 @@ class TextEncoder {
   virtual std::string name() const = 0;  // for logs, e.g. "sentence-t5-xxl table (12 prompts)"
   // The feature of `text`, [dim()]. Thread-safe. Throws TextEncoderError.
   virtual std::vector<float> Encode(const std::string& text) const = 0;
+  // Which of the prompt's words the encoder knows. This default, for an encoder that takes any
+  // text as meant (a table: a prompt is in it or cannot be encoded at all), knows them all.
+  virtual PromptWords Words(const std::string& text) const;
+  // What the encoder understands, for people: its words, or the prompts of a table.
+  virtual void PrintVocabulary(std::ostream& out) const = 0;
 };
 
 // Precomputed embeddings. Prompts are matched exactly (byte for byte).
@@ -55,6 +71,7 @@ class EmbeddingTable final : public TextEncoder {
   std::string name() const override;
   // Throws TextEncoderError naming the prompt if the table has no entry for it.
   std::vector<float> Encode(const std::string& text) const override;
+  void PrintVocabulary(std::ostream& out) const override;  // the prompts, one per line
   size_t size() const { return table_.size(); }
 
  private:

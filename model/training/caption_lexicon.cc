@@ -39,6 +39,7 @@ std::string AddCaptionLexicon(const CaptionLexiconOptions& o) {
   HashingTextEncoderConfig config = encoder->config();
   config.synonyms = words.synonyms;
   config.forms = words.forms;
+  config.vocabulary = words.vocabulary;
   const std::string out = o.out.empty() ? o.encoder : o.out;
   HashingTextEncoder(config).Save(out);
   char line[512];

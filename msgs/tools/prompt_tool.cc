@@ -66,6 +66,10 @@ Outcome Send(CommandClient& client, const PromptOptions& options, const MotionCo
   out << Describe(command) << ": accepted";
   if (!reply.reason.empty()) out << " (" << reply.reason << ")";
   out << std::endl;
+  if (!reply.unknown_words.empty()) {
+    err << "kinema_prompt: warning: the model knows no meaning for: " << Join(reply.unknown_words)
+        << " (kinema_generation --vocabulary lists the words it knows)\n";
+  }
   return Outcome::kAccepted;
 }
 

@@ -41,6 +41,7 @@ MotionCommand MakePromptCommand(const PromptOptions& options, CommandAction acti
 
 // Sends one command and prints the reply, e.g.
 //   start "a person walks forward" on stream "demo": accepted (started)
+//   kinema_prompt: warning: the model knows no meaning for: briskly (kinema_generation ...)
 //   kinema_prompt: append on stream "demo" rejected: no stream 'demo' is running ...
 //   kinema_prompt: no reply from ipc:///tmp/kinema/generation.cmd within 5 s (is ...)
 int RunPrompt(zmq::context_t& context, const PromptOptions& options, CommandAction action,

@@ -369,7 +369,7 @@ TEST(SdkTest, PythonCommandsAreTheBytesMsgsEncodes) {
 
 // A reply decodes to the dict of its fields; a newer version is refused, naming both versions.
 TEST(SdkTest, PythonDecodesRepliesAndRefusesNewerVersions) {
-  const msgs::CommandReply reply{false, "the text has 5000 bytes", "demo"};
+  const msgs::CommandReply reply{false, "the text has 5000 bytes", "demo", {}};
   const Finished python = RunPython(
       "r = k.decode_message(bytes.fromhex(sys.argv[1]), 'command_reply')\n"
       "print(r['type'], r['v'], r['accepted'], r['reason'], r['stream'], sep='|')\n"
@@ -402,10 +402,10 @@ TEST(SdkTest, PythonClientRecoversFromATimeout) {
   const auto answer = [&](std::string_view bytes) {
     const msgs::MotionCommand command = msgs::DecodeMotionCommand(bytes);
     if (served++ == 0) std::this_thread::sleep_for(1s);  // later than the client waits
-    return msgs::Encode(msgs::CommandReply{true, "got " + command.text, command.stream});
+    return msgs::Encode(msgs::CommandReply{true, "got " + command.text, command.stream, {}});
   };
   const auto error = [](const std::string& what) {
-    return msgs::Encode(msgs::CommandReply{false, what, ""});
+    return msgs::Encode(msgs::CommandReply{false, what, "", {}});
   };
   for (const auto deadline = Clock::now() + 30s; served < 2 && Clock::now() < deadline;) {
     server.ServeOne(50ms, answer, error);

@@ -443,21 +443,23 @@ std::vector<Case> Corpus() {
   const std::string words = Repeat("walk ", 204) + "walk";  // 1024 bytes
   c.push_back(
       {"text of exactly 1024 bytes", one(With(Start(), "text", S(words))), O::kAccepted, ""});
-  std::string kana = Repeat("\xe6\xad\xa9", 341) + "a";  // 1024 bytes of 3-byte characters
+  // 1024 bytes: 339 3-byte characters, then " walks!".
+  std::string kana = Repeat("\xe6\xad\xa9", 339) + " walks!";
   c.push_back({"text of exactly 1024 bytes of kana", one(With(Start(), "text", S(kana))),
                O::kAccepted, ""});
+  // Well-formed, but the default model knows no word of them: refused by the model, not the wire.
   c.push_back({"text in Japanese",
                one(With(Start(), "text", S("\xe4\xba\xba\xe3\x81\x8c\xe6\xad\xa9\xe3\x81\x8f"))),
-               O::kAccepted, ""});
+               O::kRefused, "no word the model knows in the prompt (unknown: "});
   c.push_back({"text in Russian",
                one(With(Start(), "text",
                         S("\xd1\x87\xd0\xb5\xd0\xbb\xd0\xbe\xd0\xb2\xd0\xb5\xd0\xba "
                           "\xd0\xb8\xd0\xb4\xd1\x91\xd1\x82"))),
-               O::kAccepted, ""});
+               O::kRefused, "no word the model knows in the prompt (unknown: "});
   c.push_back(
       {"text in Arabic",
        one(With(Start(), "text", S("\xd8\xb4\xd8\xae\xd8\xb5 \xd9\x8a\xd9\x85\xd8\xb4\xd9\x8a"))),
-       O::kAccepted, ""});
+       O::kRefused, "no word the model knows in the prompt (unknown: "});
   c.push_back({"text in Greek with a combining mark",
                one(With(Start(), "text", S("\xce\xb1\xcc\x81 walks"))), O::kAccepted, ""});
   c.push_back({"text with emoji", one(With(Start(), "text", S("a person walks \xf0\x9f\x9a\xb6"))),

@@ -238,14 +238,15 @@ void AddMotionCommands(std::vector<Seed>& seeds) {
 
 void AddCommandReplies(std::vector<Seed>& seeds) {
   const char* t = CommandReply::kType;
-  seeds.push_back({t, "accepted", Encode(CommandReply{true, "", "demo-walk"}), true});
+  seeds.push_back({t, "accepted", Encode(CommandReply{true, "", "demo-walk", {}}), true});
   seeds.push_back(
       {t, "rejected",
-       Encode(CommandReply{false, "motion_command.steps: expected 1 to 1000, found 0", "demo"}),
+       Encode(CommandReply{false, "motion_command.steps: expected 1 to 1000, found 0", "demo", {}}),
        true});
   seeds.push_back({t, "undecodable_command",
-                   Encode(CommandReply{false, "motion_command: empty message", ""}), true});
-  seeds.push_back({t, "future_version", FutureVersion(Encode(CommandReply{true, "", "s"})), false});
+                   Encode(CommandReply{false, "motion_command: empty message", "", {}}), true});
+  seeds.push_back(
+      {t, "future_version", FutureVersion(Encode(CommandReply{true, "", "s", {}})), false});
 }
 
 void AddRobotDescriptions(std::vector<Seed>& seeds) {

@@ -179,11 +179,18 @@ TEST(MessagesTest, MotionCommandAndReplyRoundTrip) {
   EXPECT_FALSE(stop_back.embedding.has_value());
   EXPECT_FALSE(stop_back.seed.has_value());
 
-  const CommandReply reply{false, "unknown stream \"x\"", "x"};
+  const CommandReply reply{false, "unknown stream \"x\"", "x", {}};
   const CommandReply reply_back = DecodeCommandReply(Encode(reply));
   EXPECT_EQ(reply_back.accepted, false);
   EXPECT_EQ(reply_back.reason, reply.reason);
   EXPECT_EQ(reply_back.stream, "x");
+  EXPECT_TRUE(reply_back.unknown_words.empty());
+
+  CommandReply words{true, "started", "x", {}};
+  words.unknown_words = {"salsa", "dances"};
+  EXPECT_EQ(DecodeCommandReply(Encode(words)).unknown_words, words.unknown_words);
+  words.unknown_words.assign(kMaxUnknownWords + 1, "w");
+  EXPECT_THROW(DecodeCommandReply(Encode(words)), DecodeError);
 }
 
 TEST(MessagesTest, RobotMessagesRoundTrip) {
@@ -538,10 +545,10 @@ TEST(MessagesTest, StreamIdsAreFileNamesOfAtMost64Bytes) {
     }
   }
   // A command_reply names the command's stream, or none when the command did not decode.
-  EXPECT_NO_THROW(DecodeCommandReply(Encode(CommandReply{false, "malformed", ""})));
+  EXPECT_NO_THROW(DecodeCommandReply(Encode(CommandReply{false, "malformed", "", {}})));
   ExpectDecodeError(
       [] {
-        DecodeCommandReply(Encode(CommandReply{false, "no", "a b"}));
+        DecodeCommandReply(Encode(CommandReply{false, "no", "a b", {}}));
       },
       "command_reply.stream", "not allowed in a stream id");
   EXPECT_EQ(StreamIdProblem(std::string(kMaxStreamIdBytes, 'a')), "");
@@ -630,7 +637,7 @@ TEST(MessagesTest, EveryStringOfEveryMessageIsUtf8) {
       "robot_description.joints[1]", "a UTF-16 surrogate");
   ExpectDecodeError(
       [&] {
-        DecodeCommandReply(Encode(CommandReply{false, "\xc0\x80", "x"}));
+        DecodeCommandReply(Encode(CommandReply{false, "\xc0\x80", "x", {}}));
       },
       "command_reply.reason", "overlong");
   ExpectDecodeError(
@@ -799,6 +806,7 @@ const std::map<std::string, double>& LimitConstants() {
       {"kMaxGuidanceScale", kMaxGuidanceScale},
       {"kMaxDurationSeconds", kMaxDurationSeconds},
       {"kMaxReasonBytes", kMaxReasonBytes},
+      {"kMaxUnknownWords", kMaxUnknownWords},
       {"kMaxRequestBytes", kMaxRequestBytes},
       {"kMaxRequestFrameBytes", kMaxRequestFrameBytes},
       {"kMaxNameBytes", kMaxNameBytes},
@@ -871,7 +879,7 @@ const std::vector<std::pair<std::string, std::function<void(std::string_view)>>>
       new std::vector<std::pair<std::string, std::function<void(std::string_view)>>>{
           {Encode(SampleFrame()), [](std::string_view b) { DecodeSmplFrame(b); }},
           {Encode(SampleCommand()), [](std::string_view b) { DecodeMotionCommand(b); }},
-          {Encode(CommandReply{true, "ok", "demo"}),
+          {Encode(CommandReply{true, "ok", "demo", {}}),
            [](std::string_view b) { DecodeCommandReply(b); }},
           {Encode(SampleDescription()), [](std::string_view b) { DecodeRobotDescription(b); }},
           {Encode(SampleRobotFrame()), [](std::string_view b) { DecodeRobotFrame(b); }},

@@ -72,7 +72,7 @@ TEST(PythonClientTest, ReadmeClientDecodesEveryTopic) {
   pub.Publish("sim/report", Encode(report));
   pub.Publish("sim/status", Encode(status));
   pub.Publish("x/command", Encode(command));
-  pub.Publish("x/reply", Encode(CommandReply{true, "", "py"}));
+  pub.Publish("x/reply", Encode(CommandReply{true, "", "py", {}}));
 
   ASSERT_EQ(client.Wait(std::chrono::seconds(20)), 0) << client.stderr_text();
   const std::string out = client.stdout_text();

@@ -86,7 +86,7 @@ TEST(TransportTest, EveryMessageTypeCrossesIpc) {
       {"robot/description", Encode(d)},
       {"robot/frame", Encode(rf)},
       {"x/command", Encode(c)},
-      {"x/reply", Encode(CommandReply{true, "", "s"})},
+      {"x/reply", Encode(CommandReply{true, "", "s", {}})},
       {"n/status", Encode(s)},
       {"sim/report", Encode(report)}};
   for (const auto& [topic, body] : sent) ASSERT_TRUE(pub.Publish(topic, body));
@@ -306,14 +306,14 @@ TEST(TransportTest, CommandServerAnswersEveryRequestAndSurvivesGarbage) {
           [&](std::string_view request) {
             try {
               const MotionCommand c = DecodeMotionCommand(request);
-              return Encode(CommandReply{true, "", c.stream});
+              return Encode(CommandReply{true, "", c.stream, {}});
             } catch (const DecodeError& e) {
               ++decode_errors;
-              return Encode(CommandReply{false, e.what(), ""});
+              return Encode(CommandReply{false, e.what(), "", {}});
             }
           },
           [](const std::string& what) {
-            return Encode(CommandReply{false, what, ""});
+            return Encode(CommandReply{false, what, "", {}});
           });
     }
   });

@@ -287,6 +287,25 @@ TEST_F(GenerationNodeTest, BadSetupIsAClearErrorAndExitStatus) {
     EXPECT_EQ(node->Wait(20s), 1);
     EXPECT_NE(node->stderr_text().find("idle prompt"), std::string::npos) << node->stderr_text();
   }
+  {
+    auto node = StartNode({"--set", "generation.unknown_prompts=maybe"});
+    EXPECT_EQ(node->Wait(20s), 2);
+    EXPECT_NE(node->stderr_text().find("generation.unknown_prompts: expected reject or accept, "
+                                       "found \"maybe\""),
+              std::string::npos)
+        << node->stderr_text();
+  }
+}
+
+TEST(GenerationVocabularyTest, TheShippedModelPrintsItsWordsSynonymsAndStopWords) {
+  testing::ChildProcess node({KINEMA_GENERATION_BIN, "--vocabulary"});
+  ASSERT_EQ(node.Wait(60s), 0) << node.stderr_text();
+  const std::string& out = node.stdout_text();
+  EXPECT_NE(out.find("words of the training captions"), std::string::npos) << out;
+  EXPECT_NE(out.find(" walks "), std::string::npos) << out;
+  EXPECT_NE(out.find("synonyms"), std::string::npos) << out;
+  EXPECT_NE(out.find("  leap -> jumps\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("words left out as naming no motion"), std::string::npos) << out;
 }
 
 }  // namespace

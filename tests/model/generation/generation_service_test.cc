@@ -19,6 +19,7 @@
 #include "model/motion/motion_codec.h"
 #include "model/motion/smpl_frame_conversion.h"
 #include "model/random_model.h"
+#include "model/text/hashing_text_encoder.h"
 #include "model/torch/motionstreamer.h"
 #include "msgs/limits.h"
 #include "msgs/motion_command.h"
@@ -918,6 +919,46 @@ TEST(GenerationServiceTest, StartsBeyondTheRealTimeCapacityAreRefusedSayingSo) {
   EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
   bad.capacity_margin = 1.5;
   EXPECT_THROW(GenerationService(Model(), Model().text_encoder(), bad), std::invalid_argument);
+}
+
+TEST(GenerationServiceTest, UnknownWordsAreListedAndAPromptWithoutAKnownWordIsRefused) {
+  HashingTextEncoderConfig words = DefaultHashingTextEncoderConfig();
+  words.dim = Model().config().transformer.text_dim;
+  words.vocabulary = {"walks", "forward", "waves"};
+  const HashingTextEncoder encoder(words);
+  GenerationService service(Model(), encoder, BatchSettings());
+
+  const msgs::CommandReply some = service.HandleCommand(Start("a", "She walks forward briskly", 1));
+  EXPECT_TRUE(some.accepted) << some.reason;
+  EXPECT_EQ(some.unknown_words, std::vector<std::string>{"briskly"});
+  const msgs::CommandReply appended =
+      service.HandleCommand(Command("a", CommandAction::kAppend, "waving like mad, like mad"));
+  EXPECT_TRUE(appended.accepted) << appended.reason;
+  EXPECT_EQ(appended.unknown_words, (std::vector<std::string>{"like", "mad"}));
+
+  const msgs::CommandReply none = service.HandleCommand(Start("b", "a person dances the salsa", 2));
+  EXPECT_FALSE(none.accepted);
+  EXPECT_EQ(none.unknown_words, (std::vector<std::string>{"dances", "salsa"}));
+  EXPECT_EQ(none.reason,
+            "no word the model knows in the prompt (unknown: dances, salsa); kinema_generation "
+            "--vocabulary lists the words it knows");
+  const msgs::CommandReply nothing = service.HandleCommand(Start("c", "a person", 3));
+  EXPECT_FALSE(nothing.accepted);
+  EXPECT_TRUE(nothing.unknown_words.empty());
+  EXPECT_EQ(nothing.reason.rfind("no word the model knows in the prompt: it names no motion", 0),
+            0u)
+      << nothing.reason;
+  EXPECT_EQ(service.counters().prompts_with_unknown_words, 3u);
+  // A stop has no prompt; an embedding has no words.
+  EXPECT_TRUE(service.HandleCommand(Command("a", CommandAction::kStop)).unknown_words.empty());
+
+  GenerationSettings accepting = BatchSettings();
+  accepting.accept_unknown_prompts = true;
+  GenerationService lenient(Model(), encoder, accepting);
+  const msgs::CommandReply salsa =
+      lenient.HandleCommand(Start("b", "a person dances the salsa", 2));
+  EXPECT_TRUE(salsa.accepted) << salsa.reason;
+  EXPECT_EQ(salsa.unknown_words, (std::vector<std::string>{"dances", "salsa"}));
 }
 
 TEST(GenerationServiceTest, SettingsAndIdlePromptAreChecked) {

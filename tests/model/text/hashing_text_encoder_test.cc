@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <sstream>
 
 namespace kinema::model {
 namespace {
@@ -206,6 +207,57 @@ TEST(HashingTextEncoderTest, TheLexiconSurvivesTheFileAndABrokenOneIsRefused) {
   } catch (const TextEncoderError& e) {
     EXPECT_NE(std::string(e.what()).find("twirl"), std::string::npos) << e.what();
   }
+}
+
+TEST(HashingTextEncoderTest, WordsOutsideTheVocabularyAndItsSynonymsAreUnknown) {
+  HashingTextEncoderConfig config = WithLexicon();
+  config.vocabulary = {"jumps", "spins", "walks", "forward"};
+  const HashingTextEncoder encoder(config);
+  // Other endings of a training word and lexicon synonyms are known; stop words are neither.
+  const PromptWords known = encoder.Words("The man LEAPS forward, then walking; she twirled");
+  EXPECT_TRUE(known.any_known);
+  EXPECT_EQ(known.unknown, std::vector<std::string>{"then"});
+  const PromptWords salsa = encoder.Words("a person dances the salsa, dances!");
+  EXPECT_FALSE(salsa.any_known);
+  EXPECT_EQ(salsa.unknown, (std::vector<std::string>{"dances", "salsa"}));
+  const PromptWords subject = encoder.Words("a person");
+  EXPECT_FALSE(subject.any_known);
+  EXPECT_TRUE(subject.unknown.empty());
+  // Digits are words too: unknown unless the training captions used them.
+  EXPECT_EQ(encoder.Words("walks 3 metres").unknown, (std::vector<std::string>{"3", "metres"}));
+
+  // Without a vocabulary every word counts as known (files before it), but for those that are
+  // not ASCII: the encoder sees only a word's ASCII letters.
+  const PromptWords any = HashingTextEncoder(WithLexicon()).Words("a person dances the salsa");
+  EXPECT_TRUE(any.any_known);
+  EXPECT_TRUE(any.unknown.empty());
+  const PromptWords cyrillic =
+      HashingTextEncoder(WithLexicon()).Words("\xd0\xb8\xd0\xb4\xd1\x91\xd1\x82, Caf\xc3\xa9!");
+  EXPECT_FALSE(cyrillic.any_known);
+  EXPECT_EQ(cyrillic.unknown,
+            (std::vector<std::string>{"\xd0\xb8\xd0\xb4\xd1\x91\xd1\x82", "caf\xc3\xa9"}));
+
+  // The vocabulary survives the file; it must hold the synonyms' training words.
+  const std::string path = "/tmp/kinema-hashing-words-" + std::to_string(::getpid()) + ".json";
+  encoder.Save(path);
+  EXPECT_EQ(HashingTextEncoder::Load(path)->config().vocabulary, config.vocabulary);
+  std::remove(path.c_str());
+  config.vocabulary.erase("spins");
+  EXPECT_THROW(HashingTextEncoder{config}, TextEncoderError);
+}
+
+TEST(HashingTextEncoderTest, TheVocabularyIsPrintedForPeople) {
+  HashingTextEncoderConfig config = WithLexicon();
+  config.vocabulary = {"jumps", "spins"};
+  std::ostringstream out;
+  HashingTextEncoder(config).PrintVocabulary(out);
+  EXPECT_NE(out.str().find("2 words of the training captions"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("  jumps spins\n"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find("  leap -> jumps\n"), std::string::npos) << out.str();
+  EXPECT_NE(out.str().find(" person "), std::string::npos) << out.str();
+  std::ostringstream none;
+  HashingTextEncoder(WithLexicon()).PrintVocabulary(none);
+  EXPECT_NE(none.str().find("no vocabulary"), std::string::npos) << none.str();
 }
 
 TEST(HashingTextEncoderTest, EndingIsWhatStemRemoves) {

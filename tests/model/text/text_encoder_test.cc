@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <sstream>
 
 namespace kinema::model {
 namespace {
@@ -43,6 +44,13 @@ TEST(TextEncoderTest, TableRoundTripsExactlyAndNamesMissingPrompts) {
     EXPECT_NE(std::string(e.what()).find("'a person runs'"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
+  // A table takes its prompts as meant: no unknown words; its vocabulary is its prompts.
+  const PromptWords words = loaded->Words("a person walks");
+  EXPECT_TRUE(words.any_known);
+  EXPECT_TRUE(words.unknown.empty());
+  std::ostringstream vocabulary;
+  loaded->PrintVocabulary(vocabulary);
+  EXPECT_NE(vocabulary.str().find("\n  a person walks\n"), std::string::npos) << vocabulary.str();
   std::remove(path.c_str());
 }
 
