@@ -245,6 +245,9 @@ void AddCommandReplies(std::vector<Seed>& seeds) {
        true});
   seeds.push_back({t, "undecodable_command",
                    Encode(CommandReply{false, "motion_command: empty message", "", {}}), true});
+  seeds.push_back({t, "unknown_words",
+                   Encode(CommandReply{true, "started", "demo", {"briskly", "caf\xc3\xa9"}}),
+                   true});
   seeds.push_back(
       {t, "future_version", FutureVersion(Encode(CommandReply{true, "", "s", {}})), false});
 }
