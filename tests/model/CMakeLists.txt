@@ -46,6 +46,7 @@ kinema_test(model/training/real_clip_variants_test LIBS kinema::training LABELS 
 kinema_test(model/evaluation/evaluation_test LIBS kinema::evaluation nlohmann_json::nlohmann_json
             LABELS model)
 kinema_test(model/evaluation/quality_guard_test LIBS kinema::evaluation LABELS model)
+kinema_test(model/evaluation/prompt_set_test LIBS kinema::evaluation LABELS unit)
 
 # kinema::generation: the service in-process, and kinema_generation over real sockets.
 kinema_test(model/generation/round_costs_test LIBS kinema::generation LABELS unit)
