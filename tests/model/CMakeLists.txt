@@ -47,6 +47,7 @@ kinema_test(model/evaluation/evaluation_test LIBS kinema::evaluation nlohmann_js
             LABELS model)
 kinema_test(model/evaluation/quality_guard_test LIBS kinema::evaluation LABELS model)
 kinema_test(model/evaluation/prompt_set_test LIBS kinema::evaluation LABELS unit)
+kinema_test(model/evaluation/prompt_probes_test LIBS kinema::evaluation LABELS unit)
 
 # kinema::generation: the service in-process, and kinema_generation over real sockets.
 kinema_test(model/generation/round_costs_test LIBS kinema::generation LABELS unit)

@@ -1,0 +1,523 @@
+#include "model/evaluation/prompt_probes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+
+#include "msgs/smpl_skeleton.h"
+
+namespace kinema::model {
+namespace {
+
+constexpr double kDegrees = 180.0 / 3.14159265358979323846;
+constexpr int kWrist[2] = {msgs::kLeftWrist, msgs::kRightWrist};
+constexpr int kShoulder[2] = {msgs::kLeftShoulder, msgs::kRightShoulder};
+constexpr int kAnkle[2] = {msgs::kLeftAnkle, msgs::kRightAnkle};
+
+// The horizontal forward and left unit vectors of a heading (yaw about +Y, 0 faces +Z).
+struct Facing {
+  explicit Facing(double yaw)
+      : forward(std::sin(yaw), 0.0, std::cos(yaw)), left(std::cos(yaw), 0.0, -std::sin(yaw)) {}
+  Eigen::Vector3d forward, left;
+};
+
+// Counts excursions beyond `on` that come back within `off` (on > off; both in the signal's
+// units, for a signal that starts within off).
+class Excursions {
+ public:
+  Excursions(double on, double off) : on_(on), off_(off) {}
+  void Add(double value) {
+    if (!out_ && value >= on_) {
+      out_ = true;
+      ++count_;
+    } else if (out_ && value <= off_) {
+      out_ = false;
+    }
+  }
+  int count() const { return count_; }
+
+ private:
+  double on_, off_;
+  bool out_ = false;
+  int count_ = 0;
+};
+
+// The longest run of frames for which a condition held, s.
+class LongestRun {
+ public:
+  explicit LongestRun(double fps) : fps_(fps) {}
+  void Add(bool holds) {
+    run_ = holds ? run_ + 1 : 0;
+    longest_ = std::max(longest_, run_);
+  }
+  double seconds() const { return longest_ / fps_; }
+
+ private:
+  double fps_;
+  int run_ = 0, longest_ = 0;
+};
+
+// Sideways reversals of a raised wrist, with 4 cm hysteresis.
+class Swings {
+ public:
+  void Add(double lateral) {
+    constexpr double kSwing = 0.04;
+    if (!started_) {
+      extreme_ = lateral, started_ = true;
+    } else if (direction_ == 0) {
+      if (std::abs(lateral - extreme_) >= kSwing) direction_ = lateral > extreme_ ? 1 : -1;
+      if (direction_ != 0) extreme_ = lateral;
+    } else if (direction_ * (lateral - extreme_) > 0.0) {
+      extreme_ = lateral;
+    } else if (std::abs(lateral - extreme_) >= kSwing) {
+      ++reversals_;
+      direction_ = -direction_;
+      extreme_ = lateral;
+    }
+  }
+  int reversals() const { return reversals_; }
+
+ private:
+  bool started_ = false;
+  int direction_ = 0;
+  double extreme_ = 0.0;
+  int reversals_ = 0;
+};
+
+// The value at `fraction` (0.5: the median) of the sorted values; 0 for none.
+double Percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0.0;
+  const size_t k = std::min(values.size() - 1, static_cast<size_t>(fraction * values.size()));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
+}
+
+// Peaks of a signal that reach `least` and stand out by `prominence` from the troughs around
+// them: a peak counts once the signal has fallen `prominence` below it.
+class Peaks {
+ public:
+  Peaks(double least, double prominence) : least_(least), prominence_(prominence) {}
+  void Add(double value) {
+    if (rising_) {
+      top_ = std::max(top_, value);
+      if (top_ - value >= prominence_) {
+        if (top_ >= least_) ++count_;
+        rising_ = false;
+        bottom_ = value;
+      }
+    } else {
+      bottom_ = std::min(bottom_, value);
+      if (value - bottom_ >= prominence_) {
+        rising_ = true;
+        top_ = value;
+      }
+    }
+  }
+  int count() const { return count_; }
+
+ private:
+  double least_, prominence_;
+  bool rising_ = true;
+  double top_ = -1e9, bottom_ = 0.0;
+  int count_ = 0;
+};
+
+double Number(const PromptPart& part, const char* key, double fallback) {
+  const auto it = part.params.find(key);
+  return it == part.params.end() ? fallback : std::atof(it->second.c_str());
+}
+
+bool Has(const PromptPart& part, const char* key) { return part.params.count(key) > 0; }
+
+bool Is(const PromptPart& part, const char* key, const char* value) {
+  const auto it = part.params.find(key);
+  return it != part.params.end() && it->second == value;
+}
+
+bool Within(double value, double target, double relative) {
+  return std::abs(value - target) <= relative * target;
+}
+
+// A count stated (within one), or at least `least` when none is.
+bool CountMatches(const PromptPart& part, int measured, int least) {
+  if (!Has(part, "count")) return measured >= least;
+  return std::abs(measured - static_cast<int>(Number(part, "count", 0))) <= 1;
+}
+
+// A distance stated (distance_m, or steps of `step_m`) within 40 %, or at least `least` m.
+bool DistanceMatches(const PromptPart& part, double travelled, double least, double step_m) {
+  if (Has(part, "distance_m")) return Within(travelled, Number(part, "distance_m", 0), 0.4);
+  if (Has(part, "steps")) return Within(travelled, Number(part, "steps", 0) * step_m, 0.4);
+  return travelled >= least;
+}
+
+std::string Describe(const MotionMeasures& m) {
+  char text[400];
+  std::snprintf(text, sizeof(text),
+                "advance %+.2f m, lateral %+.2f m, path %.2f m, speed %.2f m/s, heading %+.0f deg "
+                "(extreme %.0f), pelvis +%.2f/-%.2f m, jumps %d, dips %d, claps %d, kicks L%d "
+                "R%d, punches L%d R%d, raised L%.1f R%.1f s, swings L%d R%d, reach ahead L%.1f "
+                "R%.1f up L%.1f R%.1f out L%.1f R%.1f s",
+                m.advance, m.lateral, m.path_length, m.moving_speed, m.heading_change,
+                m.heading_extreme, m.rise, m.drop, m.jumps, m.dips, m.claps, m.kicks[0], m.kicks[1],
+                m.punches[0], m.punches[1], m.raised_s[0], m.raised_s[1], m.swings[0], m.swings[1],
+                m.reach_forward_s[0], m.reach_forward_s[1], m.reach_up_s[0], m.reach_up_s[1],
+                m.reach_out_s[0], m.reach_out_s[1]);
+  return text;
+}
+
+struct Rule {
+  const char* words;
+  // Whether the measures satisfy the part; `value` receives the main measure.
+  bool (*judge)(const PromptPart& part, const MotionMeasures& m, double* value);
+};
+
+bool InPlace(const MotionMeasures& m, double metres) { return m.displacement < metres; }
+bool Steady(const MotionMeasures& m) { return m.heading_extreme < 45.0; }
+
+bool Waves(const MotionMeasures& m, int side) {
+  return m.waving[side] >= 0.3 && m.swings[side] >= 2;
+}
+bool Raised(const MotionMeasures& m, int side) { return m.raised_s[side] >= 0.5; }
+bool Reaches(const MotionMeasures& m, int side, const std::string& direction) {
+  constexpr double kHeld = 0.3;
+  if (direction == "forward") return m.reach_forward_s[side] >= kHeld;
+  if (direction == "up") return m.reach_up_s[side] >= kHeld;
+  if (direction == "left" || direction == "right") return m.reach_out_s[side] >= kHeld;
+  return m.reach_forward_s[side] >= kHeld || m.reach_up_s[side] >= kHeld;
+}
+
+const std::map<std::string, Rule>& Rules() {
+  static const auto* rules = new std::map<std::string, Rule>{
+      {"walk_forward",
+       {"advances >= 1 m (a stated distance within 40 %, a step 0.6 m), at most 2.2 m/s, heading "
+        "within 45 deg",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.advance;
+          return DistanceMatches(p, m.advance, 1.0, 0.6) && m.moving_speed <= 2.2 && Steady(m);
+        }}},
+      {"walk_backward",
+       {"goes back >= 0.7 m (a stated distance within 40 %, a step 0.45 m), heading within 45 deg",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = -m.advance;
+          return DistanceMatches(p, -m.advance, 0.7, 0.45) && Steady(m);
+        }}},
+      {"sidestep_left",
+       {"moves >= 0.4 m to the left, more sideways than forward or back, heading within 45 deg",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.lateral;
+          return DistanceMatches(p, m.lateral, 0.4, 0.4) &&
+                 std::abs(m.advance) < 0.5 * std::abs(m.lateral) + 0.2 && Steady(m);
+        }}},
+      {"sidestep_right",
+       {"moves >= 0.4 m to the right, more sideways than forward or back, heading within 45 deg",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = -m.lateral;
+          return DistanceMatches(p, -m.lateral, 0.4, 0.4) &&
+                 std::abs(m.advance) < 0.5 * std::abs(m.lateral) + 0.2 && Steady(m);
+        }}},
+      {"jog",
+       {"advances >= 2 m at 1.7-3.3 m/s (a stated distance within 40 %)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.moving_speed;
+          return DistanceMatches(p, m.advance, 2.0, 1.0) && m.moving_speed >= 1.7 &&
+                 m.moving_speed <= 3.3;
+        }}},
+      {"run",
+       {"advances >= 2 m at >= 2.7 m/s (a stated distance within 40 %)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.moving_speed;
+          return DistanceMatches(p, m.advance, 2.0, 1.2) && m.moving_speed >= 2.7 &&
+                 m.moving_speed <= 10.0;
+        }}},
+      {"turn_left",
+       {"heading turns left 45-200 deg (a stated angle within 30 deg), in place (< 1 m)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.heading_change;
+          const bool angle = Has(p, "angle_deg")
+                                 ? std::abs(m.heading_change - Number(p, "angle_deg", 0)) <= 30.0
+                                 : m.heading_change >= 45.0 && m.heading_change <= 200.0;
+          return angle && InPlace(m, 1.0);
+        }}},
+      {"turn_right",
+       {"heading turns right 45-200 deg (a stated angle within 30 deg), in place (< 1 m)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = -m.heading_change;
+          const bool angle = Has(p, "angle_deg")
+                                 ? std::abs(-m.heading_change - Number(p, "angle_deg", 0)) <= 30.0
+                                 : -m.heading_change >= 45.0 && -m.heading_change <= 200.0;
+          return angle && InPlace(m, 1.0);
+        }}},
+      {"turn_around",
+       {"heading turns 150-210 deg either way, in place (< 1 m)",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = std::abs(m.heading_change);
+          return *v >= 150.0 && *v <= 210.0 && InPlace(m, 1.0);
+        }}},
+      {"spin_clockwise",
+       {"heading turns right >= 300 deg (turns N: >= 360 N - 60), in place (< 1 m)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = -m.heading_change;
+          return *v >= 360.0 * Number(p, "turns", 1) - 60.0 && InPlace(m, 1.0);
+        }}},
+      {"spin_counterclockwise",
+       {"heading turns left >= 300 deg (turns N: >= 360 N - 60), in place (< 1 m)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.heading_change;
+          return *v >= 360.0 * Number(p, "turns", 1) - 60.0 && InPlace(m, 1.0);
+        }}},
+      {"curve_left",
+       {"walks >= 1.5 m and ends >= 1 m away, the heading turning left 30-330 deg",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = m.heading_change;
+          return m.path_length >= 1.5 && m.displacement >= 1.0 && *v >= 30.0 && *v <= 330.0;
+        }}},
+      {"curve_right",
+       {"walks >= 1.5 m and ends >= 1 m away, the heading turning right 30-330 deg",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = -m.heading_change;
+          return m.path_length >= 1.5 && m.displacement >= 1.0 && *v >= 30.0 && *v <= 330.0;
+        }}},
+      {"circle",
+       {"walks >= 3 m while the heading turns >= 240 deg either way",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = std::abs(m.heading_change);
+          return m.path_length >= 3.0 && *v >= 240.0;
+        }}},
+      {"jump_in_place",
+       {"the pelvis rises >= 6 cm (jumps counted within one), in place (< 0.4 m)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.jumps;
+          return m.rise >= 0.06 && m.rise <= 1.0 && CountMatches(p, m.jumps, 1) && InPlace(m, 0.4);
+        }}},
+      {"jump_forward",
+       {"the pelvis rises >= 6 cm and lands >= 25 cm ahead (jumps counted within one)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.advance;
+          return m.rise >= 0.06 && m.rise <= 1.0 && m.advance >= 0.25 &&
+                 CountMatches(p, m.jumps, 1);
+        }}},
+      {"jump_backward",
+       {"the pelvis rises >= 6 cm and lands >= 15 cm back",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = -m.advance;
+          return m.rise >= 0.06 && m.rise <= 1.0 && -m.advance >= 0.15;
+        }}},
+      {"jump_sideways",
+       {"the pelvis rises >= 6 cm and lands >= 15 cm to a side",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = std::abs(m.lateral);
+          return m.rise >= 0.06 && m.rise <= 1.0 && *v >= 0.15;
+        }}},
+      {"squat",
+       {"the pelvis drops >= 18 cm and comes back up, at the bottom < 1.3 s, no jump (squats "
+        "counted within one), in place",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.drop;
+          return m.drop >= 0.18 && m.end_drop < 0.12 && m.bottom_hold_s < 1.3 && m.rise < 0.05 &&
+                 CountMatches(p, m.dips, 1) && InPlace(m, 0.5);
+        }}},
+      {"crouch",
+       {"the pelvis drops >= 25 cm and stays at the bottom >= 1.3 s, in place",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = m.bottom_hold_s;
+          return m.drop >= 0.25 && m.bottom_hold_s >= 1.3 && InPlace(m, 0.5);
+        }}},
+      {"wave_right",
+       {"the right wrist above the shoulder >= 30 % of frames with >= 2 sideways reversals; the "
+        "left hand does not wave",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = m.swings[1];
+          return Waves(m, 1) && !Waves(m, 0) && InPlace(m, 0.5);
+        }}},
+      {"wave_left",
+       {"the left wrist above the shoulder >= 30 % of frames with >= 2 sideways reversals; the "
+        "right hand does not wave",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = m.swings[0];
+          return Waves(m, 0) && !Waves(m, 1) && InPlace(m, 0.5);
+        }}},
+      {"wave_both",
+       {"both wrists above the shoulders >= 30 % of frames, each with >= 2 sideways reversals",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = std::min(m.swings[0], m.swings[1]);
+          return Waves(m, 0) && Waves(m, 1) && InPlace(m, 0.5);
+        }}},
+      {"raise_one_arm",
+       {"one wrist (the stated one) held at shoulder height or above >= 0.5 s, the other not",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          const int side = Is(p, "side", "left") ? 0 : 1;
+          if (!Has(p, "side")) {
+            *v = std::max(m.raised_s[0], m.raised_s[1]);
+            return Raised(m, 0) != Raised(m, 1) && InPlace(m, 0.5);
+          }
+          *v = m.raised_s[side];
+          return Raised(m, side) && !Raised(m, 1 - side) && InPlace(m, 0.5);
+        }}},
+      {"raise_both_arms",
+       {"both wrists held at shoulder height or above >= 0.5 s",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = std::min(m.raised_s[0], m.raised_s[1]);
+          return Raised(m, 0) && Raised(m, 1) && InPlace(m, 0.5);
+        }}},
+      {"reach",
+       {"a wrist held >= 0.3 s 30 cm ahead of its shoulder (or 30 cm above it, or 35 cm out to "
+        "the stated side)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          const auto it = p.params.find("direction");
+          const std::string direction = it == p.params.end() ? "" : it->second;
+          *v = std::max({m.reach_forward_s[0], m.reach_forward_s[1], m.reach_up_s[0],
+                         m.reach_up_s[1], m.reach_out_s[0], m.reach_out_s[1]});
+          if (direction == "left") return Reaches(m, 0, direction) && InPlace(m, 0.5);
+          if (direction == "right") return Reaches(m, 1, direction) && InPlace(m, 0.5);
+          return (Reaches(m, 0, direction) || Reaches(m, 1, direction)) && InPlace(m, 0.5);
+        }}},
+      {"kick_left",
+       {"the left ankle 25 cm up and 25 cm ahead of the pelvis (kicks counted within one)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.kicks[0];
+          return CountMatches(p, m.kicks[0], 1) && m.kicks[0] >= 1 && InPlace(m, 0.6);
+        }}},
+      {"kick_right",
+       {"the right ankle 25 cm up and 25 cm ahead of the pelvis (kicks counted within one)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.kicks[1];
+          return CountMatches(p, m.kicks[1], 1) && m.kicks[1] >= 1 && InPlace(m, 0.6);
+        }}},
+      {"punch",
+       {"a wrist (the stated one) 40 cm ahead of its shoulder near shoulder height (punches "
+        "counted within one)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          const int total = Has(p, "side") ? m.punches[Is(p, "side", "left") ? 0 : 1]
+                                           : m.punches[0] + m.punches[1];
+          *v = total;
+          return total >= 1 && CountMatches(p, total, 1) && InPlace(m, 0.6);
+        }}},
+      {"clap",
+       {"the wrists close to 15 cm and part again (>= 2 claps, a stated count within one)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.claps;
+          return m.claps >= 1 && CountMatches(p, m.claps, 2) && InPlace(m, 0.5);
+        }}},
+      {"idle",
+       {"stays within 0.3 m, heading within 30 deg, pelvis within 10 cm, no arm raised",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = m.displacement;
+          return InPlace(m, 0.3) && m.heading_extreme < 30.0 && m.rise < 0.10 && m.drop < 0.10 &&
+                 !Raised(m, 0) && !Raised(m, 1);
+        }}},
+  };
+  return *rules;
+}
+
+}  // namespace
+
+MotionMeasures MeasureMotion(const std::vector<SmplPose>& poses, double fps) {
+  MotionMeasures m;
+  if (poses.empty()) return m;
+  m.seconds = poses.size() / fps;
+  const std::vector<double> yaw = UnwrappedYaw(poses);
+  const Facing start(yaw.front());
+  const Eigen::Vector3d travel = poses.back().root_position - poses.front().root_position;
+  m.advance = travel.dot(start.forward);
+  m.lateral = travel.dot(start.left);
+  m.displacement = std::hypot(m.advance, m.lateral);
+  m.heading_change = (yaw.back() - yaw.front()) * kDegrees;
+
+  std::vector<double> heights;
+  for (size_t i = 0; i < std::min<size_t>(5, poses.size()); ++i) {
+    heights.push_back(poses[i].positions[0].y());
+  }
+  const double standing = Percentile(heights, 0.5);
+  double ankle_start[2];
+  for (int s = 0; s < 2; ++s) ankle_start[s] = poses.front().positions[kAnkle[s]].y();
+
+  Excursions jumps(0.05, 0.02), dips(0.15, 0.07), claps(-0.15, -0.25);
+  Excursions kicks[2] = {{0.25, 0.10}, {0.25, 0.10}};
+  Peaks punches[2] = {{0.38, 0.12}, {0.38, 0.12}};
+  LongestRun forward[2] = {LongestRun(fps), LongestRun(fps)},
+             up[2] = {LongestRun(fps), LongestRun(fps)},
+             out[2] = {LongestRun(fps), LongestRun(fps)};
+  Swings swings[2];
+  LongestRun raised[2] = {LongestRun(fps), LongestRun(fps)};
+  int waving[2] = {0, 0};
+  std::vector<double> speeds;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    const SmplPose& pose = poses[i];
+    const Facing facing(yaw[i]);
+    const double pelvis = pose.positions[0].y();
+    m.rise = std::max(m.rise, pelvis - standing);
+    m.drop = std::max(m.drop, standing - pelvis);
+    m.heading_extreme = std::max(m.heading_extreme, std::abs(yaw[i] - yaw.front()) * kDegrees);
+    jumps.Add(pelvis - standing);
+    dips.Add(standing - pelvis);
+    // Closing wrists: the negated distance crosses -0.15 (15 cm) and goes back past -0.25.
+    claps.Add(-(pose.positions[kWrist[0]] - pose.positions[kWrist[1]]).norm());
+    if (i > 0) {
+      Eigen::Vector3d step = pose.root_position - poses[i - 1].root_position;
+      step.y() = 0.0;
+      m.path_length += step.norm();
+      const double speed = step.norm() * fps;
+      if (speed >= 0.3) speeds.push_back(speed);
+    }
+    for (int s = 0; s < 2; ++s) {
+      const Eigen::Vector3d arm = pose.positions[kWrist[s]] - pose.positions[kShoulder[s]];
+      const double ahead = arm.dot(facing.forward);
+      const double outward = arm.dot(facing.left) * (s == 0 ? 1.0 : -1.0);
+      if (arm.y() >= 0.0) {
+        ++waving[s];
+        swings[s].Add(arm.dot(facing.left));
+      }
+      raised[s].Add(arm.y() >= -0.05);
+      punches[s].Add(std::abs(arm.y()) < 0.25 ? ahead : 0.0);
+      forward[s].Add(ahead >= 0.30);
+      up[s].Add(arm.y() >= 0.30);
+      out[s].Add(outward >= 0.35);
+      const Eigen::Vector3d ankle = pose.positions[kAnkle[s]];
+      const double ankle_ahead = (ankle - pose.positions[0]).dot(facing.forward);
+      kicks[s].Add(ankle_ahead >= 0.25 ? ankle.y() - ankle_start[s] : 0.0);
+    }
+  }
+  m.end_drop = standing - poses.back().positions[0].y();
+  LongestRun bottom(fps);
+  for (const SmplPose& pose : poses) bottom.Add(standing - pose.positions[0].y() >= m.drop - 0.06);
+  m.bottom_hold_s = m.drop >= 0.15 ? bottom.seconds() : 0.0;
+  m.moving_speed = Percentile(speeds, 0.8);
+  m.jumps = jumps.count();
+  m.dips = dips.count();
+  m.claps = claps.count();
+
+  for (int s = 0; s < 2; ++s) {
+    m.raised_s[s] = raised[s].seconds();
+    m.waving[s] = static_cast<double>(waving[s]) / poses.size();
+    m.swings[s] = swings[s].reversals();
+    m.kicks[s] = kicks[s].count();
+    m.punches[s] = punches[s].count();
+    m.reach_forward_s[s] = forward[s].seconds();
+    m.reach_up_s[s] = up[s].seconds();
+    m.reach_out_s[s] = out[s].seconds();
+  }
+  return m;
+}
+
+ProbeResult ProbePromptPart(const PromptPart& part, const std::vector<SmplPose>& poses,
+                            double fps) {
+  const auto rule = Rules().find(part.family);
+  if (rule == Rules().end()) return {false, 0.0, "no probe for " + part.family};
+  if (poses.empty()) return {false, 0.0, "no frames"};
+  const MotionMeasures m = MeasureMotion(poses, fps);
+  ProbeResult result;
+  result.success = rule->second.judge(part, m, &result.value);
+  result.detail = Describe(m);
+  return result;
+}
+
+std::string PromptProbeRule(const std::string& family) {
+  const auto rule = Rules().find(family);
+  return rule == Rules().end() ? "" : rule->second.words;
+}
+
+}  // namespace kinema::model
