@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
 #include <map>
 #include <string>
 
@@ -503,16 +504,88 @@ MotionMeasures MeasureMotion(const std::vector<SmplPose>& poses, double fps) {
   return m;
 }
 
-ProbeResult ProbePromptPart(const PromptPart& part, const std::vector<SmplPose>& poses,
-                            double fps) {
+ProbeResult ProbePromptPart(const PromptPart& part, const std::vector<SmplPose>& poses, double fps,
+                            PartRole role) {
   const auto rule = Rules().find(part.family);
   if (rule == Rules().end()) return {false, 0.0, "no probe for " + part.family};
   if (poses.empty()) return {false, 0.0, "no frames"};
-  const MotionMeasures m = MeasureMotion(poses, fps);
+  MotionMeasures m = MeasureMotion(poses, fps);
+  // What the role ignores is cleared: no rule of an arm action reads the travel but through the
+  // displacement, and no lower-body rule reads the arms but through raised_s.
+  if (role == PartRole::kUpperBody) m.displacement = 0.0;
+  if (role == PartRole::kLowerBody) m.raised_s[0] = m.raised_s[1] = 0.0;
   ProbeResult result;
   result.success = rule->second.judge(part, m, &result.value);
   result.detail = Describe(m);
   return result;
+}
+
+namespace {
+
+std::vector<SmplPose> Stretch(const std::vector<SmplPose>& poses, size_t begin, size_t end) {
+  return std::vector<SmplPose>(poses.begin() + begin, poses.begin() + end);
+}
+
+std::string Seconds(size_t frame, double fps) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.1f s", frame / fps);
+  return text;
+}
+
+// The first split into parts.size() stretches (>= 1 s, on a 0.5 s grid) where each part passes.
+ProbeResult ProbeSequence(const std::vector<PromptPart>& parts, const std::vector<SmplPose>& poses,
+                          double fps) {
+  const size_t step = std::max<size_t>(1, static_cast<size_t>(std::lround(0.5 * fps)));
+  const size_t least = static_cast<size_t>(std::lround(fps));
+  std::vector<size_t> bounds = {0};
+  // Depth-first over the split points; parts.size() is 2 or 3, the grid a few dozen points.
+  std::function<bool(size_t)> split = [&](size_t part) -> bool {
+    const size_t begin = bounds.back();
+    if (part + 1 == parts.size()) {
+      if (poses.size() < begin + least) return false;
+      return ProbePromptPart(parts[part], Stretch(poses, begin, poses.size()), fps).success;
+    }
+    for (size_t end = begin + least; end + least <= poses.size(); end += step) {
+      if (!ProbePromptPart(parts[part], Stretch(poses, begin, end), fps).success) continue;
+      bounds.push_back(end);
+      if (split(part + 1)) return true;
+      bounds.pop_back();
+    }
+    return false;
+  };
+  if (!split(0)) return {false, 0.0, "no split of the motion where every part passes in order"};
+  std::string detail = "parts in order, from";
+  for (size_t b : bounds) detail += " " + Seconds(b, fps);
+  return {true, static_cast<double>(parts.size()), detail};
+}
+
+// A window (>= 2 s, on a 0.5 s grid) where both parts pass.
+ProbeResult ProbeSimultaneous(const std::vector<PromptPart>& parts,
+                              const std::vector<SmplPose>& poses, double fps) {
+  const size_t step = std::max<size_t>(1, static_cast<size_t>(std::lround(0.5 * fps)));
+  const size_t least = static_cast<size_t>(std::lround(2.0 * fps));
+  // Longest windows first: the whole motion is the likeliest.
+  for (size_t length = poses.size(); length >= least && length <= poses.size();
+       length = length > step ? length - step : 0) {
+    for (size_t begin = 0; begin + length <= poses.size(); begin += step) {
+      const std::vector<SmplPose> window = Stretch(poses, begin, begin + length);
+      if (ProbePromptPart(parts[0], window, fps, PartRole::kLowerBody).success &&
+          ProbePromptPart(parts[1], window, fps, PartRole::kUpperBody).success) {
+        return {true, length / fps,
+                "both parts from " + Seconds(begin, fps) + " to " + Seconds(begin + length, fps)};
+      }
+    }
+  }
+  return {false, 0.0, "no window of 2 s or more where both parts pass"};
+}
+
+}  // namespace
+
+ProbeResult ProbePrompt(const HeldOutPrompt& prompt, const std::vector<SmplPose>& poses,
+                        double fps) {
+  if (prompt.family == "sequence") return ProbeSequence(prompt.parts, poses, fps);
+  if (prompt.family == "simultaneous") return ProbeSimultaneous(prompt.parts, poses, fps);
+  return ProbePromptPart({prompt.family, prompt.params}, poses, fps);
 }
 
 std::string PromptProbeRule(const std::string& family) {

@@ -272,5 +272,87 @@ TEST(PromptProbesTest, StatedAmountsAreChecked) {
   EXPECT_FALSE(ProbePromptPart(Part("moonwalk"), walked, 30).success);
 }
 
+std::vector<SmplPose> Synthesize(const std::vector<SegmentSpec>& segments) {
+  ClipSpec spec;
+  spec.segments = segments;
+  return SynthesizeClip(spec).poses;
+}
+
+HeldOutPrompt Composition(const std::string& kind, std::vector<PromptPart> parts) {
+  HeldOutPrompt prompt;
+  prompt.family = kind;
+  prompt.parts = std::move(parts);
+  return prompt;
+}
+
+TEST(PromptProbesTest, ASequencePassesWhenItsPartsComeInOrder) {
+  LocomotionParams walk;
+  walk.duration = 4.0;
+  walk.stop_at_end = true;
+  TurnParams left;
+  left.angle = kPi / 2;
+  const std::vector<SmplPose> poses = Synthesize({{"walk_forward", walk}, {"turn_in_place", left}});
+  const ProbeResult in_order = ProbePrompt(
+      Composition("sequence", {Part("walk_forward"), Part("turn_left", {{"angle_deg", "90"}})}),
+      poses, 30);
+  EXPECT_TRUE(in_order.success) << in_order.detail;
+  EXPECT_FALSE(
+      ProbePrompt(Composition("sequence", {Part("turn_left"), Part("walk_forward")}), poses, 30)
+          .success);
+  EXPECT_FALSE(
+      ProbePrompt(Composition("sequence", {Part("walk_forward"), Part("turn_right")}), poses, 30)
+          .success);
+  EXPECT_FALSE(ProbePrompt(Composition("sequence", {Part("walk_forward"), Part("turn_left"),
+                                                    Part("jump_in_place")}),
+                           poses, 30)
+                   .success);
+  // A single family through ProbePrompt is its part's probe.
+  HeldOutPrompt single;
+  single.family = "turn_left";
+  EXPECT_FALSE(ProbePrompt(single, poses, 30).success) << "it walked over a metre first";
+}
+
+// `base` with the arms (shoulder to wrist) of `arms`, turned with the body: a layered motion.
+std::vector<SmplPose> WithArmsOf(std::vector<SmplPose> base, const std::vector<SmplPose>& arms) {
+  const std::vector<double> base_yaw = UnwrappedYaw(base), arms_yaw = UnwrappedYaw(arms);
+  for (size_t i = 0; i < base.size() && i < arms.size(); ++i) {
+    const Eigen::Matrix3d turn =
+        Eigen::AngleAxisd(base_yaw[i] - arms_yaw[i], Eigen::Vector3d::UnitY()).toRotationMatrix();
+    for (const auto& [shoulder, joints] :
+         std::vector<std::pair<int, std::vector<int>>>{{16, {18, 20}}, {17, {19, 21}}}) {
+      for (int j : joints) {
+        base[i].positions[j] = base[i].positions[shoulder] +
+                               turn * (arms[i].positions[j] - arms[i].positions[shoulder]);
+      }
+    }
+  }
+  return base;
+}
+
+TEST(PromptProbesTest, ASimultaneousCompositionNeedsBothPartsAtOnce) {
+  LocomotionParams walk;
+  walk.duration = 6.0;
+  WaveParams wave;
+  wave.hand = Side::kRight;
+  wave.waves = 8;
+  const std::vector<SmplPose> walking = Synthesize({{"walk_forward", walk}});
+  const std::vector<SmplPose> waving = Synthesize({{"wave", wave}});
+  const std::vector<SmplPose> both = WithArmsOf(walking, waving);
+  const HeldOutPrompt walk_and_wave =
+      Composition("simultaneous", {Part("walk_forward"), Part("wave_right")});
+  const ProbeResult layered = ProbePrompt(walk_and_wave, both, 30);
+  EXPECT_TRUE(layered.success) << layered.detail;
+  EXPECT_FALSE(ProbePrompt(walk_and_wave, walking, 30).success) << "no wave";
+  EXPECT_FALSE(ProbePrompt(walk_and_wave, waving, 30).success) << "no walk";
+  EXPECT_FALSE(
+      ProbePrompt(Composition("simultaneous", {Part("walk_forward"), Part("wave_left")}), both, 30)
+          .success);
+  // Standing while waving: the idle part ignores the arms.
+  EXPECT_TRUE(
+      ProbePrompt(Composition("simultaneous", {Part("idle"), Part("wave_right")}), waving, 30)
+          .success);
+  EXPECT_FALSE(ProbePromptPart(Part("idle"), waving, 30).success) << "alone, idle sees the wave";
+}
+
 }  // namespace
 }  // namespace kinema::model
