@@ -59,8 +59,7 @@ int main(int argc, char** argv) {
                  "write a small model with random weights to DIR and exit");
   app.footer(
       "Exit status: 0 after SIGINT/SIGTERM (or a passed --check-model, --vocabulary), 1 when the "
-      "model "
-      "or an endpoint cannot be set up, 2 on a bad command line or configuration.");
+      "model or an endpoint cannot be set up, 2 on a bad command line or configuration.");
   return msgs::RunProgram("kinema_generation", app, argc, argv, [&] {
     if (!random_dir.empty()) return WriteRandomModel(random_dir);
     const msgs::Config file = msgs::Config::Load(common.config_path, common.overrides);

@@ -11,9 +11,9 @@
 
 namespace kinema::msgs {
 
-// Keeps the mmap threshold where it starts: large blocks are mapped on their own and given back
-// when freed. For nodes whose large blocks come and go with streams (sim, retarget); call it once
-// at the start, before the node allocates them.
+// Fixes the mmap threshold at glibc's starting 128 KiB: large blocks are mapped on their own and
+// given back when freed. For nodes whose large blocks come and go with streams (sim, retarget);
+// call it once, before the node starts serving streams.
 void ReturnLargeBlocksWhenFreed();
 
 // Returns the heap's free pages to the system (the small blocks' leftovers). Nodes call it when a
