@@ -3,6 +3,7 @@
 // (the tables).
 //   kinema_evaluate --model assets/models/default/model.yaml --dataset D --out DIR
 //                   [--real-clip ../shared/data/clip_000000_272.npy]...
+//                   [--heldout model/evaluation/heldout/prompts.tsv [--heldout-only]]
 // Exit status 0 when the report is written, 1 on failure, 2 on a bad command line or model
 // config.
 #include <cstdio>
@@ -10,6 +11,8 @@
 #include <string>
 
 #include "model/evaluation/evaluation.h"
+#include "model/evaluation/heldout_evaluation.h"
+#include "model/evaluation/heldout_report.h"
 #include "model/evaluation/report.h"
 #include "model/model_config.h"
 #include "model/torch/motionstreamer.h"
@@ -28,10 +31,25 @@ int main(int argc, char** argv) {
   app.add_option("--model", model_path, "model config (e.g. assets/models/default/model.yaml)")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--dataset", options.dataset, "kinema_dataset folder (test split, training walks)")
-      ->required()
+  app.add_option("--dataset", options.dataset,
+                 "kinema_dataset folder (test split, training walks); required unless "
+                 "--heldout-only")
       ->check(CLI::ExistingDirectory);
   app.add_option("--out", out, "folder for evaluation.json and evaluation.md")->required();
+  HeldOutOptions heldout;
+  bool heldout_only = false;
+  app.add_option("--heldout", heldout.prompts,
+                 "also run this held-out prompt set (e.g. model/evaluation/heldout/prompts.tsv) "
+                 "into heldout.json and heldout.md")
+      ->check(CLI::ExistingFile);
+  app.add_option("--heldout-seeds", heldout.seeds, "seeds per held-out prompt (default 5)")
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--heldout-only", heldout_only, "run only the held-out prompts")->needs("--heldout");
+  app.callback([&] {
+    if (!heldout_only && options.dataset.empty()) {
+      throw CLI::RequiredError("--dataset (or --heldout-only)");
+    }
+  });
   app.add_option("--real-clip", options.real_clips, "real .npy [T, 272] clip at 30 fps (repeat)")
       ->check(CLI::ExistingFile);
   app.add_option("--real-clip-fps", options.real_clip_fps,
@@ -65,9 +83,21 @@ int main(int argc, char** argv) {
     load.intra_op_threads = options.threads;
     const std::unique_ptr<MotionStreamer> model =
         MotionStreamer::Load(LoadModelBundle(model_path), load);
-    const EvaluationReport report = EvaluateModel(
-        *model, model_path, options,
-        [](const std::string& line) { std::fprintf(stderr, "[evaluate] %s\n", line.c_str()); });
+    const auto say = [](const std::string& line) {
+      std::fprintf(stderr, "[evaluate] %s\n", line.c_str());
+    };
+    if (!heldout.prompts.empty()) {
+      heldout.threads = options.threads;
+      heldout.max_latents = options.max_latents;
+      heldout.seed = options.seed;
+      const std::vector<HeldOutPromptResult> results = EvaluateHeldOutPrompts(*model, heldout, say);
+      WriteReportFile(out + "/heldout.json", HeldOutReportJson(results, heldout));
+      const std::string markdown = HeldOutReportMarkdown(results, heldout);
+      WriteReportFile(out + "/heldout.md", markdown);
+      std::fputs(markdown.c_str(), stdout);
+      if (heldout_only) return 0;
+    }
+    const EvaluationReport report = EvaluateModel(*model, model_path, options, say);
     WriteReportFile(out + "/evaluation.json", EvaluationReportJson(report));
     const std::string markdown = EvaluationReportMarkdown(report);
     WriteReportFile(out + "/evaluation.md", markdown);
