@@ -8,123 +8,8 @@
 #include <map>
 #include <string>
 
-#include "msgs/smpl_skeleton.h"
-
 namespace kinema::model {
 namespace {
-
-constexpr double kDegrees = 180.0 / 3.14159265358979323846;
-constexpr int kWrist[2] = {msgs::kLeftWrist, msgs::kRightWrist};
-constexpr int kShoulder[2] = {msgs::kLeftShoulder, msgs::kRightShoulder};
-constexpr int kAnkle[2] = {msgs::kLeftAnkle, msgs::kRightAnkle};
-
-// The horizontal forward and left unit vectors of a heading (yaw about +Y, 0 faces +Z).
-struct Facing {
-  explicit Facing(double yaw)
-      : forward(std::sin(yaw), 0.0, std::cos(yaw)), left(std::cos(yaw), 0.0, -std::sin(yaw)) {}
-  Eigen::Vector3d forward, left;
-};
-
-// Counts excursions beyond `on` that come back within `off` (on > off; both in the signal's
-// units, for a signal that starts within off).
-class Excursions {
- public:
-  Excursions(double on, double off) : on_(on), off_(off) {}
-  void Add(double value) {
-    if (!out_ && value >= on_) {
-      out_ = true;
-      ++count_;
-    } else if (out_ && value <= off_) {
-      out_ = false;
-    }
-  }
-  int count() const { return count_; }
-
- private:
-  double on_, off_;
-  bool out_ = false;
-  int count_ = 0;
-};
-
-// The longest run of frames for which a condition held, s.
-class LongestRun {
- public:
-  explicit LongestRun(double fps) : fps_(fps) {}
-  void Add(bool holds) {
-    run_ = holds ? run_ + 1 : 0;
-    longest_ = std::max(longest_, run_);
-  }
-  double seconds() const { return longest_ / fps_; }
-
- private:
-  double fps_;
-  int run_ = 0, longest_ = 0;
-};
-
-// Sideways reversals of a raised wrist, with 4 cm hysteresis.
-class Swings {
- public:
-  void Add(double lateral) {
-    constexpr double kSwing = 0.04;
-    if (!started_) {
-      extreme_ = lateral, started_ = true;
-    } else if (direction_ == 0) {
-      if (std::abs(lateral - extreme_) >= kSwing) direction_ = lateral > extreme_ ? 1 : -1;
-      if (direction_ != 0) extreme_ = lateral;
-    } else if (direction_ * (lateral - extreme_) > 0.0) {
-      extreme_ = lateral;
-    } else if (std::abs(lateral - extreme_) >= kSwing) {
-      ++reversals_;
-      direction_ = -direction_;
-      extreme_ = lateral;
-    }
-  }
-  int reversals() const { return reversals_; }
-
- private:
-  bool started_ = false;
-  int direction_ = 0;
-  double extreme_ = 0.0;
-  int reversals_ = 0;
-};
-
-// The value at `fraction` (0.5: the median) of the sorted values; 0 for none.
-double Percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0.0;
-  const size_t k = std::min(values.size() - 1, static_cast<size_t>(fraction * values.size()));
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return values[k];
-}
-
-// Peaks of a signal that reach `least` and stand out by `prominence` from the troughs around
-// them: a peak counts once the signal has fallen `prominence` below it.
-class Peaks {
- public:
-  Peaks(double least, double prominence) : least_(least), prominence_(prominence) {}
-  void Add(double value) {
-    if (rising_) {
-      top_ = std::max(top_, value);
-      if (top_ - value >= prominence_) {
-        if (top_ >= least_) ++count_;
-        rising_ = false;
-        bottom_ = value;
-      }
-    } else {
-      bottom_ = std::min(bottom_, value);
-      if (value - bottom_ >= prominence_) {
-        rising_ = true;
-        top_ = value;
-      }
-    }
-  }
-  int count() const { return count_; }
-
- private:
-  double least_, prominence_;
-  bool rising_ = true;
-  double top_ = -1e9, bottom_ = 0.0;
-  int count_ = 0;
-};
 
 double Number(const PromptPart& part, const char* key, double fallback) {
   const auto it = part.params.find(key);
@@ -191,8 +76,9 @@ bool Reaches(const MotionMeasures& m, int side, const std::string& direction) {
   return m.reach_forward_s[side] >= kHeld || m.reach_up_s[side] >= kHeld;
 }
 
-const std::map<std::string, Rule>& Rules() {
-  static const auto* rules = new std::map<std::string, Rule>{
+// The rules of walking, jogging, running and side steps.
+void AddLocomotionRules(std::map<std::string, Rule>* rules) {
+  rules->insert({
       {"walk_forward",
        {"advances >= 1 m (a stated distance within 40 %, a step 0.6 m), at most 2.2 m/s, heading "
         "within 45 deg",
@@ -234,6 +120,30 @@ const std::map<std::string, Rule>& Rules() {
           return DistanceMatches(p, m.advance, 2.0, 1.2) && m.moving_speed >= 2.7 &&
                  m.moving_speed <= 10.0;
         }}},
+      {"curve_left",
+       {"walks >= 1.5 m and ends >= 1 m away, the heading turning left 30-330 deg",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = m.heading_change;
+          return m.path_length >= 1.5 && m.displacement >= 1.0 && *v >= 30.0 && *v <= 330.0;
+        }}},
+      {"curve_right",
+       {"walks >= 1.5 m and ends >= 1 m away, the heading turning right 30-330 deg",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = -m.heading_change;
+          return m.path_length >= 1.5 && m.displacement >= 1.0 && *v >= 30.0 && *v <= 330.0;
+        }}},
+      {"circle",
+       {"walks >= 3 m while the heading turns >= 240 deg either way",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = std::abs(m.heading_change);
+          return m.path_length >= 3.0 && *v >= 240.0;
+        }}},
+  });
+}
+
+// The rules of turns and spins.
+void AddTurnRules(std::map<std::string, Rule>* rules) {
+  rules->insert({
       {"turn_left",
        {"heading turns left 45-200 deg (a stated angle within 30 deg), in place (< 1 m)",
         [](const PromptPart& p, const MotionMeasures& m, double* v) {
@@ -270,24 +180,12 @@ const std::map<std::string, Rule>& Rules() {
           *v = m.heading_change;
           return *v >= 360.0 * Number(p, "turns", 1) - 60.0 && InPlace(m, 1.0);
         }}},
-      {"curve_left",
-       {"walks >= 1.5 m and ends >= 1 m away, the heading turning left 30-330 deg",
-        [](const PromptPart&, const MotionMeasures& m, double* v) {
-          *v = m.heading_change;
-          return m.path_length >= 1.5 && m.displacement >= 1.0 && *v >= 30.0 && *v <= 330.0;
-        }}},
-      {"curve_right",
-       {"walks >= 1.5 m and ends >= 1 m away, the heading turning right 30-330 deg",
-        [](const PromptPart&, const MotionMeasures& m, double* v) {
-          *v = -m.heading_change;
-          return m.path_length >= 1.5 && m.displacement >= 1.0 && *v >= 30.0 && *v <= 330.0;
-        }}},
-      {"circle",
-       {"walks >= 3 m while the heading turns >= 240 deg either way",
-        [](const PromptPart&, const MotionMeasures& m, double* v) {
-          *v = std::abs(m.heading_change);
-          return m.path_length >= 3.0 && *v >= 240.0;
-        }}},
+  });
+}
+
+// The rules of jumps, squats, crouches, kicks and standing.
+void AddBodyRules(std::map<std::string, Rule>* rules) {
+  rules->insert({
       {"jump_in_place",
        {"the pelvis rises >= 6 cm (jumps counted within one), in place (< 0.4 m)",
         [](const PromptPart& p, const MotionMeasures& m, double* v) {
@@ -327,6 +225,31 @@ const std::map<std::string, Rule>& Rules() {
           *v = m.bottom_hold_s;
           return m.drop >= 0.25 && m.bottom_hold_s >= 1.3 && InPlace(m, 0.5);
         }}},
+      {"kick_left",
+       {"the left ankle 25 cm up and 25 cm ahead of the pelvis (kicks counted within one)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.kicks[0];
+          return CountMatches(p, m.kicks[0], 1) && m.kicks[0] >= 1 && InPlace(m, 0.6);
+        }}},
+      {"kick_right",
+       {"the right ankle 25 cm up and 25 cm ahead of the pelvis (kicks counted within one)",
+        [](const PromptPart& p, const MotionMeasures& m, double* v) {
+          *v = m.kicks[1];
+          return CountMatches(p, m.kicks[1], 1) && m.kicks[1] >= 1 && InPlace(m, 0.6);
+        }}},
+      {"idle",
+       {"stays within 0.3 m, heading within 30 deg, pelvis within 10 cm, no arm raised",
+        [](const PromptPart&, const MotionMeasures& m, double* v) {
+          *v = m.displacement;
+          return InPlace(m, 0.3) && m.heading_extreme < 30.0 && m.rise < 0.10 && m.drop < 0.10 &&
+                 !Raised(m, 0) && !Raised(m, 1);
+        }}},
+  });
+}
+
+// The rules of the arms.
+void AddArmRules(std::map<std::string, Rule>* rules) {
+  rules->insert({
       {"wave_right",
        {"the right wrist above the shoulder >= 30 % of frames with >= 2 sideways reversals; the "
         "left hand does not wave",
@@ -376,18 +299,6 @@ const std::map<std::string, Rule>& Rules() {
           if (direction == "right") return Reaches(m, 1, direction) && InPlace(m, 0.5);
           return (Reaches(m, 0, direction) || Reaches(m, 1, direction)) && InPlace(m, 0.5);
         }}},
-      {"kick_left",
-       {"the left ankle 25 cm up and 25 cm ahead of the pelvis (kicks counted within one)",
-        [](const PromptPart& p, const MotionMeasures& m, double* v) {
-          *v = m.kicks[0];
-          return CountMatches(p, m.kicks[0], 1) && m.kicks[0] >= 1 && InPlace(m, 0.6);
-        }}},
-      {"kick_right",
-       {"the right ankle 25 cm up and 25 cm ahead of the pelvis (kicks counted within one)",
-        [](const PromptPart& p, const MotionMeasures& m, double* v) {
-          *v = m.kicks[1];
-          return CountMatches(p, m.kicks[1], 1) && m.kicks[1] >= 1 && InPlace(m, 0.6);
-        }}},
       {"punch",
        {"a wrist (the stated one) 40 cm ahead of its shoulder near shoulder height (punches "
         "counted within one)",
@@ -403,106 +314,22 @@ const std::map<std::string, Rule>& Rules() {
           *v = m.claps;
           return m.claps >= 1 && CountMatches(p, m.claps, 2) && InPlace(m, 0.5);
         }}},
-      {"idle",
-       {"stays within 0.3 m, heading within 30 deg, pelvis within 10 cm, no arm raised",
-        [](const PromptPart&, const MotionMeasures& m, double* v) {
-          *v = m.displacement;
-          return InPlace(m, 0.3) && m.heading_extreme < 30.0 && m.rise < 0.10 && m.drop < 0.10 &&
-                 !Raised(m, 0) && !Raised(m, 1);
-        }}},
-  };
+  });
+}
+
+const std::map<std::string, Rule>& Rules() {
+  static const auto* rules = [] {
+    auto* all = new std::map<std::string, Rule>;
+    AddLocomotionRules(all);
+    AddTurnRules(all);
+    AddBodyRules(all);
+    AddArmRules(all);
+    return all;
+  }();
   return *rules;
 }
 
 }  // namespace
-
-MotionMeasures MeasureMotion(const std::vector<SmplPose>& poses, double fps) {
-  MotionMeasures m;
-  if (poses.empty()) return m;
-  m.seconds = poses.size() / fps;
-  const std::vector<double> yaw = UnwrappedYaw(poses);
-  const Facing start(yaw.front());
-  const Eigen::Vector3d travel = poses.back().root_position - poses.front().root_position;
-  m.advance = travel.dot(start.forward);
-  m.lateral = travel.dot(start.left);
-  m.displacement = std::hypot(m.advance, m.lateral);
-  m.heading_change = (yaw.back() - yaw.front()) * kDegrees;
-
-  std::vector<double> heights;
-  for (size_t i = 0; i < std::min<size_t>(5, poses.size()); ++i) {
-    heights.push_back(poses[i].positions[0].y());
-  }
-  const double standing = Percentile(heights, 0.5);
-  double ankle_start[2];
-  for (int s = 0; s < 2; ++s) ankle_start[s] = poses.front().positions[kAnkle[s]].y();
-
-  Excursions jumps(0.05, 0.02), dips(0.15, 0.07), claps(-0.15, -0.25);
-  Excursions kicks[2] = {{0.25, 0.10}, {0.25, 0.10}};
-  Peaks punches[2] = {{0.38, 0.12}, {0.38, 0.12}};
-  LongestRun forward[2] = {LongestRun(fps), LongestRun(fps)},
-             up[2] = {LongestRun(fps), LongestRun(fps)},
-             out[2] = {LongestRun(fps), LongestRun(fps)};
-  Swings swings[2];
-  LongestRun raised[2] = {LongestRun(fps), LongestRun(fps)};
-  int waving[2] = {0, 0};
-  std::vector<double> speeds;
-  for (size_t i = 0; i < poses.size(); ++i) {
-    const SmplPose& pose = poses[i];
-    const Facing facing(yaw[i]);
-    const double pelvis = pose.positions[0].y();
-    m.rise = std::max(m.rise, pelvis - standing);
-    m.drop = std::max(m.drop, standing - pelvis);
-    m.heading_extreme = std::max(m.heading_extreme, std::abs(yaw[i] - yaw.front()) * kDegrees);
-    jumps.Add(pelvis - standing);
-    dips.Add(standing - pelvis);
-    // Closing wrists: the negated distance crosses -0.15 (15 cm) and goes back past -0.25.
-    claps.Add(-(pose.positions[kWrist[0]] - pose.positions[kWrist[1]]).norm());
-    if (i > 0) {
-      Eigen::Vector3d step = pose.root_position - poses[i - 1].root_position;
-      step.y() = 0.0;
-      m.path_length += step.norm();
-      const double speed = step.norm() * fps;
-      if (speed >= 0.3) speeds.push_back(speed);
-    }
-    for (int s = 0; s < 2; ++s) {
-      const Eigen::Vector3d arm = pose.positions[kWrist[s]] - pose.positions[kShoulder[s]];
-      const double ahead = arm.dot(facing.forward);
-      const double outward = arm.dot(facing.left) * (s == 0 ? 1.0 : -1.0);
-      if (arm.y() >= 0.0) {
-        ++waving[s];
-        swings[s].Add(arm.dot(facing.left));
-      }
-      raised[s].Add(arm.y() >= -0.05);
-      punches[s].Add(std::abs(arm.y()) < 0.25 ? ahead : 0.0);
-      forward[s].Add(ahead >= 0.30);
-      up[s].Add(arm.y() >= 0.30);
-      out[s].Add(outward >= 0.35);
-      const Eigen::Vector3d ankle = pose.positions[kAnkle[s]];
-      const double ankle_ahead = (ankle - pose.positions[0]).dot(facing.forward);
-      kicks[s].Add(ankle_ahead >= 0.25 ? ankle.y() - ankle_start[s] : 0.0);
-    }
-  }
-  m.end_drop = standing - poses.back().positions[0].y();
-  LongestRun bottom(fps);
-  for (const SmplPose& pose : poses) bottom.Add(standing - pose.positions[0].y() >= m.drop - 0.06);
-  m.bottom_hold_s = m.drop >= 0.15 ? bottom.seconds() : 0.0;
-  m.moving_speed = Percentile(speeds, 0.8);
-  m.jumps = jumps.count();
-  m.dips = dips.count();
-  m.claps = claps.count();
-
-  for (int s = 0; s < 2; ++s) {
-    m.raised_s[s] = raised[s].seconds();
-    m.waving[s] = static_cast<double>(waving[s]) / poses.size();
-    m.swings[s] = swings[s].reversals();
-    m.kicks[s] = kicks[s].count();
-    m.punches[s] = punches[s].count();
-    m.reach_forward_s[s] = forward[s].seconds();
-    m.reach_up_s[s] = up[s].seconds();
-    m.reach_out_s[s] = out[s].seconds();
-  }
-  return m;
-}
 
 ProbeResult ProbePromptPart(const PromptPart& part, const std::vector<SmplPose>& poses, double fps,
                             PartRole role) {
