@@ -1,8 +1,10 @@
 #include "model/evaluation/heldout_evaluation.h"
 
+#include <algorithm>
 #include <map>
 #include <stdexcept>
 
+#include "model/evaluation/motion_measures.h"
 #include "model/evaluation/parts.h"
 #include "model/evaluation/prompt_probes.h"
 
@@ -40,10 +42,34 @@ std::vector<HeldOutPromptResult> EvaluateHeldOutPrompts(const MotionStreamer& mo
     const Generation generation = Generate(model, {prompts[p].text}, trial.seed, max_latents);
     trial.latents = generation.latents;
     trial.ended = generation.ended;
-    trial.result =
-        ProbePrompt(prompts[p], Poses(generation.frames, model.config().tae.frame_dim), fps);
+    const std::vector<SmplPose> poses = Poses(generation.frames, model.config().tae.frame_dim);
+    trial.result = ProbePrompt(prompts[p], poses, fps);
+    trial.cruising_speed = MeasureMotion(poses, fps).moving_speed;
   });
   return results;
+}
+
+SpeedWords MeasureSpeedWords(const std::vector<HeldOutPromptResult>& results) {
+  std::vector<double> slow, plain, fast;
+  for (const HeldOutPromptResult& r : results) {
+    if (r.prompt.family != "walk_forward") continue;
+    const auto speed = r.prompt.params.find("speed");
+    std::vector<double>& into = speed == r.prompt.params.end() ? plain
+                                : speed->second == "slow"      ? slow
+                                                               : fast;
+    for (const HeldOutTrial& t : r.trials) into.push_back(t.cruising_speed);
+  }
+  const auto median = [](std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  SpeedWords words;
+  words.slow = median(slow), words.plain = median(plain), words.fast = median(fast);
+  words.slow_runs = static_cast<int64_t>(slow.size());
+  words.plain_runs = static_cast<int64_t>(plain.size());
+  words.fast_runs = static_cast<int64_t>(fast.size());
+  return words;
 }
 
 std::vector<HeldOutGroup> SummariseHeldOut(const std::vector<HeldOutPromptResult>& results) {

@@ -26,6 +26,7 @@ struct HeldOutTrial {
   int64_t latents = 0;
   bool ended = false;  // by the end latent
   ProbeResult result;
+  double cruising_speed = 0.0;  // MotionMeasures::moving_speed of the motion, m/s
 };
 
 struct HeldOutPromptResult {
@@ -48,6 +49,15 @@ struct HeldOutGroup {
 std::vector<HeldOutPromptResult> EvaluateHeldOutPrompts(const MotionStreamer& model,
                                                         const HeldOutOptions& options,
                                                         const EvaluationProgress& progress = {});
+
+// Speed words: the median cruising speed of the walk_forward runs whose prompt says slow, says
+// no speed, and says fast, m/s (0 where there are none); they should come in that order.
+struct SpeedWords {
+  double slow = 0.0, plain = 0.0, fast = 0.0;
+  int64_t slow_runs = 0, plain_runs = 0, fast_runs = 0;
+  bool ordered() const { return slow < plain && plain < fast; }
+};
+SpeedWords MeasureSpeedWords(const std::vector<HeldOutPromptResult>& results);
 
 // The groups: each single family (in PromptFamilies() order), "sequence", "simultaneous",
 // "amounts" (single-family prompts that state a parameter) and "overall" (every run).

@@ -41,9 +41,18 @@ std::string HeldOutReportJson(const std::vector<HeldOutPromptResult>& results,
                               {"ended", t.ended},
                               {"success", t.result.success},
                               {"value", t.result.value},
-                              {"detail", t.result.detail}});
+                              {"detail", t.result.detail},
+                              {"cruising_speed", t.cruising_speed}});
     }
   }
+  const SpeedWords speeds = MeasureSpeedWords(results);
+  json["speed_words"] = {{"slow", speeds.slow},
+                         {"plain", speeds.plain},
+                         {"fast", speeds.fast},
+                         {"slow_runs", speeds.slow_runs},
+                         {"plain_runs", speeds.plain_runs},
+                         {"fast_runs", speeds.fast_runs},
+                         {"ordered", speeds.ordered()}};
   return json.dump(1) + "\n";
 }
 
@@ -62,6 +71,14 @@ std::string HeldOutReportMarkdown(const std::vector<HeldOutPromptResult>& result
     md += "| " + (total ? "**overall**" : g.name) + " | " + Rule(g.name) + " | " +
           std::to_string(g.runs) + " | " + Fixed(100.0 * g.rate(), 1) + " % | " +
           Fixed(100.0 * g.ended / g.runs, 1) + " % |\n";
+  }
+  const SpeedWords speeds = MeasureSpeedWords(results);
+  if (speeds.slow_runs > 0 && speeds.plain_runs > 0 && speeds.fast_runs > 0) {
+    md += "\nSpeed words: the median cruising speed of walk_forward runs that say slow " +
+          Fixed(speeds.slow, 2) + " m/s (" + std::to_string(speeds.slow_runs) + "), no speed " +
+          Fixed(speeds.plain, 2) + " m/s (" + std::to_string(speeds.plain_runs) + "), fast " +
+          Fixed(speeds.fast, 2) + " m/s (" + std::to_string(speeds.fast_runs) +
+          "): " + (speeds.ordered() ? "in order" : "NOT in order") + ".\n";
   }
   return md;
 }

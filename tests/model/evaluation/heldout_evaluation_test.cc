@@ -26,6 +26,8 @@ TEST(HeldOutEvaluationTest, EveryPromptIsGeneratedAtEverySeedAndSummed) {
   std::ofstream(dir + "/prompts.tsv")
       << "# a few prompts\n"
          "walk_forward\t-\tshe heads forward\n"
+         "walk_forward\tspeed=slow\tshe heads forward slowly\n"
+         "walk_forward\tspeed=fast\tshe hurries forward\n"
          "turn_left\tangle_deg=90\ta quarter turn to the left\n"
          "sequence\tparts=walk_forward>turn_left\twalks, then turns left\n"
          "simultaneous\tparts=walk_forward+wave_right\twalks while waving\n";
@@ -37,7 +39,7 @@ TEST(HeldOutEvaluationTest, EveryPromptIsGeneratedAtEverySeedAndSummed) {
   const std::vector<HeldOutPromptResult> results =
       EvaluateHeldOutPrompts(*model, options, [&](const std::string&) { ++lines; });
   EXPECT_GT(lines, 1);
-  ASSERT_EQ(results.size(), 4u);
+  ASSERT_EQ(results.size(), 6u);
   for (const HeldOutPromptResult& r : results) {
     ASSERT_EQ(r.trials.size(), 2u) << r.prompt.text;
     EXPECT_NE(r.trials[0].seed, r.trials[1].seed);
@@ -56,11 +58,11 @@ TEST(HeldOutEvaluationTest, EveryPromptIsGeneratedAtEverySeedAndSummed) {
     ADD_FAILURE() << "no group " << name;
     return HeldOutGroup{};
   };
-  EXPECT_EQ(find("overall").runs, 8);
-  EXPECT_EQ(find("walk_forward").runs, 2);
+  EXPECT_EQ(find("overall").runs, 12);
+  EXPECT_EQ(find("walk_forward").runs, 6);
   EXPECT_EQ(find("sequence").runs, 2);
   EXPECT_EQ(find("simultaneous").runs, 2);
-  EXPECT_EQ(find("amounts").runs, 2);  // the stated quarter turn
+  EXPECT_EQ(find("amounts").runs, 6);  // the quarter turn, the slow and the fast walk
   EXPECT_EQ(find("jog").runs, 0);
   int64_t successes = 0;
   for (const HeldOutPromptResult& r : results) {
@@ -69,15 +71,23 @@ TEST(HeldOutEvaluationTest, EveryPromptIsGeneratedAtEverySeedAndSummed) {
   EXPECT_EQ(find("overall").successes, successes);
 
   const std::string markdown = HeldOutReportMarkdown(results, options);
-  EXPECT_NE(markdown.find("4 prompts of `" + options.prompts + "`"), std::string::npos) << markdown;
+  EXPECT_NE(markdown.find("6 prompts of `" + options.prompts + "`"), std::string::npos) << markdown;
   EXPECT_NE(markdown.find("at 2 seeds each"), std::string::npos) << markdown;
-  EXPECT_NE(markdown.find("| **overall** | every run | 8 |"), std::string::npos) << markdown;
+  EXPECT_NE(markdown.find("| **overall** | every run | 12 |"), std::string::npos) << markdown;
   EXPECT_NE(markdown.find("| sequence |"), std::string::npos) << markdown;
   EXPECT_EQ(markdown.find("| jog |"), std::string::npos) << "groups without runs are left out";
   const nlohmann::json json = nlohmann::json::parse(HeldOutReportJson(results, options));
-  EXPECT_EQ(json.at("runs").size(), 8u);
-  EXPECT_EQ(json.at("runs")[4].at("family"), "sequence");
-  EXPECT_EQ(json.at("runs")[4].at("line"), 4);
+  EXPECT_EQ(json.at("runs").size(), 12u);
+  EXPECT_EQ(json.at("runs")[8].at("family"), "sequence");
+  EXPECT_EQ(json.at("runs")[8].at("line"), 6);
+  const SpeedWords speeds = MeasureSpeedWords(results);
+  EXPECT_EQ(speeds.slow_runs, 2);
+  EXPECT_EQ(speeds.plain_runs, 2);
+  EXPECT_EQ(speeds.fast_runs, 2);
+  EXPECT_EQ(json.at("speed_words").at("ordered"), speeds.ordered());
+  EXPECT_NE(markdown.find("Speed words: the median cruising speed of walk_forward runs that say"),
+            std::string::npos)
+      << markdown;
   EXPECT_EQ(json.at("groups").size(), groups.size());
 
   options.seeds = 0;
