@@ -38,21 +38,21 @@ LossTracker::Verdict LossTracker::ObserveSequence(const std::string& source, uin
 
 void LossTracker::ObserveStream(const std::string& source, uint64_t incarnation,
                                 const StreamPosition& position) {
-  const std::string key = source + '\n' + std::string(position.stream);
-  auto it = streams_.find(key);
-  if (it != streams_.end() && it->second.incarnation != incarnation && position.frame > 0 &&
+  auto& streams = streams_[source];
+  auto it = streams.find(position.stream);
+  if (it != streams.end() && it->second.incarnation != incarnation && position.frame > 0 &&
       position.frame > it->second.last_frame + 1) {
     // The same stream goes on from a restarted publisher: what came between is lost. (Within
     // one incarnation the seq gaps have counted it already.)
     lost_ += position.frame - it->second.last_frame - 1;
   }
   if (position.end_of_stream) {
-    if (it != streams_.end()) streams_.erase(it);
+    if (it != streams.end()) streams.erase(it);
     return;
   }
-  if (it == streams_.end()) {
-    if (streams_.size() >= kMaxStreams) streams_.erase(streams_.begin());
-    it = streams_.emplace(key, StreamState{}).first;
+  if (it == streams.end()) {
+    if (streams.size() >= kMaxStreams) streams.erase(streams.begin());
+    it = streams.emplace(std::string(position.stream), StreamState{}).first;
   }
   it->second = {incarnation, position.frame};
 }

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <string_view>
@@ -50,14 +51,15 @@ class LossTracker {
     uint64_t incarnation = 0;  // of the publisher that sent its last frame
     uint64_t last_frame = 0;
   };
-  static constexpr size_t kMaxStreams = 4096;  // open streams remembered per tracker
+  static constexpr size_t kMaxStreams = 4096;  // open streams remembered per source
 
   Verdict ObserveSequence(const std::string& source, uint64_t incarnation, uint64_t seq);
   void ObserveStream(const std::string& source, uint64_t incarnation,
                      const StreamPosition& position);
 
   std::map<std::string, Sequence> sequences_;
-  std::map<std::string, StreamState> streams_;  // source + '\n' + stream id
+  // source -> stream id -> state; looked up by the frame's stream id without a copy of it.
+  std::map<std::string, std::map<std::string, StreamState, std::less<>>> streams_;
   uint64_t lost_ = 0;
   uint64_t out_of_order_ = 0;
   uint64_t restarts_ = 0;
