@@ -1,6 +1,5 @@
 #include "model/evaluation/heldout_evaluation.h"
 
-#include <algorithm>
 #include <map>
 #include <stdexcept>
 
@@ -44,7 +43,10 @@ std::vector<HeldOutPromptResult> EvaluateHeldOutPrompts(const MotionStreamer& mo
     trial.ended = generation.ended;
     const std::vector<SmplPose> poses = Poses(generation.frames, model.config().tae.frame_dim);
     trial.result = ProbePrompt(prompts[p], poses, fps);
-    trial.cruising_speed = MeasureMotion(poses, fps).moving_speed;
+    // Only the walks' speeds are read (MeasureSpeedWords).
+    if (prompts[p].family == "walk_forward") {
+      trial.cruising_speed = MeasureMotion(poses, fps).moving_speed;
+    }
   });
   return results;
 }
@@ -59,13 +61,10 @@ SpeedWords MeasureSpeedWords(const std::vector<HeldOutPromptResult>& results) {
                                                                : fast;
     for (const HeldOutTrial& t : r.trials) into.push_back(t.cruising_speed);
   }
-  const auto median = [](std::vector<double> v) {
-    if (v.empty()) return 0.0;
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
   SpeedWords words;
-  words.slow = median(slow), words.plain = median(plain), words.fast = median(fast);
+  words.slow = Percentile(slow, 0.5);
+  words.plain = Percentile(plain, 0.5);
+  words.fast = Percentile(fast, 0.5);
   words.slow_runs = static_cast<int64_t>(slow.size());
   words.plain_runs = static_cast<int64_t>(plain.size());
   words.fast_runs = static_cast<int64_t>(fast.size());

@@ -26,7 +26,7 @@ struct HeldOutTrial {
   int64_t latents = 0;
   bool ended = false;  // by the end latent
   ProbeResult result;
-  double cruising_speed = 0.0;  // MotionMeasures::moving_speed of the motion, m/s
+  double cruising_speed = 0.0;  // walk_forward: MotionMeasures::moving_speed, m/s (else 0)
 };
 
 struct HeldOutPromptResult {

@@ -85,14 +85,6 @@ class Swings {
   int reversals_ = 0;
 };
 
-// The value at `fraction` (0.5: the median) of the sorted values; 0 for none.
-double Percentile(std::vector<double> values, double fraction) {
-  if (values.empty()) return 0.0;
-  const size_t k = std::min(values.size() - 1, static_cast<size_t>(fraction * values.size()));
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return values[k];
-}
-
 // Peaks of a signal that reach `least` and stand out by `prominence` from the troughs around
 // them: a peak counts once the signal has fallen `prominence` below it.
 class Peaks {
@@ -177,6 +169,13 @@ class SideMeasures {
 
 }  // namespace
 
+double Percentile(std::vector<double> values, double fraction) {
+  if (values.empty()) return 0.0;
+  const size_t k = std::min(values.size() - 1, static_cast<size_t>(fraction * values.size()));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
+}
+
 MotionMeasures MeasureMotion(const std::vector<SmplPose>& poses, double fps) {
   MotionMeasures m;
   if (poses.empty()) return m;
@@ -189,11 +188,7 @@ MotionMeasures MeasureMotion(const std::vector<SmplPose>& poses, double fps) {
   m.displacement = std::hypot(m.advance, m.lateral);
   m.heading_change = (yaw.back() - yaw.front()) * kDegrees;
 
-  std::vector<double> heights;
-  for (size_t i = 0; i < std::min<size_t>(5, poses.size()); ++i) {
-    heights.push_back(poses[i].positions[0].y());
-  }
-  const double standing = Percentile(heights, 0.5);
+  const double standing = StartingPelvisHeight(poses);
   Excursions jumps(0.05, 0.02), dips(0.15, 0.07), claps(-0.15, -0.25);
   SideMeasures sides[2] = {{0, fps, poses.front()}, {1, fps, poses.front()}};
   std::vector<double> speeds;

@@ -45,4 +45,7 @@ struct MotionMeasures {
 
 MotionMeasures MeasureMotion(const std::vector<SmplPose>& poses, double fps);
 
+// The value at `fraction` (0.5: the median) of the sorted values; 0 for none.
+double Percentile(std::vector<double> values, double fraction);
+
 }  // namespace kinema::model

@@ -29,17 +29,6 @@ double Yaw(const SmplPose& pose) {
   return std::atan2(pose.root_orientation(0, 2), pose.root_orientation(2, 2));
 }
 
-// The pelvis height the motion starts from: the median of the first frames (a single frame can
-// be mid-transition in generated motion).
-double StartingPelvisHeight(const std::vector<SmplPose>& poses) {
-  std::vector<double> heights;
-  for (size_t i = 0; i < std::min<size_t>(5, poses.size()); ++i) {
-    heights.push_back(poses[i].positions[0].y());
-  }
-  std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
-  return heights[heights.size() / 2];
-}
-
 // The pelvis's lowest and highest height over the motion, and the standing height both are
 // measured from (StartingPelvisHeight; the extremes are at least as far out as it).
 struct PelvisHeights {
@@ -188,6 +177,15 @@ bool AcceptSpin(MotionParams* params) {
 }
 
 }  // namespace
+
+double StartingPelvisHeight(const std::vector<SmplPose>& poses) {
+  std::vector<double> heights;
+  for (size_t i = 0; i < std::min<size_t>(5, poses.size()); ++i) {
+    heights.push_back(poses[i].positions[0].y());
+  }
+  std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
+  return heights[heights.size() / 2];
+}
 
 std::vector<double> UnwrappedYaw(const std::vector<SmplPose>& poses) {
   std::vector<double> yaw;

@@ -36,4 +36,8 @@ std::vector<ProbedFamily> ProbedFamilies();
 // Yaw of each frame's root about +Y, unwrapped, radians; + = left (counter-clockwise from above).
 std::vector<double> UnwrappedYaw(const std::vector<SmplPose>& poses);
 
+// The pelvis height a motion starts from: the median of its first 5 frames (a single frame can
+// be mid-transition in generated motion). `poses` must not be empty.
+double StartingPelvisHeight(const std::vector<SmplPose>& poses);
+
 }  // namespace kinema::model
