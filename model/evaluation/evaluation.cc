@@ -127,11 +127,6 @@ void CheckOptions(const EvaluationOptions& options) {
 
 // The latents per prompt before a generation is cut: options.max_latents, at most the block
 // size - 1 (0: the block size - 1).
-int BlockLatents(const MotionStreamer& model, const EvaluationOptions& options) {
-  const int block_latents = model.config().transformer.block_size - 1;
-  return options.max_latents > 0 ? std::min(options.max_latents, block_latents) : block_latents;
-}
-
 // The TAE's errors on the first options.tae_clips clips of the data set's test split.
 MpjpeResult ReconstructHeldOutClips(const MotionStreamer& model, const EvaluationOptions& options) {
   TrainingSetOptions test;
@@ -378,7 +373,7 @@ EvaluationReport EvaluateModel(const MotionStreamer& model, const std::string& m
   const auto start = Clock::now();
   EvaluationReport report;
   report.model = model_path;
-  const int block_latents = BlockLatents(model, options);
+  const int block_latents = GenerationLatents(model, options.max_latents);
   MeasureReconstruction(model, options, progress, &report);
   MeasurePromptFollowing(model, options, block_latents, progress, &report);
 

@@ -25,8 +25,7 @@ std::vector<HeldOutPromptResult> EvaluateHeldOutPrompts(const MotionStreamer& mo
   const std::vector<HeldOutPrompt> prompts = LoadPromptSet(options.prompts);
   Say(progress, "held-out prompts: " + std::to_string(prompts.size()) + " in " + options.prompts +
                     ", " + std::to_string(options.seeds) + " seeds each");
-  const int block = model.config().transformer.block_size - 1;
-  const int max_latents = options.max_latents > 0 ? std::min(options.max_latents, block) : block;
+  const int max_latents = evaluation_parts::GenerationLatents(model, options.max_latents);
   std::vector<HeldOutPromptResult> results(prompts.size());
   for (size_t p = 0; p < prompts.size(); ++p) {
     results[p].prompt = prompts[p];

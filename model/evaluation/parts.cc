@@ -31,6 +31,11 @@ FeatureMatrix ToFeatures(const std::vector<float>& values, int64_t frame_dim) {
   return features;
 }
 
+int GenerationLatents(const MotionStreamer& model, int max_latents) {
+  const int block_latents = model.config().transformer.block_size - 1;
+  return max_latents > 0 ? std::min(max_latents, block_latents) : block_latents;
+}
+
 std::vector<SmplPose> Poses(const std::vector<float>& frames, int64_t frame_dim) {
   if (frames.empty()) return {};
   return DecodeSequence(ToFeatures(frames, frame_dim));

@@ -38,6 +38,9 @@ struct Generation {
 Generation Generate(const MotionStreamer& model, const std::vector<std::string>& prompts,
                     uint64_t seed, int max_latents);
 
+// The latents a generation may run for: `max_latents` (0: no cut), at most the block size - 1.
+int GenerationLatents(const MotionStreamer& model, int max_latents);
+
 // De-normalised frames [T * frame_dim] -> poses (empty for no frames).
 FeatureMatrix ToFeatures(const std::vector<float>& values, int64_t frame_dim);
 std::vector<SmplPose> Poses(const std::vector<float>& frames, int64_t frame_dim);
