@@ -2,6 +2,7 @@
 # libraries here link LibTorch, and only the files under model/torch/ and the trainers include
 # its headers (each such file costs ~20 s to compile).
 add_subdirectory(motion)
+add_subdirectory(reading)
 
 # MotionStreamer inference: the model config, the samplers, the text encoders, checkpoint
 # readers, the small-batch kernels and the LibTorch networks.
@@ -15,7 +16,7 @@ kinema_library(model
           text/hashing_text_encoder.cc text/synonym_lexicon.cc text/text_encoder.cc
           torch/ar_transformer.cc torch/blas_info.cc torch/causal_tae.cc
           torch/diffusion_head.cc torch/motionstreamer.cc torch/torch_runtime.cc
-  PUBLIC_DEPS kinema::motion kinema::runtime
+  PUBLIC_DEPS kinema::motion kinema::runtime kinema::prompt_reader
   PRIVATE_DEPS ${TORCH_LIBRARIES} OpenMP::OpenMP_CXX PkgConfig::LIBZIP
                nlohmann_json::nlohmann_json yaml-cpp ${KINEMA_WORDNET_LIBRARY} ${CMAKE_DL_LIBS})
 target_include_directories(model SYSTEM PRIVATE ${KINEMA_WORDNET_INCLUDE_DIR})

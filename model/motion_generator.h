@@ -5,7 +5,8 @@
 // one thread at a time; several streams of one generator may run concurrently on different
 // threads. Streams are move-only (held by unique_ptr) and must not outlive their generator.
 //
-// A stream: Start(prompt) begins a motion; each Next() samples the next latent and returns its
+// A stream: Start(prompt) begins a motion (the prompt's parts, TextEncoder::Plan, played in
+// order: see QueueParts); each Next() samples the next latent and returns its
 // decoded frames (frames_per_latent of them, de-normalised 272-dim features, 30 fps), until the
 // sampled latent comes within end_threshold of the model's end latent (that latent is not
 // emitted). Append(prompt) changes the text while keeping the motion so far as context: the
@@ -102,6 +103,15 @@ class MotionStream {
   // after kEnded and kLimitReached (the motion goes on), not after kFailed.
   virtual void Append(const std::string& prompt) = 0;
   virtual void AppendWithFeature(const std::vector<float>& feature) = 0;
+  // The parts that follow the current one, each a text feature [text_dim]: a prompt the text
+  // encoder plans as several parts (TextEncoder::Plan: "walks forward, then turns left"). The
+  // current part plays until it reaches the end latent or max_latents; then the next begins,
+  // as an Append() of it would, within the same Next(); only the last part's end ends the
+  // motion. Start and Append of a prompt queue its plan's later parts themselves; the *WithFeature
+  // forms clear the queue, so call this after them. Throws like AppendWithFeature for a bad
+  // feature (the queue is then unchanged).
+  virtual void QueueParts(const std::vector<std::vector<float>>& features) = 0;
+  virtual size_t queued_parts() const = 0;  // parts still to play after the current one
 
   // Samples the next latent. On kLatent, `chunk` holds it and its frames. On the kEnded that
   // a sampled latent causes, `chunk` describes that end latent (latent, conditions, distance,

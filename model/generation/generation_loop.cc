@@ -75,11 +75,13 @@ void ApplyChange(const GenerationService::State& state, StreamSlot& slot, Prompt
   if (change.starts_stream) {
     slot.stream = state.generator.NewStream(slot.options);
     slot.stream->StartWithFeature(change.feature);
+    slot.stream->QueueParts(change.later_parts);
     slot.decoder.Reset();
     slot.segment = 0;
     slot.next_frame = 0;
   } else {
     slot.stream->AppendWithFeature(change.feature);
+    slot.stream->QueueParts(change.later_parts);
     ++slot.segment;
   }
   slot.segment_latents = 0;
@@ -238,7 +240,7 @@ void RunGenerationLoop(GenerationService::State& state, const GenerationSettings
         // round, without a frame: the stream ends instead.
         if (settings.on_motion_end == OnMotionEnd::kIdle &&
             !(slot.idle && slot.segment_latents == 0)) {
-          slot.changes.push_back({false, state.idle_feature, 0, /*idle=*/true});
+          slot.changes.push_back({false, state.idle_feature, {}, 0, /*idle=*/true});
         } else {
           slot.generation_done = true;
         }
@@ -264,7 +266,7 @@ void CalibrateRoundCosts(GenerationService::State& state, const GenerationSettin
     slots.back()->id = "calibration " + std::to_string(i);
     slots.back()->options = options;
     slots.back()->options.seed = i + 1;
-    starts[i].push_back({true, feature, 0});
+    starts[i].push_back({true, feature, {}, 0, false});
   }
   GenerateBatch(state, settings, slots, starts);  // untimed: the streams start, buffers grow
   // Largest first: the smaller sizes reuse what the larger ones allocated. (Costs need not grow

@@ -22,10 +22,11 @@ namespace kinema::model {
 // A change of prompt, queued by a command (or by the idle policy) and applied by the generation
 // thread before the stream's next latent.
 struct PromptChange {
-  bool starts_stream = false;  // Start (a new motion) rather than Append
-  std::vector<float> feature;  // the prompt's text feature
-  int64_t latent_limit = 0;    // latents for this prompt before its motion ends; 0: none
-  bool idle = false;           // the idle prompt, appended by on_motion_end: idle
+  bool starts_stream = false;                   // Start (a new motion) rather than Append
+  std::vector<float> feature;                   // the prompt's text feature (of its first part)
+  std::vector<std::vector<float>> later_parts;  // the features of its plan's later parts
+  int64_t latent_limit = 0;  // latents for this prompt before its motion ends; 0: none
+  bool idle = false;         // the idle prompt, appended by on_motion_end: idle
 };
 
 // A generated frame waiting to be published, with when it became ready: a frame published late

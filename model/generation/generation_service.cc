@@ -171,11 +171,12 @@ std::string UnknownPromptRefusal(const PromptWords& words, const GenerationSetti
 
 // Everything about a start's or an append's prompt that the model decides, checked without the
 // lock: the embedding or the text's encoding and its words, the sampler, steps and duration (the
-// wire's limits are checked before). Fills `change` and `unknown_words`; returns why the command
-// is refused, or "" when it is not.
+// wire's limits are checked before). Fills `change`, `unknown_words` and `reading` (how the text
+// encoder read the text, "" if as typed); returns why the command is refused, or "" when it is
+// not.
 std::string PreparePrompt(const msgs::MotionCommand& command, const GenerationSettings& settings,
                           const State& s, PromptChange* change,
-                          std::vector<std::string>* unknown_words) {
+                          std::vector<std::string>* unknown_words, std::string* reading) {
   const ModelConfig& model = s.generator.config();
   if (command.embedding) {
     if (static_cast<int>(command.embedding->size()) != model.transformer.text_dim) {
@@ -185,7 +186,12 @@ std::string PreparePrompt(const msgs::MotionCommand& command, const GenerationSe
     change->feature = *command.embedding;
   } else {
     try {
-      change->feature = s.text_encoder.Encode(command.text);
+      const PromptPlan plan = s.text_encoder.Plan(command.text);
+      *reading = plan.reading;
+      change->feature = s.text_encoder.Encode(plan.parts.front());
+      for (size_t i = 1; i < plan.parts.size(); ++i) {
+        change->later_parts.push_back(s.text_encoder.Encode(plan.parts[i]));
+      }
     } catch (const std::exception& e) {
       return e.what();
     }
@@ -287,6 +293,7 @@ msgs::CommandReply StopStream(State& s, const std::string& id) {
 msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& command) {
   PromptChange change;
   std::vector<std::string> unknown_words;
+  std::string reading;
   std::string refusal;
   try {
     msgs::CheckMotionCommand(command);  // the wire's rules, for a command built in code
@@ -294,7 +301,7 @@ msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& c
     refusal = e.what();
   }
   if (refusal.empty() && command.action != msgs::CommandAction::kStop) {
-    refusal = PreparePrompt(command, settings_, *state_, &change, &unknown_words);
+    refusal = PreparePrompt(command, settings_, *state_, &change, &unknown_words, &reading);
   }
   if (refusal.empty() && command.action != msgs::CommandAction::kStart &&
       (command.guidance_scale || command.seed)) {
@@ -310,6 +317,11 @@ msgs::CommandReply GenerationService::HandleCommand(const msgs::MotionCommand& c
     reply = AppendPrompt(*state_, command, std::move(change));
   } else {
     reply = StopStream(*state_, command.stream);
+  }
+  if (reply.accepted && !reading.empty()) {
+    const std::string note = "read as: " + reading;
+    reply.reason = reply.reason.empty() ? note : reply.reason + "; " + note;
+    if (reply.reason.size() > msgs::kMaxReasonBytes) reply.reason.resize(msgs::kMaxReasonBytes);
   }
   if (!unknown_words.empty()) ++state_->counters.prompts_with_unknown_words;
   reply.unknown_words = std::move(unknown_words);

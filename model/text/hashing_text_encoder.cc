@@ -6,6 +6,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "model/reading/canonical_caption.h"
+#include "model/reading/prompt_reader.h"
+#include "model/reading/prompt_tokens.h"
+
 namespace kinema::model {
 namespace {
 
@@ -119,6 +123,7 @@ std::shared_ptr<const HashingTextEncoder> HashingTextEncoder::Load(const std::st
     if (json.contains("vocabulary")) {
       config.vocabulary = json.at("vocabulary").get<std::set<std::string>>();
     }
+    config.read_prompts = json.value("read_prompts", false);
   } catch (const nlohmann::json::exception& e) {
     throw TextEncoderError(path + ": not a valid hashing text encoder file: " + e.what());
   }
@@ -146,7 +151,8 @@ void HashingTextEncoder::Save(const std::string& path) const {
                                {"stop_words", config_.stop_words},
                                {"synonyms", config_.synonyms},
                                {"forms", config_.forms},
-                               {"vocabulary", config_.vocabulary}};
+                               {"vocabulary", config_.vocabulary},
+                               {"read_prompts", config_.read_prompts}};
   std::ofstream out(path, std::ios::trunc);
   out << json.dump(2) << "\n";
   if (!out.flush()) throw TextEncoderError(path + ": cannot write the hashing text encoder file");
@@ -182,9 +188,28 @@ std::vector<std::string> HashingTextEncoder::ContentWords(const std::string& tex
   return words;
 }
 
+PromptPlan HashingTextEncoder::Plan(const std::string& text) const {
+  if (!config_.read_prompts) return {{text}, ""};
+  const PromptReading reading = ReadPrompt(text);
+  if (!reading.understood()) return {{text}, ""};
+  PromptPlan plan;
+  for (const ReadPart& part : reading.parts) {
+    plan.parts.push_back(CanonicalCaption(part));
+    if (!plan.reading.empty()) plan.reading += ", then ";
+    plan.reading += DescribePart(part);
+  }
+  return plan;
+}
+
 PromptWords HashingTextEncoder::Words(const std::string& text) const {
   PromptWords words;
   words.any_known = false;
+  std::set<std::string> read_words;
+  if (config_.read_prompts) {
+    const PromptReading reading = ReadPrompt(text);
+    words.any_known = reading.understood();
+    read_words.insert(reading.used_words.begin(), reading.used_words.end());
+  }
   const auto unknown = [&](const std::string& word) {
     if (std::find(words.unknown.begin(), words.unknown.end(), word) == words.unknown.end()) {
       words.unknown.push_back(word);
@@ -199,10 +224,12 @@ PromptWords HashingTextEncoder::Words(const std::string& text) const {
     if (word.empty()) return;
     if (!ascii) {
       unknown(word);
-    } else if (config_.stop_words.count(word) == 0) {
+    } else if (config_.stop_words.count(word) == 0 && read_words.count(word) == 0) {
       if (known_stems_.empty() || known_stems_.count(Stem(Substitute(word))) > 0) {
-        words.any_known = true;
-      } else {
+        // Without the reader a vocabulary word is meaning; with it, the reading decides.
+        if (!config_.read_prompts) words.any_known = true;
+      } else if (!config_.read_prompts || !std::all_of(word.begin(), word.end(), ::isdigit)) {
+        // (The reader reads numbers; the hashing alone has no meaning for digits.)
         unknown(word);
       }
     }
@@ -274,25 +301,7 @@ std::string HashingTextEncoder::Ending(const std::string& word) {
   return "";
 }
 
-std::string HashingTextEncoder::Stem(const std::string& word) {
-  const auto ends_with = [&](const char* suffix) {
-    const size_t n = std::char_traits<char>::length(suffix);
-    return word.size() > n + 2 && word.compare(word.size() - n, n, suffix) == 0;
-  };
-  std::string stem = word;
-  for (const char* suffix : {"ing", "ed", "es", "s"}) {
-    if (ends_with(suffix)) {
-      stem = word.substr(0, word.size() - std::char_traits<char>::length(suffix));
-      break;
-    }
-  }
-  if (stem.size() > 3 && stem.back() == 'e') stem.pop_back();
-  if (stem.size() > 3 && stem[stem.size() - 1] == stem[stem.size() - 2] &&
-      std::string("aeiouls").find(stem.back()) == std::string::npos) {
-    stem.pop_back();  // "spinn" -> "spin", but "roll" and "fall" stay
-  }
-  return stem;
-}
+std::string HashingTextEncoder::Stem(const std::string& word) { return WordStem(word); }
 
 std::vector<float> HashingTextEncoder::Encode(const std::string& text) const {
   std::vector<float> feature(static_cast<size_t>(config_.dim), 0.0f);

@@ -29,7 +29,8 @@
 // stems are never keys), so a lexicon can be added to a trained model.
 //
 // Its parameters are a small JSON file (format "kinema-hashing-text-encoder", version 2; version
-// 1 files, without a lexicon, still load; "vocabulary" is optional). Immutable, thread-safe.
+// 1 files, without a lexicon, still load; "vocabulary" and "read_prompts" are optional).
+// Immutable, thread-safe.
 #pragma once
 
 #include <cstdint>
@@ -62,6 +63,9 @@ struct HashingTextEncoderConfig {
   // to them, the words the model has a meaning for. Empty: not recorded (files before it), every
   // word counts as known.
   std::set<std::string> vocabulary;
+  // Read prompts (model/reading/prompt_reader.h) into the training grammar's captions before
+  // encoding them: for a model trained on the procedural data set's captions.
+  bool read_prompts = false;
 
   // Throws TextEncoderError for a non-positive dim or hashes, negative weights, bad n-grams, or
   // a synonym whose target stem has no "*" form.
@@ -91,7 +95,13 @@ class HashingTextEncoder final : public TextEncoder {
   // A content word is known when its stem, after the lexicon's replacement, is the stem of a
   // vocabulary word; an encoder without a vocabulary cannot tell and knows every word. A word
   // with non-ASCII letters is always unknown (Encode sees only its ASCII letters).
+  // With read_prompts, a prompt the reader reads has known words when it reads a motion; its
+  // unknown words are those neither the reader used nor the vocabulary holds.
   PromptWords Words(const std::string& text) const override;
+  // With read_prompts: the canonical captions of the read parts ("a person turns to the left
+  // ninety degrees", then "a person waves with the right hand"); a prompt the reader reads as no
+  // motion, and any prompt without read_prompts, is played as typed.
+  PromptPlan Plan(const std::string& text) const override;
   // The vocabulary, then the lexicon's synonyms (a stem -> the training word it is read as) and
   // the stop words.
   void PrintVocabulary(std::ostream& out) const override;

@@ -107,6 +107,8 @@ std::vector<float> EmbeddingTable::Encode(const std::string& text) const {
 
 PromptWords TextEncoder::Words(const std::string&) const { return {}; }
 
+PromptPlan TextEncoder::Plan(const std::string& text) const { return {{text}, ""}; }
+
 void EmbeddingTable::PrintVocabulary(std::ostream& out) const {
   out << name() << ": these prompts, each matched exactly (byte for byte)\n";
   for (const auto& [prompt, feature] : table_) out << "  " << prompt << "\n";

@@ -41,6 +41,12 @@ struct PromptWords {
   std::vector<std::string> unknown;
 };
 
+// How an encoder reads a prompt: the texts it encodes, in the order the motion plays them.
+struct PromptPlan {
+  std::vector<std::string> parts;  // never empty
+  std::string reading;             // for people: what the encoder understood; "" if verbatim
+};
+
 class TextEncoder {
  public:
   virtual ~TextEncoder() = default;
@@ -51,6 +57,9 @@ class TextEncoder {
   // Which of the prompt's words the encoder knows. This default, for an encoder that takes any
   // text as meant (a table: a prompt is in it or cannot be encoded at all), knows them all.
   virtual PromptWords Words(const std::string& text) const;
+  // The parts of `text` a motion plays one after the other. This default, for an encoder that
+  // takes any text as meant, plays the text itself. Thread-safe, never throws for any bytes.
+  virtual PromptPlan Plan(const std::string& text) const;
   // What the encoder understands, for people: its words, or the prompts of a table.
   virtual void PrintVocabulary(std::ostream& out) const = 0;
 };

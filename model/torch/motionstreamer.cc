@@ -103,6 +103,16 @@ struct MotionStreamer::Impl {
   mutable std::mutex pool_mutex;
   mutable std::vector<std::unique_ptr<torch_impl::BatchHeadDenoiser>> pool;
 
+  // The features of the parts the text encoder plans for `prompt` (at least one).
+  std::vector<std::vector<float>> EncodeParts(const std::string& prompt) const {
+    std::vector<std::vector<float>> parts;
+    for (const std::string& part : text_encoder->Plan(prompt).parts) {
+      parts.push_back(EncodeText(part));
+    }
+    if (parts.empty()) parts.push_back(EncodeText(prompt));
+    return parts;
+  }
+
   std::vector<float> EncodeText(const std::string& prompt) const {
     std::vector<float> feature = text_encoder->Encode(prompt);
     if (static_cast<int>(feature.size()) != config.transformer.text_dim) {
@@ -204,7 +214,9 @@ class TorchMotionStream final : public MotionStream {
   }
 
   void Start(const std::string& prompt, const std::vector<float>& context) override {
-    StartWithFeature(m_.EncodeText(prompt), context);
+    const std::vector<std::vector<float>> parts = m_.EncodeParts(prompt);
+    StartWithFeature(parts.front(), context);
+    QueueParts({parts.begin() + 1, parts.end()});
   }
 
   void StartWithFeature(const std::vector<float>& feature,
@@ -228,18 +240,51 @@ class TorchMotionStream final : public MotionStream {
     }
     cached_[0] = cached_[1] = 0;
     contrast_left_ = end_guard_left_ = 0;
+    queued_.clear();
     started_ = true;
     failed_ = ended_ = limited_ = false;
     error_.clear();
     generated_ = prompt_latents_ = 0;
   }
 
-  void Append(const std::string& prompt) override { AppendWithFeature(m_.EncodeText(prompt)); }
+  void Append(const std::string& prompt) override {
+    const std::vector<std::vector<float>> parts = m_.EncodeParts(prompt);
+    AppendWithFeature(parts.front());
+    QueueParts({parts.begin() + 1, parts.end()});
+  }
+
+  void QueueParts(const std::vector<std::vector<float>>& features) override {
+    for (const std::vector<float>& feature : features) CheckFeature(feature);
+    queued_.assign(features.begin(), features.end());
+  }
+  size_t queued_parts() const override { return queued_.size(); }
 
   void AppendWithFeature(const std::vector<float>& feature) override {
     if (!started_) throw std::logic_error("stream: Append() before Start()");
     if (failed_) throw std::logic_error("stream: Append() after a failure; Start() again");
     CheckFeature(feature);
+    queued_.clear();
+    SwitchText(feature);
+  }
+
+  StreamStatus Next(MotionChunk* chunk) override {
+    if (!started_) throw std::logic_error("stream: Next() before Start()");
+    for (;;) {
+      if (const std::optional<StreamStatus> done = Settled()) return *done;
+      c10::InferenceMode inference;
+      Condition();
+      const auto start = std::chrono::steady_clock::now();
+      sampler_.Sample(denoiser_, last_output_[0].data(), guided_ ? last_output_[1].data() : nullptr,
+                      {options_.cfg_scale, options_.temperature}, *noise_, latent_.data(), Trace());
+      timings_.head_ms = Milliseconds(start);
+      if (const std::optional<StreamStatus> status = Finish(chunk)) return *status;
+      // The part ended and the next began: sample its first latent.
+    }
+  }
+
+  // The text becomes `feature` and the latents so far its context (Append without touching the
+  // queue of parts).
+  void SwitchText(const std::vector<float>& feature) {
     if (guided_ && options_.append_contrast_latents > 0) {
       previous_text_ = text_;
       contrast_left_ = options_.append_contrast_latents;
@@ -258,18 +303,6 @@ class TorchMotionStream final : public MotionStream {
     prompt_latents_ = 0;
   }
 
-  StreamStatus Next(MotionChunk* chunk) override {
-    if (!started_) throw std::logic_error("stream: Next() before Start()");
-    if (const std::optional<StreamStatus> done = Settled()) return *done;
-    c10::InferenceMode inference;
-    Condition();
-    const auto start = std::chrono::steady_clock::now();
-    sampler_.Sample(denoiser_, last_output_[0].data(), guided_ ? last_output_[1].data() : nullptr,
-                    {options_.cfg_scale, options_.temperature}, *noise_, latent_.data(), Trace());
-    timings_.head_ms = Milliseconds(start);
-    return Finish(chunk);
-  }
-
   const std::string& error() const override { return error_; }
   int64_t latents_generated() const override { return generated_; }
   const StepTimings& last_timings() const override { return timings_; }
@@ -283,10 +316,20 @@ class TorchMotionStream final : public MotionStream {
     if (failed_) return StreamStatus::kFailed;
     if (ended_) return StreamStatus::kEnded;
     if (limited_ || (options_.max_latents > 0 && prompt_latents_ >= options_.max_latents)) {
+      if (!queued_.empty()) {  // the part's time is up: the next part begins
+        NextPart();
+        return std::nullopt;
+      }
       limited_ = true;
       return StreamStatus::kLimitReached;
     }
     return std::nullopt;
+  }
+  // Begins the first queued part.
+  void NextPart() {
+    std::vector<float> feature = std::move(queued_.front());
+    queued_.erase(queued_.begin());
+    SwitchText(feature);
   }
   // The transformer step: the conditions of the next latent. Under InferenceMode.
   void Condition() {
@@ -306,8 +349,9 @@ class TorchMotionStream final : public MotionStream {
     return item;
   }
   void set_head_ms(double ms) { timings_.head_ms = ms; }
-  // After the latent was sampled: the end check, the decode and the bookkeeping.
-  StreamStatus Finish(MotionChunk* chunk) {
+  // After the latent was sampled: the end check, the decode and the bookkeeping. Empty when the
+  // latent ended a part and the next part began: the caller samples again.
+  std::optional<StreamStatus> Finish(MotionChunk* chunk) {
     const int latent_dim = m_.config.tae.latent_dim;
     const int d = m_.config.transformer.embed_dim;
     SamplerTrace* trace = Trace();
@@ -333,6 +377,10 @@ class TorchMotionStream final : public MotionStream {
     // Within append_min_latents of an Append() a latent at the end latent is kept as motion: a
     // prompt that arrives mid-motion asks for more of it.
     if (options_.end_threshold > 0 && distance < options_.end_threshold && end_guard_left_ == 0) {
+      if (!queued_.empty()) {
+        NextPart();
+        return std::nullopt;
+      }
       describe();
       chunk->frames.clear();
       ended_ = true;
@@ -441,8 +489,9 @@ class TorchMotionStream final : public MotionStream {
   torch_impl::HeadDenoiser denoiser_;
   CausalTae::DecoderState decoder_;
 
-  std::vector<float> text_;           // [text_dim], the current prompt
-  std::vector<float> previous_text_;  // [text_dim], the prompt before the last Append()
+  std::vector<float> text_;                 // [text_dim], the current prompt
+  std::vector<float> previous_text_;        // [text_dim], the prompt before the last Append()
+  std::vector<std::vector<float>> queued_;  // the parts after the current one (QueueParts)
   int contrast_left_ = 0;   // latents still guided against previous_text_ (append_contrast_latents)
   int end_guard_left_ = 0;  // latents after an Append() that cannot end yet (append_min_latents)
   std::vector<float> window_;  // [k <= block_size - 1, latent_dim], the latents in context
@@ -612,7 +661,13 @@ void MotionStreamer::NextBatch(const std::vector<MotionStream*>& streams,
     const double head_ms = Milliseconds(start);
     for (size_t i : group) batch[i]->set_head_ms(head_ms);
   }
-  for (size_t i : sampling) (*statuses)[i] = batch[i]->Finish(chunks[i]);
+  for (size_t i : sampling) {
+    if (const std::optional<StreamStatus> status = batch[i]->Finish(chunks[i])) {
+      (*statuses)[i] = *status;
+    } else {  // a part ended and the next began: its first latent, on its own
+      (*statuses)[i] = batch[i]->Next(chunks[i]);
+    }
+  }
 }
 
 void MotionStreamer::ReleaseCaches() const {

@@ -961,6 +961,27 @@ TEST(GenerationServiceTest, UnknownWordsAreListedAndAPromptWithoutAKnownWordIsRe
   EXPECT_EQ(salsa.unknown_words, (std::vector<std::string>{"dances", "salsa"}));
 }
 
+// With an encoder that reads prompts, the reply says how the prompt was read, and a prompt of
+// several parts is accepted as one prompt whose parts the stream plays in turn.
+TEST(GenerationServiceTest, AReadPromptIsRepliedWithItsReading) {
+  HashingTextEncoderConfig words = DefaultHashingTextEncoderConfig();
+  words.dim = Model().config().transformer.text_dim;
+  words.vocabulary = {"walks", "forward", "turns", "right", "ninety", "degrees"};
+  words.read_prompts = true;
+  const HashingTextEncoder encoder(words);
+  GenerationService service(Model(), encoder, BatchSettings());
+  const msgs::CommandReply reply =
+      service.HandleCommand(Start("a", "Stroll ahead, then pivot to the right", 1));
+  ASSERT_TRUE(reply.accepted) << reply.reason;
+  EXPECT_NE(reply.reason.find("read as: walk forward slowly, then turn right"), std::string::npos)
+      << reply.reason;
+  EXPECT_TRUE(reply.unknown_words.empty());
+  const msgs::CommandReply salsa =
+      service.HandleCommand(Start("b", "a person dances the salsa", 2));
+  EXPECT_FALSE(salsa.accepted);
+  EXPECT_EQ(salsa.unknown_words, (std::vector<std::string>{"dances", "salsa"}));
+}
+
 TEST(GenerationServiceTest, SettingsAndIdlePromptAreChecked) {
   GenerationSettings bad = BatchSettings();
   bad.buffer_frames = 0;

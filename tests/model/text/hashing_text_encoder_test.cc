@@ -246,6 +246,38 @@ TEST(HashingTextEncoderTest, WordsOutsideTheVocabularyAndItsSynonymsAreUnknown) 
   EXPECT_THROW(HashingTextEncoder{config}, TextEncoderError);
 }
 
+// With read_prompts the encoder plays the reader's captions, and a prompt is known when it reads
+// a motion: its unknown words are those neither the reader used nor the vocabulary holds.
+TEST(HashingTextEncoderTest, ReadPromptsPlansTheReadPartsAndJudgesTheirWords) {
+  HashingTextEncoderConfig config = WithLexicon();
+  config.vocabulary = {"jumps", "spins", "walks", "forward", "turns", "left", "ninety", "degrees"};
+  const PromptPlan verbatim = HashingTextEncoder(config).Plan("walk ahead, then turn left");
+  EXPECT_EQ(verbatim.parts, std::vector<std::string>{"walk ahead, then turn left"});
+  EXPECT_TRUE(verbatim.reading.empty());
+
+  config.read_prompts = true;
+  const HashingTextEncoder encoder(config);
+  const PromptPlan plan = encoder.Plan("She strolls ahead, then pivots 90 degrees to the left.");
+  EXPECT_EQ(plan.parts, (std::vector<std::string>{"a person walks forward slowly",
+                                                  "a person turns to the left ninety degrees"}));
+  EXPECT_EQ(plan.reading, "walk forward slowly, then turn left 90 deg");
+  // Nothing read: played as typed, and refused by its words.
+  EXPECT_EQ(encoder.Plan("a person dances the salsa").parts,
+            std::vector<std::string>{"a person dances the salsa"});
+  const PromptWords salsa = encoder.Words("a person dances the salsa");
+  EXPECT_FALSE(salsa.any_known);
+  EXPECT_EQ(salsa.unknown, (std::vector<std::string>{"dances", "salsa"}));
+  const PromptWords shelf = encoder.Words("reach up to the top shelf");
+  EXPECT_TRUE(shelf.any_known);
+  EXPECT_EQ(shelf.unknown, std::vector<std::string>{"shelf"});
+  EXPECT_TRUE(encoder.Words("hop 2 times, then turn a hundred and eighty degrees").unknown.empty());
+
+  const std::string path = "/tmp/kinema-hashing-read-" + std::to_string(::getpid()) + ".json";
+  encoder.Save(path);
+  EXPECT_TRUE(HashingTextEncoder::Load(path)->config().read_prompts);
+  std::remove(path.c_str());
+}
+
 TEST(HashingTextEncoderTest, TheVocabularyIsPrintedForPeople) {
   HashingTextEncoderConfig config = WithLexicon();
   config.vocabulary = {"jumps", "spins"};

@@ -236,6 +236,49 @@ TEST(MotionStreamTest, AnAppendedPromptIsFollowedForItsMinimumLatentsBeforeTheEn
                                      {"append_min_latents"});
 }
 
+// Queued parts play one after the other: each begins when the one before reaches the end latent
+// (or its max_latents), within the same Next(), and only the last part's end ends the motion.
+TEST(MotionStreamTest, QueuedPartsPlayInTurnAndOnlyTheLastEnds) {
+  StreamOptions options = QuickOptions();
+  options.end_threshold = std::numeric_limits<float>::max();  // every latent is "the end"
+  options.append_min_latents = 2;
+  std::unique_ptr<MotionStream> stream = FixtureModel().NewStream(options);
+  const std::vector<float>& empty = FixtureModel().empty_text_feature();
+  stream->StartWithFeature(empty);
+  stream->QueueParts({empty, empty});
+  EXPECT_EQ(stream->queued_parts(), 2u);
+  MotionChunk chunk;
+  // The first part ends at once; each later part keeps its append_min_latents as motion.
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_EQ(stream->Next(&chunk), StreamStatus::kLatent) << i;
+    EXPECT_FALSE(chunk.frames.empty());
+  }
+  EXPECT_EQ(stream->queued_parts(), 0u);
+  EXPECT_EQ(stream->Next(&chunk), StreamStatus::kEnded);
+  EXPECT_EQ(stream->latents_generated(), 4);
+  // A *WithFeature start or append clears the queue.
+  stream->QueueParts({empty});
+  stream->AppendWithFeature(empty);
+  EXPECT_EQ(stream->queued_parts(), 0u);
+
+  // At max_latents the next part begins too; the last part's limit is the stream's limit.
+  StreamOptions limited = QuickOptions();
+  limited.max_latents = 2;
+  stream = FixtureModel().NewStream(limited);
+  stream->StartWithFeature(empty);
+  stream->QueueParts({empty});
+  for (int i = 0; i < 4; ++i) ASSERT_EQ(stream->Next(&chunk), StreamStatus::kLatent) << i;
+  EXPECT_EQ(stream->Next(&chunk), StreamStatus::kLimitReached);
+
+  // A bad feature is refused and leaves the queue as it was.
+  stream->StartWithFeature(empty);
+  stream->QueueParts({empty});
+  std::vector<float> bad = empty;
+  bad[0] = std::numeric_limits<float>::quiet_NaN();
+  ExpectError<std::invalid_argument>([&] { stream->QueueParts({empty, bad}); }, {"NaN"});
+  EXPECT_EQ(stream->queued_parts(), 1u);
+}
+
 TEST(MotionStreamTest, ConfigThatDoesNotMatchTheWeightsIsAClearError) {
   const ModelFiles files = parity::FixtureFiles();
   ModelConfig wider = parity::ConfigFromManifest();

@@ -1,0 +1,19 @@
+// A read prompt part (model/reading/prompt_reader.h) written as the default model's training
+// captions say it (model/dataset/captions.h): "a person turns to the left ninety degrees",
+// "a person jumps forward three times", "a person walks forward while waving the right hand".
+//
+// What the training grammar cannot say is written the nearest way it can: angles to the nearest
+// 45 degrees (turns) or half turn (spins), counts within the data set's ranges, an unstated turn
+// as ninety degrees and an unstated side or hand as the right one. Distances and step counts of
+// walks are not in the grammar and are left out.
+#pragma once
+
+#include <string>
+
+#include "model/reading/prompt_reader.h"
+
+namespace kinema::model {
+
+std::string CanonicalCaption(const ReadPart& part);
+
+}  // namespace kinema::model
