@@ -10,6 +10,7 @@
 #include <exception>
 #include <string>
 
+#include "model/evaluation/demo_evaluation.h"
 #include "model/evaluation/evaluation.h"
 #include "model/evaluation/heldout_evaluation.h"
 #include "model/evaluation/heldout_report.h"
@@ -45,6 +46,11 @@ int main(int argc, char** argv) {
   app.add_option("--heldout-seeds", heldout.seeds, "seeds per held-out prompt (default 5)")
       ->check(CLI::PositiveNumber);
   app.add_flag("--heldout-only", heldout_only, "run only the held-out prompts")->needs("--heldout");
+  int demo_seeds = 10;
+  app.add_option("--demo-seeds", demo_seeds,
+                 "seeds of the README demo's two prompts, run with --heldout into demo.json and "
+                 "demo.md (default 10; 0: not run)")
+      ->check(CLI::NonNegativeNumber);
   app.callback([&] {
     if (!heldout_only && options.dataset.empty()) {
       throw CLI::RequiredError("--dataset (or --heldout-only)");
@@ -95,6 +101,14 @@ int main(int argc, char** argv) {
       const std::string markdown = HeldOutReportMarkdown(results, heldout);
       WriteReportFile(out + "/heldout.md", markdown);
       std::fputs(markdown.c_str(), stdout);
+      if (demo_seeds > 0) {
+        const std::vector<DemoTrial> demo =
+            EvaluateDemo(*model, demo_seeds, options.seed, options.threads, say);
+        WriteReportFile(out + "/demo.json", DemoReportJson(demo));
+        const std::string demo_markdown = DemoReportMarkdown(demo);
+        WriteReportFile(out + "/demo.md", demo_markdown);
+        std::fputs(("\n" + demo_markdown).c_str(), stdout);
+      }
       if (heldout_only) return 0;
     }
     const EvaluationReport report = EvaluateModel(*model, model_path, options, say);

@@ -192,8 +192,20 @@ PromptPlan HashingTextEncoder::Plan(const std::string& text) const {
   if (!config_.read_prompts) return {{text}, ""};
   const PromptReading reading = ReadPrompt(text);
   if (!reading.understood()) return {{text}, ""};
-  PromptPlan plan;
+  // A model whose captions never layered an arm action over a walk or a turn ("walks forward
+  // while waving the right hand") plays the two one after the other instead.
+  const bool layers = config_.vocabulary.empty() || config_.vocabulary.count("waving") > 0;
+  std::vector<ReadPart> parts;
   for (const ReadPart& part : reading.parts) {
+    if (part.layered && !layers) {
+      parts.push_back({part.action, false, {}});
+      parts.push_back({part.layer, false, {}});
+    } else {
+      parts.push_back(part);
+    }
+  }
+  PromptPlan plan;
+  for (const ReadPart& part : parts) {
     plan.parts.push_back(CanonicalCaption(part));
     if (!plan.reading.empty()) plan.reading += ", then ";
     plan.reading += DescribePart(part);

@@ -100,7 +100,9 @@ class HashingTextEncoder final : public TextEncoder {
   PromptWords Words(const std::string& text) const override;
   // With read_prompts: the canonical captions of the read parts ("a person turns to the left
   // ninety degrees", then "a person waves with the right hand"); a prompt the reader reads as no
-  // motion, and any prompt without read_prompts, is played as typed.
+  // motion, and any prompt without read_prompts, is played as typed. An arm action read as done
+  // during a walk or turn is one layered caption when the vocabulary has layered captions'
+  // words ("waving"), else the two play one after the other.
   PromptPlan Plan(const std::string& text) const override;
   // The vocabulary, then the lexicon's synonyms (a stem -> the training word it is read as) and
   // the stop words.

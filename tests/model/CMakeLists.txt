@@ -49,6 +49,8 @@ kinema_test(model/evaluation/evaluation_test LIBS kinema::evaluation nlohmann_js
 kinema_test(model/evaluation/quality_guard_test LIBS kinema::evaluation LABELS model)
 kinema_test(model/evaluation/prompt_set_test LIBS kinema::evaluation LABELS unit)
 kinema_test(model/evaluation/prompt_probes_test LIBS kinema::evaluation LABELS unit)
+kinema_test(model/evaluation/demo_evaluation_test LIBS kinema::evaluation
+            nlohmann_json::nlohmann_json LABELS model)
 kinema_test(model/evaluation/heldout_evaluation_test LIBS kinema::evaluation
             nlohmann_json::nlohmann_json LABELS model)
 

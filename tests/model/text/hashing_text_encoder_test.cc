@@ -261,6 +261,15 @@ TEST(HashingTextEncoderTest, ReadPromptsPlansTheReadPartsAndJudgesTheirWords) {
   EXPECT_EQ(plan.parts, (std::vector<std::string>{"a person walks forward slowly",
                                                   "a person turns to the left ninety degrees"}));
   EXPECT_EQ(plan.reading, "walk forward slowly, then turn left 90 deg");
+  // An arm action during a turn: one after the other for a vocabulary without layered captions.
+  EXPECT_EQ(encoder.Plan("turn left and wave").parts,
+            (std::vector<std::string>{"a person turns to the left ninety degrees",
+                                      "a person waves with the right hand"}));
+  HashingTextEncoderConfig layered = config;
+  layered.vocabulary.insert({"waving", "waves"});
+  EXPECT_EQ(HashingTextEncoder(layered).Plan("turn left and wave").parts,
+            std::vector<std::string>{
+                "a person turns to the left ninety degrees while waving the right hand"});
   // Nothing read: played as typed, and refused by its words.
   EXPECT_EQ(encoder.Plan("a person dances the salsa").parts,
             std::vector<std::string>{"a person dances the salsa"});
