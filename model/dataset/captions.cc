@@ -380,6 +380,139 @@ Phrases Candidates(const MotionParams& params, Rng& rng, bool train) {
   return std::visit(Visitor{rng, train}, params);
 }
 
+// The phrases of an arm action played over another motion (a layer): what the arms do as a verb
+// phrase ("waves the right hand") and as a gerund phrase ("waving the right hand"); the first
+// gerund is the plain one every layered caption form can use. `with`: "with both arms raised".
+struct LayerPhrases {
+  Phrases verbs;
+  Phrases gerunds;
+  Phrases with;
+};
+
+std::string ArmWords(kinema::model::Side side) {
+  if (side == kinema::model::Side::kBoth) return "both arms";
+  return "the " + SideOf(side) + " arm";
+}
+
+LayerPhrases TrainingLayer(const MotionParams& layer) {
+  if (const auto* p = std::get_if<WaveParams>(&layer)) {
+    const std::string hand = HandWords(p->hand);
+    return {{"waves " + hand, "waves with " + hand}, {"waving " + hand, "waving with " + hand}, {}};
+  }
+  if (const auto* p = std::get_if<RaiseArmsParams>(&layer)) {
+    const std::string arm = ArmWords(p->arms);
+    const std::string where = p->style == RaiseStyle::kForward    ? " forward"
+                              : p->style == RaiseStyle::kSideways ? " to the side"
+                                                                  : " above the head";
+    return {{"raises " + arm, "raises " + arm + where},
+            {"raising " + arm, "raising " + arm + where},
+            {"with " + arm + " raised"}};
+  }
+  if (const auto* p = std::get_if<PunchParams>(&layer)) {
+    const std::string hand = HandWords(p->hand);
+    if (p->hand == kinema::model::Side::kBoth) {
+      return {{"punches with both hands", "throws punches with both hands"},
+              {"punching with both hands", "throwing punches with both hands"},
+              {}};
+    }
+    return {{"punches with " + hand, "punches forward with " + hand},
+            {"punching with " + hand, "punching forward with " + hand},
+            {}};
+  }
+  if (std::holds_alternative<ClapParams>(layer)) {
+    return {{"claps the hands", "claps"}, {"clapping the hands", "clapping"}, {}};
+  }
+  if (const auto* p = std::get_if<ReachParams>(&layer)) {
+    const std::string hand = HandWords(p->hand);
+    return {{"reaches forward with " + hand, "reaches out with " + hand},
+            {"reaching forward with " + hand, "reaching out with " + hand},
+            {}};
+  }
+  return {};
+}
+
+Phrases HeldOutLayerGerunds(const MotionParams& layer) {
+  if (const auto* p = std::get_if<WaveParams>(&layer)) {
+    const std::string hand = HandWords(p->hand);
+    return {"greeting with " + hand, "signalling hello with " + hand};
+  }
+  if (const auto* p = std::get_if<RaiseArmsParams>(&layer)) {
+    return {"elevating " + ArmWords(p->arms)};
+  }
+  if (const auto* p = std::get_if<PunchParams>(&layer)) {
+    return {p->hand == kinema::model::Side::kBoth
+                ? "jabbing with both fists"
+                : "jabbing with the " + SideOf(p->hand) + " fist"};
+  }
+  if (std::holds_alternative<ClapParams>(layer)) return {"applauding"};
+  if (const auto* p = std::get_if<ReachParams>(&layer)) {
+    return {"stretching " + HandWords(p->hand) + " forward"};
+  }
+  return {};
+}
+
+// The gerund of a verb phrase of the moving families ("walks forward and curves to the left" ->
+// "walking forward and curving to the left"): its first word and every verb after "and",
+// "then" or "gradually" in gerund form. Empty when the first word is not a verb it knows.
+std::string GerundPhrase(const std::string& phrase) {
+  static const std::map<std::string, std::string> kGerunds = {
+      {"walks", "walking"},  {"jogs", "jogging"},   {"runs", "running"},
+      {"moves", "moving"},   {"turns", "turning"},  {"curves", "curving"},
+      {"spins", "spinning"}, {"does", "doing"},     {"makes", "making"},
+      {"takes", "taking"},   {"steps", "stepping"}, {"side-steps", "side-stepping"},
+      {"stops", "stopping"}};
+  std::istringstream stream(phrase);
+  std::vector<std::string> words;
+  for (std::string word; stream >> word;) words.push_back(word);
+  if (words.empty()) return "";
+  if (words[0] == "is") {
+    words.erase(words.begin());  // "is walking forward": a gerund already
+  } else if (kGerunds.count(words[0]) == 0) {
+    return "";
+  } else {
+    words[0] = kGerunds.at(words[0]);
+  }
+  std::string out = words.empty() ? "" : words[0];
+  for (size_t i = 1; i < words.size(); ++i) {
+    const std::string& before = words[i - 1];
+    const bool verb_slot = before == "and" || before == "then" || before == "gradually";
+    out += " " + (verb_slot && kGerunds.count(words[i]) ? kGerunds.at(words[i]) : words[i]);
+  }
+  return out;
+}
+
+// A motion of the legs with an arm action over it: the base's own phrasing (one without
+// "while") joined to the layer's.
+std::string DescribeLayered(const MotionParams& base, const MotionParams& layer, Rng& rng,
+                            bool train) {
+  Phrases bases;
+  for (const std::string& phrase : Candidates(base, rng, train)) {
+    if (phrase.find(" while ") == std::string::npos) bases.push_back(phrase);
+  }
+  const std::string b = rng.Choice(bases);
+  if (!train) {
+    const std::string gerund = rng.Choice(HeldOutLayerGerunds(layer));
+    return b + (rng.Bernoulli(0.5) ? ", " : " whilst ") + gerund;
+  }
+  const LayerPhrases arms = TrainingLayer(layer);
+  const int forms = arms.with.empty() ? 4 : 5;
+  switch (rng.UniformInt(forms)) {
+    case 0:
+      return b + " while " + arms.gerunds.front();
+    case 1:
+      return b + " while " + rng.Choice(arms.gerunds);
+    case 2:
+      return b + " and " + rng.Choice(arms.verbs);
+    case 3: {
+      const std::string verb = rng.Choice(arms.verbs);
+      const std::string moving = GerundPhrase(b);
+      return moving.empty() ? b + " while " + arms.gerunds.front() : verb + " while " + moving;
+    }
+    default:
+      return b + " " + rng.Choice(arms.with);
+  }
+}
+
 std::string Subject(Rng& rng, bool train) {
   static const std::vector<std::string> kTrainSubjects = {"a person", "someone", "a man", "a woman",
                                                           "the person"};
@@ -417,7 +550,7 @@ const std::map<std::string, std::string>& Lexicon() {
       m[w] = "ADV";
     }
     for (const char* w : {"to", "with", "in", "on", "at", "of", "above", "into", "along", "before",
-                          "while", "for", "toward", "without", "after"}) {
+                          "while", "for", "toward", "without", "after", "whilst"}) {
       m[w] = "ADP";
     }
     m["and"] = "CCONJ";
@@ -452,6 +585,14 @@ const std::map<std::string, std::string>& VerbLemmas() {
         {"kicks", "kick"},           {"throws", "throw"},
         {"claps", "clap"},           {"takes", "take"},
         {"side-steps", "side-step"}, {"stops", "stop"}};
+    // Training phrasings: gerunds and participles of layered captions.
+    const std::pair<const char*, const char*> training_gerunds[] = {
+        {"waving", "wave"},    {"raising", "raise"},  {"raised", "raise"},
+        {"punching", "punch"}, {"throwing", "throw"}, {"clapping", "clap"},
+        {"reaching", "reach"}, {"moving", "move"},    {"curving", "curve"},
+        {"spinning", "spin"},  {"doing", "do"},       {"making", "make"},
+        {"taking", "take"},    {"stepping", "step"},  {"side-stepping", "side-step"},
+        {"stopping", "stop"}};
     // Held-out phrasings: standing, travelling and turning.
     const std::pair<const char*, const char*> held_out_moves[] = {
         {"remains", "remain"},   {"waits", "wait"},       {"idles", "idle"},
@@ -463,18 +604,21 @@ const std::map<std::string, std::string>& VerbLemmas() {
         {"rotates", "rotate"},   {"pivots", "pivot"},     {"swivels", "swivel"}};
     // Held-out phrasings: the actions.
     const std::pair<const char*, const char*> held_out_actions[] = {
-        {"leaps", "leap"},       {"bounces", "bounce"},   {"bounds", "bound"},
-        {"performs", "perform"}, {"drops", "drop"},       {"hunkers", "hunker"},
-        {"ducks", "duck"},       {"rises", "rise"},       {"greets", "greet"},
-        {"signals", "signal"},   {"elevates", "elevate"}, {"brings", "bring"},
-        {"spreads", "spread"},   {"thrusts", "thrust"},   {"stretches", "stretch"},
-        {"grab", "grab"},        {"grasp", "grasp"},      {"boots", "boot"},
-        {"delivers", "deliver"}, {"jabs", "jab"},         {"strikes", "strike"},
-        {"applauds", "applaud"}, {"gives", "give"},       {"slides", "slide"},
-        {"scoots", "scoot"},     {"halting", "halt"}};
+        {"leaps", "leap"},         {"bounces", "bounce"},    {"bounds", "bound"},
+        {"performs", "perform"},   {"drops", "drop"},        {"hunkers", "hunker"},
+        {"ducks", "duck"},         {"rises", "rise"},        {"greets", "greet"},
+        {"signals", "signal"},     {"elevates", "elevate"},  {"brings", "bring"},
+        {"spreads", "spread"},     {"thrusts", "thrust"},    {"stretches", "stretch"},
+        {"grab", "grab"},          {"grasp", "grasp"},       {"boots", "boot"},
+        {"delivers", "deliver"},   {"jabs", "jab"},          {"strikes", "strike"},
+        {"applauds", "applaud"},   {"gives", "give"},        {"slides", "slide"},
+        {"scoots", "scoot"},       {"halting", "halt"},      {"greeting", "greet"},
+        {"signalling", "signal"},  {"elevating", "elevate"}, {"jabbing", "jab"},
+        {"applauding", "applaud"}, {"stretching", "stretch"}};
     std::map<std::string, std::string> m;
     for (const auto& [form, lemma] : training_moves) m.emplace(form, lemma);
     for (const auto& [form, lemma] : training_actions) m.emplace(form, lemma);
+    for (const auto& [form, lemma] : training_gerunds) m.emplace(form, lemma);
     for (const auto& [form, lemma] : held_out_moves) m.emplace(form, lemma);
     for (const auto& [form, lemma] : held_out_actions) m.emplace(form, lemma);
     return m;
@@ -516,14 +660,24 @@ std::string TagWord(const std::string& clean, bool verb_slot) {
 
 }  // namespace
 
-std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
-  const Phrases phrases = Candidates(params, rng, pool == CaptionPool::kTraining);
+std::string DescribeSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool) {
+  const bool train = pool == CaptionPool::kTraining;
+  if (segment.layer) return DescribeLayered(segment.params, *segment.layer, rng, train);
+  const Phrases phrases = Candidates(segment.params, rng, train);
   return rng.Choice(phrases);
 }
 
-std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
+std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
+  return DescribeSegment(CaptionedSegment{params}, rng, pool);
+}
+
+std::string CaptionSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool) {
   const std::string subject = Subject(rng, pool == CaptionPool::kTraining);
-  return subject + " " + DescribeSegment(params, rng, pool);
+  return subject + " " + DescribeSegment(segment, rng, pool);
+}
+
+std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
+  return CaptionSegment(CaptionedSegment{params}, rng, pool);
 }
 
 std::string CaptionSequence(const MotionParams& first, const MotionParams& second, Rng& rng,
@@ -538,14 +692,19 @@ std::string CaptionSequence(const MotionParams& first, const MotionParams& secon
   return subject + " " + a + rng.Choice(train ? kTrainJoins : kHeldOutJoins) + b;
 }
 
-std::vector<std::string> DistinctCaptions(const MotionParams& params, Rng& rng, CaptionPool pool,
-                                          int count) {
+std::vector<std::string> DistinctCaptions(const CaptionedSegment& segment, Rng& rng,
+                                          CaptionPool pool, int count) {
   std::vector<std::string> out;
   for (int attempt = 0; attempt < 8 * count && static_cast<int>(out.size()) < count; ++attempt) {
-    std::string caption = CaptionSegment(params, rng, pool);
+    std::string caption = CaptionSegment(segment, rng, pool);
     if (std::find(out.begin(), out.end(), caption) == out.end()) out.push_back(caption);
   }
   return out;
+}
+
+std::vector<std::string> DistinctCaptions(const MotionParams& params, Rng& rng, CaptionPool pool,
+                                          int count) {
+  return DistinctCaptions(CaptionedSegment{params}, rng, pool, count);
 }
 
 std::vector<std::string> HeldOutPhrases() {
@@ -608,7 +767,14 @@ std::vector<std::string> HeldOutPhrases() {
           "slides",
           "scoots",
           "after which",
-          "afterwards"};
+          "afterwards",
+          "whilst",
+          "greeting",
+          "signalling",
+          "elevating",
+          "jabbing",
+          "applauding",
+          "stretching"};
 }
 
 int CaptionTemplateCount(const MotionParams& params, CaptionPool pool) {

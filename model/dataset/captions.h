@@ -7,9 +7,19 @@
 // phrasings (other verbs, subjects and constructions, listed by HeldOutPhrases) never appear in
 // a training caption, so a model can be evaluated on how it generalises to unseen wording.
 //
+// A segment with an arm action layered over it is captioned with the base motion's verb phrase
+// and the layer's. Training forms: "<base> while <gerund>" (every layer has its plain gerund:
+// "waving the right hand", "raising both arms", "punching with the left hand", "clapping the
+// hands", "reaching forward with the right hand", ...), "<base> while <gerund with detail>"
+// ("raising both arms above the head"), "<base> and <verb>" ("walks forward and waves the right
+// hand"), "<verb> while <base as a gerund>" ("waves the right hand while walking forward") and,
+// for raised arms, "<base> with both arms raised". Held-out forms: "<base>, <gerund>" and "<base>
+// whilst <gerund>" in held-out words ("strolls forward, greeting with the right hand").
+//
 // All functions are pure given the Rng state; thread-compatible.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,10 +30,18 @@ namespace kinema::model {
 
 enum class CaptionPool { kTraining, kHeldOut };
 
+// A segment as its captions describe it.
+struct CaptionedSegment {
+  MotionParams params;
+  std::optional<MotionParams> layer = std::nullopt;  // an arm action played over it
+};
+
 // "<subject> <verb phrase>", e.g. "a person walks forward slowly". No final period.
+std::string CaptionSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool);
 std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool pool);
 
 // The verb phrase alone, e.g. "walks forward slowly".
+std::string DescribeSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool);
 std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool);
 
 // Both segments of a two-segment clip in one sentence: "a person walks forward, then jumps".
@@ -31,6 +49,8 @@ std::string CaptionSequence(const MotionParams& first, const MotionParams& secon
                             CaptionPool pool);
 
 // `count` distinct captions of one segment where the templates allow (fewer otherwise).
+std::vector<std::string> DistinctCaptions(const CaptionedSegment& segment, Rng& rng,
+                                          CaptionPool pool, int count);
 std::vector<std::string> DistinctCaptions(const MotionParams& params, Rng& rng, CaptionPool pool,
                                           int count);
 

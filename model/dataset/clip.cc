@@ -1,12 +1,12 @@
-// Clip assembly: body style, segments, the transition between two segments, IK and FK.
+// Clip assembly: segments, the transition between two segments, arm layers, IK and FK.
 #include "model/dataset/clip.h"
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "model/dataset/arm_layer.h"
 #include "model/dataset/curves.h"
 #include "model/dataset/jump.h"
 #include "model/dataset/locomotion.h"
@@ -204,6 +204,12 @@ void ValidateClipSpec(const ClipSpec& spec, double fps) {
       throw std::invalid_argument("SynthesizeClip: segment '" + segment.family + "' lasts " +
                                   std::to_string(d) + " s; expected (0, 30]");
     }
+    if (segment.layer && !synthesis::IsArmAction(segment.layer->params)) {
+      throw std::invalid_argument("SynthesizeClip: segment '" + segment.family +
+                                  "' has the layer '" + segment.layer->family +
+                                  "', which is not an arm action (wave, raise_arms, punch, clap, "
+                                  "reach_forward)");
+    }
   }
 }
 
@@ -275,12 +281,24 @@ std::vector<SynthesizedSegment> SegmentsOf(const ClipSpec& spec, const std::vect
     SynthesizedSegment segment;
     segment.family = spec.segments[k].family;
     segment.params = spec.segments[k].params;
+    segment.layer = spec.segments[k].layer;
     segment.begin_frame = begin;
     segment.end_frame = begin + frames[k];
     begin = segment.end_frame;
     segments.push_back(segment);
   }
   return segments;
+}
+
+// Plays each segment's layer, if any, on the arms of its frames.
+void LayerArms(const BodyGeometry& geometry, const ClipSpec& spec,
+               const std::vector<SynthesizedSegment>& segments, double fps, BodyPlan* plan) {
+  for (size_t k = 0; k < segments.size(); ++k) {
+    if (!segments[k].layer) continue;
+    const int frames = segments[k].end_frame - segments[k].begin_frame;
+    synthesis::LayerArmAction(geometry, spec.style, segments[k].layer->params, fps, frames,
+                              plan->data() + segments[k].begin_frame);
+  }
 }
 
 // Solves every frame of the plan into the clip's poses and contact labels.
@@ -293,158 +311,7 @@ void SolvePlan(const BodyGeometry& geometry, const BodyPlan& plan, SynthesizedCl
   }
 }
 
-// Throws std::invalid_argument unless 1.4 <= min_seconds <= max_seconds <= 10.
-void ValidateDurations(const ClipSamplerConfig& config) {
-  if (!(config.min_seconds >= 1.4 && config.max_seconds <= 10.0 &&
-        config.min_seconds <= config.max_seconds)) {
-    std::ostringstream message;
-    message << "clip durations: expected 1.4 <= min_seconds <= max_seconds <= 10 s, got "
-            << "min_seconds " << config.min_seconds << " and max_seconds " << config.max_seconds;
-    throw std::invalid_argument(message.str());
-  }
-}
-
-// The error for a name that is not in the registry, listing the valid names.
-std::invalid_argument UnknownFamily(const std::vector<MotionFamily>& all, const std::string& what,
-                                    const std::string& name) {
-  std::string valid;
-  for (const MotionFamily& f : all) valid += (valid.empty() ? "" : ", ") + std::string(f.name);
-  return std::invalid_argument(what + "unknown motion family '" + name + "'; valid: " + valid);
-}
-
-// The kind of parameters a family's sampler returns (always the same kind), drawn from a
-// throw-away generator so that no caller's stream is touched.
-MotionParams KindOf(const MotionFamily& family) {
-  Rng probe(0);
-  return family.sample(probe, {2.0, 4.0, false, false});
-}
-
-// The families a clip draws from, each with its sampling weight: the registry's times the
-// config's factor, looked up once rather than per draw.
-struct WeightedFamilies {
-  std::vector<const MotionFamily*> pool;
-  std::vector<double> weights;
-  double total_weight = 0.0;
-
-  // One family, with probability proportional to its weight (one Uniform draw).
-  const MotionFamily* Draw(Rng& rng) const {
-    double u = rng.Uniform() * total_weight;
-    for (size_t i = 0; i < pool.size(); ++i) {
-      u -= weights[i];
-      if (u < 0.0) return pool[i];
-    }
-    return pool.back();
-  }
-};
-
-// The config's families (all of the registry when it names none) and their weights. Throws
-// std::invalid_argument for an unknown name or a factor that is not finite and > 0.
-WeightedFamilies WeighFamilies(const std::vector<MotionFamily>& all,
-                               const ClipSamplerConfig& config) {
-  WeightedFamilies out;
-  if (config.families.empty()) {
-    for (const MotionFamily& family : all) out.pool.push_back(&family);
-  } else {
-    for (const std::string& name : config.families) {
-      const MotionFamily* family = FindMotionFamily(all, name);
-      if (family == nullptr) throw UnknownFamily(all, "", name);
-      out.pool.push_back(family);
-    }
-  }
-  for (const auto& [name, factor] : config.family_weights) {
-    if (FindMotionFamily(all, name) == nullptr) throw UnknownFamily(all, "family weight: ", name);
-    if (!(std::isfinite(factor) && factor > 0.0)) {
-      std::ostringstream message;
-      message << "family weight of '" << name << "': expected a factor > 0, got " << factor;
-      throw std::invalid_argument(message.str());
-    }
-  }
-  for (const MotionFamily* family : out.pool) {
-    const auto factor = config.family_weights.find(std::string(family->name));
-    out.weights.push_back(family->weight *
-                          (factor == config.family_weights.end() ? 1.0 : factor->second));
-    out.total_weight += out.weights.back();
-  }
-  return out;
-}
-
-// With probability follow_locomotion_share, replaces the pair (a, b) by a follow-up: a
-// locomotion family of the pool, then one of follow_locomotion_families. Returns whether it did.
-// Throws std::invalid_argument for an unknown follow-up name.
-bool DrawFollowUp(Rng& rng, const ClipSamplerConfig& config, const std::vector<MotionFamily>& all,
-                  const std::vector<const MotionFamily*>& pool, const MotionFamily** a,
-                  const MotionFamily** b) {
-  if (!(config.follow_locomotion_share > 0.0 && rng.Bernoulli(config.follow_locomotion_share))) {
-    return false;
-  }
-  std::vector<const MotionFamily*> walks, follow;
-  for (const MotionFamily* family : pool) {
-    if (IsLocomotion(KindOf(*family))) walks.push_back(family);
-  }
-  for (const std::string& name : config.follow_locomotion_families) {
-    const MotionFamily* family = FindMotionFamily(all, name);
-    if (family == nullptr) {
-      throw std::invalid_argument("follow_locomotion_families: unknown motion family '" + name +
-                                  "'");
-    }
-    follow.push_back(family);
-  }
-  if (walks.empty() || follow.empty()) return false;
-  *a = walks[static_cast<size_t>(rng.Uniform() * walks.size()) % walks.size()];
-  *b = follow[static_cast<size_t>(rng.Uniform() * follow.size()) % follow.size()];
-  return true;
-}
-
-// Appends a segment of family `a` and one of `b` to `spec`, together within the clip length; `a`
-// alone when no draw of `b` fits after it. `followed`: the pair is a follow-up (DrawFollowUp).
-void SampleSegmentPair(Rng& rng, const ClipSamplerConfig& config, const MotionFamily& a,
-                       const MotionFamily& b, bool followed, ClipSpec* spec) {
-  // Locomotion followed by locomotion keeps moving through the switch, and so does a follow-up
-  // turn drawn moving; any other pair meets standing still, so the first segment must end at
-  // rest.
-  const bool a_moves = IsLocomotion(KindOf(a));
-  const MotionParams b_kind = KindOf(b);
-  const bool follow_moving = followed && config.follow_moving_share > 0.0 && IsTurn(b_kind) &&
-                             rng.Bernoulli(config.follow_moving_share);
-  const bool keep_moving = a_moves && (IsLocomotion(b_kind) || follow_moving);
-  const SegmentBudget budget_a{1.5, config.max_seconds - 2.0, !keep_moving, true};
-  MotionParams pa = a.sample(rng, budget_a);
-  if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = !keep_moving;
-  const double used = MotionDuration(pa);
-  const SegmentBudget budget_b{std::max(1.5, config.min_seconds - used),
-                               std::max(1.5, config.max_seconds - used), false, false};
-  MotionParams pb = b.sample(rng, budget_b);
-  // Some motions cannot be shorter than a few seconds (a full crouch, three claps): redraw, and
-  // fall back to the first segment alone rather than exceed the clip length.
-  for (int attempt = 0; attempt < 4 && used + MotionDuration(pb) > config.max_seconds + 1e-9;
-       ++attempt) {
-    pb = b.sample(rng, budget_b);
-  }
-  if (used + MotionDuration(pb) > config.max_seconds + 1e-9) {
-    if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = false;
-    spec->segments.push_back({std::string(a.name), pa});
-    return;
-  }
-  if (auto* loco = std::get_if<LocomotionParams>(&pb)) loco->start_moving = false;
-  spec->segments.push_back({std::string(a.name), pa});
-  spec->segments.push_back({std::string(b.name), pb});
-}
 }  // namespace
-
-BodyStyle SampleBodyStyle(Rng& rng) {
-  BodyStyle s;
-  s.body_scale = rng.Uniform(0.95, 1.05);
-  s.stance_width = rng.Uniform(0.12, 0.22);
-  s.toe_out = rng.Uniform(0.03, 0.18);
-  s.knee_rest = rng.Uniform(0.04, 0.18);
-  s.arm_abduction = rng.Uniform(0.06, 0.2);
-  s.elbow_rest = rng.Uniform(0.12, 0.4);
-  s.trunk_lean = rng.Uniform(0.0, 0.07);
-  s.head_pitch = rng.Uniform(-0.05, 0.12);
-  s.energy = rng.Uniform(0.75, 1.25);
-  s.lead_foot = rng.UniformInt(2);
-  return s;
-}
 
 Skeleton ScaledSkeleton(double scale) {
   Skeleton skeleton = NeutralSkeleton();
@@ -460,48 +327,12 @@ SynthesizedClip SynthesizeClip(const ClipSpec& spec, double fps) {
   const BodyGeometry geometry(clip.skeleton);
   std::vector<int> frames;
   for (const SegmentSpec& segment : spec.segments) frames.push_back(FramesOf(segment.params, fps));
-  const BodyPlan plan = PlanClip(geometry, spec, frames, fps);
+  BodyPlan plan = PlanClip(geometry, spec, frames, fps);
   clip.segments = SegmentsOf(spec, frames);
   clip.switch_frame = spec.segments.size() == 2 ? clip.segments[1].begin_frame : -1;
+  LayerArms(geometry, spec, clip.segments, fps, &plan);
   SolvePlan(geometry, plan, &clip);
   return clip;
-}
-
-ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
-  ValidateDurations(config);
-  const std::vector<MotionFamily> all = MotionFamilies();
-  const WeightedFamilies families = WeighFamilies(all, config);
-  ClipSpec spec;
-  spec.style = SampleBodyStyle(rng);
-  spec.transition_seconds = config.transition_seconds;
-  const bool two = config.max_seconds >= 3.2 && rng.Bernoulli(config.two_segment_fraction);
-  if (!two) {
-    const MotionFamily* family = families.Draw(rng);
-    SegmentBudget budget{config.min_seconds, config.max_seconds, false, true};
-    spec.segments.push_back({std::string(family->name), family->sample(rng, budget)});
-    return spec;
-  }
-  const MotionFamily* a = families.Draw(rng);
-  const MotionFamily* b = families.Draw(rng);
-  const bool followed = DrawFollowUp(rng, config, all, families.pool, &a, &b);
-  SampleSegmentPair(rng, config, *a, *b, followed, &spec);
-  return spec;
-}
-
-std::pair<std::string, double> ParseFamilyWeight(const std::string& item) {
-  const size_t eq = item.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw std::invalid_argument("expected NAME=FACTOR, got '" + item + "'");
-  }
-  try {
-    size_t used = 0;
-    const double factor = std::stod(item.substr(eq + 1), &used);
-    if (used == item.size() - eq - 1 && factor > 0.0 && std::isfinite(factor)) {
-      return {item.substr(0, eq), factor};
-    }
-  } catch (const std::logic_error&) {  // std::stod: not a number, or out of range
-  }
-  throw std::invalid_argument("expected a factor > 0 after '=' in '" + item + "'");
 }
 
 }  // namespace kinema::model

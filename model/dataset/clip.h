@@ -1,6 +1,7 @@
 // Procedural human motion: clips of one or two segments of the families in
 // model/dataset/families.h, as SMPL poses on a rigid skeleton (positions by ForwardKinematics, so
-// the 272-dim codec round trip is exact), with foot-contact labels.
+// the 272-dim codec round trip is exact), with foot-contact labels. A segment may carry a layer:
+// an arm action played on the arms while its family moves the legs.
 //
 // How a clip is made:
 //   - every segment writes a per-frame body plan: pelvis position and rotation, a target pose of
@@ -9,10 +10,14 @@
 //   - the legs are solved per frame by analytic two-bone IK on the SMPL skeleton (knee a hinge
 //     about its own x axis, flexion in [0, 150] deg), the ankle set to the foot's target
 //     orientation; the pelvis is lowered smoothly wherever a planted foot would be out of reach;
-//   - a two-segment clip hands over at the switch frame: two locomotion segments run as one gait
-//     whose commands (speed, direction, turn rate, cadence) blend across the transition; any other
-//     pair meets standing still with the feet where the first segment left them, and the upper
-//     body is cross-faded over `transition_seconds` around the switch.
+//   - a clip of several segments hands over at each switch frame: consecutive gait segments
+//     (locomotion, turns) run as one gait whose commands (speed, direction, turn rate, cadence)
+//     blend across the transition when both travel; any other pair meets standing still with the
+//     feet where the first segment left them, and the upper body is cross-faded over
+//     `transition_seconds` around the switch;
+//   - a layered segment's arm chains (collars, shoulders, elbows, wrists) are then replaced by
+//     those of its arm action, blended in and out (model/dataset/arm_layer.h); its legs, pelvis,
+//     root, spine and head stay exactly what the segment alone gives.
 //
 // Frames: world Y up, the body faces +Z at frame 0 and stands at the x/z origin; the floor is
 // y = 0 and a flat foot has its SMPL foot (toe) joint on it. Left is +X; rotations about Y are
@@ -25,6 +30,7 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -58,9 +64,16 @@ BodyStyle SampleBodyStyle(Rng& rng);
 // The neutral SMPL skeleton scaled by `scale`.
 Skeleton ScaledSkeleton(double scale);
 
+// An arm action played over a segment: wave, raise_arms, punch, clap or reach_forward.
+struct SegmentLayer {
+  std::string family;  // registry name of the arm action
+  MotionParams params;
+};
+
 struct SegmentSpec {
   std::string family;  // registry name (model/dataset/families.h); kept for captions and stats
   MotionParams params;
+  std::optional<SegmentLayer> layer = std::nullopt;  // what the arms do meanwhile
 };
 
 struct ClipSpec {
@@ -84,8 +97,9 @@ using FrameContacts = std::array<FootContact, 2>;  // [left, right]
 struct SynthesizedSegment {
   std::string family;
   MotionParams params;
-  int begin_frame = 0;  // first frame of the segment
-  int end_frame = 0;    // one past its last frame
+  std::optional<SegmentLayer> layer = std::nullopt;  // the arm action played over it, if any
+  int begin_frame = 0;                               // first frame of the segment
+  int end_frame = 0;                                 // one past its last frame
 };
 
 struct SynthesizedClip {
@@ -97,8 +111,9 @@ struct SynthesizedClip {
   int switch_frame = -1;  // first frame of the second segment; -1 for one segment
 };
 
-// Builds the clip. Throws std::invalid_argument for an empty or over-long segment list or
-// parameters outside their physical ranges (the message names the field).
+// Builds the clip. Throws std::invalid_argument for an empty or over-long segment list, a layer
+// that is not an arm action, or parameters outside their physical ranges (the message names the
+// field).
 SynthesizedClip SynthesizeClip(const ClipSpec& spec, double fps = kSynthesisFps);
 
 // Randomised clips: how long, how many segments, which families.
@@ -122,16 +137,23 @@ struct ClipSamplerConfig {
   // turn is asked for while walking. The others stop, then turn. 0: every follow-up stops first,
   // and no random draw decides it.
   double follow_moving_share = 0.0;
+  // Layered clips: this share of the clips is one segment of a family that moves the legs
+  // (walk_forward, walk_backward, walk_sideways, jog, run, walk_curve, walk_circle,
+  // turn_in_place, spin, sidestep) with an arm action (wave, raise_arms, punch, clap,
+  // reach_forward) layered over it for most of its length, at least 3 s. Bases come from
+  // `families`; the actions from those named in `families`, or all five when it names none.
+  // 0: no layered clips, and no random draw for them.
+  double layered_share = 0.0;
 };
 
-// A clip specification drawn from `rng`: a body style, one or two segments of uniformly drawn
-// families and their parameters. Throws std::invalid_argument for an unknown family name or a
-// duration range outside [1.4, 10] s.
 // One family weight as kinema_dataset --family-weight takes it, "NAME=FACTOR" with a finite
 // FACTOR > 0. Throws std::invalid_argument saying what is wrong; whether NAME is a family of
 // the registry is checked when clips are sampled.
 std::pair<std::string, double> ParseFamilyWeight(const std::string& item);
 
+// A clip specification drawn from `rng`: a body style, one or two segments of families drawn by
+// weight and their parameters, or a layered segment. Throws std::invalid_argument for an
+// unknown family name, a duration range outside [1.4, 10] s or a share outside [0, 1].
 ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config);
 
 }  // namespace kinema::model

@@ -35,6 +35,12 @@ void AddClipOptions(CLI::App& generate, ClipSamplerConfig& clips) {
                   "stop first (default 0: it stops, then turns)")
       ->check(CLI::Range(0.0, 1.0));
   generate
+      .add_option("--layered", clips.layered_share,
+                  "share of the clips that are one segment moving the legs (walk, jog, run, "
+                  "curve, circle, sidestep, turn, spin) with an arm action (wave, raise arms, "
+                  "punch, clap, reach) layered over it (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  generate
       .add_option_function<std::vector<std::string>>(
           "--family-weight",
           [&clips](const std::vector<std::string>& items) {

@@ -162,6 +162,13 @@ json ParamsJson(const MotionParams& params) {
   return std::visit([](const auto& p) { return ParamsJson(p); }, params);
 }
 
+// What the captions of a synthesized segment describe.
+CaptionedSegment CaptionedOf(const SynthesizedSegment& segment) {
+  CaptionedSegment out{segment.params};
+  if (segment.layer) out.layer = segment.layer->params;
+  return out;
+}
+
 std::string IdOf(int64_t index) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%06lld", static_cast<long long>(index));
@@ -291,6 +298,7 @@ struct ClipRecord {
   Split split = Split::kTrain;
   int64_t frames = 0;
   std::vector<std::string> families;  // per segment
+  std::vector<std::string> layers;    // the arm actions layered over segments
   std::vector<std::string> heldout;   // held-out captions
 };
 
@@ -328,7 +336,10 @@ ClipRecord WriteClip(const fs::path& root, const DatasetClip& clip) {
   }
   record.split = clip.split;
   record.frames = t;
-  for (const auto& segment : clip.clip.segments) record.families.push_back(segment.family);
+  for (const auto& segment : clip.clip.segments) {
+    record.families.push_back(segment.family);
+    if (segment.layer) record.layers.push_back(segment.layer->family);
+  }
   record.heldout = clip.heldout;
   return record;
 }
@@ -390,6 +401,8 @@ Reduction ReduceInClipOrder(const std::vector<ClipRecord>& records) {
     out.summary.frames += record.frames;
     out.summary.two_segment_clips += record.families.size() == 2;
     for (const std::string& family : record.families) ++out.summary.family_counts[family];
+    out.summary.layered_clips += !record.layers.empty();
+    for (const std::string& layer : record.layers) ++out.summary.layer_counts[layer];
     for (const std::string& caption : record.heldout) {
       out.heldout_lines.push_back(id + "\t" + caption);
     }
@@ -461,6 +474,12 @@ json DatasetMetadata(const DatasetConfig& config, const DatasetSummary& summary,
   if (!config.clips.family_weights.empty()) {
     meta["settings"]["family_weights"] = config.clips.family_weights;
   }
+  // Likewise the newer options: absent when off.
+  if (config.clips.layered_share > 0.0) {
+    meta["settings"]["layered_share"] = config.clips.layered_share;
+    meta["layered_clips"] = summary.layered_clips;
+    meta["layers"] = summary.layer_counts;
+  }
   return meta;
 }
 
@@ -504,13 +523,14 @@ DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
   const double fps = out.clip.fps;
   const auto& segments = out.clip.segments;
   if (segments.size() == 1) {
-    for (const std::string& caption : DistinctCaptions(
-             segments[0].params, rng, CaptionPool::kTraining, config.captions_per_clip)) {
+    const CaptionedSegment captioned = CaptionedOf(segments[0]);
+    for (const std::string& caption :
+         DistinctCaptions(captioned, rng, CaptionPool::kTraining, config.captions_per_clip)) {
       out.text_lines.push_back(TextLine(caption, 0.0, 0.0));
     }
     if (out.split == Split::kTest) {
       out.heldout =
-          DistinctCaptions(segments[0].params, rng, CaptionPool::kHeldOut, config.heldout_captions);
+          DistinctCaptions(captioned, rng, CaptionPool::kHeldOut, config.heldout_captions);
     }
     return out;
   }
@@ -648,11 +668,12 @@ std::string FormatDatasetStats(const DatasetFileStats& s) {
 }
 
 std::string FormatDatasetSummary(const std::string& directory, const DatasetSummary& s) {
+  std::string kinds = std::to_string(s.two_segment_clips) + " two-segment";
+  if (s.layered_clips > 0) kinds += ", " + std::to_string(s.layered_clips) + " layered";
   char line[512];
   std::snprintf(line, sizeof(line),
-                "%s: %lld clips (%lld two-segment), %.2f h of motion in %.1f s (%.1f clips/s)",
-                directory.c_str(), static_cast<long long>(s.clips),
-                static_cast<long long>(s.two_segment_clips), s.frames / 30.0 / 3600.0, s.seconds,
+                "%s: %lld clips (%s), %.2f h of motion in %.1f s (%.1f clips/s)", directory.c_str(),
+                static_cast<long long>(s.clips), kinds.c_str(), s.frames / 30.0 / 3600.0, s.seconds,
                 s.clips / s.seconds);
   return line;
 }

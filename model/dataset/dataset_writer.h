@@ -21,7 +21,8 @@
 //                               move blow up any real motion that does move it.)
 //   OUT/heldout_captions.txt    "<id>\t<caption>" for test clips, in held-out phrasings only
 //   OUT/dataset.json            format and version, seed, counts per split and family, frames,
-//                               hours, the generation settings
+//                               hours, the generation settings; with layered clips, their count
+//                               and the count per arm action ("layered_clips", "layers")
 //
 // Determinism: clip i is generated from Rng::ForStream(seed, i) alone, on whichever thread, and
 // the statistics are reduced in clip order, so the same seed, count and settings give
@@ -101,8 +102,10 @@ struct DatasetSummary {
   int64_t clips = 0;
   int64_t frames = 0;
   int64_t two_segment_clips = 0;
+  int64_t layered_clips = 0;                     // clips with an arm action layered over them
   std::map<std::string, int64_t> split_counts;   // "train", "val", "test"
-  std::map<std::string, int64_t> family_counts;  // segments per family
+  std::map<std::string, int64_t> family_counts;  // segments per family (a layered one's base)
+  std::map<std::string, int64_t> layer_counts;   // layered segments per arm action
   double seconds = 0.0;                          // wall time
 };
 

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace kinema::model {
@@ -147,6 +148,136 @@ TEST(MotionCaptionsTest, SequencesJoinBothSegments) {
   const std::vector<std::string> distinct = DistinctCaptions(walk, rng, CaptionPool::kTraining, 3);
   EXPECT_EQ(distinct.size(), 3u);
   EXPECT_EQ(std::set<std::string>(distinct.begin(), distinct.end()).size(), 3u);
+}
+
+// The caption without its subject ("a person walks" -> "walks"); empty if it has none.
+std::string WithoutSubject(const std::string& caption) {
+  for (const std::string subject : {"a person ", "someone ", "a man ", "a woman ", "the person "}) {
+    if (caption.rfind(subject, 0) == 0) return caption.substr(subject.size());
+  }
+  return "";
+}
+
+// Every training verb phrase of `params` (drawn until no new one turns up for a while).
+std::set<std::string> TrainingPhrases(const MotionParams& params) {
+  std::set<std::string> out;
+  Rng rng(17);
+  for (int i = 0; i < 600; ++i) out.insert(DescribeSegment(params, rng, CaptionPool::kTraining));
+  return out;
+}
+
+// Arm actions and the plain gerund phrase their layered captions must be able to use.
+std::vector<std::pair<MotionParams, std::string>> RequiredGerunds() {
+  std::vector<std::pair<MotionParams, std::string>> out;
+  const std::pair<Side, std::string> sides[] = {
+      {Side::kRight, "the right"}, {Side::kLeft, "the left"}, {Side::kBoth, "both"}};
+  for (const auto& [side, words] : sides) {
+    WaveParams wave;
+    wave.hand = side;
+    out.emplace_back(wave, "waving " + words + (side == Side::kBoth ? " hands" : " hand"));
+    RaiseArmsParams raise;
+    raise.arms = side;
+    out.emplace_back(raise, "raising " + words + (side == Side::kBoth ? " arms" : " arm"));
+    PunchParams punch;
+    punch.hand = side;
+    out.emplace_back(punch, "punching with " + words + (side == Side::kBoth ? " hands" : " hand"));
+  }
+  out.emplace_back(ClapParams{}, "clapping the hands");
+  for (Side side : {Side::kRight, Side::kLeft}) {
+    ReachParams reach;
+    reach.hand = side;
+    out.emplace_back(reach, std::string("reaching forward with the ") +
+                                (side == Side::kRight ? "right" : "left") + " hand");
+  }
+  return out;
+}
+
+TEST(MotionCaptionsTest, LayeredCaptionsCanSayEveryBaseWhileEveryRequiredGerund) {
+  LocomotionParams walk;  // 1.3 m/s: "walks forward" with no pace word is one of its phrasings
+  LocomotionParams backward;
+  backward.direction = TravelDirection::kBackward;
+  backward.speed = 0.7;
+  LocomotionParams curve;
+  curve.path = PathShape::kCurve;
+  curve.turn_rate = 0.4;
+  TurnParams turn;  // ninety degrees to the left
+  const std::vector<MotionParams> bases = {walk, backward, curve, turn};
+  const std::vector<std::pair<MotionParams, std::string>> layers = RequiredGerunds();
+  ASSERT_EQ(layers.size(), 12u);
+  Rng rng(23);
+  for (const MotionParams& base : bases) {
+    const std::set<std::string> phrases = TrainingPhrases(base);
+    for (const auto& [layer, gerund] : layers) {
+      SCOPED_TRACE(gerund);
+      bool found = false;
+      for (int i = 0; i < 400 && !found; ++i) {
+        const std::string c = WithoutSubject(
+            CaptionSegment(CaptionedSegment{base, layer}, rng, CaptionPool::kTraining));
+        ASSERT_FALSE(c.empty());
+        const std::string tail = " while " + gerund;
+        found = c.size() > tail.size() &&
+                c.compare(c.size() - tail.size(), tail.size(), tail) == 0 &&
+                phrases.count(c.substr(0, c.size() - tail.size())) == 1;
+      }
+      EXPECT_TRUE(found) << "'<base> while " << gerund << "' never came up";
+    }
+  }
+  // The examples of the captions' header.
+  std::set<std::string> seen;
+  WaveParams right;
+  for (int i = 0; i < 3000; ++i) {
+    seen.insert(
+        WithoutSubject(CaptionSegment(CaptionedSegment{walk, right}, rng, CaptionPool::kTraining)));
+    seen.insert(
+        WithoutSubject(CaptionSegment(CaptionedSegment{turn, right}, rng, CaptionPool::kTraining)));
+  }
+  for (const std::string example :
+       {"walks forward while waving the right hand", "walks forward and waves the right hand",
+        "waves the right hand while walking forward",
+        "turns to the left ninety degrees while waving the right hand"}) {
+    EXPECT_EQ(seen.count(example), 1u) << example;
+  }
+  RaiseArmsParams both;
+  bool raised = false;
+  for (int i = 0; i < 400; ++i) {
+    raised |= CaptionSegment(CaptionedSegment{walk, both}, rng, CaptionPool::kTraining)
+                  .find("with both arms raised") != std::string::npos;
+  }
+  EXPECT_TRUE(raised);
+}
+
+TEST(MotionCaptionsTest, LayeredCaptionsKeepThePoolsApartAndTokenise) {
+  const std::vector<std::string> held_out = HeldOutPhrases();
+  std::vector<CaptionedSegment> layered;
+  for (const MotionParams& base : SampleParams(6)) {
+    if (!std::holds_alternative<LocomotionParams>(base) &&
+        !std::holds_alternative<TurnParams>(base) &&
+        !std::holds_alternative<SidestepParams>(base)) {
+      continue;
+    }
+    for (const auto& layer : RequiredGerunds()) layered.push_back({base, layer.first});
+  }
+  ASSERT_GT(layered.size(), 500u);
+  Rng rng(29);
+  std::set<std::string> training;
+  for (const CaptionedSegment& segment : layered) {
+    for (int k = 0; k < 3; ++k) {
+      const std::string c = CaptionSegment(segment, rng, CaptionPool::kTraining);
+      training.insert(c);
+      for (const std::string& phrase : held_out) {
+        EXPECT_FALSE(ContainsPhrase(c, phrase)) << "'" << phrase << "' in: " << c;
+      }
+      EXPECT_EQ(c.find("  "), std::string::npos) << c;
+      EXPECT_EQ(CaptionTokens(c).find("/OTHER"), std::string::npos) << CaptionTokens(c);
+    }
+  }
+  for (const CaptionedSegment& segment : layered) {
+    const std::string c = CaptionSegment(segment, rng, CaptionPool::kHeldOut);
+    bool uses = false;
+    for (const std::string& phrase : held_out) uses |= ContainsPhrase(c, phrase);
+    EXPECT_TRUE(uses) << c;
+    EXPECT_EQ(training.count(c), 0u) << c;
+  }
 }
 
 TEST(MotionCaptionsTest, TokensAreWordSlashTag) {

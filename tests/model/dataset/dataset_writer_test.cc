@@ -197,6 +197,45 @@ TEST(DatasetWriterTest, HumanML3DLayout) {
   fs::remove_all(dir);
 }
 
+TEST(DatasetWriterTest, LayeredClipsAreCaptionedAndCountedAndOffAddsNothing) {
+  DatasetConfig config = SmallConfig();
+  config.count = 24;
+  const fs::path plain = Fresh("plain"), layered = Fresh("layered");
+  WriteDataset(plain.string(), config);
+  const nlohmann::json off = nlohmann::json::parse(Slurp(plain / "dataset.json"));
+  EXPECT_FALSE(off.contains("layered_clips"));
+  EXPECT_FALSE(off.contains("layers"));
+  EXPECT_FALSE(off["settings"].contains("layered_share"));
+  config.clips.layered_share = 0.5;
+  const DatasetSummary summary = WriteDataset(layered.string(), config);
+  const nlohmann::json on = nlohmann::json::parse(Slurp(layered / "dataset.json"));
+  EXPECT_EQ(on["settings"]["layered_share"], 0.5);
+  EXPECT_EQ(on["layered_clips"], summary.layered_clips);
+  EXPECT_GT(summary.layered_clips, 5);
+  EXPECT_LT(summary.layered_clips, 20);
+  int64_t per_action = 0;
+  for (const auto& [action, count] : on["layers"].items()) per_action += count.get<int64_t>();
+  EXPECT_EQ(per_action, summary.layered_clips);
+  EXPECT_NE(FormatDatasetSummary(layered.string(), summary).find(" layered"), std::string::npos);
+  // A layered clip's captions name the base motion and the arm action in one sentence.
+  int captioned = 0;
+  for (int64_t i = 0; i < config.count; ++i) {
+    const DatasetClip clip = GenerateDatasetClip(config, i);
+    if (!clip.clip.segments[0].layer) continue;
+    ++captioned;
+    EXPECT_TRUE(clip.segments_json.empty()) << "one segment";
+    for (const std::string& line : clip.text_lines) {
+      const std::string caption = line.substr(0, line.find('#'));
+      const bool joined = caption.find(" while ") != std::string::npos ||
+                          caption.find(" and ") != std::string::npos ||
+                          caption.find(" raised") != std::string::npos;
+      EXPECT_TRUE(joined) << caption;
+    }
+  }
+  EXPECT_EQ(captioned, summary.layered_clips);
+  for (const fs::path& dir : {plain, layered}) fs::remove_all(dir);
+}
+
 TEST(DatasetWriterTest, GeneratedClipMatchesTheWrittenFiles) {
   DatasetConfig config = SmallConfig();
   config.count = 8;
