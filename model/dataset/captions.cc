@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 #include <utility>
 
 #include "model/dataset/curves.h"
@@ -680,16 +681,37 @@ std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool poo
   return CaptionSegment(CaptionedSegment{params}, rng, pool);
 }
 
-std::string CaptionSequence(const MotionParams& first, const MotionParams& second, Rng& rng,
+std::string CaptionSequence(const std::vector<CaptionedSegment>& segments, Rng& rng,
                             CaptionPool pool) {
+  if (segments.size() != 2 && segments.size() != 3) {
+    throw std::invalid_argument("CaptionSequence: expected 2 or 3 segments, got " +
+                                std::to_string(segments.size()));
+  }
   const bool train = pool == CaptionPool::kTraining;
   const std::string subject = Subject(rng, train);
-  const std::string a = DescribeSegment(first, rng, pool);
-  const std::string b = DescribeSegment(second, rng, pool);
-  static const std::vector<std::string> kTrainJoins = {", then ", " and then ", ", and then "};
-  static const std::vector<std::string> kHeldOutJoins = {", after which the figure ",
-                                                         " and afterwards "};
-  return subject + " " + a + rng.Choice(train ? kTrainJoins : kHeldOutJoins) + b;
+  std::vector<std::string> parts;
+  for (const CaptionedSegment& segment : segments) {
+    parts.push_back(DescribeSegment(segment, rng, pool));
+  }
+  // The words between the parts, one list per form.
+  using Joins = std::vector<std::vector<std::string>>;
+  static const Joins kTrainPairs = {{", then "}, {" and then "}, {", and then "}};
+  static const Joins kHeldOutPairs = {{", after which the figure "}, {" and afterwards "}};
+  static const Joins kTrainTriples = {
+      {", then ", ", then "}, {", ", " and then "}, {" and then ", ", then "}};
+  static const Joins kHeldOutTriples = {{", after which the figure ", ", and afterwards "},
+                                        {" and afterwards ", ", after which the figure "}};
+  const Joins& forms = segments.size() == 2 ? (train ? kTrainPairs : kHeldOutPairs)
+                                            : (train ? kTrainTriples : kHeldOutTriples);
+  const std::vector<std::string>& joins = rng.Choice(forms);
+  std::string out = subject + " " + parts[0];
+  for (size_t k = 1; k < parts.size(); ++k) out += joins[k - 1] + parts[k];
+  return out;
+}
+
+std::string CaptionSequence(const MotionParams& first, const MotionParams& second, Rng& rng,
+                            CaptionPool pool) {
+  return CaptionSequence({CaptionedSegment{first}, CaptionedSegment{second}}, rng, pool);
 }
 
 std::vector<std::string> DistinctCaptions(const CaptionedSegment& segment, Rng& rng,

@@ -44,7 +44,12 @@ std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool poo
 std::string DescribeSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool);
 std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool);
 
-// Both segments of a two-segment clip in one sentence: "a person walks forward, then jumps".
+// The segments of a clip in one sentence. Two: "a person walks forward, then jumps" (also " and
+// then ", ", and then "). Three: "a person A, then B, then C", "A, B and then C", "A and then B,
+// then C"; held out: "A, after which the figure B, and afterwards C", "A and afterwards B, after
+// which the figure C". Throws std::invalid_argument unless there are 2 or 3 segments.
+std::string CaptionSequence(const std::vector<CaptionedSegment>& segments, Rng& rng,
+                            CaptionPool pool);
 std::string CaptionSequence(const MotionParams& first, const MotionParams& second, Rng& rng,
                             CaptionPool pool);
 

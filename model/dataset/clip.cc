@@ -1,4 +1,4 @@
-// Clip assembly: segments, the transition between two segments, arm layers, IK and FK.
+// Clip assembly: segments, the transitions between them, arm layers, IK and FK.
 #include "model/dataset/clip.h"
 
 #include <algorithm>
@@ -80,65 +80,78 @@ BodyPlan GenerateNonGait(const synthesis::SegmentContext& context, const MotionP
   return std::visit(Visitor{context, frames}, params);
 }
 
-// One gait run over the commands of one or two gait segments (the second's commands blend in
-// over the transition when both are locomotion; otherwise the first ends at rest).
+// Whether gait segment `a` hands over to gait segment `b` moving: locomotion blends into
+// locomotion, and into a turn when it does not stop first (a follow-up drawn moving); anything
+// else meets standing still.
+bool BlendsInto(const MotionParams& a, const MotionParams& b) {
+  return IsLocomotion(a) &&
+         (IsLocomotion(b) || (IsTurn(b) && !std::get<LocomotionParams>(a).stop_at_end));
+}
+
+// Half-width of the command cross-fade from `a` into `b`, frames: the transition, longer for a
+// large change of speed (at most ~1.5 m/s^2), within the shorter segment.
+int BlendOverlap(const MotionParams& a, const MotionParams& b, int frames_a, int frames_b,
+                 double transition, double fps) {
+  const auto* next_loco = std::get_if<LocomotionParams>(&b);
+  const double dv =
+      std::abs(std::get<LocomotionParams>(a).speed - (next_loco ? next_loco->speed : 0.0));
+  const double half = std::max(0.5 * transition, 0.5 * dv / 1.5);
+  const int overlap = static_cast<int>(std::lround(half * fps));
+  return std::max(1, std::min({overlap, frames_a / 2, frames_b / 2}));
+}
+
+// One gait run over the commands of consecutive gait segments: at each switch the next
+// segment's commands blend in over the transition when BlendsInto holds; otherwise the segment
+// before ends at rest.
 BodyPlan GaitSegments(const BodyGeometry& geometry, const BodyStyle& style, const StartState& start,
                       const std::vector<const MotionParams*>& params,
                       const std::vector<int>& frames, int pre_roll, double transition, double fps) {
+  const size_t n = params.size();
+  // blend[k], overlap[k]: at the switch after segment k.
+  std::vector<bool> blend(n, false);
+  std::vector<int> overlap(n, 0);
+  for (size_t k = 0; k + 1 < n; ++k) {
+    blend[k] = BlendsInto(*params[k], *params[k + 1]);
+    if (blend[k]) {
+      overlap[k] =
+          BlendOverlap(*params[k], *params[k + 1], frames[k], frames[k + 1], transition, fps);
+    }
+  }
   std::vector<GaitCommand> commands;
-  const MotionParams& first = *params[0];
-  const bool two = params.size() == 2;
-  // Locomotion blends into locomotion, and into a turn when it does not stop first (a
-  // follow-up drawn moving); anything else meets standing still.
-  const bool blend = two && IsLocomotion(first) &&
-                     (IsLocomotion(*params[1]) ||
-                      (IsTurn(*params[1]) && !std::get<LocomotionParams>(first).stop_at_end));
-  // Half-width of the command cross-fade: the transition, longer for a large change of speed
-  // (at most ~1.5 m/s^2), within the shorter segment.
-  int overlap = 0;
-  if (blend) {
-    const auto* next_loco = std::get_if<LocomotionParams>(params[1]);
-    const double dv =
-        std::abs(std::get<LocomotionParams>(first).speed - (next_loco ? next_loco->speed : 0.0));
-    const double half = std::max(0.5 * transition, 0.5 * dv / 1.5);
-    overlap = static_cast<int>(std::lround(half * fps));
-    overlap = std::max(1, std::min({overlap, frames[0] / 2, frames[1] / 2}));
-  }
-  bool stop_first = false;
-  if (const auto* loco = std::get_if<LocomotionParams>(&first)) {
-    stop_first = two ? !blend : loco->stop_at_end;
-  }
-  const bool ramp_first = pre_roll > 0 || !(std::holds_alternative<LocomotionParams>(first) &&
-                                            std::get<LocomotionParams>(first).start_moving);
-  commands = CommandsFor(geometry, style, first, pre_roll + frames[0] + overlap, fps, ramp_first,
-                         stop_first);
-  if (two) {
-    const MotionParams& second = *params[1];
-    bool stop_second = false;
-    if (const auto* loco = std::get_if<LocomotionParams>(&second)) stop_second = loco->stop_at_end;
-    std::vector<GaitCommand> next =
-        CommandsFor(geometry, style, second, frames[1], fps, !blend, stop_second);
-    const int s = pre_roll + frames[0];
-    commands.resize(static_cast<size_t>(s + frames[1]), commands.back());
-    for (int k = 0; k < frames[1]; ++k) {
-      const int i = s + k;
-      const GaitCommand& b = next[static_cast<size_t>(k)];
-      if (blend && k < overlap) {
-        // Cross-fade the commands over [s - overlap, s + overlap).
-        const double w = synthesis::MinJerk((k + overlap + 0.5) / (2.0 * overlap));
-        commands[static_cast<size_t>(i)] = synthesis::Lerp(commands[static_cast<size_t>(i)], b, w);
+  int s = 0;  // first command of segment k
+  for (size_t k = 0; k < n; ++k) {
+    const MotionParams& p = *params[k];
+    const auto* loco = std::get_if<LocomotionParams>(&p);
+    const bool stop = loco != nullptr && (k + 1 == n ? loco->stop_at_end : !blend[k]);
+    if (k == 0) {
+      const bool ramp = pre_roll > 0 || !(loco != nullptr && loco->start_moving);
+      commands =
+          CommandsFor(geometry, style, p, pre_roll + frames[0] + overlap[0], fps, ramp, stop);
+      s = pre_roll + frames[0];
+      continue;
+    }
+    const std::vector<GaitCommand> next =
+        CommandsFor(geometry, style, p, frames[k] + overlap[k], fps, !blend[k - 1], stop);
+    const int in = overlap[k - 1];
+    commands.resize(static_cast<size_t>(s) + next.size(), commands.back());
+    for (size_t j = 0; j < next.size(); ++j) {
+      const size_t i = static_cast<size_t>(s) + j;
+      if (blend[k - 1] && static_cast<int>(j) < in) {
+        // Cross-fade the commands over [s - in, s + in).
+        const double w = synthesis::MinJerk((static_cast<int>(j) + in + 0.5) / (2.0 * in));
+        commands[i] = synthesis::Lerp(commands[i], next[j], w);
       } else {
-        commands[static_cast<size_t>(i)] = b;
+        commands[i] = next[j];
       }
     }
-    for (int k = 1; k <= overlap && s - k >= 0; ++k) {
-      const int i = s - k;
-      const double w = synthesis::MinJerk((overlap - k + 0.5) / (2.0 * overlap));
-      commands[static_cast<size_t>(i)] =
-          synthesis::Lerp(commands[static_cast<size_t>(i)], next.front(), w);
+    for (int j = 1; j <= in && s - j >= 0; ++j) {
+      const size_t i = static_cast<size_t>(s - j);
+      const double w = synthesis::MinJerk((in - j + 0.5) / (2.0 * in));
+      commands[i] = synthesis::Lerp(commands[i], next.front(), w);
     }
+    s += frames[k];
   }
-  return synthesis::RunGait(geometry, style, start, commands, fps, LeadSide(first, style));
+  return synthesis::RunGait(geometry, style, start, commands, fps, LeadSide(*params[0], style));
 }
 
 // Makes `next` continue `previous` without a jump: the pelvis and upper-body offset between the
@@ -186,8 +199,8 @@ void Reorigin(BodyPlan* plan) {
 
 // Throws std::invalid_argument naming the field of `spec` (or the frame rate) out of range.
 void ValidateClipSpec(const ClipSpec& spec, double fps) {
-  if (spec.segments.empty() || spec.segments.size() > 2) {
-    throw std::invalid_argument("SynthesizeClip: expected 1 or 2 segments, got " +
+  if (spec.segments.empty() || spec.segments.size() > 3) {
+    throw std::invalid_argument("SynthesizeClip: expected 1 to 3 segments, got " +
                                 std::to_string(spec.segments.size()));
   }
   if (!(fps >= 10.0 && fps <= 240.0)) {
@@ -232,8 +245,9 @@ BodyPlan PlanGaitClip(const BodyGeometry& geometry, const ClipSpec& spec, const 
   return plan;
 }
 
-// The plan of a clip one segment after the other, each from the state the previous one left;
-// the second blends out of the first over the transition.
+// The plan of a clip one segment after the other, each from the state the previous one left
+// (consecutive gait segments as one gait run); each blends out of the one before over the
+// transition.
 BodyPlan PlanSegmentBySegment(const BodyGeometry& geometry, const ClipSpec& spec,
                               const StartState& start, const std::vector<int>& frames, int pre_roll,
                               double fps) {
@@ -241,13 +255,20 @@ BodyPlan PlanSegmentBySegment(const BodyGeometry& geometry, const ClipSpec& spec
   const int transition = static_cast<int>(std::lround(spec.transition_seconds * fps));
   BodyPlan plan;
   StartState state = start;
-  for (size_t k = 0; k < spec.segments.size(); ++k) {
+  for (size_t k = 0, end = 1; k < spec.segments.size(); k = end) {
     const MotionParams& params = spec.segments[k].params;
     BodyPlan part;
+    end = k + 1;
     if (IsGait(params)) {
+      std::vector<const MotionParams*> run = {&params};
+      std::vector<int> run_frames = {frames[k]};
+      for (; end < spec.segments.size() && IsGait(spec.segments[end].params); ++end) {
+        run.push_back(&spec.segments[end].params);
+        run_frames.push_back(frames[end]);
+      }
       const int extra = k == 0 ? pre_roll : 0;
-      part = GaitSegments(geometry, style, state, {&params}, {frames[k]}, extra,
-                          spec.transition_seconds, fps);
+      part = GaitSegments(geometry, style, state, run, run_frames, extra, spec.transition_seconds,
+                          fps);
       part.erase(part.begin(), part.begin() + extra);
     } else {
       const synthesis::SegmentContext context{geometry, style, state, fps};
@@ -265,8 +286,8 @@ BodyPlan PlanClip(const BodyGeometry& geometry, const ClipSpec& spec,
                   const std::vector<int>& frames, double fps) {
   const StartState start = synthesis::StandingStart(geometry, spec.style);
   const int pre_roll = PreRollFrames(spec, fps);
-  const bool all_gait = IsGait(spec.segments[0].params) &&
-                        (spec.segments.size() == 1 || IsGait(spec.segments[1].params));
+  const bool all_gait = std::all_of(spec.segments.begin(), spec.segments.end(),
+                                    [](const SegmentSpec& s) { return IsGait(s.params); });
   BodyPlan plan = all_gait ? PlanGaitClip(geometry, spec, start, frames, pre_roll, fps)
                            : PlanSegmentBySegment(geometry, spec, start, frames, pre_roll, fps);
   Reorigin(&plan);
@@ -329,7 +350,10 @@ SynthesizedClip SynthesizeClip(const ClipSpec& spec, double fps) {
   for (const SegmentSpec& segment : spec.segments) frames.push_back(FramesOf(segment.params, fps));
   BodyPlan plan = PlanClip(geometry, spec, frames, fps);
   clip.segments = SegmentsOf(spec, frames);
-  clip.switch_frame = spec.segments.size() == 2 ? clip.segments[1].begin_frame : -1;
+  clip.switch_frame = spec.segments.size() >= 2 ? clip.segments[1].begin_frame : -1;
+  for (size_t k = 1; k < clip.segments.size(); ++k) {
+    clip.switch_frames.push_back(clip.segments[k].begin_frame);
+  }
   LayerArms(geometry, spec, clip.segments, fps, &plan);
   SolvePlan(geometry, plan, &clip);
   return clip;

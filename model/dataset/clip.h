@@ -1,4 +1,4 @@
-// Procedural human motion: clips of one or two segments of the families in
+// Procedural human motion: clips of one to three segments of the families in
 // model/dataset/families.h, as SMPL poses on a rigid skeleton (positions by ForwardKinematics, so
 // the 272-dim codec round trip is exact), with foot-contact labels. A segment may carry a layer:
 // an arm action played on the arms while its family moves the legs.
@@ -78,7 +78,7 @@ struct SegmentSpec {
 
 struct ClipSpec {
   BodyStyle style;
-  std::vector<SegmentSpec> segments;  // 1 or 2
+  std::vector<SegmentSpec> segments;  // 1 to 3
   double transition_seconds = 0.4;    // cross-fade of the upper body around the switch, s
   // Seconds of motion generated before frame 0 and dropped, so a locomotion segment with
   // start_moving begins in steady state mid-stride.
@@ -108,10 +108,12 @@ struct SynthesizedClip {
   std::vector<SmplPose> poses;          // [T]; positions == fk_positions == FK(skeleton, ...)
   std::vector<FrameContacts> contacts;  // [T]
   std::vector<SynthesizedSegment> segments;
-  int switch_frame = -1;  // first frame of the second segment; -1 for one segment
+  int switch_frame = -1;           // first frame of the second segment; -1 for one segment
+  std::vector<int> switch_frames;  // first frame of every segment after the first
 };
 
-// Builds the clip. Throws std::invalid_argument for an empty or over-long segment list, a layer
+// Builds the clip. Throws std::invalid_argument for an empty or over-long (more than 3) segment
+// list, a layer
 // that is not an arm action, or parameters outside their physical ranges (the message names the
 // field).
 SynthesizedClip SynthesizeClip(const ClipSpec& spec, double fps = kSynthesisFps);
@@ -144,6 +146,10 @@ struct ClipSamplerConfig {
   // `families`; the actions from those named in `families`, or all five when it names none.
   // 0: no layered clips, and no random draw for them.
   double layered_share = 0.0;
+  // This share of the clips (of those not layered) is three segments in sequence, drawn like
+  // two-segment clips, together within max_seconds (>= 4.5; a last segment that does not fit is
+  // dropped). 0: none, and no random draw for them.
+  double three_segment_share = 0.0;
 };
 
 // One family weight as kinema_dataset --family-weight takes it, "NAME=FACTOR" with a finite
@@ -151,8 +157,8 @@ struct ClipSamplerConfig {
 // the registry is checked when clips are sampled.
 std::pair<std::string, double> ParseFamilyWeight(const std::string& item);
 
-// A clip specification drawn from `rng`: a body style, one or two segments of families drawn by
-// weight and their parameters, or a layered segment. Throws std::invalid_argument for an
+// A clip specification drawn from `rng`: a body style, one to three segments of families drawn
+// by weight and their parameters, or a layered segment. Throws std::invalid_argument for an
 // unknown family name, a duration range outside [1.4, 10] s or a share outside [0, 1].
 ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config);
 

@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "model/dataset/arm_layer.h"
 #include "model/dataset/clip.h"
@@ -18,12 +19,19 @@ constexpr std::string_view kLayerBases[] = {
     "walk_curve",   "walk_circle",   "turn_in_place", "spin", "sidestep"};
 // A layered segment lasts at least this long, s: time to raise the arms, act, and lower them.
 constexpr double kLayeredMinSeconds = 3.0;
+// Every segment of a sequence lasts at least this long, s.
+constexpr double kMinSegmentSeconds = 1.5;
+// Three segments need this long a clip at least, s.
+constexpr double kThreeSegmentMinSeconds = 3 * kMinSegmentSeconds;
+// What a sequence leaves of the clip length, s: each segment's length is rounded to whole frames
+// (at 30 fps, up to half a frame more each).
+constexpr double kRoundingMargin = 0.05;
 
 bool IsLocomotion(const MotionParams& p) { return std::holds_alternative<LocomotionParams>(p); }
 bool IsTurn(const MotionParams& p) { return std::holds_alternative<TurnParams>(p); }
 
 // Throws std::invalid_argument unless 1.4 <= min_seconds <= max_seconds <= 10 and the shares of
-// layered clips is in [0, 1].
+// layered and three-segment clips are in [0, 1].
 void ValidateConfig(const ClipSamplerConfig& config) {
   if (!(config.min_seconds >= 1.4 && config.max_seconds <= 10.0 &&
         config.min_seconds <= config.max_seconds)) {
@@ -32,10 +40,14 @@ void ValidateConfig(const ClipSamplerConfig& config) {
             << "min_seconds " << config.min_seconds << " and max_seconds " << config.max_seconds;
     throw std::invalid_argument(message.str());
   }
-  if (!(config.layered_share >= 0.0 && config.layered_share <= 1.0)) {
-    std::ostringstream message;
-    message << "layered_share: expected a share in [0, 1], got " << config.layered_share;
-    throw std::invalid_argument(message.str());
+  for (const auto& [name, share] :
+       {std::pair<const char*, double>{"layered_share", config.layered_share},
+        {"three_segment_share", config.three_segment_share}}) {
+    if (!(share >= 0.0 && share <= 1.0)) {
+      std::ostringstream message;
+      message << name << ": expected a share in [0, 1], got " << share;
+      throw std::invalid_argument(message.str());
+    }
   }
 }
 
@@ -178,6 +190,44 @@ void SampleSegmentPair(Rng& rng, const ClipSamplerConfig& config, const MotionFa
   spec->segments.push_back({std::string(b.name), pb});
 }
 
+// Appends one segment of each of `families` to `spec`, in order and together within the clip
+// length: each gets an even share of the time left (at least kMinSegmentSeconds, leaving that
+// much for each one after it); locomotion followed by locomotion keeps moving through the switch,
+// any other pair meets standing still. A segment after the first that does not fit after four
+// draws is dropped with those after it.
+void SampleSegmentChain(Rng& rng, const ClipSamplerConfig& config,
+                        const std::vector<const MotionFamily*>& families, ClipSpec* spec) {
+  const size_t n = families.size();
+  const double limit = config.max_seconds - kRoundingMargin;
+  double used = 0.0;
+  for (size_t k = 0; k < n; ++k) {
+    const bool last = k + 1 == n;
+    const bool keep_moving =
+        !last && IsLocomotion(KindOf(*families[k])) && IsLocomotion(KindOf(*families[k + 1]));
+    const double left = limit - used;
+    const double room = left - kMinSegmentSeconds * static_cast<double>(n - 1 - k);
+    SegmentBudget budget;
+    budget.min_seconds =
+        last ? std::max(kMinSegmentSeconds, config.min_seconds - used) : kMinSegmentSeconds;
+    budget.max_seconds = std::max(
+        kMinSegmentSeconds, last ? room : std::min(room, 1.3 * left / static_cast<double>(n - k)));
+    budget.min_seconds = std::min(budget.min_seconds, budget.max_seconds);
+    budget.end_at_rest = !last && !keep_moving;
+    budget.allow_mid_motion = k == 0;
+    MotionParams params = families[k]->sample(rng, budget);
+    for (int attempt = 0; attempt < 4 && used + MotionDuration(params) > limit; ++attempt) {
+      params = families[k]->sample(rng, budget);
+    }
+    if (k > 0 && used + MotionDuration(params) > limit) return;
+    if (auto* loco = std::get_if<LocomotionParams>(&params)) {
+      if (!last) loco->stop_at_end = !keep_moving;
+      if (k > 0) loco->start_moving = false;
+    }
+    used += MotionDuration(params);
+    spec->segments.push_back({std::string(families[k]->name), params});
+  }
+}
+
 bool IsLayerBase(const MotionFamily& family) {
   return std::find(std::begin(kLayerBases), std::end(kLayerBases), family.name) !=
          std::end(kLayerBases);
@@ -241,6 +291,14 @@ ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
       SampleLayeredSegment(rng, config, bases, actions, &spec);
       return spec;
     }
+  }
+  if (config.three_segment_share > 0.0 && config.max_seconds >= kThreeSegmentMinSeconds &&
+      rng.Bernoulli(config.three_segment_share)) {
+    const MotionFamily* a = families.Draw(rng);
+    const MotionFamily* b = families.Draw(rng);
+    const MotionFamily* c = families.Draw(rng);
+    SampleSegmentChain(rng, config, {a, b, c}, &spec);
+    return spec;
   }
   const bool two = config.max_seconds >= 3.2 && rng.Bernoulli(config.two_segment_fraction);
   if (!two) {

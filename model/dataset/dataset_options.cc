@@ -41,6 +41,11 @@ void AddClipOptions(CLI::App& generate, ClipSamplerConfig& clips) {
                   "punch, clap, reach) layered over it (default 0)")
       ->check(CLI::Range(0.0, 1.0));
   generate
+      .add_option("--three-segment", clips.three_segment_share,
+                  "share of the clips (of those not layered) that are three segments in "
+                  "sequence, within --max-seconds (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  generate
       .add_option_function<std::vector<std::string>>(
           "--family-weight",
           [&clips](const std::vector<std::string>& items) {

@@ -9,8 +9,8 @@
 namespace kinema::model {
 
 // Adds --count, --seed, --threads, --families, --min-seconds, --max-seconds, --two-segment,
-// --follow-locomotion, --follow-families, --follow-moving, --family-weight NAME=FACTOR and
-// --layered to `generate`, each writing into `config`.
+// --follow-locomotion, --follow-families, --follow-moving, --family-weight NAME=FACTOR,
+// --layered and --three-segment to `generate`, each writing into `config`.
 void AddDatasetOptions(CLI::App& generate, DatasetConfig& config);
 
 }  // namespace kinema::model

@@ -321,7 +321,7 @@ ClipRecord WriteClip(const fs::path& root, const DatasetClip& clip) {
   WriteText(root / "texts" / (clip.id + ".txt"), clip.text_lines);
   if (!clip.segments_json.empty()) {
     WriteString(root / "segments" / (clip.id + ".json"), clip.segments_json);
-    WriteText(root / "stream_texts" / (clip.id + ".txt"), {clip.stream_line});
+    WriteText(root / "stream_texts" / (clip.id + ".txt"), clip.stream_lines);
   }
   ClipRecord record;
   if (clip.split == Split::kTrain) {
@@ -400,6 +400,7 @@ Reduction ReduceInClipOrder(const std::vector<ClipRecord>& records) {
     out.split_ids[SplitName(record.split)].push_back(id);
     out.summary.frames += record.frames;
     out.summary.two_segment_clips += record.families.size() == 2;
+    out.summary.three_segment_clips += record.families.size() == 3;
     for (const std::string& family : record.families) ++out.summary.family_counts[family];
     out.summary.layered_clips += !record.layers.empty();
     for (const std::string& layer : record.layers) ++out.summary.layer_counts[layer];
@@ -480,6 +481,10 @@ json DatasetMetadata(const DatasetConfig& config, const DatasetSummary& summary,
     meta["layered_clips"] = summary.layered_clips;
     meta["layers"] = summary.layer_counts;
   }
+  if (config.clips.three_segment_share > 0.0) {
+    meta["settings"]["three_segment_share"] = config.clips.three_segment_share;
+    meta["three_segment_clips"] = summary.three_segment_clips;
+  }
   return meta;
 }
 
@@ -534,39 +539,49 @@ DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
     }
     return out;
   }
-  const MotionParams& a = segments[0].params;
-  const MotionParams& b = segments[1].params;
+  std::vector<CaptionedSegment> captioned;
+  for (const SynthesizedSegment& segment : segments) captioned.push_back(CaptionedOf(segment));
   const int whole = std::max(1, config.captions_per_clip - 1);
   for (int k = 0; k < whole; ++k) {
     out.text_lines.push_back(
-        TextLine(CaptionSequence(a, b, rng, CaptionPool::kTraining), 0.0, 0.0));
+        TextLine(CaptionSequence(captioned, rng, CaptionPool::kTraining), 0.0, 0.0));
   }
-  const double t_switch = segments[1].begin_frame / fps;
-  const double t_end = segments[1].end_frame / fps;
-  const std::string caption_a = CaptionSegment(a, rng, CaptionPool::kTraining);
-  const std::string caption_b = CaptionSegment(b, rng, CaptionPool::kTraining);
-  out.text_lines.push_back(TextLine(caption_a, 0.0, t_switch));
-  out.text_lines.push_back(TextLine(caption_b, t_switch, t_end));
-  out.stream_line = caption_a + "*" + caption_b + "#" + CaptionTokens(caption_b) + "#" +
-                    std::to_string(segments[1].begin_frame);
+  std::vector<std::string> captions;
+  for (const CaptionedSegment& segment : captioned) {
+    captions.push_back(CaptionSegment(segment, rng, CaptionPool::kTraining));
+  }
+  for (size_t k = 0; k < segments.size(); ++k) {
+    out.text_lines.push_back(
+        TextLine(captions[k], segments[k].begin_frame / fps, segments[k].end_frame / fps));
+  }
+  for (size_t k = 1; k < segments.size(); ++k) {
+    out.stream_lines.push_back(captions[k - 1] + "*" + captions[k] + "#" +
+                               CaptionTokens(captions[k]) + "#" +
+                               std::to_string(segments[k].begin_frame));
+  }
   json j;
   j["id"] = out.id;
   j["fps"] = fps;
   j["frames"] = static_cast<int64_t>(out.clip.poses.size());
   j["switch_frame"] = out.clip.switch_frame;
+  if (segments.size() > 2) j["switch_frames"] = out.clip.switch_frames;
   j["transition_seconds"] = spec.transition_seconds;
-  const std::vector<std::string> captions = {caption_a, caption_b};
-  for (size_t k = 0; k < 2; ++k) {
-    j["segments"].push_back({{"family", segments[k].family},
-                             {"caption", captions[k]},
-                             {"begin_frame", segments[k].begin_frame},
-                             {"end_frame", segments[k].end_frame},
-                             {"params", ParamsJson(segments[k].params)}});
+  for (size_t k = 0; k < segments.size(); ++k) {
+    json segment = {{"family", segments[k].family},
+                    {"caption", captions[k]},
+                    {"begin_frame", segments[k].begin_frame},
+                    {"end_frame", segments[k].end_frame},
+                    {"params", ParamsJson(segments[k].params)}};
+    if (segments[k].layer) {
+      segment["layer"] = {{"family", segments[k].layer->family},
+                          {"params", ParamsJson(segments[k].layer->params)}};
+    }
+    j["segments"].push_back(segment);
   }
   out.segments_json = j.dump(2) + "\n";
   if (out.split == Split::kTest) {
     for (int k = 0; k < config.heldout_captions; ++k) {
-      out.heldout.push_back(CaptionSequence(a, b, rng, CaptionPool::kHeldOut));
+      out.heldout.push_back(CaptionSequence(captioned, rng, CaptionPool::kHeldOut));
     }
   }
   return out;
@@ -669,6 +684,9 @@ std::string FormatDatasetStats(const DatasetFileStats& s) {
 
 std::string FormatDatasetSummary(const std::string& directory, const DatasetSummary& s) {
   std::string kinds = std::to_string(s.two_segment_clips) + " two-segment";
+  if (s.three_segment_clips > 0) {
+    kinds += ", " + std::to_string(s.three_segment_clips) + " three-segment";
+  }
   if (s.layered_clips > 0) kinds += ", " + std::to_string(s.layered_clips) + " layered";
   char line[512];
   std::snprintf(line, sizeof(line),

@@ -4,13 +4,15 @@
 //                               normalised; <id> is the clip index as 6 digits ("000042")
 //   OUT/texts/<id>.txt          HumanML3D caption lines "caption#tokens#from#to" (seconds; 0#0 =
 //                               the whole clip). One-segment clips: 3 captions of the whole clip.
-//                               Two-segment clips: 2 captions of the whole sequence, then one
-//                               per segment with its time span (a HumanML3D loader trains on
-//                               each segment alone as well)
-//   OUT/segments/<id>.json      two-segment clips: both segments (family, parameters, captions,
-//                               frames) and the switch frame
-//   OUT/stream_texts/<id>.txt   two-segment clips, MotionStreamer's Babel-stream line
-//                               "captionA*captionB#tokensB#switch_frame"
+//                               Two- and three-segment clips: 2 captions of the whole sequence,
+//                               then one per segment with its time span (a HumanML3D loader
+//                               trains on each segment alone as well)
+//   OUT/segments/<id>.json      clips of two or three segments: each segment (family,
+//                               parameters, caption, frames, its layer if any) and the switch
+//                               frame (the first one); three segments also list "switch_frames"
+//   OUT/stream_texts/<id>.txt   clips of two or three segments, MotionStreamer's Babel-stream
+//                               line "captionA*captionB#tokensB#switch_frame", one per switch
+//                               (the second line of three segments: "captionB*captionC#...")
 //   OUT/train.txt, val.txt, test.txt   clip ids, one per line
 //   OUT/mean.npy, OUT/std.npy   float32 [272] over every frame of the training split. std is
 //                               one value per feature group (root velocity, heading change,
@@ -22,7 +24,8 @@
 //   OUT/heldout_captions.txt    "<id>\t<caption>" for test clips, in held-out phrasings only
 //   OUT/dataset.json            format and version, seed, counts per split and family, frames,
 //                               hours, the generation settings; with layered clips, their count
-//                               and the count per arm action ("layered_clips", "layers")
+//                               and the count per arm action ("layered_clips", "layers"); with
+//                               three-segment clips, their count ("three_segment_clips")
 //
 // Determinism: clip i is generated from Rng::ForStream(seed, i) alone, on whichever thread, and
 // the statistics are reduced in clip order, so the same seed, count and settings give
@@ -74,11 +77,11 @@ struct DatasetClip {
   std::string id;  // "000042"
   Split split = Split::kTrain;
   SynthesizedClip clip;
-  FeatureMatrix features;               // [T, 272] = EncodeSequence(clip.poses)
-  std::vector<std::string> text_lines;  // texts/<id>.txt
-  std::vector<std::string> heldout;     // held-out captions (test clips only)
-  std::string segments_json;            // empty for one-segment clips
-  std::string stream_line;              // empty for one-segment clips
+  FeatureMatrix features;                 // [T, 272] = EncodeSequence(clip.poses)
+  std::vector<std::string> text_lines;    // texts/<id>.txt
+  std::vector<std::string> heldout;       // held-out captions (test clips only)
+  std::string segments_json;              // empty for one-segment clips
+  std::vector<std::string> stream_lines;  // one per switch; none for one-segment clips
 };
 
 // Clip `index` exactly as WriteDataset writes it (nothing touches the disk).
@@ -102,6 +105,7 @@ struct DatasetSummary {
   int64_t clips = 0;
   int64_t frames = 0;
   int64_t two_segment_clips = 0;
+  int64_t three_segment_clips = 0;
   int64_t layered_clips = 0;                     // clips with an arm action layered over them
   std::map<std::string, int64_t> split_counts;   // "train", "val", "test"
   std::map<std::string, int64_t> family_counts;  // segments per family (a layered one's base)

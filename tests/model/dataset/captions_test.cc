@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cctype>
+#include <regex>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -278,6 +280,39 @@ TEST(MotionCaptionsTest, LayeredCaptionsKeepThePoolsApartAndTokenise) {
     EXPECT_TRUE(uses) << c;
     EXPECT_EQ(training.count(c), 0u) << c;
   }
+}
+
+TEST(MotionCaptionsTest, SequencesOfThreeUseEveryFormInOrder) {
+  LocomotionParams walk;
+  TurnParams turn;
+  JumpParams jump;
+  const std::vector<CaptionedSegment> three = {{walk}, {turn}, {jump}};
+  // A walk, a turn, a jump, in that order, joined by each form's words (no phrase of these three
+  // holds a comma or "then").
+  const std::string subject = "^(a person|someone|a man|a woman|the person) ";
+  const std::string a = "[^,]*walk[^,]*", b = "[^,]*turn[^,]*", c = "[^,]*(jump|hop)[^,]*$";
+  const std::regex then_then(subject + a + ", then " + b + ", then " + c);
+  const std::regex comma_and_then(subject + a + ", (?!then )" + b + " and then " + c);
+  const std::regex and_then_then(subject + a + " and then " + b + ", then " + c);
+  Rng rng(31);
+  int counts[3] = {0, 0, 0};
+  for (int i = 0; i < 300; ++i) {
+    const std::string caption = CaptionSequence(three, rng, CaptionPool::kTraining);
+    const bool forms[3] = {std::regex_match(caption, then_then),
+                           std::regex_match(caption, comma_and_then),
+                           std::regex_match(caption, and_then_then)};
+    EXPECT_EQ(forms[0] + forms[1] + forms[2], 1) << caption;
+    for (int k = 0; k < 3; ++k) counts[k] += forms[k];
+  }
+  for (int k = 0; k < 3; ++k) EXPECT_GT(counts[k], 60) << "form " << k;
+  for (int i = 0; i < 50; ++i) {
+    const std::string caption = CaptionSequence(three, rng, CaptionPool::kHeldOut);
+    EXPECT_NE(caption.find("after which the figure"), std::string::npos) << caption;
+    EXPECT_NE(caption.find("afterwards"), std::string::npos) << caption;
+  }
+  EXPECT_THROW(CaptionSequence({{walk}}, rng, CaptionPool::kTraining), std::invalid_argument);
+  EXPECT_THROW(CaptionSequence({{walk}, {turn}, {jump}, {walk}}, rng, CaptionPool::kTraining),
+               std::invalid_argument);
 }
 
 TEST(MotionCaptionsTest, TokensAreWordSlashTag) {

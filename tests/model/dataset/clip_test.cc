@@ -1,5 +1,5 @@
 // The procedural motion generator: kinematic quality over thousands of clips, what each family
-// does, the codec round trip, two-segment continuity, determinism and bad input.
+// does, the codec round trip, two- and three-segment continuity, determinism and bad input.
 #include "model/dataset/clip.h"
 
 #include <gtest/gtest.h>
@@ -510,6 +510,122 @@ TEST(MotionSynthesisTest, TwoSegmentClipsAreContinuousAtTheSwitch) {
   EXPECT_LT(worst_acceleration, 150.0) << "m/s^2 across the switch";
 }
 
+// The largest frame-to-frame joint displacement and acceleration within 3 frames of frame s.
+void MeasureSwitch(const SynthesizedClip& clip, int s, double* jump, double* acceleration) {
+  for (int f = std::max(1, s - 3); f <= std::min<int>(s + 3, clip.poses.size() - 2); ++f) {
+    for (int j = 0; j < kJointCount; ++j) {
+      const Eigen::Vector3d& a = clip.poses[f - 1].positions[j];
+      const Eigen::Vector3d& b = clip.poses[f].positions[j];
+      const Eigen::Vector3d& c = clip.poses[f + 1].positions[j];
+      *jump = std::max(*jump, (b - a).norm());
+      *acceleration = std::max(*acceleration, (c - 2 * b + a).norm() * kFps * kFps);
+    }
+  }
+}
+
+TEST(MotionSynthesisTest, ThreeSegmentClipsAreContinuousAtBothSwitchesAndFitTheClip) {
+  ClipSamplerConfig config;
+  config.three_segment_share = 1.0;
+  int clips = 0;
+  double worst_jump = 0.0, worst_acceleration = 0.0;
+  for (int i = 0; i < 300; ++i) {
+    Rng rng = Rng::ForStream(6, static_cast<uint64_t>(i));
+    const ClipSpec spec = SampleClipSpec(rng, config);
+    ASSERT_GE(spec.segments.size(), 2u) << "a third that does not fit is dropped, no more";
+    double seconds = 0.0;
+    for (const SegmentSpec& segment : spec.segments) seconds += MotionDuration(segment.params);
+    EXPECT_LE(seconds, config.max_seconds) << i;
+    if (spec.segments.size() != 3) continue;
+    const SynthesizedClip clip = SynthesizeClip(spec);
+    ASSERT_EQ(clip.segments.size(), 3u);
+    ASSERT_EQ(clip.switch_frames.size(), 2u);
+    EXPECT_EQ(clip.switch_frame, clip.switch_frames[0]);
+    for (size_t k = 1; k < 3; ++k) {
+      EXPECT_EQ(clip.switch_frames[k - 1], clip.segments[k].begin_frame);
+      EXPECT_EQ(clip.segments[k - 1].end_frame, clip.segments[k].begin_frame);
+    }
+    ASSERT_EQ(clip.segments[2].end_frame, static_cast<int>(clip.poses.size()));
+    EXPECT_LE(clip.poses.size(), 300u) << "within --max-seconds and the training window";
+    ++clips;
+    const auto gait = [](const MotionParams& p) {
+      return std::holds_alternative<LocomotionParams>(p) || std::holds_alternative<TurnParams>(p);
+    };
+    for (size_t k = 1; k < 3; ++k) {
+      const int s = clip.switch_frames[k - 1];
+      MeasureSwitch(clip, s, &worst_jump, &worst_acceleration);
+      // A segment that hands over standing leaves both feet flat (a spin may end on the ball of
+      // a foot, as it does alone).
+      const auto* turn = std::get_if<TurnParams>(&spec.segments[k - 1].params);
+      const bool spin = turn != nullptr && turn->spin;
+      if (!spin && !(gait(spec.segments[k - 1].params) && gait(spec.segments[k].params))) {
+        EXPECT_EQ(clip.contacts[static_cast<size_t>(s - 1)][0], FootContact::kFlat) << i;
+        EXPECT_EQ(clip.contacts[static_cast<size_t>(s - 1)][1], FootContact::kFlat) << i;
+      }
+    }
+  }
+  EXPECT_GT(clips, 250);
+  EXPECT_LT(worst_jump * kFps, 14.0) << "m/s across a switch";
+  // A walk handing over to a run reaches ~200 m/s^2 at the knee, in two-segment clips too; three
+  // segments have twice the switches, and more of them between gaits.
+  EXPECT_LT(worst_acceleration, 250.0) << "m/s^2 across a switch";
+}
+
+TEST(MotionSynthesisTest, ThreeHundredThreeSegmentClipsMeetTheQualityBounds) {
+  ClipSamplerConfig config;
+  config.three_segment_share = 1.0;
+  const KinematicQuality q = MeasureMany(300, config, 20240603);
+  EXPECT_EQ(q.clips, 300);
+  ExpectQuality(q);
+}
+
+TEST(MotionSynthesisTest, ThreeLocomotionSegmentsKeepMovingThroughBothSwitches) {
+  LocomotionParams walk;
+  walk.speed = 1.3;
+  walk.duration = 3.0;
+  walk.start_moving = true;
+  LocomotionParams jog = walk;
+  jog.gait = Gait::kJog;
+  jog.speed = 2.5;
+  jog.start_moving = false;
+  LocomotionParams slow = walk;
+  slow.speed = 0.8;
+  slow.start_moving = false;
+  slow.stop_at_end = true;
+  ClipSpec spec;
+  spec.segments = {{"walk_forward", walk}, {"jog", jog}, {"walk_forward", slow}};
+  const SynthesizedClip clip = SynthesizeClip(spec);
+  ASSERT_EQ(clip.switch_frames.size(), 2u);
+  EXPECT_GT(PelvisSpeedAt(clip, clip.switch_frames[0]), 1.2) << "walk into jog, mid-stride";
+  EXPECT_GT(PelvisSpeedAt(clip, clip.switch_frames[1]), 1.0) << "jog into walk, mid-stride";
+  EXPECT_LT(PelvisSpeedAt(clip, static_cast<int>(clip.poses.size()) - 3), 0.05) << "stops";
+  ExpectQuality(MeasureKinematics(clip.poses, clip.contacts, clip.skeleton, clip.fps));
+}
+
+TEST(MotionSynthesisTest, TheThreeSegmentShareDrawsAboutThatShare) {
+  ClipSamplerConfig config;
+  config.three_segment_share = 0.3;
+  int three = 0;
+  for (int i = 0; i < 1000; ++i) {
+    Rng rng = Rng::ForStream(12, static_cast<uint64_t>(i));
+    three += SampleClipSpec(rng, config).segments.size() == 3;
+  }
+  // 30 % drawn, a few of them losing a third that does not fit.
+  EXPECT_NEAR(three / 1000.0, 0.28, 0.05);
+  ClipSamplerConfig short_clips = config;
+  short_clips.three_segment_share = 1.0;
+  short_clips.max_seconds = 4.0;  // too short for three segments
+  for (int i = 0; i < 100; ++i) {
+    Rng rng = Rng::ForStream(12, static_cast<uint64_t>(i));
+    EXPECT_LE(SampleClipSpec(rng, short_clips).segments.size(), 2u);
+  }
+  for (double share : {-0.5, 2.0}) {
+    ClipSamplerConfig bad;
+    bad.three_segment_share = share;
+    Rng rng(2);
+    EXPECT_THROW(SampleClipSpec(rng, bad), std::invalid_argument) << share;
+  }
+}
+
 TEST(MotionSynthesisTest, SameSpecGivesBitIdenticalPoses) {
   Rng a = Rng::ForStream(3, 17), b = Rng::ForStream(3, 17);
   const SynthesizedClip x = SynthesizeClip(SampleClipSpec(a, {}));
@@ -540,9 +656,9 @@ TEST(MotionSynthesisTest, EveryFamilyIsSampledWithinItsBudget) {
 TEST(MotionSynthesisTest, RejectsBadSpecsAndNames) {
   ClipSpec empty;
   EXPECT_THROW(SynthesizeClip(empty), std::invalid_argument);
-  ClipSpec three;
-  three.segments.assign(3, {"idle", IdleParams{}});
-  EXPECT_THROW(SynthesizeClip(three), std::invalid_argument);
+  ClipSpec four;
+  four.segments.assign(4, {"idle", IdleParams{}});
+  EXPECT_THROW(SynthesizeClip(four), std::invalid_argument);
   ClipSpec scaled;
   scaled.segments.push_back({"idle", IdleParams{}});
   scaled.style.body_scale = 3.0;

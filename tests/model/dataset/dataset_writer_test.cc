@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -234,6 +235,59 @@ TEST(DatasetWriterTest, LayeredClipsAreCaptionedAndCountedAndOffAddsNothing) {
   }
   EXPECT_EQ(captioned, summary.layered_clips);
   for (const fs::path& dir : {plain, layered}) fs::remove_all(dir);
+}
+
+TEST(DatasetWriterTest, ThreeSegmentClipsHaveTheirSpansSwitchesAndStreamLines) {
+  DatasetConfig config = SmallConfig();
+  config.count = 16;
+  config.clips.three_segment_share = 1.0;
+  const fs::path dir = Fresh("three");
+  const DatasetSummary summary = WriteDataset(dir.string(), config);
+  EXPECT_GT(summary.three_segment_clips, 10);
+  EXPECT_EQ(summary.three_segment_clips + summary.two_segment_clips, 16);
+  EXPECT_NE(FormatDatasetSummary(dir.string(), summary).find(" three-segment"), std::string::npos);
+  const nlohmann::json meta = nlohmann::json::parse(Slurp(dir / "dataset.json"));
+  EXPECT_EQ(meta["three_segment_clips"], summary.three_segment_clips);
+  EXPECT_EQ(meta["settings"]["three_segment_share"], 1.0);
+  int three = 0;
+  for (int64_t i = 0; i < config.count; ++i) {
+    char id_text[16];
+    std::snprintf(id_text, sizeof(id_text), "%06lld", static_cast<long long>(i));
+    const std::string id = id_text;
+    const nlohmann::json j = nlohmann::json::parse(Slurp(dir / "segments" / (id + ".json")));
+    if (j["segments"].size() != 3) continue;
+    ++three;
+    const std::vector<int> switches = j["switch_frames"];
+    ASSERT_EQ(switches.size(), 2u);
+    EXPECT_EQ(j["switch_frame"], switches[0]);
+    for (size_t k = 1; k < 3; ++k) {
+      EXPECT_EQ(j["segments"][k]["begin_frame"], switches[k - 1]);
+      EXPECT_EQ(j["segments"][k - 1]["end_frame"], switches[k - 1]);
+    }
+    EXPECT_EQ(j["segments"][2]["end_frame"], j["frames"]);
+    // Two captions of the whole clip, then one per segment over its span.
+    const std::vector<std::string> texts = Lines(dir / "texts" / (id + ".txt"));
+    ASSERT_EQ(texts.size(), 5u);
+    for (size_t k = 0; k < 3; ++k) {
+      const std::string& line = texts[2 + k];
+      const std::string span = line.substr(line.find('#', line.find('#') + 1) + 1);
+      char expected[64];
+      std::snprintf(expected, sizeof(expected), "%.3f#%.3f",
+                    j["segments"][k]["begin_frame"].get<int>() / 30.0,
+                    j["segments"][k]["end_frame"].get<int>() / 30.0);
+      EXPECT_EQ(span, expected) << line;
+      EXPECT_EQ(line.substr(0, line.find('#')), j["segments"][k]["caption"]);
+    }
+    // One Babel-stream line per switch: the caption before, the caption after, its frame.
+    const std::vector<std::string> stream = Lines(dir / "stream_texts" / (id + ".txt"));
+    ASSERT_EQ(stream.size(), 2u);
+    for (size_t k = 0; k < 2; ++k) {
+      EXPECT_EQ(stream[k].substr(0, stream[k].find('*')), j["segments"][k]["caption"]);
+      EXPECT_EQ(stream[k].substr(stream[k].rfind('#') + 1), std::to_string(switches[k]));
+    }
+  }
+  EXPECT_EQ(three, summary.three_segment_clips);
+  fs::remove_all(dir);
 }
 
 TEST(DatasetWriterTest, GeneratedClipMatchesTheWrittenFiles) {

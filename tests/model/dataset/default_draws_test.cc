@@ -51,7 +51,7 @@ void AddClip(const DatasetConfig& config, int64_t index, Checksum* sum) {
   for (const std::string& line : clip.text_lines) sum->Add(line);
   for (const std::string& line : clip.heldout) sum->Add(line);
   sum->Add(clip.segments_json);
-  if (!clip.stream_line.empty()) sum->Add(clip.stream_line);
+  for (const std::string& line : clip.stream_lines) sum->Add(line);
 }
 
 uint64_t ChecksumOf(const DatasetConfig& config, int clips) {
