@@ -22,34 +22,40 @@ std::string SideOf(kinema::model::Side side) {
   return side == kinema::model::Side::kLeft ? "left" : "right";
 }
 
-// "once", "twice", "three times", ... (train may also say "two times").
-std::string Times(int n, Rng& rng) {
+// "once", "twice", "three times", ... (train may also say "two times"); with `digits` "once",
+// "2 times", "3 times".
+std::string Times(int n, Rng& rng, bool digits) {
   static const char* kWords[] = {
       "zero",     "one",     "two",     "three",     "four",     "five",     "six",
       "seven",    "eight",   "nine",    "ten",       "eleven",   "twelve",   "thirteen",
       "fourteen", "fifteen", "sixteen", "seventeen", "eighteen", "nineteen", "twenty"};
   if (n == 1) return "once";
+  if (digits) return std::to_string(n) + " times";
   if (n == 2) return rng.Bernoulli(0.7) ? "twice" : "two times";
   return std::string(kWords[std::clamp(n, 0, 20)]) + " times";
 }
 
-std::string Number(int n) {
+// "three", or "3" with `digits`.
+std::string Number(int n, bool digits) {
   static const char* kWords[] = {
       "zero",     "one",     "two",     "three",     "four",     "five",     "six",
       "seven",    "eight",   "nine",    "ten",       "eleven",   "twelve",   "thirteen",
       "fourteen", "fifteen", "sixteen", "seventeen", "eighteen", "nineteen", "twenty"};
+  if (digits) return std::to_string(n);
   return kWords[std::clamp(n, 0, 20)];
 }
 
 // " once" is usually left out for a single action.
-std::string CountSuffix(int n, Rng& rng) {
+std::string CountSuffix(int n, Rng& rng, bool digits) {
   if (n == 1) return rng.Bernoulli(0.3) ? " once" : "";
-  return " " + Times(n, rng);
+  return " " + Times(n, rng, digits);
 }
 
-std::string AngleWords(double radians) {
+// The angle to the nearest 45 degrees: "ninety degrees", or "90 degrees" with `digits`.
+std::string AngleWords(double radians, bool digits) {
   const double deg = std::abs(radians) * 180.0 / kPi;
   const int rounded = static_cast<int>(std::lround(deg / 45.0)) * 45;
+  if (digits) return std::to_string(rounded) + " degrees";
   switch (rounded) {
     case 45:
       return "forty-five degrees";
@@ -64,8 +70,14 @@ std::string AngleWords(double radians) {
   }
 }
 
-std::string SpinWords(double radians, Rng& rng) {
+// A spin to the nearest half turn: "half a turn", "one full turn", ...; with `digits` the degrees
+// of that many half turns ("180 degrees", "360 degrees", "540 degrees", "720 degrees").
+std::string SpinWords(double radians, Rng& rng, bool digits) {
   const double turns = std::abs(radians) / (2.0 * kPi);
+  if (digits) {
+    const long half_turns = std::clamp(std::lround(2.0 * turns), 1L, 4L);
+    return std::to_string(180 * half_turns) + " degrees";
+  }
   if (turns < 0.75) return rng.Bernoulli(0.5) ? "half a turn" : "halfway around";
   if (turns < 1.25) return rng.Bernoulli(0.5) ? "one full turn" : "a full circle";
   if (turns < 1.75) return "one and a half turns";
@@ -170,25 +182,28 @@ Phrases Locomotion(const LocomotionParams& p, Rng& rng, bool train) {
   return out;
 }
 
-Phrases Turn(const TurnParams& p, Rng& rng, bool train) {
+Phrases Turn(const TurnParams& p, Rng& rng, bool train, bool digits) {
   const std::string s = Side(p.angle > 0.0);
   const double deg = std::abs(p.angle) * 180.0 / kPi;
   if (p.spin) {
     const std::string wise = p.angle > 0.0 ? "counter-clockwise" : "clockwise";
-    const std::string amount = SpinWords(p.angle, rng);
+    const std::string amount = SpinWords(p.angle, rng, digits);
     if (train) {
-      return {"spins around " + amount, "spins " + wise, "spins " + amount + " to the " + s,
-              "spins around " + wise + " " + amount, "does a spin to the " + s};
+      Phrases out = {"spins around " + amount, "spins " + wise, "spins " + amount + " to the " + s,
+                     "spins around " + wise + " " + amount, "does a spin to the " + s};
+      if (digits) out.push_back("spins " + amount);
+      return out;
     }
     return {"twirls around " + amount, "pirouettes " + wise};
   }
-  const std::string angle = AngleWords(p.angle);
+  const std::string angle = AngleWords(p.angle, digits);
   if (train) {
     Phrases out = {"turns to the " + s, "turns to the " + s + " " + angle,
                    "turns " + s + " " + angle, "turns " + angle + " to the " + s};
     if (deg > 160.0) {
       out.push_back("turns around");
       out.push_back("turns around to the " + s);
+      if (digits) out.push_back("turns " + angle);
     } else if (deg > 70.0 && deg < 110.0) {
       out.push_back("makes a quarter turn to the " + s);
     }
@@ -198,8 +213,8 @@ Phrases Turn(const TurnParams& p, Rng& rng, bool train) {
           "pivots " + s + " " + angle, "rotates to the " + s};
 }
 
-Phrases Jump(const JumpParams& p, Rng& rng, bool train) {
-  const std::string n = CountSuffix(p.count, rng);
+Phrases Jump(const JumpParams& p, Rng& rng, bool train, bool digits) {
+  const std::string n = CountSuffix(p.count, rng, digits);
   const std::string high = p.height > 0.22 && rng.Bernoulli(0.5) ? " high" : "";
   if (p.distance < 0.1) {
     return train ? Phrases{"jumps" + high + n, "jumps up and down" + n, "jumps in place" + n,
@@ -223,9 +238,9 @@ Phrases Jump(const JumpParams& p, Rng& rng, bool train) {
                : Phrases{"leaps to the " + s + n, "bounds sideways to the " + s + n};
 }
 
-Phrases Squat(const SquatParams& p, Rng& rng, bool train) {
-  const std::string n = CountSuffix(p.count, rng);
-  const std::string squats = p.count == 1 ? "a squat" : Number(p.count) + " squats";
+Phrases Squat(const SquatParams& p, Rng& rng, bool train, bool digits) {
+  const std::string n = CountSuffix(p.count, rng, digits);
+  const std::string squats = p.count == 1 ? "a squat" : Number(p.count, digits) + " squats";
   if (train) {
     Phrases out = {"squats" + n, "squats down and stands back up" + n, "does " + squats,
                    "bends the knees into a squat" + n, "squats down" + n};
@@ -265,10 +280,10 @@ Phrases Wave(const WaveParams& p, bool train) {
           "gives a wave with " + hand};
 }
 
-Phrases RaiseArms(const RaiseArmsParams& p, Rng& rng, bool train) {
+Phrases RaiseArms(const RaiseArmsParams& p, Rng& rng, bool train, bool digits) {
   const std::string arm =
       p.arms == kinema::model::Side::kBoth ? "both arms" : "the " + SideOf(p.arms) + " arm";
-  const std::string n = p.count > 1 ? " " + Times(p.count, rng) : "";
+  const std::string n = p.count > 1 ? " " + Times(p.count, rng, digits) : "";
   Phrases out;
   switch (p.style) {
     case RaiseStyle::kForward:
@@ -308,9 +323,9 @@ Phrases Reach(const ReachParams& p, bool train) {
           "extends a hand forward to grasp an object"};
 }
 
-Phrases Kick(const KickParams& p, Rng& rng, bool train) {
+Phrases Kick(const KickParams& p, Rng& rng, bool train, bool digits) {
   const std::string s = SideOf(p.leg);
-  const std::string n = CountSuffix(p.count, rng);
+  const std::string n = CountSuffix(p.count, rng, digits);
   const std::string high = p.height > 0.75 ? " high" : "";
   if (train) {
     Phrases out = {
@@ -322,15 +337,15 @@ Phrases Kick(const KickParams& p, Rng& rng, bool train) {
   return {"boots something with the " + s + " foot" + n, "delivers a " + s + " kick" + n};
 }
 
-Phrases Punch(const PunchParams& p, Rng& rng, bool train) {
-  const std::string n = CountSuffix(p.count, rng);
+Phrases Punch(const PunchParams& p, Rng& rng, bool train, bool digits) {
+  const std::string n = CountSuffix(p.count, rng, digits);
   if (p.hand == kinema::model::Side::kBoth) {
     return train ? Phrases{"throws punches with both hands", "punches alternating left and right",
                            "punches with both fists" + n, "punches forward with both hands"}
                  : Phrases{"jabs with alternating fists", "strikes forward left and right"};
   }
   const std::string s = SideOf(p.hand);
-  const std::string punches = p.count == 1 ? "a punch" : Number(p.count) + " punches";
+  const std::string punches = p.count == 1 ? "a punch" : Number(p.count, digits) + " punches";
   return train ? Phrases{"punches forward with the " + s + " hand" + n,
                          "punches with the " + s + " fist" + n,
                          "throws " + punches + " with the " + s + " hand", "punches" + n}
@@ -338,8 +353,8 @@ Phrases Punch(const PunchParams& p, Rng& rng, bool train) {
                          "strikes forward with the " + s + " fist" + n};
 }
 
-Phrases Clap(const ClapParams& p, Rng& rng, bool train) {
-  const std::string n = CountSuffix(p.count, rng);
+Phrases Clap(const ClapParams& p, Rng& rng, bool train, bool digits) {
+  const std::string n = CountSuffix(p.count, rng, digits);
   if (train) {
     Phrases out = {"claps" + n, "claps the hands" + n, "claps their hands" + n,
                    "claps the hands together" + n};
@@ -349,10 +364,10 @@ Phrases Clap(const ClapParams& p, Rng& rng, bool train) {
   return {"applauds", "gives a round of applause"};
 }
 
-Phrases Sidestep(const SidestepParams& p, Rng& rng, bool train) {
+Phrases Sidestep(const SidestepParams& p, Rng& rng, bool train, bool digits) {
   const std::string s = p.direction == TravelDirection::kLeft ? "left" : "right";
-  const std::string n = CountSuffix(p.count, rng);
-  const std::string steps = p.count == 1 ? "a step" : Number(p.count) + " steps";
+  const std::string n = CountSuffix(p.count, rng, digits);
+  const std::string steps = p.count == 1 ? "a step" : Number(p.count, digits) + " steps";
   if (train) {
     return {"takes " + steps + " to the " + s, "steps to the " + s + n,
             "side-steps to the " + s + n, "steps sideways to the " + s + n};
@@ -360,25 +375,27 @@ Phrases Sidestep(const SidestepParams& p, Rng& rng, bool train) {
   return {"slides " + steps + " to the " + s, "scoots over to the " + s};
 }
 
-Phrases Candidates(const MotionParams& params, Rng& rng, bool train) {
+// The verb phrases of the parameters in one pool; `digits`: counts and angles as digits.
+Phrases Candidates(const MotionParams& params, Rng& rng, bool train, bool digits) {
   struct Visitor {
     Rng& rng;
     bool train;
+    bool digits;
     Phrases operator()(const IdleParams& p) const { return Idle(p, train); }
     Phrases operator()(const LocomotionParams& p) const { return Locomotion(p, rng, train); }
-    Phrases operator()(const TurnParams& p) const { return Turn(p, rng, train); }
-    Phrases operator()(const JumpParams& p) const { return Jump(p, rng, train); }
-    Phrases operator()(const SquatParams& p) const { return Squat(p, rng, train); }
+    Phrases operator()(const TurnParams& p) const { return Turn(p, rng, train, digits); }
+    Phrases operator()(const JumpParams& p) const { return Jump(p, rng, train, digits); }
+    Phrases operator()(const SquatParams& p) const { return Squat(p, rng, train, digits); }
     Phrases operator()(const CrouchParams& p) const { return Crouch(p, train); }
     Phrases operator()(const WaveParams& p) const { return Wave(p, train); }
-    Phrases operator()(const RaiseArmsParams& p) const { return RaiseArms(p, rng, train); }
+    Phrases operator()(const RaiseArmsParams& p) const { return RaiseArms(p, rng, train, digits); }
     Phrases operator()(const ReachParams& p) const { return Reach(p, train); }
-    Phrases operator()(const KickParams& p) const { return Kick(p, rng, train); }
-    Phrases operator()(const PunchParams& p) const { return Punch(p, rng, train); }
-    Phrases operator()(const ClapParams& p) const { return Clap(p, rng, train); }
-    Phrases operator()(const SidestepParams& p) const { return Sidestep(p, rng, train); }
+    Phrases operator()(const KickParams& p) const { return Kick(p, rng, train, digits); }
+    Phrases operator()(const PunchParams& p) const { return Punch(p, rng, train, digits); }
+    Phrases operator()(const ClapParams& p) const { return Clap(p, rng, train, digits); }
+    Phrases operator()(const SidestepParams& p) const { return Sidestep(p, rng, train, digits); }
   };
-  return std::visit(Visitor{rng, train}, params);
+  return std::visit(Visitor{rng, train, digits}, params);
 }
 
 // The phrases of an arm action played over another motion (a layer): what the arms do as a verb
@@ -482,12 +499,27 @@ std::string GerundPhrase(const std::string& phrase) {
   return out;
 }
 
+// How one caption words its segments: the pool, and whether counts and angles are digits.
+struct Wording {
+  bool train = true;
+  bool digits = false;
+};
+
+// The wording of one caption: digits for a share of them (no draw when the share is 0).
+Wording WordingFor(Rng& rng, CaptionPool pool, const CaptionOptions& options) {
+  Wording wording;
+  wording.train = pool == CaptionPool::kTraining;
+  wording.digits = options.digits_share > 0.0 && rng.Bernoulli(options.digits_share);
+  return wording;
+}
+
 // A motion of the legs with an arm action over it: the base's own phrasing (one without
 // "while") joined to the layer's.
 std::string DescribeLayered(const MotionParams& base, const MotionParams& layer, Rng& rng,
-                            bool train) {
+                            const Wording& wording) {
+  const bool train = wording.train;
   Phrases bases;
-  for (const std::string& phrase : Candidates(base, rng, train)) {
+  for (const std::string& phrase : Candidates(base, rng, train, wording.digits)) {
     if (phrase.find(" while ") == std::string::npos) bases.push_back(phrase);
   }
   const std::string b = rng.Choice(bases);
@@ -649,6 +681,7 @@ std::string TagWord(const std::string& clean, bool verb_slot) {
   if (const auto verb = VerbLemmas().find(clean); verb != VerbLemmas().end()) {
     return verb->second + "/VERB";
   }
+  if (clean.find_first_not_of("0123456789.") == std::string::npos) return clean + "/NUM";
   if (verb_slot && clean.size() > 3 && clean.back() == 's') {
     const bool es = clean.size() > 4 && clean.compare(clean.size() - 3, 3, "hes") == 0;
     return clean.substr(0, clean.size() - (es ? 2 : 1)) + "/VERB";
@@ -658,23 +691,30 @@ std::string TagWord(const std::string& clean, bool verb_slot) {
   }
   return clean + "/OTHER";
 }
+// The verb phrase of one segment in the caption's wording.
+std::string Describe(const CaptionedSegment& segment, Rng& rng, const Wording& wording) {
+  if (segment.layer) return DescribeLayered(segment.params, *segment.layer, rng, wording);
+  const Phrases phrases = Candidates(segment.params, rng, wording.train, wording.digits);
+  return rng.Choice(phrases);
+}
 
 }  // namespace
 
-std::string DescribeSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool) {
-  const bool train = pool == CaptionPool::kTraining;
-  if (segment.layer) return DescribeLayered(segment.params, *segment.layer, rng, train);
-  const Phrases phrases = Candidates(segment.params, rng, train);
-  return rng.Choice(phrases);
+std::string DescribeSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool,
+                            const CaptionOptions& options) {
+  const Wording wording = WordingFor(rng, pool, options);
+  return Describe(segment, rng, wording);
 }
 
 std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
   return DescribeSegment(CaptionedSegment{params}, rng, pool);
 }
 
-std::string CaptionSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool) {
-  const std::string subject = Subject(rng, pool == CaptionPool::kTraining);
-  return subject + " " + DescribeSegment(segment, rng, pool);
+std::string CaptionSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool,
+                           const CaptionOptions& options) {
+  const Wording wording = WordingFor(rng, pool, options);
+  const std::string subject = Subject(rng, wording.train);
+  return subject + " " + Describe(segment, rng, wording);
 }
 
 std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool pool) {
@@ -682,17 +722,16 @@ std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool poo
 }
 
 std::string CaptionSequence(const std::vector<CaptionedSegment>& segments, Rng& rng,
-                            CaptionPool pool) {
+                            CaptionPool pool, const CaptionOptions& options) {
   if (segments.size() != 2 && segments.size() != 3) {
     throw std::invalid_argument("CaptionSequence: expected 2 or 3 segments, got " +
                                 std::to_string(segments.size()));
   }
-  const bool train = pool == CaptionPool::kTraining;
+  const Wording wording = WordingFor(rng, pool, options);
+  const bool train = wording.train;
   const std::string subject = Subject(rng, train);
   std::vector<std::string> parts;
-  for (const CaptionedSegment& segment : segments) {
-    parts.push_back(DescribeSegment(segment, rng, pool));
-  }
+  for (const CaptionedSegment& segment : segments) parts.push_back(Describe(segment, rng, wording));
   // The words between the parts, one list per form.
   using Joins = std::vector<std::vector<std::string>>;
   static const Joins kTrainPairs = {{", then "}, {" and then "}, {", and then "}};
@@ -715,10 +754,11 @@ std::string CaptionSequence(const MotionParams& first, const MotionParams& secon
 }
 
 std::vector<std::string> DistinctCaptions(const CaptionedSegment& segment, Rng& rng,
-                                          CaptionPool pool, int count) {
+                                          CaptionPool pool, int count,
+                                          const CaptionOptions& options) {
   std::vector<std::string> out;
   for (int attempt = 0; attempt < 8 * count && static_cast<int>(out.size()) < count; ++attempt) {
-    std::string caption = CaptionSegment(segment, rng, pool);
+    std::string caption = CaptionSegment(segment, rng, pool, options);
     if (std::find(out.begin(), out.end(), caption) == out.end()) out.push_back(caption);
   }
   return out;
@@ -801,7 +841,7 @@ std::vector<std::string> HeldOutPhrases() {
 
 int CaptionTemplateCount(const MotionParams& params, CaptionPool pool) {
   Rng rng(1);
-  return static_cast<int>(Candidates(params, rng, pool == CaptionPool::kTraining).size());
+  return static_cast<int>(Candidates(params, rng, pool == CaptionPool::kTraining, false).size());
 }
 
 std::string CaptionTokens(const std::string& caption) {

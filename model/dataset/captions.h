@@ -30,6 +30,14 @@ namespace kinema::model {
 
 enum class CaptionPool { kTraining, kHeldOut };
 
+// How a share of the captions is worded; each caption draws its own wording, and nothing is
+// drawn for a share of 0.
+struct CaptionOptions {
+  // Counts and angles as digits: "jumps 3 times", "turns to the left 90 degrees", "spins 360
+  // degrees" (a spin to the nearest half turn), "turns 180 degrees", "does 3 squats".
+  double digits_share = 0.0;
+};
+
 // A segment as its captions describe it.
 struct CaptionedSegment {
   MotionParams params;
@@ -37,11 +45,13 @@ struct CaptionedSegment {
 };
 
 // "<subject> <verb phrase>", e.g. "a person walks forward slowly". No final period.
-std::string CaptionSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool);
+std::string CaptionSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool,
+                           const CaptionOptions& options = {});
 std::string CaptionSegment(const MotionParams& params, Rng& rng, CaptionPool pool);
 
 // The verb phrase alone, e.g. "walks forward slowly".
-std::string DescribeSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool);
+std::string DescribeSegment(const CaptionedSegment& segment, Rng& rng, CaptionPool pool,
+                            const CaptionOptions& options = {});
 std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool pool);
 
 // The segments of a clip in one sentence. Two: "a person walks forward, then jumps" (also " and
@@ -49,13 +59,14 @@ std::string DescribeSegment(const MotionParams& params, Rng& rng, CaptionPool po
 // then C"; held out: "A, after which the figure B, and afterwards C", "A and afterwards B, after
 // which the figure C". Throws std::invalid_argument unless there are 2 or 3 segments.
 std::string CaptionSequence(const std::vector<CaptionedSegment>& segments, Rng& rng,
-                            CaptionPool pool);
+                            CaptionPool pool, const CaptionOptions& options = {});
 std::string CaptionSequence(const MotionParams& first, const MotionParams& second, Rng& rng,
                             CaptionPool pool);
 
 // `count` distinct captions of one segment where the templates allow (fewer otherwise).
 std::vector<std::string> DistinctCaptions(const CaptionedSegment& segment, Rng& rng,
-                                          CaptionPool pool, int count);
+                                          CaptionPool pool, int count,
+                                          const CaptionOptions& options = {});
 std::vector<std::string> DistinctCaptions(const MotionParams& params, Rng& rng, CaptionPool pool,
                                           int count);
 
@@ -67,7 +78,8 @@ std::vector<std::string> HeldOutPhrases();
 int CaptionTemplateCount(const MotionParams& params, CaptionPool pool);
 
 // HumanML3D's token field: each word as "word/TAG" with a coarse part-of-speech tag from a
-// fixed lexicon (verbs lemmatised: "walks" -> "walk/VERB"; unknown words are "/OTHER").
+// fixed lexicon (verbs lemmatised: "walks" -> "walk/VERB"; numbers in digits "/NUM"; unknown
+// words are "/OTHER").
 std::string CaptionTokens(const std::string& caption);
 
 }  // namespace kinema::model

@@ -9,6 +9,14 @@
 namespace kinema::model {
 namespace {
 
+void AddCaptionOptions(CLI::App& generate, CaptionOptions& captions) {
+  generate
+      .add_option("--digits", captions.digits_share,
+                  "share of the captions that write counts and angles as digits: \"jumps 3 "
+                  "times\", \"turns to the left 90 degrees\" (default 0: words)")
+      ->check(CLI::Range(0.0, 1.0));
+}
+
 void AddClipOptions(CLI::App& generate, ClipSamplerConfig& clips) {
   generate.add_option("--families", clips.families, "only these families (comma list)")
       ->delimiter(',');
@@ -76,6 +84,7 @@ void AddDatasetOptions(CLI::App& generate, DatasetConfig& config) {
   generate.add_option("--threads,-j", config.threads, "worker threads (default 2)")
       ->check(CLI::Range(1, 256));
   AddClipOptions(generate, config.clips);
+  AddCaptionOptions(generate, config.captions);
 }
 
 }  // namespace kinema::model

@@ -246,6 +246,10 @@ void Validate(const DatasetConfig& c) {
     throw std::invalid_argument("dataset: captions_per_clip must be >= 1");
   }
   if (!(c.std_floor > 0.0)) throw std::invalid_argument("dataset: std_floor must be > 0");
+  if (!(c.captions.digits_share >= 0.0 && c.captions.digits_share <= 1.0)) {
+    throw std::invalid_argument("dataset: captions.digits_share must be in [0, 1], got " +
+                                std::to_string(c.captions.digits_share));
+  }
 }
 
 constexpr const char* kLayoutFolders[] = {"motions", "texts", "segments", "stream_texts"};
@@ -481,6 +485,9 @@ json DatasetMetadata(const DatasetConfig& config, const DatasetSummary& summary,
     meta["layered_clips"] = summary.layered_clips;
     meta["layers"] = summary.layer_counts;
   }
+  if (config.captions.digits_share > 0.0) {
+    meta["settings"]["digits_share"] = config.captions.digits_share;
+  }
   if (config.clips.three_segment_share > 0.0) {
     meta["settings"]["three_segment_share"] = config.clips.three_segment_share;
     meta["three_segment_clips"] = summary.three_segment_clips;
@@ -529,13 +536,13 @@ DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
   const auto& segments = out.clip.segments;
   if (segments.size() == 1) {
     const CaptionedSegment captioned = CaptionedOf(segments[0]);
-    for (const std::string& caption :
-         DistinctCaptions(captioned, rng, CaptionPool::kTraining, config.captions_per_clip)) {
+    for (const std::string& caption : DistinctCaptions(captioned, rng, CaptionPool::kTraining,
+                                                       config.captions_per_clip, config.captions)) {
       out.text_lines.push_back(TextLine(caption, 0.0, 0.0));
     }
     if (out.split == Split::kTest) {
-      out.heldout =
-          DistinctCaptions(captioned, rng, CaptionPool::kHeldOut, config.heldout_captions);
+      out.heldout = DistinctCaptions(captioned, rng, CaptionPool::kHeldOut, config.heldout_captions,
+                                     config.captions);
     }
     return out;
   }
@@ -543,12 +550,12 @@ DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
   for (const SynthesizedSegment& segment : segments) captioned.push_back(CaptionedOf(segment));
   const int whole = std::max(1, config.captions_per_clip - 1);
   for (int k = 0; k < whole; ++k) {
-    out.text_lines.push_back(
-        TextLine(CaptionSequence(captioned, rng, CaptionPool::kTraining), 0.0, 0.0));
+    out.text_lines.push_back(TextLine(
+        CaptionSequence(captioned, rng, CaptionPool::kTraining, config.captions), 0.0, 0.0));
   }
   std::vector<std::string> captions;
   for (const CaptionedSegment& segment : captioned) {
-    captions.push_back(CaptionSegment(segment, rng, CaptionPool::kTraining));
+    captions.push_back(CaptionSegment(segment, rng, CaptionPool::kTraining, config.captions));
   }
   for (size_t k = 0; k < segments.size(); ++k) {
     out.text_lines.push_back(
@@ -581,7 +588,8 @@ DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
   out.segments_json = j.dump(2) + "\n";
   if (out.split == Split::kTest) {
     for (int k = 0; k < config.heldout_captions; ++k) {
-      out.heldout.push_back(CaptionSequence(captioned, rng, CaptionPool::kHeldOut));
+      out.heldout.push_back(
+          CaptionSequence(captioned, rng, CaptionPool::kHeldOut, config.captions));
     }
   }
   return out;

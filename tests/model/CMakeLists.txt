@@ -30,7 +30,8 @@ kinema_test(model/torch/blas_info_test LIBS kinema::model LABELS model)
 
 # kinema::dataset: the procedural data set.
 foreach(test IN ITEMS portable_random_test clip_test captions_test motion_quality_test
-                      stick_figure_test default_draws_test layered_clip_test)
+                      stick_figure_test default_draws_test layered_clip_test
+                      stated_amounts_test)
   kinema_test(model/dataset/${test} LIBS kinema::dataset LABELS unit)
 endforeach()
 kinema_test(model/dataset/dataset_writer_test LIBS kinema::dataset nlohmann_json::nlohmann_json

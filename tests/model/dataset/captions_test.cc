@@ -315,6 +315,64 @@ TEST(MotionCaptionsTest, SequencesOfThreeUseEveryFormInOrder) {
                std::invalid_argument);
 }
 
+TEST(MotionCaptionsTest, DigitsWriteCountsAndAnglesAsNumbersForTheirShare) {
+  CaptionOptions digits;
+  digits.digits_share = 1.0;
+  JumpParams jumps;
+  jumps.count = 3;
+  TurnParams left;  // ninety degrees to the left
+  TurnParams around;
+  around.angle = -3.14159;
+  TurnParams spin;
+  spin.spin = true;
+  spin.angle = 2.0 * 3.14159;
+  TurnParams spin_and_half = spin;
+  spin_and_half.angle = 3.0 * 3.14159;
+  SquatParams squats;
+  squats.count = 4;
+  Rng rng(37);
+  std::set<std::string> seen;
+  for (int i = 0; i < 400; ++i) {
+    for (const MotionParams& params :
+         std::vector<MotionParams>{jumps, left, around, spin, spin_and_half, squats}) {
+      for (CaptionPool pool : {CaptionPool::kTraining, CaptionPool::kHeldOut}) {
+        const std::string c = CaptionSegment(CaptionedSegment{params}, rng, pool, digits);
+        for (const std::string word :
+             {"three", "four", "twice", "ninety", "forty-five", "hundred", "full", "half"}) {
+          EXPECT_FALSE(ContainsPhrase(c, word)) << c;
+        }
+        EXPECT_FALSE(std::regex_search(CaptionTokens(c), std::regex("[0-9]/(?!NUM)")))
+            << CaptionTokens(c);
+        if (pool == CaptionPool::kTraining) seen.insert(WithoutSubject(c));
+      }
+    }
+  }
+  for (const std::string example :
+       {"jumps 3 times", "turns to the left 90 degrees", "turns 90 degrees to the left",
+        "turns 180 degrees", "spins 360 degrees", "spins around 540 degrees", "does 4 squats"}) {
+    EXPECT_EQ(seen.count(example), 1u) << example;
+  }
+  EXPECT_EQ(CaptionTokens("a person jumps 3 times"),
+            "a/DET person/NOUN jump/VERB 3/NUM times/NOUN");
+  // A share: about that share of the captions, the others in words; 0 is the words of before.
+  CaptionOptions half;
+  half.digits_share = 0.5;
+  int in_digits = 0, in_words = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const std::string c =
+        CaptionSegment(CaptionedSegment{jumps}, rng, CaptionPool::kTraining, half);
+    in_digits += ContainsPhrase(c, "3 times");
+    in_words += ContainsPhrase(c, "three times");
+  }
+  EXPECT_NEAR(in_digits / 1000.0, 0.5, 0.05) << "every jump phrasing says the count";
+  EXPECT_EQ(in_digits + in_words, 1000);
+  Rng a(41), b(41);
+  for (int i = 0; i < 50; ++i) {
+    EXPECT_EQ(CaptionSegment(CaptionedSegment{jumps}, a, CaptionPool::kTraining, CaptionOptions{}),
+              CaptionSegment(jumps, b, CaptionPool::kTraining));
+  }
+}
+
 TEST(MotionCaptionsTest, TokensAreWordSlashTag) {
   EXPECT_EQ(CaptionTokens("a person walks forward slowly"),
             "a/DET person/NOUN walk/VERB forward/ADV slowly/ADV");

@@ -207,9 +207,15 @@ TEST(DatasetWriterTest, LayeredClipsAreCaptionedAndCountedAndOffAddsNothing) {
   EXPECT_FALSE(off.contains("layered_clips"));
   EXPECT_FALSE(off.contains("layers"));
   EXPECT_FALSE(off["settings"].contains("layered_share"));
+  for (const char* key : {"three_segment_share", "digits_share"}) {
+    EXPECT_FALSE(off["settings"].contains(key)) << key;
+  }
+  EXPECT_FALSE(off.contains("three_segment_clips"));
   config.clips.layered_share = 0.5;
+  config.captions.digits_share = 0.5;
   const DatasetSummary summary = WriteDataset(layered.string(), config);
   const nlohmann::json on = nlohmann::json::parse(Slurp(layered / "dataset.json"));
+  EXPECT_EQ(on["settings"]["digits_share"], 0.5);
   EXPECT_EQ(on["settings"]["layered_share"], 0.5);
   EXPECT_EQ(on["layered_clips"], summary.layered_clips);
   EXPECT_GT(summary.layered_clips, 5);
@@ -356,6 +362,17 @@ TEST(DatasetWriterTest, RejectsBadConfigurations) {
   config = SmallConfig();
   config.clips.families = {"walk_forward", "teleport"};
   EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+  for (double share : {-0.25, 1.25}) {
+    config = SmallConfig();
+    config.captions.digits_share = share;
+    EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+    config = SmallConfig();
+    config.clips.layered_share = share;
+    EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+    config = SmallConfig();
+    config.clips.three_segment_share = share;
+    EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+  }
   config = SmallConfig();
   EXPECT_THROW(WriteDataset("/proc/kinema-cannot-write-here", config), std::runtime_error);
   EXPECT_THROW(MeasureDatasetFiles("/nonexistent/folder"), std::runtime_error);
