@@ -503,6 +503,7 @@ std::string GerundPhrase(const std::string& phrase) {
 struct Wording {
   bool train = true;
   bool digits = false;
+  double distance_share = 0.0;  // of the segments that can state their distance
 };
 
 // The wording of one caption: digits for a share of them (no draw when the share is 0).
@@ -510,16 +511,98 @@ Wording WordingFor(Rng& rng, CaptionPool pool, const CaptionOptions& options) {
   Wording wording;
   wording.train = pool == CaptionPool::kTraining;
   wording.digits = options.digits_share > 0.0 && rng.Bernoulli(options.digits_share);
+  wording.distance_share = options.distance_share;
   return wording;
+}
+
+// A distance as a caption states it, m: whole metres, half metres below 3 m; none (a negative
+// value) below half a metre or when that is more than 15 % off the measured `metres`.
+double StatedDistance(double metres) {
+  const double stated = metres < 3.0 ? 0.5 * std::round(2.0 * metres) : std::round(metres);
+  if (stated < 0.5 || std::abs(stated - metres) > 0.15 * metres) return -1.0;
+  return stated;
+}
+
+// "three metres", "one and a half meters", "half a metre"; "3 metres", "1.5 meters" with
+// `digits`, and beyond twelve metres always.
+std::string DistanceWords(double stated, Rng& rng, bool digits) {
+  const std::string metre = rng.Bernoulli(0.5) ? "metre" : "meter";
+  const std::string unit = metre + (stated == 1.0 ? "" : "s");
+  const int whole = static_cast<int>(std::floor(stated));
+  const bool half = stated - whole > 0.25;
+  if (digits || stated > 12.0) {
+    return std::to_string(whole) + (half ? ".5 " : " ") + unit;
+  }
+  if (whole == 0) return "half a " + metre;
+  return Number(whole, false) + (half ? " and a half " : " ") + unit;
+}
+
+// Whether a segment's captions may state how far it goes: a straight walk, jog or run forward or
+// backward, measured.
+bool CanStateDistance(const CaptionedSegment& segment) {
+  const auto* p = std::get_if<LocomotionParams>(&segment.params);
+  return p != nullptr && p->path == PathShape::kStraight && segment.distance >= 0.0 &&
+         (p->direction == TravelDirection::kForward || p->direction == TravelDirection::kBackward);
+}
+
+// The phrases of a straight walk, jog or run that state its distance (and, for walks, its steps:
+// "takes four steps forward"); empty when the distance cannot be stated within 15 %.
+Phrases DistancePhrases(const CaptionedSegment& segment, Rng& rng, const Wording& wording) {
+  const auto& p = std::get<LocomotionParams>(segment.params);
+  const double stated = StatedDistance(segment.distance);
+  if (stated < 0.0) return {};
+  const bool train = wording.train;
+  const std::string d = DistanceWords(stated, rng, wording.digits);
+  const bool back = p.direction == TravelDirection::kBackward;
+  const bool walk = p.gait == Gait::kWalk;
+  const bool steps = walk && segment.steps >= 2 && (wording.digits || segment.steps <= 12);
+  const std::string n = steps ? Number(segment.steps, wording.digits) + " steps" : "";
+  Phrases out;
+  if (p.gait == Gait::kJog) {
+    out = train ? Phrases{"jogs forward " + d, "jogs " + d, "jogs " + d + " forward"}
+                : Phrases{"trots forward " + d, "trots " + d};
+  } else if (p.gait == Gait::kRun) {
+    out = train ? Phrases{"runs forward " + d, "runs " + d, "runs " + d + " forward"}
+                : Phrases{"dashes forward " + d, "dashes " + d};
+  } else if (back) {
+    out = train ? Phrases{"walks backward " + d, "walks " + d + " backward", "walks backwards " + d}
+                : Phrases{"retreats " + d, "backs up " + d};
+    if (steps) {
+      out.push_back(train ? "takes " + n + " backward" : "retreats " + n);
+      if (train) out.push_back("takes " + n + " back");
+    }
+  } else {
+    out = train ? Phrases{"walks forward " + d, "walks " + d + " forward",
+                          "walks " + d + " straight ahead"}
+                : Phrases{"strolls forward " + d, "advances " + d + " on foot"};
+    if (steps) out.push_back(train ? "takes " + n + " forward" : "paces " + n + " forward");
+  }
+  if (p.stop_at_end) {
+    const std::string stop =
+        train ? (rng.Bernoulli(0.5) ? " and stops" : " and then stops") : " before halting";
+    for (auto& phrase : out) phrase += stop;
+  }
+  return out;
+}
+
+// The verb phrases of a segment (its layer aside): for a share of the segments that can state
+// their distance, the phrases that do; otherwise those of its parameters.
+Phrases SegmentCandidates(const CaptionedSegment& segment, Rng& rng, const Wording& wording) {
+  if (wording.distance_share > 0.0 && CanStateDistance(segment) &&
+      rng.Bernoulli(wording.distance_share)) {
+    Phrases phrases = DistancePhrases(segment, rng, wording);
+    if (!phrases.empty()) return phrases;
+  }
+  return Candidates(segment.params, rng, wording.train, wording.digits);
 }
 
 // A motion of the legs with an arm action over it: the base's own phrasing (one without
 // "while") joined to the layer's.
-std::string DescribeLayered(const MotionParams& base, const MotionParams& layer, Rng& rng,
-                            const Wording& wording) {
+std::string DescribeLayered(const CaptionedSegment& segment, Rng& rng, const Wording& wording) {
   const bool train = wording.train;
+  const MotionParams& layer = *segment.layer;
   Phrases bases;
-  for (const std::string& phrase : Candidates(base, rng, train, wording.digits)) {
+  for (const std::string& phrase : SegmentCandidates(segment, rng, wording)) {
     if (phrase.find(" while ") == std::string::npos) bases.push_back(phrase);
   }
   const std::string b = rng.Choice(bases);
@@ -560,13 +643,14 @@ const std::map<std::string, std::string>& Lexicon() {
     for (const char* w : {"a", "an", "the", "their", "both"}) m[w] = "DET";
     for (const char* w : {"someone", "something"}) m[w] = "PRON";
     for (const char* w :
-         {"person", "man",    "woman",    "individual", "human",    "figure", "hand",  "hands",
-          "arm",    "arms",   "leg",      "foot",       "feet",     "fist",   "fists", "knee",
-          "knees",  "head",   "body",     "chest",      "circle",   "curve",  "arc",   "loop",
-          "squat",  "squats", "punch",    "punches",    "jump",     "step",   "steps", "kick",
-          "spin",   "turn",   "turns",    "wave",       "degrees",  "times",  "pace",  "side",
-          "place",  "spot",   "position", "height",     "shoulder", "air",    "jog",   "applause",
-          "round",  "weight", "moment",   "object",     "front"}) {
+         {"person", "man",    "woman",    "individual", "human",    "figure", "hand",   "hands",
+          "arm",    "arms",   "leg",      "foot",       "feet",     "fist",   "fists",  "knee",
+          "knees",  "head",   "body",     "chest",      "circle",   "curve",  "arc",    "loop",
+          "squat",  "squats", "punch",    "punches",    "jump",     "step",   "steps",  "kick",
+          "spin",   "turn",   "turns",    "wave",       "degrees",  "times",  "pace",   "side",
+          "place",  "spot",   "position", "height",     "shoulder", "air",    "jog",    "applause",
+          "round",  "weight", "moment",   "object",     "front",    "metre",  "metres", "meter",
+          "meters"}) {
       m[w] = "NOUN";
     }
     for (const char* w : {"left", "right", "slow", "normal", "fast", "steady", "full", "high",
@@ -693,8 +777,8 @@ std::string TagWord(const std::string& clean, bool verb_slot) {
 }
 // The verb phrase of one segment in the caption's wording.
 std::string Describe(const CaptionedSegment& segment, Rng& rng, const Wording& wording) {
-  if (segment.layer) return DescribeLayered(segment.params, *segment.layer, rng, wording);
-  const Phrases phrases = Candidates(segment.params, rng, wording.train, wording.digits);
+  if (segment.layer) return DescribeLayered(segment, rng, wording);
+  const Phrases phrases = SegmentCandidates(segment, rng, wording);
   return rng.Choice(phrases);
 }
 

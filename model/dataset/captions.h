@@ -36,12 +36,20 @@ struct CaptionOptions {
   // Counts and angles as digits: "jumps 3 times", "turns to the left 90 degrees", "spins 360
   // degrees" (a spin to the nearest half turn), "turns 180 degrees", "does 3 squats".
   double digits_share = 0.0;
+  // Straight walks, jogs and runs forward or backward whose distance was measured state it:
+  // "walks forward three metres", "walks 2 meters backward", "runs 12 metres" (whole metres,
+  // half metres below 3 m, within 15 % of the measure, else not stated), and walks their steps:
+  // "takes four steps forward". In words, or in digits when the caption writes digits (and
+  // beyond twelve metres).
+  double distance_share = 0.0;
 };
 
-// A segment as its captions describe it.
+// A segment as its captions describe it: its parameters, and what was measured on its motion.
 struct CaptionedSegment {
   MotionParams params;
   std::optional<MotionParams> layer = std::nullopt;  // an arm action played over it
+  double distance = -1.0;  // m the root travels over it (SegmentRootDistance); < 0: unknown
+  int steps = -1;          // its foot landings (SegmentFootLandings); < 0: unknown
 };
 
 // "<subject> <verb phrase>", e.g. "a person walks forward slowly". No final period.

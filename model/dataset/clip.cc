@@ -359,4 +359,23 @@ SynthesizedClip SynthesizeClip(const ClipSpec& spec, double fps) {
   return clip;
 }
 
+double SegmentRootDistance(const SynthesizedClip& clip, size_t segment) {
+  const SynthesizedSegment& s = clip.segments.at(segment);
+  const Eigen::Vector3d d = clip.poses.at(static_cast<size_t>(s.end_frame - 1)).positions[0] -
+                            clip.poses.at(static_cast<size_t>(s.begin_frame)).positions[0];
+  return std::hypot(d.x(), d.z());
+}
+
+int SegmentFootLandings(const SynthesizedClip& clip, size_t segment) {
+  const SynthesizedSegment& s = clip.segments.at(segment);
+  int landings = 0;
+  for (int f = std::max(1, s.begin_frame); f < s.end_frame; ++f) {
+    for (int side = 0; side < 2; ++side) {
+      landings += clip.contacts.at(static_cast<size_t>(f))[side] != FootContact::kNone &&
+                  clip.contacts.at(static_cast<size_t>(f - 1))[side] == FootContact::kNone;
+    }
+  }
+  return landings;
+}
+
 }  // namespace kinema::model

@@ -118,6 +118,13 @@ struct SynthesizedClip {
 // field).
 SynthesizedClip SynthesizeClip(const ClipSpec& spec, double fps = kSynthesisFps);
 
+// Measured on a synthesized clip, for captions that state them. The horizontal distance between
+// the root's (pelvis joint's) positions at the first and the last frame of segment `segment`, m.
+double SegmentRootDistance(const SynthesizedClip& clip, size_t segment);
+// The foot landings in segment `segment`: frames where a foot goes from the air
+// (FootContact::kNone) to a contact, both feet counted (a walk's steps).
+int SegmentFootLandings(const SynthesizedClip& clip, size_t segment);
+
 // Randomised clips: how long, how many segments, which families.
 struct ClipSamplerConfig {
   double min_seconds = 2.0;  // clip duration range, s

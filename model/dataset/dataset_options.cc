@@ -15,6 +15,12 @@ void AddCaptionOptions(CLI::App& generate, CaptionOptions& captions) {
                   "share of the captions that write counts and angles as digits: \"jumps 3 "
                   "times\", \"turns to the left 90 degrees\" (default 0: words)")
       ->check(CLI::Range(0.0, 1.0));
+  generate
+      .add_option("--distances", captions.distance_share,
+                  "share of the straight walk, jog and run captions (forward or backward) that "
+                  "state the distance the root travels, \"walks forward three metres\", and for "
+                  "walks the steps, \"takes four steps forward\" (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
 }
 
 void AddClipOptions(CLI::App& generate, ClipSamplerConfig& clips) {

@@ -10,7 +10,8 @@ namespace kinema::model {
 
 // Adds --count, --seed, --threads, --families, --min-seconds, --max-seconds, --two-segment,
 // --follow-locomotion, --follow-families, --follow-moving, --family-weight NAME=FACTOR,
-// --layered, --three-segment and --digits to `generate`, each writing into `config`.
+// --layered, --three-segment, --digits and --distances to `generate`, each writing into
+// `config`.
 void AddDatasetOptions(CLI::App& generate, DatasetConfig& config);
 
 }  // namespace kinema::model

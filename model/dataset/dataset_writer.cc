@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include "model/dataset/captions.h"
 #include "model/motion/motion_codec.h"
@@ -162,10 +163,14 @@ json ParamsJson(const MotionParams& params) {
   return std::visit([](const auto& p) { return ParamsJson(p); }, params);
 }
 
-// What the captions of a synthesized segment describe.
-CaptionedSegment CaptionedOf(const SynthesizedSegment& segment) {
+// What the captions of segment `k` of a synthesized clip describe: its parameters, its layer,
+// the distance its root travels and its steps.
+CaptionedSegment CaptionedOf(const SynthesizedClip& clip, size_t k) {
+  const SynthesizedSegment& segment = clip.segments[k];
   CaptionedSegment out{segment.params};
   if (segment.layer) out.layer = segment.layer->params;
+  out.distance = SegmentRootDistance(clip, k);
+  out.steps = SegmentFootLandings(clip, k);
   return out;
 }
 
@@ -246,9 +251,13 @@ void Validate(const DatasetConfig& c) {
     throw std::invalid_argument("dataset: captions_per_clip must be >= 1");
   }
   if (!(c.std_floor > 0.0)) throw std::invalid_argument("dataset: std_floor must be > 0");
-  if (!(c.captions.digits_share >= 0.0 && c.captions.digits_share <= 1.0)) {
-    throw std::invalid_argument("dataset: captions.digits_share must be in [0, 1], got " +
-                                std::to_string(c.captions.digits_share));
+  for (const auto& [name, share] :
+       {std::pair<const char*, double>{"digits_share", c.captions.digits_share},
+        {"distance_share", c.captions.distance_share}}) {
+    if (!(share >= 0.0 && share <= 1.0)) {
+      throw std::invalid_argument(std::string("dataset: captions.") + name +
+                                  " must be in [0, 1], got " + std::to_string(share));
+    }
   }
 }
 
@@ -488,6 +497,9 @@ json DatasetMetadata(const DatasetConfig& config, const DatasetSummary& summary,
   if (config.captions.digits_share > 0.0) {
     meta["settings"]["digits_share"] = config.captions.digits_share;
   }
+  if (config.captions.distance_share > 0.0) {
+    meta["settings"]["distance_share"] = config.captions.distance_share;
+  }
   if (config.clips.three_segment_share > 0.0) {
     meta["settings"]["three_segment_share"] = config.clips.three_segment_share;
     meta["three_segment_clips"] = summary.three_segment_clips;
@@ -535,7 +547,7 @@ DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
   const double fps = out.clip.fps;
   const auto& segments = out.clip.segments;
   if (segments.size() == 1) {
-    const CaptionedSegment captioned = CaptionedOf(segments[0]);
+    const CaptionedSegment captioned = CaptionedOf(out.clip, 0);
     for (const std::string& caption : DistinctCaptions(captioned, rng, CaptionPool::kTraining,
                                                        config.captions_per_clip, config.captions)) {
       out.text_lines.push_back(TextLine(caption, 0.0, 0.0));
@@ -547,7 +559,7 @@ DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
     return out;
   }
   std::vector<CaptionedSegment> captioned;
-  for (const SynthesizedSegment& segment : segments) captioned.push_back(CaptionedOf(segment));
+  for (size_t k = 0; k < segments.size(); ++k) captioned.push_back(CaptionedOf(out.clip, k));
   const int whole = std::max(1, config.captions_per_clip - 1);
   for (int k = 0; k < whole; ++k) {
     out.text_lines.push_back(TextLine(

@@ -58,7 +58,7 @@ struct DatasetConfig {
   double val_fraction = 0.05;   // share of clips in val.txt
   double test_fraction = 0.05;  // share of clips in test.txt
   int captions_per_clip = 3;    // whole-clip captions in texts/<id>.txt
-  CaptionOptions captions;      // a share of the captions with digits
+  CaptionOptions captions;      // shares of the captions with digits, with distances
   int heldout_captions = 2;     // held-out captions per test clip
   double std_floor = 1e-4;      // lower bound of std.npy entries
 };

@@ -43,6 +43,11 @@ add_test(NAME dataset_rejects_bad_arguments COMMAND sh -c
 add_test(NAME dataset_rejects_bad_family_weight COMMAND sh -c
   "out=$(\"$0\" generate /tmp/kinema_dataset_unused --count 2 --family-weight spin=0 2>&1); [ $? -eq 2 ] && echo \"$out\" | grep -q -- '--family-weight' && out=$(\"$0\" generate /tmp/kinema_dataset_unused --count 2 --family-weight spin 2>&1); [ $? -eq 2 ] && echo \"$out\" | grep -q 'NAME=FACTOR' && out=$(\"$0\" generate /tmp/kinema_dataset_unused --count 2 --family-weight moonwalk=2 2>&1); [ $? -eq 1 ] && echo \"$out\" | grep -q \"unknown motion family 'moonwalk'\""
   $<TARGET_FILE:kinema_dataset>)
+# Layered, three-segment, digit and distance clips: listed by --help, written and counted in
+# dataset.json, a share outside [0, 1] refused (status 2, naming the option).
+add_test(NAME dataset_generate_layers_sequences_amounts COMMAND sh -c
+  "h=$(\"$0\" generate --help) && for o in --layered --three-segment --digits --distances; do echo \"$h\" | grep -q -- \"$o\" || exit 1; done && rm -rf \"$1\" && \"$0\" generate \"$1\" -n 30 -s 4 --layered 0.3 --three-segment 0.3 --digits 0.5 --distances 0.5 && grep -q '\"layered_clips\"' \"$1/dataset.json\" && grep -q '\"three_segment_clips\"' \"$1/dataset.json\" && out=$(\"$0\" generate /tmp/kinema_dataset_unused --count 2 --digits 2 2>&1); [ $? -eq 2 ] && echo \"$out\" | grep -q -- '--digits'"
+  $<TARGET_FILE:kinema_dataset> ${out}/dataset_layers)
 
 # kinema_retarget's batch tools on the real clip, and a bad file -> message, status 1.
 add_test(NAME retarget_batch_csv COMMAND kinema_retarget batch
@@ -65,6 +70,7 @@ add_test(NAME doctor COMMAND kinema_doctor --threads 2)
 set_tests_properties(convert_bvh convert_amass convert_rejects_bad_input dataset_generate
                      dataset_rejects_bad_family dataset_generate_is_deterministic
                      dataset_rejects_bad_arguments dataset_rejects_bad_family_weight
+                     dataset_generate_layers_sequences_amounts
                      retarget_batch_csv retarget_batch_g1_npz retarget_metrics_json
                      retarget_rejects_bad_input doctor PROPERTIES LABELS integration)
 set_tests_properties(generation_preset_offered generation_preset_rejected PROPERTIES LABELS model)

@@ -373,6 +373,89 @@ TEST(MotionCaptionsTest, DigitsWriteCountsAndAnglesAsNumbersForTheirShare) {
   }
 }
 
+TEST(MotionCaptionsTest, DistancesAreStatedRoundedForTheirShareOfStraightTravel) {
+  CaptionOptions distances;
+  distances.distance_share = 1.0;
+  LocomotionParams walk;  // forward, straight
+  LocomotionParams back = walk;
+  back.direction = TravelDirection::kBackward;
+  back.speed = 0.7;
+  LocomotionParams run = walk;
+  run.gait = Gait::kRun;
+  run.speed = 4.0;
+  const CaptionedSegment walked{walk, std::nullopt, 3.1, 5};
+  const CaptionedSegment backed{back, std::nullopt, 2.4, 6};
+  const CaptionedSegment ran{run, std::nullopt, 17.2, 20};
+  Rng rng(43);
+  std::set<std::string> seen;
+  for (int i = 0; i < 600; ++i) {
+    for (const CaptionedSegment& segment : {walked, backed, ran}) {
+      const std::string c =
+          WithoutSubject(CaptionSegment(segment, rng, CaptionPool::kTraining, distances));
+      seen.insert(c);
+      EXPECT_TRUE(c.find("metre") != std::string::npos || c.find("meter") != std::string::npos ||
+                  c.find(" steps ") != std::string::npos)
+          << c;
+      EXPECT_EQ(CaptionTokens(c).find("/OTHER"), std::string::npos) << CaptionTokens(c);
+    }
+  }
+  for (const std::string example :
+       {"walks forward three metres", "walks three meters forward", "takes five steps forward",
+        "walks backward two and a half metres", "walks two and a half meters backward",
+        "takes six steps back", "runs 17 metres", "runs forward 17 meters"}) {
+    EXPECT_EQ(seen.count(example), 1u) << example;
+  }
+  // In digits when the caption writes digits; "half a metre" below one.
+  CaptionOptions both = distances;
+  both.digits_share = 1.0;
+  seen.clear();
+  for (int i = 0; i < 400; ++i) {
+    seen.insert(WithoutSubject(CaptionSegment(backed, rng, CaptionPool::kTraining, both)));
+    seen.insert(WithoutSubject(CaptionSegment(CaptionedSegment{walk, std::nullopt, 0.55, 2}, rng,
+                                              CaptionPool::kTraining, distances)));
+  }
+  for (const std::string example : {"walks 2.5 meters backward", "takes 6 steps backward",
+                                    "walks forward half a metre", "walks half a meter forward"}) {
+    EXPECT_EQ(seen.count(example), 1u) << example;
+  }
+  // Not stated: more than 15 % off once rounded (1.2 m would be "one metre"), unmeasured, a
+  // curve; nor with a share of 0.
+  LocomotionParams curve = walk;
+  curve.path = PathShape::kCurve;
+  curve.turn_rate = 0.4;
+  for (const CaptionedSegment& segment :
+       {CaptionedSegment{walk, std::nullopt, 1.2, 3}, CaptionedSegment{walk},
+        CaptionedSegment{curve, std::nullopt, 4.0, 8}}) {
+    for (int i = 0; i < 100; ++i) {
+      const std::string c = CaptionSegment(segment, rng, CaptionPool::kTraining, distances);
+      EXPECT_EQ(c.find("met"), std::string::npos) << c;
+      EXPECT_EQ(c.find(" steps "), std::string::npos) << c;
+    }
+  }
+  for (int i = 0; i < 100; ++i) {
+    const std::string c = CaptionSegment(walked, rng, CaptionPool::kTraining);
+    EXPECT_EQ(c.find("met"), std::string::npos) << c;
+  }
+  // A layered walk states its distance too; the pools stay apart.
+  const CaptionedSegment waving{walk, WaveParams{}, 3.1, 5};
+  bool layered = false;
+  const std::vector<std::string> held_out = HeldOutPhrases();
+  for (int i = 0; i < 400; ++i) {
+    const std::string c = CaptionSegment(waving, rng, CaptionPool::kTraining, distances);
+    layered |= WithoutSubject(c) == "walks forward three metres while waving the right hand";
+    for (const std::string& phrase : held_out) {
+      EXPECT_FALSE(ContainsPhrase(c, phrase)) << "'" << phrase << "' in: " << c;
+    }
+    for (const CaptionedSegment& segment : {walked, backed, ran}) {
+      const std::string h = CaptionSegment(segment, rng, CaptionPool::kHeldOut, distances);
+      bool uses = false;
+      for (const std::string& phrase : held_out) uses |= ContainsPhrase(h, phrase);
+      EXPECT_TRUE(uses) << h;
+    }
+  }
+  EXPECT_TRUE(layered);
+}
+
 TEST(MotionCaptionsTest, TokensAreWordSlashTag) {
   EXPECT_EQ(CaptionTokens("a person walks forward slowly"),
             "a/DET person/NOUN walk/VERB forward/ADV slowly/ADV");

@@ -198,7 +198,7 @@ TEST(DatasetWriterTest, HumanML3DLayout) {
   fs::remove_all(dir);
 }
 
-TEST(DatasetWriterTest, LayeredClipsAreCaptionedAndCountedAndOffAddsNothing) {
+TEST(DatasetWriterTest, NewerOptionsAreRecordedLayeredClipsCountedAndOffAddsNothing) {
   DatasetConfig config = SmallConfig();
   config.count = 24;
   const fs::path plain = Fresh("plain"), layered = Fresh("layered");
@@ -207,15 +207,17 @@ TEST(DatasetWriterTest, LayeredClipsAreCaptionedAndCountedAndOffAddsNothing) {
   EXPECT_FALSE(off.contains("layered_clips"));
   EXPECT_FALSE(off.contains("layers"));
   EXPECT_FALSE(off["settings"].contains("layered_share"));
-  for (const char* key : {"three_segment_share", "digits_share"}) {
+  for (const char* key : {"three_segment_share", "digits_share", "distance_share"}) {
     EXPECT_FALSE(off["settings"].contains(key)) << key;
   }
   EXPECT_FALSE(off.contains("three_segment_clips"));
   config.clips.layered_share = 0.5;
   config.captions.digits_share = 0.5;
+  config.captions.distance_share = 0.25;
   const DatasetSummary summary = WriteDataset(layered.string(), config);
   const nlohmann::json on = nlohmann::json::parse(Slurp(layered / "dataset.json"));
   EXPECT_EQ(on["settings"]["digits_share"], 0.5);
+  EXPECT_EQ(on["settings"]["distance_share"], 0.25);
   EXPECT_EQ(on["settings"]["layered_share"], 0.5);
   EXPECT_EQ(on["layered_clips"], summary.layered_clips);
   EXPECT_GT(summary.layered_clips, 5);
@@ -257,7 +259,7 @@ TEST(DatasetWriterTest, ThreeSegmentClipsHaveTheirSpansSwitchesAndStreamLines) {
   EXPECT_EQ(meta["settings"]["three_segment_share"], 1.0);
   int three = 0;
   for (int64_t i = 0; i < config.count; ++i) {
-    char id_text[16];
+    char id_text[32];
     std::snprintf(id_text, sizeof(id_text), "%06lld", static_cast<long long>(i));
     const std::string id = id_text;
     const nlohmann::json j = nlohmann::json::parse(Slurp(dir / "segments" / (id + ".json")));
@@ -365,6 +367,9 @@ TEST(DatasetWriterTest, RejectsBadConfigurations) {
   for (double share : {-0.25, 1.25}) {
     config = SmallConfig();
     config.captions.digits_share = share;
+    EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+    config = SmallConfig();
+    config.captions.distance_share = share;
     EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
     config = SmallConfig();
     config.clips.layered_share = share;

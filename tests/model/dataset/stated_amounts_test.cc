@@ -1,10 +1,15 @@
-// Captions that state amounts in digits say what the synthesized motion does: the angle a turn
-// or a spin turns by, the number of jumps. Clips come from the data set's own path
-// (GenerateDatasetClip), captions from its text lines.
+// Captions that state amounts say what the synthesized motion does: the angle a turn or a spin
+// turns by and the number of jumps, in digits; the distance a walk, jog or run travels and a
+// walk's steps, in words or digits. Clips come from the data set's own path
+// (GenerateDatasetClip), captions from its text lines, and the measures are taken here from the
+// poses and contact labels.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <optional>
 #include <regex>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -83,6 +88,122 @@ TEST(StatedAmountsTest, DigitCountsAreTheJumpsTheMotionMakes) {
     }
   }
   EXPECT_GT(stated, 40);
+}
+
+// The distance a caption states, m ("three metres", "2.5 meters", "half a metre", "one and a
+// half metres"), if any.
+std::optional<double> StatedMetres(const std::string& caption) {
+  static const std::map<std::string, double> kNumbers = {
+      {"one", 1},   {"two", 2},   {"three", 3}, {"four", 4}, {"five", 5},    {"six", 6},
+      {"seven", 7}, {"eight", 8}, {"nine", 9},  {"ten", 10}, {"eleven", 11}, {"twelve", 12}};
+  std::istringstream stream(caption);
+  std::vector<std::string> words;
+  for (std::string word; stream >> word;) {
+    if (word.back() == ',') word.pop_back();
+    words.push_back(word);
+  }
+  for (size_t i = 1; i < words.size(); ++i) {
+    if (words[i].rfind("metre", 0) != 0 && words[i].rfind("meter", 0) != 0) continue;
+    const std::string& before = words[i - 1];
+    if (before.find_first_not_of("0123456789.") == std::string::npos) return std::stod(before);
+    if (before == "a" && i >= 2 && words[i - 2] == "half") return 0.5;  // "half a metre"
+    if (before == "half" && i >= 4 && words[i - 3] == "and") {          // "two and a half"
+      return kNumbers.at(words[i - 4]) + 0.5;
+    }
+    return kNumbers.at(before);
+  }
+  return std::nullopt;
+}
+
+// The steps a caption states ("takes four steps forward", "takes 9 steps back"), if any.
+std::optional<int> StatedSteps(const std::string& caption) {
+  static const std::map<std::string, int> kNumbers = {
+      {"two", 2},   {"three", 3}, {"four", 4}, {"five", 5},    {"six", 6},    {"seven", 7},
+      {"eight", 8}, {"nine", 9},  {"ten", 10}, {"eleven", 11}, {"twelve", 12}};
+  std::smatch match;
+  if (!std::regex_search(caption, match, std::regex("takes ([a-z0-9]+) steps (forward|back)"))) {
+    return std::nullopt;
+  }
+  const std::string n = match[1];
+  return n.find_first_not_of("0123456789") == std::string::npos ? std::stoi(n) : kNumbers.at(n);
+}
+
+// Measured here: the root's horizontal travel over frames [begin, end), m, and the frames in
+// it where a foot comes down from the air.
+double RootTravel(const SynthesizedClip& clip, int begin, int end) {
+  const Eigen::Vector3d d = clip.poses[end - 1].positions[0] - clip.poses[begin].positions[0];
+  return std::hypot(d.x(), d.z());
+}
+int Landings(const SynthesizedClip& clip, int begin, int end) {
+  int n = 0;
+  for (int f = std::max(begin, 1); f < end; ++f) {
+    for (int side = 0; side < 2; ++side) {
+      n += clip.contacts[f][side] != FootContact::kNone &&
+           clip.contacts[f - 1][side] == FootContact::kNone;
+    }
+  }
+  return n;
+}
+
+TEST(StatedAmountsTest, DistancesAreWithinFifteenPercentOfTheRootsTravelAndStepsAreCounted) {
+  DatasetConfig config;
+  config.seed = 17;
+  config.clips.families = {"walk_forward", "walk_backward", "jog", "run"};
+  config.clips.two_segment_fraction = 0.5;
+  config.captions.distance_share = 1.0;
+  config.captions.digits_share = 0.5;
+  int distances = 0, steps = 0, in_words = 0, in_digits = 0, metres = 0, meters = 0;
+  for (int64_t i = 0; i < 120; ++i) {
+    const DatasetClip clip = GenerateDatasetClip(config, i);
+    const SynthesizedClip& motion = clip.clip;
+    for (const std::string& line : clip.text_lines) {
+      const std::string caption = line.substr(0, line.find('#'));
+      // The span a caption describes: a one-segment clip's captions, and every clip's caption
+      // lines of one segment (a span other than 0#0).
+      const double to = std::stod(line.substr(line.rfind('#') + 1));
+      const double from = std::stod(line.substr(line.find('#', line.find('#') + 1) + 1));
+      int begin = 0, end = static_cast<int>(motion.poses.size());
+      if (to > 0.0) {
+        begin = static_cast<int>(std::lround(from * motion.fps));
+        end = static_cast<int>(std::lround(to * motion.fps));
+      } else if (motion.segments.size() > 1) {
+        continue;  // a whole-sequence caption: several distances
+      }
+      if (const std::optional<double> stated = StatedMetres(caption)) {
+        ++distances;
+        const double travelled = RootTravel(motion, begin, end);
+        EXPECT_NEAR(*stated, travelled, 0.15 * travelled) << caption;
+        const bool digits = std::regex_search(caption, std::regex("[0-9] met"));
+        in_digits += digits;
+        in_words += !digits;
+        metres += caption.find(" metre") != std::string::npos;
+        meters += caption.find(" meter") != std::string::npos;
+      }
+      if (const std::optional<int> stated = StatedSteps(caption)) {
+        ++steps;
+        EXPECT_EQ(*stated, Landings(motion, begin, end)) << caption;
+      }
+    }
+  }
+  EXPECT_GT(distances, 150);
+  EXPECT_GT(steps, 20);
+  EXPECT_GT(in_words, 30);
+  EXPECT_GT(in_digits, 30);
+  EXPECT_GT(metres, 30);
+  EXPECT_GT(meters, 30);
+  // A share of 0 states none; curves, circles and sideways walks never.
+  DatasetConfig off = config;
+  off.captions.distance_share = 0.0;
+  DatasetConfig bends = config;
+  bends.clips.families = {"walk_curve", "walk_circle", "walk_sideways", "turn_in_place"};
+  for (int64_t i = 0; i < 40; ++i) {
+    for (const DatasetConfig& c : {off, bends}) {
+      for (const std::string& caption : Captions(GenerateDatasetClip(c, i))) {
+        EXPECT_FALSE(StatedMetres(caption).has_value()) << caption;
+        EXPECT_FALSE(StatedSteps(caption).has_value()) << caption;
+      }
+    }
+  }
 }
 
 }  // namespace
