@@ -1,12 +1,12 @@
-// Clip assembly: body style, segments, the transition between two segments, IK and FK.
+// Clip assembly: segments, the transitions between them, arm layers, IK and FK.
 #include "model/dataset/clip.h"
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 
+#include "model/dataset/arm_layer.h"
 #include "model/dataset/curves.h"
 #include "model/dataset/jump.h"
 #include "model/dataset/locomotion.h"
@@ -80,65 +80,78 @@ BodyPlan GenerateNonGait(const synthesis::SegmentContext& context, const MotionP
   return std::visit(Visitor{context, frames}, params);
 }
 
-// One gait run over the commands of one or two gait segments (the second's commands blend in
-// over the transition when both are locomotion; otherwise the first ends at rest).
+// Whether gait segment `a` hands over to gait segment `b` moving: locomotion blends into
+// locomotion, and into a turn when it does not stop first (a follow-up drawn moving); anything
+// else meets standing still.
+bool BlendsInto(const MotionParams& a, const MotionParams& b) {
+  return IsLocomotion(a) &&
+         (IsLocomotion(b) || (IsTurn(b) && !std::get<LocomotionParams>(a).stop_at_end));
+}
+
+// Half-width of the command cross-fade from `a` into `b`, frames: the transition, longer for a
+// large change of speed (at most ~1.5 m/s^2), within the shorter segment.
+int BlendOverlap(const MotionParams& a, const MotionParams& b, int frames_a, int frames_b,
+                 double transition, double fps) {
+  const auto* next_loco = std::get_if<LocomotionParams>(&b);
+  const double dv =
+      std::abs(std::get<LocomotionParams>(a).speed - (next_loco ? next_loco->speed : 0.0));
+  const double half = std::max(0.5 * transition, 0.5 * dv / 1.5);
+  const int overlap = static_cast<int>(std::lround(half * fps));
+  return std::max(1, std::min({overlap, frames_a / 2, frames_b / 2}));
+}
+
+// One gait run over the commands of consecutive gait segments: at each switch the next
+// segment's commands blend in over the transition when BlendsInto holds; otherwise the segment
+// before ends at rest.
 BodyPlan GaitSegments(const BodyGeometry& geometry, const BodyStyle& style, const StartState& start,
                       const std::vector<const MotionParams*>& params,
                       const std::vector<int>& frames, int pre_roll, double transition, double fps) {
+  const size_t n = params.size();
+  // blend[k], overlap[k]: at the switch after segment k.
+  std::vector<bool> blend(n, false);
+  std::vector<int> overlap(n, 0);
+  for (size_t k = 0; k + 1 < n; ++k) {
+    blend[k] = BlendsInto(*params[k], *params[k + 1]);
+    if (blend[k]) {
+      overlap[k] =
+          BlendOverlap(*params[k], *params[k + 1], frames[k], frames[k + 1], transition, fps);
+    }
+  }
   std::vector<GaitCommand> commands;
-  const MotionParams& first = *params[0];
-  const bool two = params.size() == 2;
-  // Locomotion blends into locomotion, and into a turn when it does not stop first (a
-  // follow-up drawn moving); anything else meets standing still.
-  const bool blend = two && IsLocomotion(first) &&
-                     (IsLocomotion(*params[1]) ||
-                      (IsTurn(*params[1]) && !std::get<LocomotionParams>(first).stop_at_end));
-  // Half-width of the command cross-fade: the transition, longer for a large change of speed
-  // (at most ~1.5 m/s^2), within the shorter segment.
-  int overlap = 0;
-  if (blend) {
-    const auto* next_loco = std::get_if<LocomotionParams>(params[1]);
-    const double dv =
-        std::abs(std::get<LocomotionParams>(first).speed - (next_loco ? next_loco->speed : 0.0));
-    const double half = std::max(0.5 * transition, 0.5 * dv / 1.5);
-    overlap = static_cast<int>(std::lround(half * fps));
-    overlap = std::max(1, std::min({overlap, frames[0] / 2, frames[1] / 2}));
-  }
-  bool stop_first = false;
-  if (const auto* loco = std::get_if<LocomotionParams>(&first)) {
-    stop_first = two ? !blend : loco->stop_at_end;
-  }
-  const bool ramp_first = pre_roll > 0 || !(std::holds_alternative<LocomotionParams>(first) &&
-                                            std::get<LocomotionParams>(first).start_moving);
-  commands = CommandsFor(geometry, style, first, pre_roll + frames[0] + overlap, fps, ramp_first,
-                         stop_first);
-  if (two) {
-    const MotionParams& second = *params[1];
-    bool stop_second = false;
-    if (const auto* loco = std::get_if<LocomotionParams>(&second)) stop_second = loco->stop_at_end;
-    std::vector<GaitCommand> next =
-        CommandsFor(geometry, style, second, frames[1], fps, !blend, stop_second);
-    const int s = pre_roll + frames[0];
-    commands.resize(static_cast<size_t>(s + frames[1]), commands.back());
-    for (int k = 0; k < frames[1]; ++k) {
-      const int i = s + k;
-      const GaitCommand& b = next[static_cast<size_t>(k)];
-      if (blend && k < overlap) {
-        // Cross-fade the commands over [s - overlap, s + overlap).
-        const double w = synthesis::MinJerk((k + overlap + 0.5) / (2.0 * overlap));
-        commands[static_cast<size_t>(i)] = synthesis::Lerp(commands[static_cast<size_t>(i)], b, w);
+  int s = 0;  // first command of segment k
+  for (size_t k = 0; k < n; ++k) {
+    const MotionParams& p = *params[k];
+    const auto* loco = std::get_if<LocomotionParams>(&p);
+    const bool stop = loco != nullptr && (k + 1 == n ? loco->stop_at_end : !blend[k]);
+    if (k == 0) {
+      const bool ramp = pre_roll > 0 || !(loco != nullptr && loco->start_moving);
+      commands =
+          CommandsFor(geometry, style, p, pre_roll + frames[0] + overlap[0], fps, ramp, stop);
+      s = pre_roll + frames[0];
+      continue;
+    }
+    const std::vector<GaitCommand> next =
+        CommandsFor(geometry, style, p, frames[k] + overlap[k], fps, !blend[k - 1], stop);
+    const int in = overlap[k - 1];
+    commands.resize(static_cast<size_t>(s) + next.size(), commands.back());
+    for (size_t j = 0; j < next.size(); ++j) {
+      const size_t i = static_cast<size_t>(s) + j;
+      if (blend[k - 1] && static_cast<int>(j) < in) {
+        // Cross-fade the commands over [s - in, s + in).
+        const double w = synthesis::MinJerk((static_cast<int>(j) + in + 0.5) / (2.0 * in));
+        commands[i] = synthesis::Lerp(commands[i], next[j], w);
       } else {
-        commands[static_cast<size_t>(i)] = b;
+        commands[i] = next[j];
       }
     }
-    for (int k = 1; k <= overlap && s - k >= 0; ++k) {
-      const int i = s - k;
-      const double w = synthesis::MinJerk((overlap - k + 0.5) / (2.0 * overlap));
-      commands[static_cast<size_t>(i)] =
-          synthesis::Lerp(commands[static_cast<size_t>(i)], next.front(), w);
+    for (int j = 1; j <= in && s - j >= 0; ++j) {
+      const size_t i = static_cast<size_t>(s - j);
+      const double w = synthesis::MinJerk((in - j + 0.5) / (2.0 * in));
+      commands[i] = synthesis::Lerp(commands[i], next.front(), w);
     }
+    s += frames[k];
   }
-  return synthesis::RunGait(geometry, style, start, commands, fps, LeadSide(first, style));
+  return synthesis::RunGait(geometry, style, start, commands, fps, LeadSide(*params[0], style));
 }
 
 // Makes `next` continue `previous` without a jump: the pelvis and upper-body offset between the
@@ -186,8 +199,8 @@ void Reorigin(BodyPlan* plan) {
 
 // Throws std::invalid_argument naming the field of `spec` (or the frame rate) out of range.
 void ValidateClipSpec(const ClipSpec& spec, double fps) {
-  if (spec.segments.empty() || spec.segments.size() > 2) {
-    throw std::invalid_argument("SynthesizeClip: expected 1 or 2 segments, got " +
+  if (spec.segments.empty() || spec.segments.size() > 3) {
+    throw std::invalid_argument("SynthesizeClip: expected 1 to 3 segments, got " +
                                 std::to_string(spec.segments.size()));
   }
   if (!(fps >= 10.0 && fps <= 240.0)) {
@@ -203,6 +216,12 @@ void ValidateClipSpec(const ClipSpec& spec, double fps) {
     if (!(d > 0.0 && d <= 30.0)) {
       throw std::invalid_argument("SynthesizeClip: segment '" + segment.family + "' lasts " +
                                   std::to_string(d) + " s; expected (0, 30]");
+    }
+    if (segment.layer && !synthesis::IsArmAction(segment.layer->params)) {
+      throw std::invalid_argument("SynthesizeClip: segment '" + segment.family +
+                                  "' has the layer '" + segment.layer->family +
+                                  "', which is not an arm action (wave, raise_arms, punch, clap, "
+                                  "reach_forward)");
     }
   }
 }
@@ -226,8 +245,9 @@ BodyPlan PlanGaitClip(const BodyGeometry& geometry, const ClipSpec& spec, const 
   return plan;
 }
 
-// The plan of a clip one segment after the other, each from the state the previous one left;
-// the second blends out of the first over the transition.
+// The plan of a clip one segment after the other, each from the state the previous one left
+// (consecutive gait segments as one gait run); each blends out of the one before over the
+// transition.
 BodyPlan PlanSegmentBySegment(const BodyGeometry& geometry, const ClipSpec& spec,
                               const StartState& start, const std::vector<int>& frames, int pre_roll,
                               double fps) {
@@ -235,13 +255,20 @@ BodyPlan PlanSegmentBySegment(const BodyGeometry& geometry, const ClipSpec& spec
   const int transition = static_cast<int>(std::lround(spec.transition_seconds * fps));
   BodyPlan plan;
   StartState state = start;
-  for (size_t k = 0; k < spec.segments.size(); ++k) {
+  for (size_t k = 0, end = 1; k < spec.segments.size(); k = end) {
     const MotionParams& params = spec.segments[k].params;
     BodyPlan part;
+    end = k + 1;
     if (IsGait(params)) {
+      std::vector<const MotionParams*> run = {&params};
+      std::vector<int> run_frames = {frames[k]};
+      for (; end < spec.segments.size() && IsGait(spec.segments[end].params); ++end) {
+        run.push_back(&spec.segments[end].params);
+        run_frames.push_back(frames[end]);
+      }
       const int extra = k == 0 ? pre_roll : 0;
-      part = GaitSegments(geometry, style, state, {&params}, {frames[k]}, extra,
-                          spec.transition_seconds, fps);
+      part = GaitSegments(geometry, style, state, run, run_frames, extra, spec.transition_seconds,
+                          fps);
       part.erase(part.begin(), part.begin() + extra);
     } else {
       const synthesis::SegmentContext context{geometry, style, state, fps};
@@ -259,8 +286,8 @@ BodyPlan PlanClip(const BodyGeometry& geometry, const ClipSpec& spec,
                   const std::vector<int>& frames, double fps) {
   const StartState start = synthesis::StandingStart(geometry, spec.style);
   const int pre_roll = PreRollFrames(spec, fps);
-  const bool all_gait = IsGait(spec.segments[0].params) &&
-                        (spec.segments.size() == 1 || IsGait(spec.segments[1].params));
+  const bool all_gait = std::all_of(spec.segments.begin(), spec.segments.end(),
+                                    [](const SegmentSpec& s) { return IsGait(s.params); });
   BodyPlan plan = all_gait ? PlanGaitClip(geometry, spec, start, frames, pre_roll, fps)
                            : PlanSegmentBySegment(geometry, spec, start, frames, pre_roll, fps);
   Reorigin(&plan);
@@ -275,12 +302,24 @@ std::vector<SynthesizedSegment> SegmentsOf(const ClipSpec& spec, const std::vect
     SynthesizedSegment segment;
     segment.family = spec.segments[k].family;
     segment.params = spec.segments[k].params;
+    segment.layer = spec.segments[k].layer;
     segment.begin_frame = begin;
     segment.end_frame = begin + frames[k];
     begin = segment.end_frame;
     segments.push_back(segment);
   }
   return segments;
+}
+
+// Plays each segment's layer, if any, on the arms of its frames.
+void LayerArms(const BodyGeometry& geometry, const ClipSpec& spec,
+               const std::vector<SynthesizedSegment>& segments, double fps, BodyPlan* plan) {
+  for (size_t k = 0; k < segments.size(); ++k) {
+    if (!segments[k].layer) continue;
+    const int frames = segments[k].end_frame - segments[k].begin_frame;
+    synthesis::LayerArmAction(geometry, spec.style, segments[k].layer->params, fps, frames,
+                              plan->data() + segments[k].begin_frame);
+  }
 }
 
 // Solves every frame of the plan into the clip's poses and contact labels.
@@ -293,158 +332,7 @@ void SolvePlan(const BodyGeometry& geometry, const BodyPlan& plan, SynthesizedCl
   }
 }
 
-// Throws std::invalid_argument unless 1.4 <= min_seconds <= max_seconds <= 10.
-void ValidateDurations(const ClipSamplerConfig& config) {
-  if (!(config.min_seconds >= 1.4 && config.max_seconds <= 10.0 &&
-        config.min_seconds <= config.max_seconds)) {
-    std::ostringstream message;
-    message << "clip durations: expected 1.4 <= min_seconds <= max_seconds <= 10 s, got "
-            << "min_seconds " << config.min_seconds << " and max_seconds " << config.max_seconds;
-    throw std::invalid_argument(message.str());
-  }
-}
-
-// The error for a name that is not in the registry, listing the valid names.
-std::invalid_argument UnknownFamily(const std::vector<MotionFamily>& all, const std::string& what,
-                                    const std::string& name) {
-  std::string valid;
-  for (const MotionFamily& f : all) valid += (valid.empty() ? "" : ", ") + std::string(f.name);
-  return std::invalid_argument(what + "unknown motion family '" + name + "'; valid: " + valid);
-}
-
-// The kind of parameters a family's sampler returns (always the same kind), drawn from a
-// throw-away generator so that no caller's stream is touched.
-MotionParams KindOf(const MotionFamily& family) {
-  Rng probe(0);
-  return family.sample(probe, {2.0, 4.0, false, false});
-}
-
-// The families a clip draws from, each with its sampling weight: the registry's times the
-// config's factor, looked up once rather than per draw.
-struct WeightedFamilies {
-  std::vector<const MotionFamily*> pool;
-  std::vector<double> weights;
-  double total_weight = 0.0;
-
-  // One family, with probability proportional to its weight (one Uniform draw).
-  const MotionFamily* Draw(Rng& rng) const {
-    double u = rng.Uniform() * total_weight;
-    for (size_t i = 0; i < pool.size(); ++i) {
-      u -= weights[i];
-      if (u < 0.0) return pool[i];
-    }
-    return pool.back();
-  }
-};
-
-// The config's families (all of the registry when it names none) and their weights. Throws
-// std::invalid_argument for an unknown name or a factor that is not finite and > 0.
-WeightedFamilies WeighFamilies(const std::vector<MotionFamily>& all,
-                               const ClipSamplerConfig& config) {
-  WeightedFamilies out;
-  if (config.families.empty()) {
-    for (const MotionFamily& family : all) out.pool.push_back(&family);
-  } else {
-    for (const std::string& name : config.families) {
-      const MotionFamily* family = FindMotionFamily(all, name);
-      if (family == nullptr) throw UnknownFamily(all, "", name);
-      out.pool.push_back(family);
-    }
-  }
-  for (const auto& [name, factor] : config.family_weights) {
-    if (FindMotionFamily(all, name) == nullptr) throw UnknownFamily(all, "family weight: ", name);
-    if (!(std::isfinite(factor) && factor > 0.0)) {
-      std::ostringstream message;
-      message << "family weight of '" << name << "': expected a factor > 0, got " << factor;
-      throw std::invalid_argument(message.str());
-    }
-  }
-  for (const MotionFamily* family : out.pool) {
-    const auto factor = config.family_weights.find(std::string(family->name));
-    out.weights.push_back(family->weight *
-                          (factor == config.family_weights.end() ? 1.0 : factor->second));
-    out.total_weight += out.weights.back();
-  }
-  return out;
-}
-
-// With probability follow_locomotion_share, replaces the pair (a, b) by a follow-up: a
-// locomotion family of the pool, then one of follow_locomotion_families. Returns whether it did.
-// Throws std::invalid_argument for an unknown follow-up name.
-bool DrawFollowUp(Rng& rng, const ClipSamplerConfig& config, const std::vector<MotionFamily>& all,
-                  const std::vector<const MotionFamily*>& pool, const MotionFamily** a,
-                  const MotionFamily** b) {
-  if (!(config.follow_locomotion_share > 0.0 && rng.Bernoulli(config.follow_locomotion_share))) {
-    return false;
-  }
-  std::vector<const MotionFamily*> walks, follow;
-  for (const MotionFamily* family : pool) {
-    if (IsLocomotion(KindOf(*family))) walks.push_back(family);
-  }
-  for (const std::string& name : config.follow_locomotion_families) {
-    const MotionFamily* family = FindMotionFamily(all, name);
-    if (family == nullptr) {
-      throw std::invalid_argument("follow_locomotion_families: unknown motion family '" + name +
-                                  "'");
-    }
-    follow.push_back(family);
-  }
-  if (walks.empty() || follow.empty()) return false;
-  *a = walks[static_cast<size_t>(rng.Uniform() * walks.size()) % walks.size()];
-  *b = follow[static_cast<size_t>(rng.Uniform() * follow.size()) % follow.size()];
-  return true;
-}
-
-// Appends a segment of family `a` and one of `b` to `spec`, together within the clip length; `a`
-// alone when no draw of `b` fits after it. `followed`: the pair is a follow-up (DrawFollowUp).
-void SampleSegmentPair(Rng& rng, const ClipSamplerConfig& config, const MotionFamily& a,
-                       const MotionFamily& b, bool followed, ClipSpec* spec) {
-  // Locomotion followed by locomotion keeps moving through the switch, and so does a follow-up
-  // turn drawn moving; any other pair meets standing still, so the first segment must end at
-  // rest.
-  const bool a_moves = IsLocomotion(KindOf(a));
-  const MotionParams b_kind = KindOf(b);
-  const bool follow_moving = followed && config.follow_moving_share > 0.0 && IsTurn(b_kind) &&
-                             rng.Bernoulli(config.follow_moving_share);
-  const bool keep_moving = a_moves && (IsLocomotion(b_kind) || follow_moving);
-  const SegmentBudget budget_a{1.5, config.max_seconds - 2.0, !keep_moving, true};
-  MotionParams pa = a.sample(rng, budget_a);
-  if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = !keep_moving;
-  const double used = MotionDuration(pa);
-  const SegmentBudget budget_b{std::max(1.5, config.min_seconds - used),
-                               std::max(1.5, config.max_seconds - used), false, false};
-  MotionParams pb = b.sample(rng, budget_b);
-  // Some motions cannot be shorter than a few seconds (a full crouch, three claps): redraw, and
-  // fall back to the first segment alone rather than exceed the clip length.
-  for (int attempt = 0; attempt < 4 && used + MotionDuration(pb) > config.max_seconds + 1e-9;
-       ++attempt) {
-    pb = b.sample(rng, budget_b);
-  }
-  if (used + MotionDuration(pb) > config.max_seconds + 1e-9) {
-    if (auto* loco = std::get_if<LocomotionParams>(&pa)) loco->stop_at_end = false;
-    spec->segments.push_back({std::string(a.name), pa});
-    return;
-  }
-  if (auto* loco = std::get_if<LocomotionParams>(&pb)) loco->start_moving = false;
-  spec->segments.push_back({std::string(a.name), pa});
-  spec->segments.push_back({std::string(b.name), pb});
-}
 }  // namespace
-
-BodyStyle SampleBodyStyle(Rng& rng) {
-  BodyStyle s;
-  s.body_scale = rng.Uniform(0.95, 1.05);
-  s.stance_width = rng.Uniform(0.12, 0.22);
-  s.toe_out = rng.Uniform(0.03, 0.18);
-  s.knee_rest = rng.Uniform(0.04, 0.18);
-  s.arm_abduction = rng.Uniform(0.06, 0.2);
-  s.elbow_rest = rng.Uniform(0.12, 0.4);
-  s.trunk_lean = rng.Uniform(0.0, 0.07);
-  s.head_pitch = rng.Uniform(-0.05, 0.12);
-  s.energy = rng.Uniform(0.75, 1.25);
-  s.lead_foot = rng.UniformInt(2);
-  return s;
-}
 
 Skeleton ScaledSkeleton(double scale) {
   Skeleton skeleton = NeutralSkeleton();
@@ -460,48 +348,34 @@ SynthesizedClip SynthesizeClip(const ClipSpec& spec, double fps) {
   const BodyGeometry geometry(clip.skeleton);
   std::vector<int> frames;
   for (const SegmentSpec& segment : spec.segments) frames.push_back(FramesOf(segment.params, fps));
-  const BodyPlan plan = PlanClip(geometry, spec, frames, fps);
+  BodyPlan plan = PlanClip(geometry, spec, frames, fps);
   clip.segments = SegmentsOf(spec, frames);
-  clip.switch_frame = spec.segments.size() == 2 ? clip.segments[1].begin_frame : -1;
+  clip.switch_frame = spec.segments.size() >= 2 ? clip.segments[1].begin_frame : -1;
+  for (size_t k = 1; k < clip.segments.size(); ++k) {
+    clip.switch_frames.push_back(clip.segments[k].begin_frame);
+  }
+  LayerArms(geometry, spec, clip.segments, fps, &plan);
   SolvePlan(geometry, plan, &clip);
   return clip;
 }
 
-ClipSpec SampleClipSpec(Rng& rng, const ClipSamplerConfig& config) {
-  ValidateDurations(config);
-  const std::vector<MotionFamily> all = MotionFamilies();
-  const WeightedFamilies families = WeighFamilies(all, config);
-  ClipSpec spec;
-  spec.style = SampleBodyStyle(rng);
-  spec.transition_seconds = config.transition_seconds;
-  const bool two = config.max_seconds >= 3.2 && rng.Bernoulli(config.two_segment_fraction);
-  if (!two) {
-    const MotionFamily* family = families.Draw(rng);
-    SegmentBudget budget{config.min_seconds, config.max_seconds, false, true};
-    spec.segments.push_back({std::string(family->name), family->sample(rng, budget)});
-    return spec;
-  }
-  const MotionFamily* a = families.Draw(rng);
-  const MotionFamily* b = families.Draw(rng);
-  const bool followed = DrawFollowUp(rng, config, all, families.pool, &a, &b);
-  SampleSegmentPair(rng, config, *a, *b, followed, &spec);
-  return spec;
+double SegmentRootDistance(const SynthesizedClip& clip, size_t segment) {
+  const SynthesizedSegment& s = clip.segments.at(segment);
+  const Eigen::Vector3d d = clip.poses.at(static_cast<size_t>(s.end_frame - 1)).positions[0] -
+                            clip.poses.at(static_cast<size_t>(s.begin_frame)).positions[0];
+  return std::hypot(d.x(), d.z());
 }
 
-std::pair<std::string, double> ParseFamilyWeight(const std::string& item) {
-  const size_t eq = item.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw std::invalid_argument("expected NAME=FACTOR, got '" + item + "'");
-  }
-  try {
-    size_t used = 0;
-    const double factor = std::stod(item.substr(eq + 1), &used);
-    if (used == item.size() - eq - 1 && factor > 0.0 && std::isfinite(factor)) {
-      return {item.substr(0, eq), factor};
+int SegmentFootLandings(const SynthesizedClip& clip, size_t segment) {
+  const SynthesizedSegment& s = clip.segments.at(segment);
+  int landings = 0;
+  for (int f = std::max(1, s.begin_frame); f < s.end_frame; ++f) {
+    for (int side = 0; side < 2; ++side) {
+      landings += clip.contacts.at(static_cast<size_t>(f))[side] != FootContact::kNone &&
+                  clip.contacts.at(static_cast<size_t>(f - 1))[side] == FootContact::kNone;
     }
-  } catch (const std::logic_error&) {  // std::stod: not a number, or out of range
   }
-  throw std::invalid_argument("expected a factor > 0 after '=' in '" + item + "'");
+  return landings;
 }
 
 }  // namespace kinema::model

@@ -9,6 +9,20 @@
 namespace kinema::model {
 namespace {
 
+void AddCaptionOptions(CLI::App& generate, CaptionOptions& captions) {
+  generate
+      .add_option("--digits", captions.digits_share,
+                  "share of the captions that write counts and angles as digits: \"jumps 3 "
+                  "times\", \"turns to the left 90 degrees\" (default 0: words)")
+      ->check(CLI::Range(0.0, 1.0));
+  generate
+      .add_option("--distances", captions.distance_share,
+                  "share of the straight walk, jog and run captions (forward or backward) that "
+                  "state the distance the root travels, \"walks forward three metres\", and for "
+                  "walks the steps, \"takes four steps forward\" (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+}
+
 void AddClipOptions(CLI::App& generate, ClipSamplerConfig& clips) {
   generate.add_option("--families", clips.families, "only these families (comma list)")
       ->delimiter(',');
@@ -33,6 +47,17 @@ void AddClipOptions(CLI::App& generate, ClipSamplerConfig& clips) {
       .add_option("--follow-moving", clips.follow_moving_share,
                   "share of the follow-up turns that begin mid-stride: the locomotion does not "
                   "stop first (default 0: it stops, then turns)")
+      ->check(CLI::Range(0.0, 1.0));
+  generate
+      .add_option("--layered", clips.layered_share,
+                  "share of the clips that are one segment moving the legs (walk, jog, run, "
+                  "curve, circle, sidestep, turn, spin) with an arm action (wave, raise arms, "
+                  "punch, clap, reach) layered over it (default 0)")
+      ->check(CLI::Range(0.0, 1.0));
+  generate
+      .add_option("--three-segment", clips.three_segment_share,
+                  "share of the clips (of those not layered) that are three segments in "
+                  "sequence, within --max-seconds (default 0)")
       ->check(CLI::Range(0.0, 1.0));
   generate
       .add_option_function<std::vector<std::string>>(
@@ -65,6 +90,7 @@ void AddDatasetOptions(CLI::App& generate, DatasetConfig& config) {
   generate.add_option("--threads,-j", config.threads, "worker threads (default 2)")
       ->check(CLI::Range(1, 256));
   AddClipOptions(generate, config.clips);
+  AddCaptionOptions(generate, config.captions);
 }
 
 }  // namespace kinema::model

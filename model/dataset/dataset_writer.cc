@@ -16,6 +16,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+#include <utility>
 
 #include "model/dataset/captions.h"
 #include "model/motion/motion_codec.h"
@@ -162,6 +163,17 @@ json ParamsJson(const MotionParams& params) {
   return std::visit([](const auto& p) { return ParamsJson(p); }, params);
 }
 
+// What the captions of segment `k` of a synthesized clip describe: its parameters, its layer,
+// the distance its root travels and its steps.
+CaptionedSegment CaptionedOf(const SynthesizedClip& clip, size_t k) {
+  const SynthesizedSegment& segment = clip.segments[k];
+  CaptionedSegment out{segment.params};
+  if (segment.layer) out.layer = segment.layer->params;
+  out.distance = SegmentRootDistance(clip, k);
+  out.steps = SegmentFootLandings(clip, k);
+  return out;
+}
+
 std::string IdOf(int64_t index) {
   char buffer[32];
   std::snprintf(buffer, sizeof(buffer), "%06lld", static_cast<long long>(index));
@@ -239,6 +251,14 @@ void Validate(const DatasetConfig& c) {
     throw std::invalid_argument("dataset: captions_per_clip must be >= 1");
   }
   if (!(c.std_floor > 0.0)) throw std::invalid_argument("dataset: std_floor must be > 0");
+  for (const auto& [name, share] :
+       {std::pair<const char*, double>{"digits_share", c.captions.digits_share},
+        {"distance_share", c.captions.distance_share}}) {
+    if (!(share >= 0.0 && share <= 1.0)) {
+      throw std::invalid_argument(std::string("dataset: captions.") + name +
+                                  " must be in [0, 1], got " + std::to_string(share));
+    }
+  }
 }
 
 constexpr const char* kLayoutFolders[] = {"motions", "texts", "segments", "stream_texts"};
@@ -291,6 +311,7 @@ struct ClipRecord {
   Split split = Split::kTrain;
   int64_t frames = 0;
   std::vector<std::string> families;  // per segment
+  std::vector<std::string> layers;    // the arm actions layered over segments
   std::vector<std::string> heldout;   // held-out captions
 };
 
@@ -313,7 +334,7 @@ ClipRecord WriteClip(const fs::path& root, const DatasetClip& clip) {
   WriteText(root / "texts" / (clip.id + ".txt"), clip.text_lines);
   if (!clip.segments_json.empty()) {
     WriteString(root / "segments" / (clip.id + ".json"), clip.segments_json);
-    WriteText(root / "stream_texts" / (clip.id + ".txt"), {clip.stream_line});
+    WriteText(root / "stream_texts" / (clip.id + ".txt"), clip.stream_lines);
   }
   ClipRecord record;
   if (clip.split == Split::kTrain) {
@@ -328,7 +349,10 @@ ClipRecord WriteClip(const fs::path& root, const DatasetClip& clip) {
   }
   record.split = clip.split;
   record.frames = t;
-  for (const auto& segment : clip.clip.segments) record.families.push_back(segment.family);
+  for (const auto& segment : clip.clip.segments) {
+    record.families.push_back(segment.family);
+    if (segment.layer) record.layers.push_back(segment.layer->family);
+  }
   record.heldout = clip.heldout;
   return record;
 }
@@ -389,7 +413,10 @@ Reduction ReduceInClipOrder(const std::vector<ClipRecord>& records) {
     out.split_ids[SplitName(record.split)].push_back(id);
     out.summary.frames += record.frames;
     out.summary.two_segment_clips += record.families.size() == 2;
+    out.summary.three_segment_clips += record.families.size() == 3;
     for (const std::string& family : record.families) ++out.summary.family_counts[family];
+    out.summary.layered_clips += !record.layers.empty();
+    for (const std::string& layer : record.layers) ++out.summary.layer_counts[layer];
     for (const std::string& caption : record.heldout) {
       out.heldout_lines.push_back(id + "\t" + caption);
     }
@@ -461,6 +488,22 @@ json DatasetMetadata(const DatasetConfig& config, const DatasetSummary& summary,
   if (!config.clips.family_weights.empty()) {
     meta["settings"]["family_weights"] = config.clips.family_weights;
   }
+  // Likewise the newer options: absent when off.
+  if (config.clips.layered_share > 0.0) {
+    meta["settings"]["layered_share"] = config.clips.layered_share;
+    meta["layered_clips"] = summary.layered_clips;
+    meta["layers"] = summary.layer_counts;
+  }
+  if (config.captions.digits_share > 0.0) {
+    meta["settings"]["digits_share"] = config.captions.digits_share;
+  }
+  if (config.captions.distance_share > 0.0) {
+    meta["settings"]["distance_share"] = config.captions.distance_share;
+  }
+  if (config.clips.three_segment_share > 0.0) {
+    meta["settings"]["three_segment_share"] = config.clips.three_segment_share;
+    meta["three_segment_clips"] = summary.three_segment_clips;
+  }
   return meta;
 }
 
@@ -504,49 +547,61 @@ DatasetClip GenerateDatasetClip(const DatasetConfig& config, int64_t index) {
   const double fps = out.clip.fps;
   const auto& segments = out.clip.segments;
   if (segments.size() == 1) {
-    for (const std::string& caption : DistinctCaptions(
-             segments[0].params, rng, CaptionPool::kTraining, config.captions_per_clip)) {
+    const CaptionedSegment captioned = CaptionedOf(out.clip, 0);
+    for (const std::string& caption : DistinctCaptions(captioned, rng, CaptionPool::kTraining,
+                                                       config.captions_per_clip, config.captions)) {
       out.text_lines.push_back(TextLine(caption, 0.0, 0.0));
     }
     if (out.split == Split::kTest) {
-      out.heldout =
-          DistinctCaptions(segments[0].params, rng, CaptionPool::kHeldOut, config.heldout_captions);
+      out.heldout = DistinctCaptions(captioned, rng, CaptionPool::kHeldOut, config.heldout_captions,
+                                     config.captions);
     }
     return out;
   }
-  const MotionParams& a = segments[0].params;
-  const MotionParams& b = segments[1].params;
+  std::vector<CaptionedSegment> captioned;
+  for (size_t k = 0; k < segments.size(); ++k) captioned.push_back(CaptionedOf(out.clip, k));
   const int whole = std::max(1, config.captions_per_clip - 1);
   for (int k = 0; k < whole; ++k) {
-    out.text_lines.push_back(
-        TextLine(CaptionSequence(a, b, rng, CaptionPool::kTraining), 0.0, 0.0));
+    out.text_lines.push_back(TextLine(
+        CaptionSequence(captioned, rng, CaptionPool::kTraining, config.captions), 0.0, 0.0));
   }
-  const double t_switch = segments[1].begin_frame / fps;
-  const double t_end = segments[1].end_frame / fps;
-  const std::string caption_a = CaptionSegment(a, rng, CaptionPool::kTraining);
-  const std::string caption_b = CaptionSegment(b, rng, CaptionPool::kTraining);
-  out.text_lines.push_back(TextLine(caption_a, 0.0, t_switch));
-  out.text_lines.push_back(TextLine(caption_b, t_switch, t_end));
-  out.stream_line = caption_a + "*" + caption_b + "#" + CaptionTokens(caption_b) + "#" +
-                    std::to_string(segments[1].begin_frame);
+  std::vector<std::string> captions;
+  for (const CaptionedSegment& segment : captioned) {
+    captions.push_back(CaptionSegment(segment, rng, CaptionPool::kTraining, config.captions));
+  }
+  for (size_t k = 0; k < segments.size(); ++k) {
+    out.text_lines.push_back(
+        TextLine(captions[k], segments[k].begin_frame / fps, segments[k].end_frame / fps));
+  }
+  for (size_t k = 1; k < segments.size(); ++k) {
+    out.stream_lines.push_back(captions[k - 1] + "*" + captions[k] + "#" +
+                               CaptionTokens(captions[k]) + "#" +
+                               std::to_string(segments[k].begin_frame));
+  }
   json j;
   j["id"] = out.id;
   j["fps"] = fps;
   j["frames"] = static_cast<int64_t>(out.clip.poses.size());
   j["switch_frame"] = out.clip.switch_frame;
+  if (segments.size() > 2) j["switch_frames"] = out.clip.switch_frames;
   j["transition_seconds"] = spec.transition_seconds;
-  const std::vector<std::string> captions = {caption_a, caption_b};
-  for (size_t k = 0; k < 2; ++k) {
-    j["segments"].push_back({{"family", segments[k].family},
-                             {"caption", captions[k]},
-                             {"begin_frame", segments[k].begin_frame},
-                             {"end_frame", segments[k].end_frame},
-                             {"params", ParamsJson(segments[k].params)}});
+  for (size_t k = 0; k < segments.size(); ++k) {
+    json segment = {{"family", segments[k].family},
+                    {"caption", captions[k]},
+                    {"begin_frame", segments[k].begin_frame},
+                    {"end_frame", segments[k].end_frame},
+                    {"params", ParamsJson(segments[k].params)}};
+    if (segments[k].layer) {
+      segment["layer"] = {{"family", segments[k].layer->family},
+                          {"params", ParamsJson(segments[k].layer->params)}};
+    }
+    j["segments"].push_back(segment);
   }
   out.segments_json = j.dump(2) + "\n";
   if (out.split == Split::kTest) {
     for (int k = 0; k < config.heldout_captions; ++k) {
-      out.heldout.push_back(CaptionSequence(a, b, rng, CaptionPool::kHeldOut));
+      out.heldout.push_back(
+          CaptionSequence(captioned, rng, CaptionPool::kHeldOut, config.captions));
     }
   }
   return out;
@@ -648,11 +703,15 @@ std::string FormatDatasetStats(const DatasetFileStats& s) {
 }
 
 std::string FormatDatasetSummary(const std::string& directory, const DatasetSummary& s) {
+  std::string kinds = std::to_string(s.two_segment_clips) + " two-segment";
+  if (s.three_segment_clips > 0) {
+    kinds += ", " + std::to_string(s.three_segment_clips) + " three-segment";
+  }
+  if (s.layered_clips > 0) kinds += ", " + std::to_string(s.layered_clips) + " layered";
   char line[512];
   std::snprintf(line, sizeof(line),
-                "%s: %lld clips (%lld two-segment), %.2f h of motion in %.1f s (%.1f clips/s)",
-                directory.c_str(), static_cast<long long>(s.clips),
-                static_cast<long long>(s.two_segment_clips), s.frames / 30.0 / 3600.0, s.seconds,
+                "%s: %lld clips (%s), %.2f h of motion in %.1f s (%.1f clips/s)", directory.c_str(),
+                static_cast<long long>(s.clips), kinds.c_str(), s.frames / 30.0 / 3600.0, s.seconds,
                 s.clips / s.seconds);
   return line;
 }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -197,6 +198,106 @@ TEST(DatasetWriterTest, HumanML3DLayout) {
   fs::remove_all(dir);
 }
 
+TEST(DatasetWriterTest, NewerOptionsAreRecordedLayeredClipsCountedAndOffAddsNothing) {
+  DatasetConfig config = SmallConfig();
+  config.count = 24;
+  const fs::path plain = Fresh("plain"), layered = Fresh("layered");
+  WriteDataset(plain.string(), config);
+  const nlohmann::json off = nlohmann::json::parse(Slurp(plain / "dataset.json"));
+  EXPECT_FALSE(off.contains("layered_clips"));
+  EXPECT_FALSE(off.contains("layers"));
+  EXPECT_FALSE(off["settings"].contains("layered_share"));
+  for (const char* key : {"three_segment_share", "digits_share", "distance_share"}) {
+    EXPECT_FALSE(off["settings"].contains(key)) << key;
+  }
+  EXPECT_FALSE(off.contains("three_segment_clips"));
+  config.clips.layered_share = 0.5;
+  config.captions.digits_share = 0.5;
+  config.captions.distance_share = 0.25;
+  const DatasetSummary summary = WriteDataset(layered.string(), config);
+  const nlohmann::json on = nlohmann::json::parse(Slurp(layered / "dataset.json"));
+  EXPECT_EQ(on["settings"]["digits_share"], 0.5);
+  EXPECT_EQ(on["settings"]["distance_share"], 0.25);
+  EXPECT_EQ(on["settings"]["layered_share"], 0.5);
+  EXPECT_EQ(on["layered_clips"], summary.layered_clips);
+  EXPECT_GT(summary.layered_clips, 5);
+  EXPECT_LT(summary.layered_clips, 20);
+  int64_t per_action = 0;
+  for (const auto& [action, count] : on["layers"].items()) per_action += count.get<int64_t>();
+  EXPECT_EQ(per_action, summary.layered_clips);
+  EXPECT_NE(FormatDatasetSummary(layered.string(), summary).find(" layered"), std::string::npos);
+  // A layered clip's captions name the base motion and the arm action in one sentence.
+  int captioned = 0;
+  for (int64_t i = 0; i < config.count; ++i) {
+    const DatasetClip clip = GenerateDatasetClip(config, i);
+    if (!clip.clip.segments[0].layer) continue;
+    ++captioned;
+    EXPECT_TRUE(clip.segments_json.empty()) << "one segment";
+    for (const std::string& line : clip.text_lines) {
+      const std::string caption = line.substr(0, line.find('#'));
+      const bool joined = caption.find(" while ") != std::string::npos ||
+                          caption.find(" and ") != std::string::npos ||
+                          caption.find(" raised") != std::string::npos;
+      EXPECT_TRUE(joined) << caption;
+    }
+  }
+  EXPECT_EQ(captioned, summary.layered_clips);
+  for (const fs::path& dir : {plain, layered}) fs::remove_all(dir);
+}
+
+TEST(DatasetWriterTest, ThreeSegmentClipsHaveTheirSpansSwitchesAndStreamLines) {
+  DatasetConfig config = SmallConfig();
+  config.count = 16;
+  config.clips.three_segment_share = 1.0;
+  const fs::path dir = Fresh("three");
+  const DatasetSummary summary = WriteDataset(dir.string(), config);
+  EXPECT_GT(summary.three_segment_clips, 10);
+  EXPECT_EQ(summary.three_segment_clips + summary.two_segment_clips, 16);
+  EXPECT_NE(FormatDatasetSummary(dir.string(), summary).find(" three-segment"), std::string::npos);
+  const nlohmann::json meta = nlohmann::json::parse(Slurp(dir / "dataset.json"));
+  EXPECT_EQ(meta["three_segment_clips"], summary.three_segment_clips);
+  EXPECT_EQ(meta["settings"]["three_segment_share"], 1.0);
+  int three = 0;
+  for (int64_t i = 0; i < config.count; ++i) {
+    char id_text[32];
+    std::snprintf(id_text, sizeof(id_text), "%06lld", static_cast<long long>(i));
+    const std::string id = id_text;
+    const nlohmann::json j = nlohmann::json::parse(Slurp(dir / "segments" / (id + ".json")));
+    if (j["segments"].size() != 3) continue;
+    ++three;
+    const std::vector<int> switches = j["switch_frames"];
+    ASSERT_EQ(switches.size(), 2u);
+    EXPECT_EQ(j["switch_frame"], switches[0]);
+    for (size_t k = 1; k < 3; ++k) {
+      EXPECT_EQ(j["segments"][k]["begin_frame"], switches[k - 1]);
+      EXPECT_EQ(j["segments"][k - 1]["end_frame"], switches[k - 1]);
+    }
+    EXPECT_EQ(j["segments"][2]["end_frame"], j["frames"]);
+    // Two captions of the whole clip, then one per segment over its span.
+    const std::vector<std::string> texts = Lines(dir / "texts" / (id + ".txt"));
+    ASSERT_EQ(texts.size(), 5u);
+    for (size_t k = 0; k < 3; ++k) {
+      const std::string& line = texts[2 + k];
+      const std::string span = line.substr(line.find('#', line.find('#') + 1) + 1);
+      char expected[64];
+      std::snprintf(expected, sizeof(expected), "%.3f#%.3f",
+                    j["segments"][k]["begin_frame"].get<int>() / 30.0,
+                    j["segments"][k]["end_frame"].get<int>() / 30.0);
+      EXPECT_EQ(span, expected) << line;
+      EXPECT_EQ(line.substr(0, line.find('#')), j["segments"][k]["caption"]);
+    }
+    // One Babel-stream line per switch: the caption before, the caption after, its frame.
+    const std::vector<std::string> stream = Lines(dir / "stream_texts" / (id + ".txt"));
+    ASSERT_EQ(stream.size(), 2u);
+    for (size_t k = 0; k < 2; ++k) {
+      EXPECT_EQ(stream[k].substr(0, stream[k].find('*')), j["segments"][k]["caption"]);
+      EXPECT_EQ(stream[k].substr(stream[k].rfind('#') + 1), std::to_string(switches[k]));
+    }
+  }
+  EXPECT_EQ(three, summary.three_segment_clips);
+  fs::remove_all(dir);
+}
+
 TEST(DatasetWriterTest, GeneratedClipMatchesTheWrittenFiles) {
   DatasetConfig config = SmallConfig();
   config.count = 8;
@@ -263,6 +364,20 @@ TEST(DatasetWriterTest, RejectsBadConfigurations) {
   config = SmallConfig();
   config.clips.families = {"walk_forward", "teleport"};
   EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+  for (double share : {-0.25, 1.25}) {
+    config = SmallConfig();
+    config.captions.digits_share = share;
+    EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+    config = SmallConfig();
+    config.captions.distance_share = share;
+    EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+    config = SmallConfig();
+    config.clips.layered_share = share;
+    EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+    config = SmallConfig();
+    config.clips.three_segment_share = share;
+    EXPECT_THROW(WriteDataset(Fresh("bad").string(), config), std::invalid_argument);
+  }
   config = SmallConfig();
   EXPECT_THROW(WriteDataset("/proc/kinema-cannot-write-here", config), std::runtime_error);
   EXPECT_THROW(MeasureDatasetFiles("/nonexistent/folder"), std::runtime_error);
