@@ -4,15 +4,17 @@
 # and the first 60 % of the real clips in ../shared/data, played at five speeds (the encoder
 # anchored to the latents the AR stage learnt and to the end latent, with terms on the joint
 # positions and the root's path integrated over 128-frame windows; skipped without the clips) ->
-# the text encoder's WordNet synonym lexicon -> the evaluation report (the real clips' TAE error
-# on their last 40 %, the procedural clips' on the TAE draw's test split, as in the shipped
-# model's report).
+# the text encoder's WordNet synonym lexicon and its prompt reader -> the evaluation report (the
+# real clips' TAE error on their last 40 %, the procedural clips' on the TAE draw's test split,
+# as in the shipped model's report; the held-out prompts and the README demo).
 # Two draws of the procedural data set: the TAE learns the default draw (clips up to 10 s); the
 # AR stage learns the TAE's latents of a second draw, normalised with the first's statistics,
 # whose clips last at most 8 s (a motion's sampled length stays well inside the model's 77-latent
 # block) and 30 % of whose two-segment clips are locomotion followed by a turn, a spin, a wave or
 # standing, half of the turns and spins beginning mid-stride, so that the model learns what an
-# appended prompt does. The AR stage sees each caption's clip whole (76-latent windows). The
+# appended prompt does. Both draws hold clips with an arm action layered over a walk or a turn
+# and clips of three actions; the AR draw's captions also write amounts as digits and state how
+# far straight walks go. The AR stage sees each caption's clip whole (76-latent windows). The
 # decoder stage runs on 1 thread, as the shipped tuning did: a run is bit-identical only at the
 # same thread count and on the same kind of CPU. What each stage and option does:
 # model/README.md ("kinema_train"); the shipped model's figures: docs/results.md.
@@ -45,13 +47,14 @@ mkdir -p "$work"
 if [ ! -f "$work/tae_dataset/dataset.json" ]; then
   say "TAE data set: $clips clips"
   "$bin/kinema_dataset" generate "$work/tae_dataset" --count "$clips" --seed "$seed" \
-    --threads "$threads"
+    --layered 0.2 --three-segment 0.1 --threads "$threads"
 fi
 if [ ! -f "$work/dataset/dataset.json" ]; then
   say "AR data set: $clips clips of at most 8 s with follow-ups"
   "$bin/kinema_dataset" generate "$work/dataset" --count "$clips" --seed "$seed" --max-seconds 8 \
     --follow-locomotion 0.3 --follow-families turn_in_place,spin,wave,stand_idle \
-    --follow-moving 0.5 --threads "$threads"
+    --follow-moving 0.5 --layered 0.25 --three-segment 0.1 --digits 0.3 --distances 0.5 \
+    --threads "$threads"
   # Every later stage normalises with the TAE's statistics, which the model ships with.
   cp "$work/tae_dataset/mean.npy" "$work/tae_dataset/std.npy" "$work/dataset/"
 fi
@@ -80,10 +83,12 @@ else
   real_train_fraction=0
 fi
 say "text encoder: WordNet synonym lexicon of the training captions"
-"$bin/kinema_dataset" lexicon "$work/dataset" --encoder "$work/model/text_encoder.json"
+"$bin/kinema_dataset" lexicon "$work/dataset" --encoder "$work/model/text_encoder.json" \
+  --read-prompts
 say "evaluation"
 "$bin/kinema_evaluate" --model "$work/model/model.yaml" --dataset "$work/tae_dataset" \
   --out "$work/evaluation" --threads "$threads" --seed "$seed" "${real_clips[@]}" \
-  --real-clip-from "$real_train_fraction" >/dev/null
+  --real-clip-from "$real_train_fraction" --heldout "$root/model/evaluation/heldout/prompts.tsv" \
+  >/dev/null
 say "the trained model: $work/model/model.yaml; its evaluation: $work/evaluation/evaluation.md"
 say "to ship it: rm -rf '$root/assets/models/default' && cp -r '$work/model' '$root/assets/models/default'"

@@ -63,6 +63,9 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   lexicon_cmd->add_option("--out", lexicon.out, "where to write it (default: --encoder)");
+  lexicon_cmd->add_flag("--read-prompts", lexicon.read_prompts,
+                        "also switch on the prompt reader (for a model trained on this data "
+                        "set's captions; model/README.md, \"Text encoders\")");
   lexicon_cmd->add_option("--wordnet", lexicon.wordnet_dir, "WordNet dict folder")
       ->check(CLI::ExistingDirectory);
   return kinema::msgs::RunProgram("kinema_dataset", app, argc, argv, [&] {

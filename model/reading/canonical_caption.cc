@@ -63,8 +63,37 @@ std::string SpinWords(double degrees) {
   return "two full turns";
 }
 
+// "three metres", "one and a half metres", "half a metre", as the data set's captions say a
+// distance (whole metres, half metres below 3 m).
+std::string DistanceWords(double metres) {
+  const double stated = metres < 3.0 ? 0.5 * std::round(2.0 * metres) : std::round(metres);
+  const int whole = static_cast<int>(std::floor(std::max(stated, 0.5)));
+  const bool half = stated - whole > 0.25;
+  if (whole == 0) return "half a metre";
+  const std::string number = whole <= 12 ? NumberWord(whole) : std::to_string(whole);
+  return number + (half ? " and a half metres" : whole == 1 ? " metre" : " metres");
+}
+
+// A straight walk, jog or run that states how far it goes, or "" when it states nothing.
+std::string DistancePhrase(const ReadAction& a) {
+  const bool back = a.heading == Heading::kBackward;
+  if (a.kind == MotionKind::kWalk && a.steps >= 2 && a.steps <= 12 && a.distance_m == 0) {
+    return "takes " + NumberWord(a.steps) + (back ? " steps backward" : " steps forward");
+  }
+  if (a.distance_m < 0.25) return "";
+  const std::string d = DistanceWords(a.distance_m);
+  if (a.kind == MotionKind::kWalk) return back ? "walks backward " + d : "walks forward " + d;
+  if (a.kind == MotionKind::kJog) return "jogs forward " + d;
+  if (a.kind == MotionKind::kRun)
+    return a.pace == Pace::kSlow ? "jogs forward " + d : "runs forward " + d;
+  return "";
+}
+
 // The verb phrase of one action.
-std::string Phrase(const ReadAction& a) {
+std::string Phrase(const ReadAction& a, const CanonicalCaptionOptions& options) {
+  if (options.distances) {
+    if (std::string phrase = DistancePhrase(a); !phrase.empty()) return phrase;
+  }
   switch (a.kind) {
     case MotionKind::kIdle:
       return "stands still";
@@ -169,8 +198,8 @@ std::string LayerPhrase(const ReadAction& a) {
 
 }  // namespace
 
-std::string CanonicalCaption(const ReadPart& part) {
-  std::string caption = "a person " + Phrase(part.action);
+std::string CanonicalCaption(const ReadPart& part, const CanonicalCaptionOptions& options) {
+  std::string caption = "a person " + Phrase(part.action, options);
   if (part.layered) {
     const std::string layer = LayerPhrase(part.layer);
     if (!layer.empty()) caption += " while " + layer;

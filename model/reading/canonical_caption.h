@@ -14,6 +14,13 @@
 
 namespace kinema::model {
 
-std::string CanonicalCaption(const ReadPart& part);
+// What the model's captions can say beyond the base grammar.
+struct CanonicalCaptionOptions {
+  // Straight walks, jogs and runs state their distance ("walks forward three metres") and walks
+  // their steps ("takes four steps forward"): a model trained with distance captions.
+  bool distances = false;
+};
+
+std::string CanonicalCaption(const ReadPart& part, const CanonicalCaptionOptions& options = {});
 
 }  // namespace kinema::model

@@ -328,9 +328,16 @@ std::vector<PromptToken> TokenizePrompt(const std::string& text) {
       if (!noun->empty()) out.push_back({TokenKind::kWord, unit_word, 0.0, {}});
       i = unit + 1;
     } else {
-      // "half a turn", "a quarter of a turn".
+      // "half a turn", "a quarter of a turn", "half a metre".
       size_t of = end;
       if (of < raw.size() && raw[of].text == "of") ++of;
+      if ((first == "half" || first == "quarter") && of + 1 < raw.size() &&
+          (raw[of].text == "a" || raw[of].text == "an") && LengthUnit(raw[of + 1].text)) {
+        out.push_back({TokenKind::kDistance, "", *number * *LengthUnit(raw[of + 1].text), {}});
+        source(i, of + 2);
+        i = of + 2;
+        continue;
+      }
       if ((first == "half" || first == "quarter") && of + 1 < raw.size() &&
           (raw[of].text == "a" || raw[of].text == "an") && AngleUnit(raw[of + 1].text)) {
         out.push_back({TokenKind::kAngle, "", *number * *AngleUnit(raw[of + 1].text), {}});

@@ -195,6 +195,9 @@ PromptPlan HashingTextEncoder::Plan(const std::string& text) const {
   // A model whose captions never layered an arm action over a walk or a turn ("walks forward
   // while waving the right hand") plays the two one after the other instead.
   const bool layers = config_.vocabulary.empty() || config_.vocabulary.count("waving") > 0;
+  // Distances likewise, when the captions stated them.
+  CanonicalCaptionOptions captions;
+  captions.distances = config_.vocabulary.empty() || config_.vocabulary.count("metres") > 0;
   std::vector<ReadPart> parts;
   for (const ReadPart& part : reading.parts) {
     if (part.layered && !layers) {
@@ -206,7 +209,7 @@ PromptPlan HashingTextEncoder::Plan(const std::string& text) const {
   }
   PromptPlan plan;
   for (const ReadPart& part : parts) {
-    plan.parts.push_back(CanonicalCaption(part));
+    plan.parts.push_back(CanonicalCaption(part, captions));
     if (!plan.reading.empty()) plan.reading += ", then ";
     plan.reading += DescribePart(part);
   }

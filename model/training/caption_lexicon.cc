@@ -40,6 +40,7 @@ std::string AddCaptionLexicon(const CaptionLexiconOptions& o) {
   config.synonyms = words.synonyms;
   config.forms = words.forms;
   config.vocabulary = words.vocabulary;
+  if (o.read_prompts) config.read_prompts = true;
   const std::string out = o.out.empty() ? o.encoder : o.out;
   HashingTextEncoder(config).Save(out);
   char line[512];

@@ -12,6 +12,9 @@ struct CaptionLexiconOptions {
   std::string encoder;      // hashing text encoder JSON (text_encoder.json) to extend
   std::string out;          // where to write the extended encoder (empty: `encoder`, in place)
   std::string wordnet_dir;  // WordNet's dict folder (empty: /usr/share/wordnet)
+  // Also switch on the prompt reader (HashingTextEncoderConfig::read_prompts), for a model
+  // trained on the procedural data set's captions.
+  bool read_prompts = false;
 };
 
 // Builds the lexicon, writes the encoder, and returns what the tool prints: how many synonyms

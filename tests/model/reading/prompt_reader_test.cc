@@ -160,6 +160,26 @@ TEST(PromptReaderTest, LeavesOutWhatItDoesNotKnow) {
   EXPECT_EQ(Only("crouch as if hiding from someone running"), "a person crouches down");
 }
 
+// For a model trained with distance captions, straight walks, jogs and runs say how far they go
+// as the data set does (whole metres, half metres below 3 m; steps for walks).
+TEST(CanonicalCaptionTest, DistancesAsTheDataSetStatesThem) {
+  CanonicalCaptionOptions distances;
+  distances.distances = true;
+  const auto caption = [&](const std::string& prompt) {
+    const PromptReading reading = ReadPrompt(prompt);
+    return reading.parts.size() == 1 ? CanonicalCaption(reading.parts[0], distances) : "";
+  };
+  EXPECT_EQ(caption("walk 3 metres"), "a person walks forward three metres");
+  EXPECT_EQ(caption("walk forward 1.4 m"), "a person walks forward one and a half metres");
+  EXPECT_EQ(caption("back up ten feet"), "a person walks backward three metres");
+  EXPECT_EQ(caption("take four steps back"), "a person takes four steps backward");
+  EXPECT_EQ(caption("jog 20 meters"), "a person jogs forward 20 metres");
+  EXPECT_EQ(caption("walk half a metre"), "a person walks forward half a metre");
+  // Without the option, or without a distance, the plain captions.
+  EXPECT_EQ(caption("walk"), "a person walks forward");
+  EXPECT_EQ(CanonicalCaption(ReadPrompt("walk 3 metres").parts[0]), "a person walks forward");
+}
+
 // Every caption the reader writes is one the data set's training grammar writes: the model saw
 // it (with other subjects) while learning.
 TEST(CanonicalCaptionTest, EveryCaptionIsATrainingCaption) {
