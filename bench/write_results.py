@@ -6,6 +6,8 @@ Usage:
 
 Reads the committed JSON outputs of the evaluation and the benchmarks:
   assets/models/default/evaluation.json            kinema_evaluate on the default model
+  assets/models/default/heldout.json               its held-out prompts (kinema_evaluate --heldout)
+  assets/models/default/demo.json                  the README demo's prompts (the same run)
   docs/fast_sampling/quality_guard.json            kinema_quality_guard on the default model
   docs/fast_sampling/fast_sampling_bench.json      bench/fast_sampling_bench (published sizes)
   docs/fast_sampling/fast_sampling_bench_xeon.json the same on another machine
@@ -31,6 +33,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PROGRAM = "write_results.py"
 
 EVALUATION = "assets/models/default/evaluation.json"
+HELDOUT = "assets/models/default/heldout.json"
+DEMO = "assets/models/default/demo.json"
 QUALITY_GUARD = "docs/fast_sampling/quality_guard.json"
 SAMPLING_BENCHES = ["docs/fast_sampling/fast_sampling_bench.json",
                     "docs/fast_sampling/fast_sampling_bench_xeon.json"]
@@ -42,6 +46,12 @@ OVERALL_SUCCESS_TARGET = 0.80
 FAMILY_SUCCESS_TARGET = 0.60
 STOP_RATE_TARGET = 0.95
 REALTIME_TARGET = 10.0  # one stream, 2 threads
+REAL_CLIP_WINDOW_TARGET_MM = 100.0  # global MPJPE over 2 s windows of the real clips
+# The held-out prompts' targets, per group (model/README.md, "kinema_evaluate").
+HELDOUT_TARGETS = {"overall": 0.85, "sequence": 0.75, "simultaneous": 0.75, "amounts": 0.70}
+HELDOUT_FAMILY_TARGET = 0.70
+HELDOUT_ENDED_TARGET = 0.95
+DEMO_TARGET = 0.8  # of the seeds
 
 
 class InputError(Exception):
@@ -133,10 +143,19 @@ def evaluation_section(report, source):
         target = (f"≤ {REAL_CLIP_MPJPE_TARGET_MM:.0f} mm: "
                   + verdict(r.get("root_aligned_mpjpe_mm", 1e9) <= REAL_CLIP_MPJPE_TARGET_MM)
                   if real else "—")
+        windows = r.get("windows_2s", 0)
+        window = "—"
+        if real and windows:
+            window = (fixed(r.get("window_2s_global_mpjpe_mm")) + f" ({windows}): ≤ "
+                      f"{REAL_CLIP_WINDOW_TARGET_MM:.0f} mm: "
+                      + verdict(r.get("window_2s_global_mpjpe_mm", 1e9)
+                                <= REAL_CLIP_WINDOW_TARGET_MM))
         rows.append([source_text, r.get("clips", "?"), r.get("frames", "?"),
-                     fixed(r.get("mpjpe_mm")), fixed(r.get("root_aligned_mpjpe_mm")), target])
-    out += table(["data", "clips", "frames", "MPJPE (mm)", "root-aligned (mm)", "target"], rows,
-                 ["---", "---:", "---:", "---:", "---:", "---"])
+                     fixed(r.get("mpjpe_mm")), fixed(r.get("root_aligned_mpjpe_mm")), target,
+                     window])
+    out += table(["data", "clips", "frames", "MPJPE (mm)", "root-aligned (mm)", "target",
+                  "global, 2 s windows (mm)"], rows,
+                 ["---", "---:", "---:", "---:", "---:", "---", "---"])
     out.append("")
 
     pf = report.get("prompt_following", {})
@@ -231,6 +250,63 @@ def evaluation_section(report, source):
 
 
 # --- The sampling presets' quality guard (kinema_quality_guard) ---------------------------------
+
+def heldout_section(heldout, demo, heldout_source, demo_source):
+    out = ["### Held-out prompts", ""]
+    if heldout is None:
+        return out + ["Not measured for this model (`kinema_evaluate --heldout`).", ""]
+    out.append(f"The prompts of `{heldout.get('prompts', '?')}` (written unlike the training "
+               f"captions), {heldout.get('seeds', '?')} seeds each, every run judged by its "
+               f"family's probe and its stated amount (`{heldout_source}`). Targets: overall "
+               f"{HELDOUT_TARGETS['overall'] * 100:.0f} %, every family "
+               f"{HELDOUT_FAMILY_TARGET * 100:.0f} %, sequences and simultaneous compositions "
+               f"{HELDOUT_TARGETS['sequence'] * 100:.0f} %, amounts "
+               f"{HELDOUT_TARGETS['amounts'] * 100:.0f} %, ended by the end latent "
+               f"{HELDOUT_ENDED_TARGET * 100:.0f} %.")
+    out.append("")
+    rows = []
+    for g in heldout.get("groups", []):
+        name = g.get("group", "?")
+        runs = g.get("runs", 0)
+        rate = g.get("successes", 0) / runs if runs else 0.0
+        ended = g.get("ended", 0) / runs if runs else 0.0
+        target = HELDOUT_TARGETS.get(name, HELDOUT_FAMILY_TARGET)
+        label = f"**{name}**" if name == "overall" else name
+        rows.append([label, runs, percent(rate),
+                     f"≥ {target * 100:.0f} %: " + verdict(rate >= target), percent(ended)])
+    out += table(["group", "runs", "success", "target", "ended by the end latent"], rows,
+                 ["---", "---:", "---:", "---", "---:"])
+    speed = heldout.get("speed_words")
+    if speed:
+        out += ["", "Speed words (median cruising speed of walk_forward runs): slow "
+                f"{fixed(speed.get('slow'), 2)} m/s, no speed word {fixed(speed.get('plain'), 2)} "
+                f"m/s, fast {fixed(speed.get('fast'), 2)} m/s: "
+                + ("in order." if speed.get("ordered") else "not in order.")]
+    out += ["", "### The README demo", ""]
+    if demo is None:
+        return out + ["Not measured for this model (`kinema_evaluate --heldout`).", ""]
+    trials = demo.get("trials", 0)
+    success = demo.get("success", 0)
+    prompts = demo.get("prompts", ["?", "?"])
+    out.append(f"\"{prompts[0]}\", then \"{prompts[1]}\" appended, 5 s each as "
+               "`launch/run.sh` sends them: a walk of at least 1 m, then a left turn of 45-135° "
+               "and a right-hand wave within the appended 5 s; the answer time is the first "
+               "frame whose joint speeds or heading rate leave the range of the second before "
+               f"the append (`{demo_source}`).")
+    out.append("")
+    median = demo.get("median_response_s", -1)
+    out += table(["seeds", "walk ≥ 1 m", "left turn", "all three", "target", "answers within 1 s",
+                  "median answer"],
+                 [[trials, f"{demo.get('walked', 0)} / {trials}",
+                   f"{demo.get('turned', 0)} / {trials}", f"{success} / {trials}",
+                   f"≥ {DEMO_TARGET * trials:.0f} / {trials}: "
+                   + verdict(trials and success >= DEMO_TARGET * trials),
+                   f"{demo.get('responded_within_1s', 0)} / {trials}",
+                   "none" if median is None or median < 0 else f"{fixed(median, 2)} s"]],
+                 ["---:", "---:", "---:", "---:", "---", "---:", "---:"])
+    out.append("")
+    return out
+
 
 def quality_guard_section(guard, source):
     out = ["## Sampling presets: the quality guard", ""]
@@ -413,13 +489,21 @@ def benchmarks_section(benches, offered):
 
 # --- The document -------------------------------------------------------------------------------
 
-def render(date, evaluation_path, guard_path, sampling_paths, bench_paths):
+def load_optional(path):
+    return load(path) if os.path.exists(path) else None
+
+
+def render(date, evaluation_path, guard_path, sampling_paths, bench_paths, heldout_path,
+           demo_path):
     evaluation = load(evaluation_path)
+    heldout = load_optional(heldout_path)
+    demo = load_optional(demo_path)
     guard = load(guard_path)
     sampling = [(relative(p), load(p)) for p in sampling_paths]
     benches = [(relative(p), load(p)) for p in bench_paths]
-    sources = [relative(evaluation_path), relative(guard_path)] + [s for s, _ in sampling] + \
-        [s for s, _ in benches]
+    sources = [relative(evaluation_path)] + \
+        [relative(p) for p, d in ((heldout_path, heldout), (demo_path, demo)) if d is not None] + \
+        [relative(guard_path)] + [s for s, _ in sampling] + [s for s, _ in benches]
     offered = {p.get("preset"): bool(p.get("passes")) for p in guard.get("presets", [])}
 
     lines = ["# Results", "", DATE_PREFIX + date + " from:", ""]
@@ -432,6 +516,7 @@ def render(date, evaluation_path, guard_path, sampling_paths, bench_paths):
              "[`model/README.md`](../model/README.md) and "
              "[`docs/fast_sampling/README.md`](fast_sampling/README.md).", ""]
     lines += evaluation_section(evaluation, relative(evaluation_path))
+    lines += heldout_section(heldout, demo, relative(heldout_path), relative(demo_path))
     lines += quality_guard_section(guard, relative(guard_path))
     lines += sampling_speed_section(sampling, offered)
     lines += benchmarks_section(benches, offered)
@@ -481,6 +566,10 @@ def main():
                         help="a further benchmark JSON output (repeatable)")
     parser.add_argument("--evaluation", metavar="FILE",
                         help=f"kinema_evaluate's report (default: {EVALUATION})")
+    parser.add_argument("--heldout", metavar="FILE",
+                        help=f"kinema_evaluate's held-out report (default: {HELDOUT})")
+    parser.add_argument("--demo", metavar="FILE",
+                        help=f"kinema_evaluate's README demo report (default: {DEMO})")
     parser.add_argument("--quality-guard", metavar="FILE",
                         help=f"kinema_quality_guard's report (default: {QUALITY_GUARD})")
     parser.add_argument("--sampling-bench", action="append", metavar="FILE",
@@ -498,7 +587,8 @@ def main():
         in_root = lambda path: os.path.join(ROOT, path)  # noqa: E731
         text = render(date, args.evaluation or in_root(EVALUATION),
                       args.quality_guard or in_root(QUALITY_GUARD),
-                      args.sampling_bench or [in_root(p) for p in SAMPLING_BENCHES], args.bench)
+                      args.sampling_bench or [in_root(p) for p in SAMPLING_BENCHES], args.bench,
+                      args.heldout or in_root(HELDOUT), args.demo or in_root(DEMO))
     except InputError as e:
         print(f"{PROGRAM}: error: {e}", file=sys.stderr)
         return 1

@@ -38,6 +38,9 @@ struct StreamOptions {
   int sampling_steps = 0;
   float end_threshold = 0.1f;  // L2 distance to the end latent that ends the motion; <= 0: never
   int max_latents = 0;         // latents per prompt before Next() reports kLimitReached; 0: none
+  // Latents a part of a prompt may run while another part follows it (QueueParts): 4 s, as
+  // long as a segment of the training data's multi-action clips. 0: until its end latent.
+  int part_max_latents = 30;
   // Latents after an Append() whose guidance contrasts the new prompt with the previous one
   // (SamplingConfig::append_contrast_latents); 0: against the empty text, as always.
   int append_contrast_latents = 0;
@@ -105,7 +108,8 @@ class MotionStream {
   virtual void AppendWithFeature(const std::vector<float>& feature) = 0;
   // The parts that follow the current one, each a text feature [text_dim]: a prompt the text
   // encoder plans as several parts (TextEncoder::Plan: "walks forward, then turns left"). The
-  // current part plays until it reaches the end latent or max_latents; then the next begins,
+  // current part plays until it reaches the end latent, max_latents or part_max_latents; then
+  // the next begins,
   // as an Append() of it would, within the same Next(); only the last part's end ends the
   // motion. Start and Append of a prompt queue its plan's later parts themselves; the *WithFeature
   // forms clear the queue, so call this after them. Throws like AppendWithFeature for a bad

@@ -174,6 +174,20 @@ MpjpeResult ReconstructRealClip(const MotionStreamer& model, const std::string& 
   double global = 0.0, aligned = 0.0;
   AddReconstruction(model, clip, &result, &global, &aligned);
   FinishReconstruction(global, aligned, &result);
+  // 2 s windows, each on its own.
+  const int64_t window = 2 * static_cast<int64_t>(kFps);
+  const int64_t dim = clip.dim(1);
+  MpjpeResult windows;
+  double window_global = 0.0, window_aligned = 0.0;
+  for (int64_t from = 0; from + window <= clip.dim(0); from += window) {
+    const FloatArray part({window, dim},
+                          std::vector<float>(clip.values.begin() + from * dim,
+                                             clip.values.begin() + (from + window) * dim));
+    AddReconstruction(model, part, &windows, &window_global, &window_aligned);
+  }
+  FinishReconstruction(window_global, window_aligned, &windows);
+  result.window_global_mm = windows.mpjpe_mm;
+  result.windows = windows.clips;
   return result;
 }
 

@@ -53,6 +53,10 @@ struct MpjpeResult {
   int64_t frames = 0;
   double mpjpe_mm = 0.0;         // mean over frames and joints, global positions
   double root_aligned_mm = 0.0;  // the same after subtracting each frame's pelvis
+  // Real clips: the global MPJPE of consecutive 2 s windows, each encoded and decoded on its
+  // own from its first frame, so that the root's drift is that of 2 s (0: not measured).
+  double window_global_mm = 0.0;
+  int64_t windows = 0;
 };
 
 struct PromptTrial {

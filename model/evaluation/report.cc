@@ -18,6 +18,7 @@ using evaluation_parts::Fixed;
 
 // The default model's targets (model/README.md, "kinema_evaluate").
 constexpr double kRealClipMpjpeTargetMm = 40.0;
+constexpr double kRealClipWindowTargetMm = 100.0;  // global MPJPE over 2 s windows
 constexpr double kOverallSuccessTarget = 0.80;
 constexpr double kFamilySuccessTarget = 0.60;
 constexpr double kStopRateTarget = 0.95;
@@ -54,16 +55,22 @@ int InOrderCount(const EvaluationReport& report) {
 std::string ReconstructionSection(const EvaluationReport& report) {
   std::string md = "## TAE reconstruction (encode -> decode)\n\n";
   md +=
-      "| data | clips | frames | MPJPE (mm) | root-aligned (mm) |\n| --- | ---: | ---: | ---: | "
-      "---: |\n";
+      "| data | clips | frames | MPJPE (mm) | root-aligned (mm) | global, 2 s windows (mm) |\n| "
+      "--- | ---: | ---: | ---: | ---: | ---: |\n";
   for (const MpjpeResult& r : report.reconstruction) {
     md += "| " + r.source + " | " + std::to_string(r.clips) + " | " + std::to_string(r.frames) +
-          " | " + Fixed(r.mpjpe_mm, 1) + " | " + Fixed(r.root_aligned_mm, 1) + " |\n";
+          " | " + Fixed(r.mpjpe_mm, 1) + " | " + Fixed(r.root_aligned_mm, 1) + " | " +
+          (r.windows > 0 ? Fixed(r.window_global_mm, 1) + " (" + std::to_string(r.windows) + ")"
+                         : std::string("-")) +
+          " |\n";
   }
   md +=
       "\nMPJPE over the 22 joints' global positions; root-aligned: after subtracting each "
-      "frame's pelvis. Target on the real clips: <= " +
-      Fixed(kRealClipMpjpeTargetMm, 0) + " mm (the published TAE: 22.9 mm on HumanML3D). " +
+      "frame's pelvis; 2 s windows: the global MPJPE of consecutive 2 s windows of a real clip, "
+      "each encoded and decoded on its own (target <= " +
+      Fixed(kRealClipWindowTargetMm, 0) +
+      " mm). Target on the real clips: <= " + Fixed(kRealClipMpjpeTargetMm, 0) +
+      " mm (the published TAE: 22.9 mm on HumanML3D). " +
       (report.real_clip_from > 0.0
            ? "The TAE was tuned on the first " + Fixed(100.0 * report.real_clip_from, 0) +
                  " % of each real clip (kinema_train decoder); the figures are on the rest, "
@@ -165,7 +172,9 @@ std::string EvaluationReportJson(const EvaluationReport& report) {
                                       {"clips", r.clips},
                                       {"frames", r.frames},
                                       {"mpjpe_mm", r.mpjpe_mm},
-                                      {"root_aligned_mpjpe_mm", r.root_aligned_mm}});
+                                      {"root_aligned_mpjpe_mm", r.root_aligned_mm},
+                                      {"window_2s_global_mpjpe_mm", r.window_global_mm},
+                                      {"windows_2s", r.windows}});
   }
   json["prompt_following"]["overall_success_rate"] = report.overall_success_rate();
   for (const FamilyResult& family : report.families) {

@@ -315,7 +315,10 @@ class TorchMotionStream final : public MotionStream {
   std::optional<StreamStatus> Settled() {
     if (failed_) return StreamStatus::kFailed;
     if (ended_) return StreamStatus::kEnded;
-    if (limited_ || (options_.max_latents > 0 && prompt_latents_ >= options_.max_latents)) {
+    const bool part_over = !queued_.empty() && options_.part_max_latents > 0 &&
+                           prompt_latents_ >= options_.part_max_latents;
+    if (part_over || limited_ ||
+        (options_.max_latents > 0 && prompt_latents_ >= options_.max_latents)) {
       if (!queued_.empty()) {  // the part's time is up: the next part begins
         NextPart();
         return std::nullopt;
@@ -592,10 +595,11 @@ StreamOptions MotionStreamer::DefaultStreamOptions() const {
 std::unique_ptr<MotionStream> MotionStreamer::NewStream(const StreamOptions& options,
                                                         std::unique_ptr<NoiseSource> noise) const {
   if (!(options.temperature >= 0) || !std::isfinite(options.cfg_scale) || options.max_latents < 0 ||
-      options.append_contrast_latents < 0 || options.append_min_latents < 0) {
+      options.append_contrast_latents < 0 || options.append_min_latents < 0 ||
+      options.part_max_latents < 0) {
     throw std::invalid_argument(
         "stream options: need temperature >= 0, a finite cfg_scale, max_latents >= 0, "
-        "append_contrast_latents >= 0 and append_min_latents >= 0");
+        "append_contrast_latents >= 0, append_min_latents >= 0 and part_max_latents >= 0");
   }
   const int train_steps = impl_->config.diffusion.train_steps;
   if (options.sampling_steps < 0 || options.sampling_steps > train_steps) {

@@ -177,6 +177,9 @@ TEST(EvaluationTest, EvaluatesASmallRandomModelIntoACompleteReport) {
   EXPECT_EQ(report.reconstruction[1].source, "clip_000000_272.npy (60 fps, resampled to 30)");
   EXPECT_EQ(report.reconstruction[1].frames, 644 / 4 * 4);  // 1287 frames at 60 fps -> 644
   EXPECT_GT(report.reconstruction[1].mpjpe_mm, 0.0);        // random weights reconstruct nothing
+  EXPECT_EQ(report.reconstruction[1].windows, 644 / 60);    // whole 2 s windows
+  EXPECT_GT(report.reconstruction[1].window_global_mm, 0.0);
+  EXPECT_EQ(report.reconstruction[0].windows, 0);  // only real clips are windowed
   ASSERT_EQ(report.families.size(), 6u);
   int64_t runs = 0;
   for (const FamilyResult& family : report.families) {

@@ -270,6 +270,22 @@ TEST(MotionStreamTest, QueuedPartsPlayInTurnAndOnlyTheLastEnds) {
   for (int i = 0; i < 4; ++i) ASSERT_EQ(stream->Next(&chunk), StreamStatus::kLatent) << i;
   EXPECT_EQ(stream->Next(&chunk), StreamStatus::kLimitReached);
 
+  // A part followed by another runs at most part_max_latents.
+  StreamOptions capped = QuickOptions();
+  capped.part_max_latents = 3;
+  capped.max_latents = 5;
+  stream = FixtureModel().NewStream(capped);
+  stream->StartWithFeature(empty);
+  stream->QueueParts({empty});
+  for (int i = 0; i < 3; ++i) ASSERT_EQ(stream->Next(&chunk), StreamStatus::kLatent) << i;
+  EXPECT_EQ(stream->queued_parts(), 1u);
+  ASSERT_EQ(stream->Next(&chunk), StreamStatus::kLatent);  // the last part's first latent
+  EXPECT_EQ(stream->queued_parts(), 0u);
+  for (int i = 0; i < 4; ++i) ASSERT_EQ(stream->Next(&chunk), StreamStatus::kLatent) << i;
+  EXPECT_EQ(stream->Next(&chunk), StreamStatus::kLimitReached);  // the last runs max_latents
+  capped.part_max_latents = -1;
+  EXPECT_THROW(FixtureModel().NewStream(capped), std::invalid_argument);
+
   // A bad feature is refused and leaves the queue as it was.
   stream->StartWithFeature(empty);
   stream->QueueParts({empty});
