@@ -45,8 +45,10 @@ const std::map<std::string, MotionWord>& MotionWords() {
          "charge", "zoom"},
         {MotionKind::kRun});
     add({"sidestep", "strafe", "slide", "scoot", "sidle"}, {MotionKind::kSidestep});
-    add({"turn", "rotate", "pivot", "swivel", "face", "wheel", "revolve"}, {MotionKind::kTurn});
-    add({"spin", "spun", "twirl", "pirouette", "whirl", "twist"}, {MotionKind::kSpin});
+    add({"turn", "rotate", "rotation", "pivot", "swivel", "face", "wheel", "revolve"},
+        {MotionKind::kTurn});
+    add({"spin", "spun", "twirl", "pirouette", "whirl", "twist", "revolution"},
+        {MotionKind::kSpin});
     add({"curve", "arc", "swerve", "veer"}, {MotionKind::kCurve});
     add({"circle", "loop", "orbit", "encircle", "circumnavigate"}, {MotionKind::kCircle});
     add({"jump", "leap", "leapt", "hop", "bounce", "spring", "sprang", "bound", "vault"},
@@ -252,9 +254,14 @@ std::vector<Item> Classify(const std::vector<PromptToken>& tokens) {
         (w == "followed" && next == "by")) {
       item.type = Item::kSequence;
     } else if (w == "after" || w == "once" || w == "having") {
-      // "after that" keeps the order; "after X, Y" and "Y after X" put X first.
-      item.type =
-          next == "that" || next == "this" || next == "which" ? Item::kSequence : Item::kAfter;
+      // "after that" and "after five metres" keep the order; "after X, Y" and "Y after X" put
+      // X first.
+      const bool quantity = i + 1 < tokens.size() && tokens[i + 1].kind != TokenKind::kWord &&
+                            tokens[i + 1].kind != TokenKind::kBreak;
+      item.type = next == "that" || next == "this" || next == "which" || next == "a" ||
+                          next == "some" || quantity
+                      ? Item::kSequence
+                      : Item::kAfter;
     } else if (w == "before") {
       item.type = Item::kBefore;
     } else if (IsOneOf(w, {"while", "whilst", "meanwhile", "simultaneously", "during", "as", "when",
@@ -265,6 +272,8 @@ std::vector<Item> Classify(const std::vector<PromptToken>& tokens) {
                                 next == "much" || next == "well")
                       ? Item::kOther
                       : Item::kSimultaneous;
+    } else if (w == "u" && IsOneOf(next, {"turn", "turns"})) {
+      item.type = Item::kAround;  // "a u-turn"
     } else if ((w == "counter" || w == "anti") && next == "clockwise") {
       item.type = Item::kHeading;  // "counter clockwise": the next word is part of this one
       item.heading = Heading::kLeft;
@@ -630,6 +639,13 @@ void Resolve(Found* f) {
       if (f->one && a.side == BodySide::kBoth && !f->plural) a.side = BodySide::kRight;
       break;
     case MotionKind::kReach:
+      if (a.style == ArmStyle::kSideways) {  // "stretches the arms out to the sides"
+        a.kind = MotionKind::kRaiseArms;
+        if (a.side == BodySide::kNone) a.side = f->one ? BodySide::kRight : BodySide::kBoth;
+        break;
+      }
+      if (a.side == BodySide::kNone) a.side = BodySide::kRight;
+      break;
     case MotionKind::kWave:
     case MotionKind::kKick:
     case MotionKind::kPunch:
@@ -761,16 +777,16 @@ PromptReading ReadPrompt(const std::string& text) {
   // A clause number per item: clauses end at breaks and at sequence and simultaneity words.
   std::vector<int> clause(items.size(), 0);
   int current = 0;
+  bool boundary = false;  // the item before was a boundary too: ", and then" is one
   for (size_t i = 0; i < items.size(); ++i) {
     const Item::Type t = items[i].type;
-    if (t == Item::kBreak || t == Item::kSequence || t == Item::kSimultaneous ||
-        t == Item::kAfter || t == Item::kBefore || t == Item::kAnd) {
-      ++current;
-    }
+    const bool is_boundary = t == Item::kBreak || t == Item::kSequence ||
+                             t == Item::kSimultaneous || t == Item::kAfter || t == Item::kBefore ||
+                             t == Item::kAnd;
+    if (is_boundary && !boundary) ++current;
+    boundary = is_boundary;
     clause[i] = current;
   }
-  std::set<int> clause_has_motion;
-  for (const Found& f : found) clause_has_motion.insert(clause[f.index]);
   // Modifiers go to the nearest motion of their clause that takes them, else the nearest in a
   // neighbouring clause ("Backwards, he walks.").
   for (size_t i = 0; i < items.size(); ++i) {
@@ -783,8 +799,16 @@ PromptReading ReadPrompt(const std::string& text) {
     double best_score = 1e9;
     for (Found& f : found) {
       if (f.stop || !Accepts(f, item)) continue;
-      // A modifier leaves its clause only when the clause names no motion.
-      if (clause[f.index] != clause[i] && clause_has_motion.count(clause[i]) > 0) continue;
+      // A modifier leaves its clause only when the clause names no motion ("Backwards, he
+      // walks."), or, for an amount, none that takes it ("walk, and after five metres turn").
+      const bool amount =
+          item.type == Item::kDistance || item.type == Item::kCount || item.type == Item::kAngle;
+      if (clause[f.index] != clause[i] &&
+          std::any_of(found.begin(), found.end(), [&](const Found& g) {
+            return clause[g.index] == clause[i] && (!amount || (!g.stop && Accepts(g, item)));
+          })) {
+        continue;
+      }
       const double distance = std::abs(static_cast<double>(f.index) - static_cast<double>(i));
       const int clauses = std::abs(clause[f.index] - clause[i]);
       // A modifier after its verb is the usual order ("walks forward"), before it the rarer.

@@ -312,7 +312,9 @@ std::vector<PromptToken> TokenizePrompt(const std::string& text) {
     }
     const std::string unit_word =
         unit < raw.size() && raw[unit].kind == TokenKind::kWord ? raw[unit].text : "";
-    if (const std::optional<double> metres = LengthUnit(unit_word)) {
+    // "on one foot" is a stance, not a length.
+    const bool stance = unit_word == "foot" && *number == 1;
+    if (const std::optional<double> metres = stance ? std::nullopt : LengthUnit(unit_word)) {
       out.push_back({TokenKind::kDistance, "", *number * *metres, {}});
       source(i, unit + 1);
       i = unit + 1;

@@ -99,6 +99,10 @@ TEST(PromptReaderTest, ReadsEachKindWithOtherWords) {
             "a person punches forward with the left hand twice");
   EXPECT_EQ(Only("applaud"), "a person claps the hands four times");
   EXPECT_EQ(Only("wait"), "a person stands still");
+  EXPECT_EQ(Only("make a u-turn"), "a person turns around");
+  EXPECT_EQ(Only("one complete 360 degree rotation"), "a person spins around one full turn");
+  EXPECT_EQ(Only("spread the arms out wide"), "a person raises both arms to the side");
+  EXPECT_EQ(Only("hop on one foot"), "a person jumps in place");  // a stance, not a length
 }
 
 TEST(PromptReaderTest, ReadsTyposOneEditAway) {
@@ -124,6 +128,12 @@ TEST(PromptReaderTest, ReadsSequencesInTheirOrder) {
             (std::vector<std::string>{"a person jogs forward", "a person squats once"}));
   EXPECT_EQ(Captions("crouch down and stand back up, then run"),
             (std::vector<std::string>{"a person crouches down", "a person runs forward"}));
+  // "after" a quantity is a time, not an order; the quantity is the walk's.
+  const PromptReading after = ReadPrompt("start walking, and after five metres turn right");
+  ASSERT_EQ(after.parts.size(), 2u);
+  EXPECT_EQ(after.parts[0].action.kind, MotionKind::kWalk);
+  EXPECT_EQ(after.parts[0].action.distance_m, 5.0);
+  EXPECT_EQ(after.parts[1].action.kind, MotionKind::kTurn);
   EXPECT_EQ(Captions("a b c walk, jump, turn left, wave, clap").size(),
             static_cast<size_t>(kMaxReadParts));
 }
