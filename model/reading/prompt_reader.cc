@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <ostream>
 #include <set>
 
 #include "model/reading/prompt_tokens.h"
@@ -21,11 +22,20 @@ struct MotionWord {
 
 // Stems of the verbs (and nouns) that name a motion. Built from the common English words for
 // each kind of motion (WordNet's verb groups of walk, run, turn, jump, ... and everyday usage).
-const std::map<std::string, MotionWord>& MotionWords() {
-  static const std::map<std::string, MotionWord> kWords = [] {
-    std::map<std::string, MotionWord> m;
-    const auto add = [&m](std::initializer_list<const char*> words, MotionWord word) {
-      for (const char* w : words) m.emplace(WordStem(w), word);
+struct MotionLexicon {
+  std::map<std::string, MotionWord> stems;               // stem -> the motion it names
+  std::map<MotionKind, std::vector<std::string>> words;  // as listed, for people
+};
+
+const MotionLexicon& Lexicon() {
+  static const MotionLexicon kLexicon = [] {
+    MotionLexicon lexicon;
+    std::map<std::string, MotionWord>& m = lexicon.stems;
+    const auto add = [&](std::initializer_list<const char*> words, MotionWord word) {
+      for (const char* w : words) {
+        m.emplace(WordStem(w), word);
+        lexicon.words[word.kind].push_back(w);
+      }
     };
     add({"walk", "walks", "stride", "march", "tread", "hike", "strut", "promenade", "stomp", "trek",
          "perambulate", "ambulate", "footstep"},
@@ -67,10 +77,12 @@ const std::map<std::string, MotionWord>& MotionWords() {
     add({"stand", "stood", "stay", "wait", "remain", "idle", "rest", "pause", "freeze", "linger",
          "loiter", "hover", "relax"},
         {MotionKind::kIdle});
-    return m;
+    return lexicon;
   }();
-  return kWords;
+  return kLexicon;
 }
+
+const std::map<std::string, MotionWord>& MotionWords() { return Lexicon().stems; }
 
 // Words that are never motions, however close they are spelt to one.
 bool NeverMotion(const std::string& word) {
@@ -1100,6 +1112,31 @@ std::string DescribeAction(const ReadAction& a) {
   if (a.distance_m > 0) out += " " + number(a.distance_m) + " m";
   if (a.steps > 0) out += " " + std::to_string(a.steps) + " steps";
   return out;
+}
+
+void PrintReaderWords(std::ostream& out) {
+  out << "The prompt reader reads these words (any ending, or one letter off) as motions:\n";
+  for (const auto& [kind, words] : Lexicon().words) {
+    std::string line = std::string("  ") + KindName(kind) + ":";
+    for (const std::string& word : words) {
+      if (line.size() + 1 + word.size() > 100) {
+        out << line << "\n";
+        line = "   ";
+      }
+      line += " " + word;
+    }
+    out << line << "\n";
+    if (kind == MotionKind::kWalk) {
+      out << "    (step, pace: a walk, or side steps to a side; go, move, head, advance, ...: a "
+             "walk\n     only with a direction or a distance)\n";
+    }
+  }
+  out << "and directions (forward, ahead, back, backward, left, right, sideways, clockwise,\n"
+         "counter-clockwise, around, up, down, out), hands and sides (right hand, left arm, both\n"
+         "hands, one arm), speeds (slowly, quickly, briskly, ...), amounts in digits or words (3\n"
+         "times, twice, 90 degrees, a quarter turn, half a turn, 2 metres, ten feet, four steps)\n"
+         "and order (then, after, before, commas, sentences: one after the other; while, as, a\n"
+         "gerund, or and: an arm action during a walk or a turn).\n";
 }
 
 std::string DescribePart(const ReadPart& part) {

@@ -18,6 +18,7 @@
 // Pure functions, thread-safe.
 #pragma once
 
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -88,5 +89,8 @@ PromptReading ReadPrompt(const std::string& text);
 // For messages: "walk forward slowly", "turn left 90 deg", "walk forward + wave right hand".
 std::string DescribeAction(const ReadAction& action);
 std::string DescribePart(const ReadPart& part);
+
+// What the reader reads, for people (kinema_generation --vocabulary).
+void PrintReaderWords(std::ostream& out);
 
 }  // namespace kinema::model

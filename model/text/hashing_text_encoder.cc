@@ -284,6 +284,7 @@ void HashingTextEncoder::PrintVocabulary(std::ostream& out) const {
   }
   out << config_.stop_words.size() << " words left out as naming no motion:\n";
   PrintWords(config_.stop_words, out);
+  if (config_.read_prompts) PrintReaderWords(out);
 }
 
 void HashingTextEncoder::AddHashed(const std::string& item, float weight,

@@ -299,6 +299,13 @@ TEST(HashingTextEncoderTest, TheVocabularyIsPrintedForPeople) {
   std::ostringstream none;
   HashingTextEncoder(WithLexicon()).PrintVocabulary(none);
   EXPECT_NE(none.str().find("no vocabulary"), std::string::npos) << none.str();
+  EXPECT_EQ(out.str().find("prompt reader"), std::string::npos);
+  // With the reader, its motion words too.
+  config.read_prompts = true;
+  std::ostringstream read;
+  HashingTextEncoder(config).PrintVocabulary(read);
+  EXPECT_NE(read.str().find("The prompt reader reads these words"), std::string::npos);
+  EXPECT_NE(read.str().find("  spin: spin spun twirl"), std::string::npos) << read.str();
 }
 
 TEST(HashingTextEncoderTest, EndingIsWhatStemRemoves) {
