@@ -239,12 +239,13 @@ PromptWords HashingTextEncoder::Words(const std::string& text) const {
     if (word.empty()) return;
     if (!ascii) {
       unknown(word);
-    } else if (config_.stop_words.count(word) == 0 && read_words.count(word) == 0) {
+    } else if (config_.read_prompts) {
+      // With the reader, what it did not use means nothing to the motion ("tango", "crowd").
+      if (config_.stop_words.count(word) == 0 && read_words.count(word) == 0) unknown(word);
+    } else if (config_.stop_words.count(word) == 0) {
       if (known_stems_.empty() || known_stems_.count(Stem(Substitute(word))) > 0) {
-        // Without the reader a vocabulary word is meaning; with it, the reading decides.
-        if (!config_.read_prompts) words.any_known = true;
-      } else if (!config_.read_prompts || !std::all_of(word.begin(), word.end(), ::isdigit)) {
-        // (The reader reads numbers; the hashing alone has no meaning for digits.)
+        words.any_known = true;
+      } else {
         unknown(word);
       }
     }

@@ -95,8 +95,8 @@ class HashingTextEncoder final : public TextEncoder {
   // A content word is known when its stem, after the lexicon's replacement, is the stem of a
   // vocabulary word; an encoder without a vocabulary cannot tell and knows every word. A word
   // with non-ASCII letters is always unknown (Encode sees only its ASCII letters).
-  // With read_prompts, a prompt the reader reads has known words when it reads a motion; its
-  // unknown words are those neither the reader used nor the vocabulary holds.
+  // With read_prompts, a prompt has known words when the reader reads a motion in it; its
+  // unknown words are the content words the reader did not use.
   PromptWords Words(const std::string& text) const override;
   // With read_prompts: the canonical captions of the read parts ("a person turns to the left
   // ninety degrees", then "a person waves with the right hand"); a prompt the reader reads as no
