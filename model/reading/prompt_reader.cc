@@ -72,7 +72,7 @@ const MotionLexicon& Lexicon() {
     add({"reach", "grab", "grasp", "extend", "stretch", "point", "outstretch"},
         {MotionKind::kReach});
     add({"kick", "punt", "boot"}, {MotionKind::kKick});
-    add({"punch", "jab", "box", "strike", "hit", "uppercut", "sock"}, {MotionKind::kPunch});
+    add({"punch", "jab", "box", "strike", "hit", "uppercut", "sock", "hook"}, {MotionKind::kPunch});
     add({"clap", "applaud", "applause"}, {MotionKind::kClap});
     add({"stand", "stood", "stay", "wait", "remain", "idle", "rest", "pause", "freeze", "linger",
          "loiter", "hover", "relax"},
@@ -326,6 +326,9 @@ std::vector<Item> Classify(const std::vector<PromptToken>& tokens) {
     } else if (IsOneOf(w, {"stop", "stops", "stopped", "stopping", "halt", "halts", "halted",
                            "halting"})) {
       item.type = Item::kStop;
+    } else if (w == "nothing" && word_at(i - 1) == "do") {
+      item.type = Item::kMotion;  // "do nothing"
+      item.motion = {MotionKind::kIdle};
     } else if (IsOneOf(w, {"place", "spot", "still", "stationary", "motionless", "nothing"})) {
       item.type = Item::kInPlace;
     } else if (IsOneOf(w, {"both", "two"}) &&
@@ -335,6 +338,8 @@ std::vector<Item> Classify(const std::vector<PromptToken>& tokens) {
     } else if (IsOneOf(w, {"hands", "arms", "fists"})) {
       item.type = Item::kSide;  // plural: both, unless a side is stated
       item.side = BodySide::kBoth;
+    } else if (IsOneOf(w, {"hand", "arm", "fist"})) {
+      item.type = Item::kOne;  // singular: one, the right unless a side is stated
     } else if (w == "one" || w == "single" || w == "an" || w == "a") {
       item.type = IsOneOf(next, {"hand", "arm", "fist", "leg", "foot"}) ? Item::kOne : Item::kOther;
     } else if (const std::optional<Heading> heading = FindHeading(w)) {
@@ -799,6 +804,15 @@ PromptReading ReadPrompt(const std::string& text) {
     boundary = is_boundary;
     clause[i] = current;
   }
+  std::set<int> clause_verbs;  // clauses with a verb the reader knows is not a motion
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (IsOneOf(items[i].word,
+                {"look", "looks", "looking", "watch",  "watches", "watching", "glance", "glances",
+                 "nod",  "nods",  "smile",   "smiles", "talk",    "talks",    "stare",  "stares",
+                 "gaze", "gazes", "peer",    "peers",  "shake",   "shakes",   "sing",   "sings"})) {
+      clause_verbs.insert(clause[i]);
+    }
+  }
   // Modifiers go to the nearest motion of their clause that takes them, else the nearest in a
   // neighbouring clause ("Backwards, he walks.").
   for (size_t i = 0; i < items.size(); ++i) {
@@ -815,6 +829,8 @@ PromptReading ReadPrompt(const std::string& text) {
       // walks."), or, for an amount, none that takes it ("walk, and after five metres turn").
       const bool amount =
           item.type == Item::kDistance || item.type == Item::kCount || item.type == Item::kAngle;
+      // A clause of a verb that is no motion ("and look around") keeps its modifiers too.
+      if (clause[f.index] != clause[i] && !amount && clause_verbs.count(clause[i]) > 0) continue;
       if (clause[f.index] != clause[i] &&
           std::any_of(found.begin(), found.end(), [&](const Found& g) {
             return clause[g.index] == clause[i] && (!amount || (!g.stop && Accepts(g, item)));
@@ -830,7 +846,7 @@ PromptReading ReadPrompt(const std::string& text) {
         best = &f;
       }
     }
-    if (best != nullptr && best_score < 250.0) {
+    if (best != nullptr && best_score < 150.0) {  // its clause or the next one
       Apply(best, item);
       item.used = true;
     }
@@ -897,6 +913,15 @@ PromptReading ReadPrompt(const std::string& text) {
     joins = std::move(merged_joins);
     after = std::move(merged_after);
     before = std::move(merged_before);
+  }
+  // "squats down low and holds the position": a crouch (as the training captions say it).
+  for (Found& f : found) {
+    if (f.action.kind != MotionKind::kSquat) continue;
+    for (size_t i = f.index; i < items.size() && clause[i] <= clause[f.index] + 1; ++i) {
+      if (IsOneOf(items[i].word, {"low", "hold", "holds", "holding", "stay", "stays"})) {
+        f.action.kind = MotionKind::kCrouch;
+      }
+    }
   }
   for (Found& f : found) Resolve(&f);
 

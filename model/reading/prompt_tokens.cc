@@ -348,6 +348,15 @@ std::vector<PromptToken> TokenizePrompt(const std::string& text) {
         i = of + 2;
         continue;
       }
+      // "do a 180", "a 360": a turn in degrees by itself.
+      if (IsDigits(raw[i].text) &&
+          (*number == 180 || *number == 360 || *number == 540 || *number == 720)) {
+        out.push_back({TokenKind::kAngle, "", *number, {}});
+        source(i, end);
+        out.push_back({TokenKind::kWord, "turn", 0.0, {}});
+        i = end;
+        continue;
+      }
       // "half" and "quarter" alone are words the reader reads in context ("halfway").
       if (first == "half" || first == "quarter") {
         for (size_t k = i; k < end; ++k) out.push_back(raw[k]);

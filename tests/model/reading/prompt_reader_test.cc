@@ -103,6 +103,14 @@ TEST(PromptReaderTest, ReadsEachKindWithOtherWords) {
   EXPECT_EQ(Only("one complete 360 degree rotation"), "a person spins around one full turn");
   EXPECT_EQ(Only("spread the arms out wide"), "a person raises both arms to the side");
   EXPECT_EQ(Only("hop on one foot"), "a person jumps in place");  // a stance, not a length
+  EXPECT_EQ(Only("do a 180"), "a person turns around");
+  EXPECT_EQ(Only("throw a left hook"), "a person punches forward with the left hand");
+  EXPECT_EQ(Only("raise your hand"), "a person raises the right arm above the head");
+  EXPECT_EQ(Only("raise your hands"), "a person raises both arms above the head");
+  EXPECT_EQ(Only("do nothing for a while"), "a person stands still");
+  EXPECT_EQ(Only("squat down low and hold the position"), "a person crouches down");
+  // A clause of another verb keeps its words: no circle from "look around".
+  EXPECT_EQ(Only("walk forward then stop and look around"), "a person walks forward");
 }
 
 TEST(PromptReaderTest, ReadsTyposOneEditAway) {
