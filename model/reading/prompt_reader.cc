@@ -44,7 +44,8 @@ const MotionLexicon& Lexicon() {
          "limp",   "mosey",   "creep",   "sneak",  "shuffle", "toddle", "meander",
          "dawdle", "stagger", "totter",  "waddle", "lumber",  "hobble", "inch"},
         {MotionKind::kWalk, Heading::kNone, Pace::kSlow});
-    add({"hurry", "hasten", "scurry", "scuttle"}, {MotionKind::kWalk, Heading::kNone, Pace::kFast});
+    add({"hurry", "hasten", "scurry", "scuttle", "hustle", "speedwalk"},
+        {MotionKind::kWalk, Heading::kNone, Pace::kFast});
     add({"go", "goes", "went", "head", "proceed", "advance", "travel", "move", "come", "progress",
          "approach", "continue", "journey"},
         {MotionKind::kWalk, Heading::kNone, Pace::kNone, true});
@@ -175,7 +176,7 @@ std::optional<Heading> FindHeading(const std::string& w) {
     return Heading::kForward;
   }
   if (IsOneOf(w, {"backward", "backwards", "back", "backwardly", "behind", "rear", "rearward",
-                  "rearwards", "reverse", "backs", "backed", "backing"})) {
+                  "rearwards", "backs", "backed", "backing"})) {
     return Heading::kBackward;
   }
   if (IsOneOf(w, {"left", "leftward", "leftwards", "lefthand", "counterclockwise", "anticlockwise",
@@ -382,6 +383,17 @@ std::vector<Item> Classify(const std::vector<PromptToken>& tokens) {
       item.motion = {MotionKind::kWalk, Heading::kBackward};
     }
     items.push_back(item);
+  }
+  // "deep knee bends", "bends the knees": squats.
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (!IsOneOf(items[i].word, {"bend", "bends", "bending", "bent"})) continue;
+    for (size_t k = i >= 2 ? i - 2 : 0; k < items.size() && k <= i + 3; ++k) {
+      if (IsOneOf(items[k].word, {"knee", "knees"})) {
+        items[i].type = Item::kMotion;
+        items[i].motion = {MotionKind::kSquat};
+        items[i].gerund = items[i].word == "bending";
+      }
+    }
   }
   // "holds the left arm out", "puts both hands up", "spreads the arms": a raise by another verb.
   for (size_t i = 0; i < items.size(); ++i) {
@@ -976,8 +988,11 @@ PromptReading ReadPrompt(const std::string& text) {
     if (!reading.parts.empty()) {
       ReadPart& previous = reading.parts.back();
       const Join join = joins[m];
+      // A participle clause joined by a comma is at the same time, before or after the main
+      // verb ("walking forward, he waves"; "with her arms raised, she walks").
       const bool together = join == Join::kSimultaneous || join == Join::kAnd ||
-                            (join == Join::kNone && f.gerund) || (k == 1 && leading_while);
+                            (join == Join::kNone && (f.gerund || kept[k - 1]->gerund)) ||
+                            (k == 1 && leading_while);
       // A walk with a turn at the same time is a curve ("walks forward while turning left").
       if (together && !previous.layered && previous.action.kind == MotionKind::kWalk &&
           previous.action.heading != Heading::kBackward && f.action.kind == MotionKind::kTurn &&

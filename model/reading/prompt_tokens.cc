@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <optional>
+#include <set>
 
 namespace kinema::model {
 namespace {
@@ -55,9 +56,9 @@ std::optional<std::string> CountNoun(const std::string& word) {
       word == "rep") {
     return std::string();
   }
-  static const char* kNouns[] = {"step", "pace",  "stride", "jump",   "hop",
-                                 "leap", "squat", "clap",   "kick",   "punch",
-                                 "jab",  "wave",  "bounce", "crouch", "lunge"};
+  static const char* kNouns[] = {"bend", "step",   "pace",   "stride", "jump",  "hop",
+                                 "leap", "squat",  "clap",   "kick",   "punch", "jab",
+                                 "wave", "bounce", "crouch", "lunge"};
   const std::string stem = WordStem(word);
   for (const char* noun : kNouns) {
     if (stem == noun || stem == WordStem(noun)) return std::string(noun);
@@ -300,14 +301,15 @@ std::vector<PromptToken> TokenizePrompt(const std::string& text) {
       i = end;
       continue;
     }
-    // The unit may follow after an adjective ("three small steps", "two full turns").
+    // The unit may follow after adjectives ("three small steps", "two full turns", "a few deep
+    // knee bends").
     size_t unit = end;
-    if (unit < raw.size() && raw[unit].kind == TokenKind::kWord &&
-        (raw[unit].text == "full" || raw[unit].text == "complete" || raw[unit].text == "small" ||
-         raw[unit].text == "big" || raw[unit].text == "quick" || raw[unit].text == "slow" ||
-         raw[unit].text == "short" || raw[unit].text == "long" || raw[unit].text == "more" ||
-         raw[unit].text == "whole" || raw[unit].text == "little" || raw[unit].text == "large" ||
-         raw[unit].text == "high" || raw[unit].text == "tiny" || raw[unit].text == "careful")) {
+    static const std::set<std::string> kAdjectives = {
+        "full",  "complete", "small", "big",  "quick", "slow",    "short", "long",  "more",
+        "whole", "little",   "large", "high", "tiny",  "careful", "deep",  "knee",  "quick",
+        "big",   "giant",    "baby",  "fast", "low",   "good",    "hard",  "strong"};
+    while (unit < raw.size() && unit < end + 2 && raw[unit].kind == TokenKind::kWord &&
+           kAdjectives.count(raw[unit].text) > 0) {
       ++unit;
     }
     const std::string unit_word =
@@ -325,9 +327,13 @@ std::vector<PromptToken> TokenizePrompt(const std::string& text) {
       i = unit + 1;
     } else if (const std::optional<std::string> noun = CountNoun(unit_word)) {
       out.push_back({TokenKind::kCount, *noun, *number, {}});
-      source(i, noun->empty() ? unit + 1 : unit);
-      // The counted action's own word stays: "three jumps" also says "jump".
-      if (!noun->empty()) out.push_back({TokenKind::kWord, unit_word, 0.0, {}});
+      source(i, noun->empty() ? unit + 1 : end);
+      // The counted action's own words stay: "three jumps" also says "jump", "two knee bends"
+      // "knee bends".
+      if (!noun->empty()) {
+        for (size_t k = end; k <= unit; ++k)
+          out.push_back({TokenKind::kWord, raw[k].text, 0.0, {}});
+      }
       i = unit + 1;
     } else {
       // "half a turn", "a quarter of a turn", "half a metre".

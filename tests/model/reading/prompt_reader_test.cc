@@ -104,6 +104,9 @@ TEST(PromptReaderTest, ReadsEachKindWithOtherWords) {
   EXPECT_EQ(Only("spread the arms out wide"), "a person raises both arms to the side");
   EXPECT_EQ(Only("hop on one foot"), "a person jumps in place");  // a stance, not a length
   EXPECT_EQ(Only("do a 180"), "a person turns around");
+  EXPECT_EQ(Only("a few deep knee bends"), "a person squats three times");
+  EXPECT_EQ(Only("hustle on"), "a person walks forward quickly");
+  EXPECT_EQ(Only("reverse a bit"), "a person walks backward slowly");
   EXPECT_EQ(Only("throw a left hook"), "a person punches forward with the left hand");
   EXPECT_EQ(Only("raise your hand"), "a person raises the right arm above the head");
   EXPECT_EQ(Only("raise your hands"), "a person raises both arms above the head");
@@ -157,6 +160,10 @@ TEST(PromptReaderTest, ReadsArmActionsDuringWalksAndTurns) {
   EXPECT_EQ(Only("clap while walking backwards"),
             "a person walks backward slowly while clapping the hands");
   EXPECT_EQ(Only("walk forward as you turn right"), "a person walks in a curve to the right");
+  EXPECT_EQ(Only("walking ahead, she waves her right hand"),
+            "a person walks forward while waving the right hand");
+  EXPECT_EQ(Only("with both arms raised, he marches on"),
+            "a person walks forward while raising both arms");
   // Legs and legs cannot be layered: one after the other.
   EXPECT_EQ(Captions("jump and kick").size(), 2u);
 }
