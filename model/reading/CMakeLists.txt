@@ -1,4 +1,4 @@
 # The prompt reader: typed prompts -> the motions they ask for -> the default model's captions.
 # Plain C++, no dependencies.
 kinema_library(prompt_reader
-  SOURCES prompt_tokens.cc prompt_reader.cc canonical_caption.cc)
+  SOURCES canonical_caption.cc motion_words.cc prompt_reader.cc prompt_tokens.cc)

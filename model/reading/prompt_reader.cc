@@ -7,97 +7,11 @@
 #include <ostream>
 #include <set>
 
+#include "model/reading/motion_words.h"
 #include "model/reading/prompt_tokens.h"
 
 namespace kinema::model {
 namespace {
-
-// A motion word: the kind it names and what it implies.
-struct MotionWord {
-  MotionKind kind;
-  Heading heading = Heading::kNone;
-  Pace pace = Pace::kNone;
-  bool needs_heading = false;  // "goes", "moves": a motion only with a direction or distance
-};
-
-// Stems of the verbs (and nouns) that name a motion. Built from the common English words for
-// each kind of motion (WordNet's verb groups of walk, run, turn, jump, ... and everyday usage).
-struct MotionLexicon {
-  std::map<std::string, MotionWord> stems;               // stem -> the motion it names
-  std::map<MotionKind, std::vector<std::string>> words;  // as listed, for people
-};
-
-const MotionLexicon& Lexicon() {
-  static const MotionLexicon kLexicon = [] {
-    MotionLexicon lexicon;
-    std::map<std::string, MotionWord>& m = lexicon.stems;
-    const auto add = [&](std::initializer_list<const char*> words, MotionWord word) {
-      for (const char* w : words) {
-        m.emplace(WordStem(w), word);
-        lexicon.words[word.kind].push_back(w);
-      }
-    };
-    add({"walk", "walks", "stride", "march", "tread", "hike", "strut", "promenade", "stomp", "trek",
-         "perambulate", "ambulate", "footstep"},
-        {MotionKind::kWalk});
-    add({"stroll", "amble",   "saunter", "wander", "trudge",  "plod",   "tiptoe",
-         "limp",   "mosey",   "creep",   "sneak",  "shuffle", "toddle", "meander",
-         "dawdle", "stagger", "totter",  "waddle", "lumber",  "hobble", "inch"},
-        {MotionKind::kWalk, Heading::kNone, Pace::kSlow});
-    add({"hurry", "hasten", "scurry", "scuttle", "hustle", "speedwalk"},
-        {MotionKind::kWalk, Heading::kNone, Pace::kFast});
-    add({"go", "goes", "went", "head", "proceed", "advance", "travel", "move", "come", "progress",
-         "approach", "continue", "journey"},
-        {MotionKind::kWalk, Heading::kNone, Pace::kNone, true});
-    add({"retreat", "backpedal", "reverse", "recede", "withdraw"},
-        {MotionKind::kWalk, Heading::kBackward});
-    add({"jog", "trot", "lope"}, {MotionKind::kJog});
-    add({"run", "ran", "sprint", "dash", "race", "rush", "bolt", "gallop", "scamper", "flee",
-         "charge", "zoom"},
-        {MotionKind::kRun});
-    add({"sidestep", "strafe", "slide", "scoot", "sidle"}, {MotionKind::kSidestep});
-    add({"turn", "rotate", "rotation", "pivot", "swivel", "face", "wheel", "revolve"},
-        {MotionKind::kTurn});
-    add({"spin", "spun", "twirl", "pirouette", "whirl", "twist", "revolution"},
-        {MotionKind::kSpin});
-    add({"curve", "arc", "swerve", "veer"}, {MotionKind::kCurve});
-    add({"circle", "loop", "orbit", "encircle", "circumnavigate"}, {MotionKind::kCircle});
-    add({"jump", "leap", "leapt", "hop", "bounce", "spring", "sprang", "bound", "vault"},
-        {MotionKind::kJump});
-    add({"squat", "squatting"}, {MotionKind::kSquat});
-    add({"crouch", "duck", "hunker", "stoop", "cower", "kneel", "knelt", "huddle"},
-        {MotionKind::kCrouch});
-    add({"wave", "greet", "wag", "hello", "goodbye", "bye", "farewell"}, {MotionKind::kWave});
-    add({"raise", "lift", "elevate", "hoist", "uplift", "rise", "raised", "lifted"},
-        {MotionKind::kRaiseArms});
-    add({"reach", "grab", "grasp", "extend", "stretch", "point", "outstretch"},
-        {MotionKind::kReach});
-    add({"kick", "punt", "boot"}, {MotionKind::kKick});
-    add({"punch", "jab", "box", "strike", "hit", "uppercut", "sock", "hook"}, {MotionKind::kPunch});
-    add({"clap", "applaud", "applause"}, {MotionKind::kClap});
-    add({"stand", "stood", "stay", "wait", "remain", "idle", "rest", "pause", "freeze", "linger",
-         "loiter", "hover", "relax"},
-        {MotionKind::kIdle});
-    return lexicon;
-  }();
-  return kLexicon;
-}
-
-const std::map<std::string, MotionWord>& MotionWords() { return Lexicon().stems; }
-
-// Words that are never motions, however close they are spelt to one.
-bool NeverMotion(const std::string& word) {
-  static const std::set<std::string> kWords = {
-      "wall",   "talk",  "walkway", "turner", "runner", "jumper", "band",    "hand",   "back",
-      "pace",   "space", "place",   "race",   "base",   "case",   "left",    "right",  "hold",
-      "cold",   "bold",  "rant",    "hunk",   "went",   "want",   "wand",    "stance", "stance",
-      "hands",  "head",  "heads",   "dance",  "dances", "danced", "dancing", "play",   "plays",
-      "played", "lunch", "bunch",   "hunch",  "punchy", "sit",    "sits",    "fit",    "gait",
-      "sway",   "clasp", "grip",    "goal",   "gone",   "lap",    "slap",    "flap",   "mode",
-      "mood",   "rover", "rowing",  "mover",  "ship",   "skip",   "stop",    "step",   "steps",
-      "stops",  "lie",   "lies",    "fall",   "falls",  "roll"};
-  return kWords.count(word) > 0;
-}
 
 enum class Join { kNone, kSequence, kSimultaneous, kAnd };
 
@@ -138,86 +52,6 @@ struct Item {
   std::string word;     // the prompt's word ("" for a number)
   std::vector<std::string> source;  // a number's words ("a", "hundred", "degrees")
 };
-
-bool IsOneOf(const std::string& w, std::initializer_list<const char*> words) {
-  for (const char* x : words) {
-    if (w == x) return true;
-  }
-  return false;
-}
-
-// A motion word within one edit of a lexicon stem (typing slips: "walkin", "crouchs",
-// "backwrds"): only words of 5 letters or more, and only when the word is nothing else.
-std::optional<MotionWord> FindMotion(const std::string& word) {
-  if (NeverMotion(word)) return std::nullopt;
-  const std::string stem = WordStem(word);
-  const auto& words = MotionWords();
-  if (const auto it = words.find(stem); it != words.end()) return it->second;
-  if (const auto it = words.find(word); it != words.end()) return it->second;
-  if (word.size() < 5) return std::nullopt;
-  // "walkin" (a dropped g), "jumpin".
-  if (word.size() > 4 && word.compare(word.size() - 2, 2, "in") == 0) {
-    if (const auto it = words.find(WordStem(word + "g")); it != words.end()) return it->second;
-  }
-  for (const auto& [lexeme, motion] : words) {
-    if (lexeme.size() >= 4 &&
-        std::abs(static_cast<int>(lexeme.size()) - static_cast<int>(stem.size())) <= 1 &&
-        EditDistance(stem, lexeme) <= 1) {
-      return motion;
-    }
-  }
-  return std::nullopt;
-}
-
-// Heading words, misspellings one edit away included for the long ones.
-std::optional<Heading> FindHeading(const std::string& w) {
-  if (IsOneOf(w, {"forward", "forwards", "ahead", "straight", "onward", "onwards", "front",
-                  "frontward", "frontwards", "forth", "toward", "towards"})) {
-    return Heading::kForward;
-  }
-  if (IsOneOf(w, {"backward", "backwards", "back", "backwardly", "behind", "rear", "rearward",
-                  "rearwards", "backs", "backed", "backing"})) {
-    return Heading::kBackward;
-  }
-  if (IsOneOf(w, {"left", "leftward", "leftwards", "lefthand", "counterclockwise", "anticlockwise",
-                  "widdershins", "port"})) {
-    return Heading::kLeft;
-  }
-  if (IsOneOf(w, {"right", "rightward", "rightwards", "righthand", "clockwise", "starboard"})) {
-    return Heading::kRight;
-  }
-  if (w.size() >= 7) {
-    for (const char* f : {"forward", "forwards"}) {
-      if (EditDistance(w, f) <= 1) return Heading::kForward;
-    }
-    for (const char* b : {"backward", "backwards"}) {
-      if (EditDistance(w, b) <= 1) return Heading::kBackward;
-    }
-    if (EditDistance(w, "clockwise") <= 1) return Heading::kRight;
-  }
-  return std::nullopt;
-}
-
-std::optional<Pace> FindPace(const std::string& w) {
-  if (IsOneOf(w, {"slow",        "slowly",      "slower",    "leisurely", "leisure",   "unhurried",
-                  "unhurriedly", "careful",     "carefully", "gentle",    "gently",    "calm",
-                  "calmly",      "lazy",        "lazily",    "relaxed",   "sluggish",  "sluggishly",
-                  "cautious",    "cautiously",  "lethargic", "languid",   "languidly", "snail",
-                  "gradual",     "deliberately"})) {
-    return Pace::kSlow;
-  }
-  if (IsOneOf(w, {"quick",      "quickly",  "fast",    "faster",    "brisk", "briskly",
-                  "rapid",      "rapidly",  "hurried", "hurriedly", "swift", "swiftly",
-                  "speedy",     "speedily", "hastily", "hasty",     "hurry", "energetically",
-                  "vigorously", "speed",    "urgently"})) {
-    return Pace::kFast;
-  }
-  if (IsOneOf(w, {"normal", "normally", "ordinary", "regular", "moderate", "steady", "steadily",
-                  "average", "usual", "comfortable", "natural", "naturally", "medium"})) {
-    return Pace::kNormal;
-  }
-  return std::nullopt;
-}
 
 // The prompt as items, one per token.
 std::vector<Item> Classify(const std::vector<PromptToken>& tokens) {
@@ -755,10 +589,21 @@ bool ReadAction::operator==(const ReadAction& o) const {
          distance_m == o.distance_m && steps == o.steps;
 }
 
-PromptReading ReadPrompt(const std::string& text) {
-  const std::vector<PromptToken> tokens = TokenizePrompt(text);
-  std::vector<Item> items = Classify(tokens);
+namespace {
 
+// What the stages of reading share.
+struct Work {
+  std::vector<Item> items;
+  std::vector<Found> found;         // the motions, in prompt order
+  std::vector<int> clause;          // per item: clauses end at breaks and joining words
+  std::vector<Join> joins;          // per motion: how it joins the one before
+  std::vector<bool> after, before;  // per motion: "Y after X", "X before Y"
+  bool leading_after = false, leading_before = false, leading_while = false;
+};
+
+// Negated and compared motions are not asked for.
+void SkipUnasked(Work& w) {
+  std::vector<Item>& items = w.items;
   // Negated motions ("without stopping", "don't run") and comparisons ("as if hiding", "like a
   // cat") are not asked for: their words are skipped up to the clause's end.
   for (size_t i = 0; i < items.size(); ++i) {
@@ -779,9 +624,13 @@ PromptReading ReadPrompt(const std::string& text) {
       }
     }
   }
+}
 
+// The motion words (and stops), in prompt order.
+void FindMotions(Work& w) {
+  std::vector<Item>& items = w.items;
+  std::vector<Found>& found = w.found;
   // The motions, in prompt order.
-  std::vector<Found> found;
   for (size_t i = 0; i < items.size(); ++i) {
     if (items[i].type == Item::kMotion) {
       Found f;
@@ -803,8 +652,14 @@ PromptReading ReadPrompt(const std::string& text) {
       found.push_back(f);
     }
   }
+}
+
+// Each item's clause number.
+void NumberClauses(Work& w) {
+  std::vector<Item>& items = w.items;
+  std::vector<int>& clause = w.clause;
   // A clause number per item: clauses end at breaks and at sequence and simultaneity words.
-  std::vector<int> clause(items.size(), 0);
+  clause.assign(items.size(), 0);
   int current = 0;
   bool boundary = false;  // the item before was a boundary too: ", and then" is one
   for (size_t i = 0; i < items.size(); ++i) {
@@ -816,6 +671,13 @@ PromptReading ReadPrompt(const std::string& text) {
     boundary = is_boundary;
     clause[i] = current;
   }
+}
+
+// Each direction, side, speed and amount to the motion it belongs to.
+void AttachModifiers(Work& w) {
+  std::vector<Item>& items = w.items;
+  std::vector<Found>& found = w.found;
+  std::vector<int>& clause = w.clause;
   std::set<int> clause_verbs;  // clauses with a verb the reader knows is not a motion
   for (size_t i = 0; i < items.size(); ++i) {
     if (IsOneOf(items[i].word,
@@ -863,10 +725,22 @@ PromptReading ReadPrompt(const std::string& text) {
       item.used = true;
     }
   }
+}
+
+// How each motion joins the one before it: in sequence, at the same time, or by "and".
+void ReadJoins(Work& w) {
+  std::vector<Item>& items = w.items;
+  std::vector<Found>& found = w.found;
+  std::vector<Join>& joins = w.joins;
+  std::vector<bool>& after = w.after;
+  std::vector<bool>& before = w.before;
+  bool& leading_after = w.leading_after;
+  bool& leading_before = w.leading_before;
+  bool& leading_while = w.leading_while;
   // Joins between consecutive motions, read from the items between them.
-  std::vector<Join> joins(found.size(), Join::kNone);
-  std::vector<bool> after(found.size(), false), before(found.size(), false);
-  bool leading_after = false, leading_before = false, leading_while = false;
+  joins.assign(found.size(), Join::kNone);
+  after.assign(found.size(), false);
+  before.assign(found.size(), false);
   for (size_t m = 0; m < found.size(); ++m) {
     const size_t from = m == 0 ? 0 : found[m - 1].index + 1;
     for (size_t i = from; i < found[m].index; ++i) {
@@ -903,6 +777,14 @@ PromptReading ReadPrompt(const std::string& text) {
       }
     }
   }
+}
+
+// Neighbouring words that name one motion become one.
+void MergeRepeats(Work& w) {
+  std::vector<Found>& found = w.found;
+  std::vector<Join>& joins = w.joins;
+  std::vector<bool>& after = w.after;
+  std::vector<bool>& before = w.before;
   // One motion named twice ("turns to face", "ducks down into a crouch", "walks in a circle",
   // "five steps forward, walking") is one motion.
   {
@@ -926,6 +808,17 @@ PromptReading ReadPrompt(const std::string& text) {
     after = std::move(merged_after);
     before = std::move(merged_before);
   }
+}
+
+// The parts, in the order they play, with arm actions layered over walks and turns.
+PromptReading Compose(Work& w) {
+  std::vector<Item>& items = w.items;
+  std::vector<Found>& found = w.found;
+  std::vector<int>& clause = w.clause;
+  std::vector<Join>& joins = w.joins;
+  const std::vector<bool>& after = w.after;
+  const bool leading_after = w.leading_after, leading_before = w.leading_before,
+             leading_while = w.leading_while;
   // "squats down low and holds the position": a crouch (as the training captions say it).
   for (Found& f : found) {
     if (f.action.kind != MotionKind::kSquat) continue;
@@ -1032,56 +925,24 @@ PromptReading ReadPrompt(const std::string& text) {
   return reading;
 }
 
-namespace {
-
-const char* KindName(MotionKind k) {
-  switch (k) {
-    case MotionKind::kIdle:
-      return "stand";
-    case MotionKind::kWalk:
-      return "walk";
-    case MotionKind::kJog:
-      return "jog";
-    case MotionKind::kRun:
-      return "run";
-    case MotionKind::kWalkSideways:
-      return "walk sideways";
-    case MotionKind::kSidestep:
-      return "side-step";
-    case MotionKind::kTurn:
-      return "turn";
-    case MotionKind::kSpin:
-      return "spin";
-    case MotionKind::kCurve:
-      return "curve";
-    case MotionKind::kCircle:
-      return "circle";
-    case MotionKind::kJump:
-      return "jump";
-    case MotionKind::kSquat:
-      return "squat";
-    case MotionKind::kCrouch:
-      return "crouch";
-    case MotionKind::kWave:
-      return "wave";
-    case MotionKind::kRaiseArms:
-      return "raise";
-    case MotionKind::kReach:
-      return "reach";
-    case MotionKind::kKick:
-      return "kick";
-    case MotionKind::kPunch:
-      return "punch";
-    case MotionKind::kClap:
-      return "clap";
-  }
-  return "?";
-}
-
 }  // namespace
 
+PromptReading ReadPrompt(const std::string& text) {
+  Work w;
+  w.items = Classify(TokenizePrompt(text));
+  SkipUnasked(w);
+  FindMotions(w);
+  NumberClauses(w);
+  AttachModifiers(w);
+  ReadJoins(w);
+  MergeRepeats(w);
+  return Compose(w);
+}
+
+namespace {}  // namespace
+
 std::string DescribeAction(const ReadAction& a) {
-  std::string out = KindName(a.kind);
+  std::string out = MotionKindName(a.kind);
   switch (a.heading) {
     case Heading::kForward:
       out += " forward";
@@ -1156,8 +1017,8 @@ std::string DescribeAction(const ReadAction& a) {
 
 void PrintReaderWords(std::ostream& out) {
   out << "The prompt reader reads these words (any ending, or one letter off) as motions:\n";
-  for (const auto& [kind, words] : Lexicon().words) {
-    std::string line = std::string("  ") + KindName(kind) + ":";
+  for (const auto& [kind, words] : MotionWordLists()) {
+    std::string line = std::string("  ") + MotionKindName(kind) + ":";
     for (const std::string& word : words) {
       if (line.size() + 1 + word.size() > 100) {
         out << line << "\n";
