@@ -6,8 +6,8 @@
 // threads. Streams are move-only (held by unique_ptr) and must not outlive their generator.
 //
 // A stream: Start(prompt) begins a motion (the prompt's parts, TextEncoder::Plan, played in
-// order: see QueueParts); each Next() samples the next latent and returns its
-// decoded frames (frames_per_latent of them, de-normalised 272-dim features, 30 fps), until the
+// order: see QueueParts); each Next() samples the next latent and returns its decoded frames
+// (frames_per_latent of them, de-normalised 272-dim features, 30 fps), until the
 // sampled latent comes within end_threshold of the model's end latent (that latent is not
 // emitted). Append(prompt) changes the text while keeping the motion so far as context: the
 // transformer sequence becomes [new text, previous latents..., new latents...]; once it reaches
@@ -109,11 +109,10 @@ class MotionStream {
   // The parts that follow the current one, each a text feature [text_dim]: a prompt the text
   // encoder plans as several parts (TextEncoder::Plan: "walks forward, then turns left"). The
   // current part plays until it reaches the end latent, max_latents or part_max_latents; then
-  // the next begins,
-  // as an Append() of it would, within the same Next(); only the last part's end ends the
-  // motion. Start and Append of a prompt queue its plan's later parts themselves; the *WithFeature
-  // forms clear the queue, so call this after them. Throws like AppendWithFeature for a bad
-  // feature (the queue is then unchanged).
+  // the next begins, as an Append() of it would, within the same Next(); only the last part's
+  // end ends the motion. Start and Append of a prompt queue its plan's later parts themselves;
+  // the *WithFeature forms clear the queue, so call this after them. Throws like
+  // AppendWithFeature for a bad feature (the queue is then unchanged).
   virtual void QueueParts(const std::vector<std::vector<float>>& features) = 0;
   virtual size_t queued_parts() const = 0;  // parts still to play after the current one
 
