@@ -91,4 +91,6 @@ say "evaluation"
   --real-clip-from "$real_train_fraction" --heldout "$root/model/evaluation/heldout/prompts.tsv" \
   >/dev/null
 say "the trained model: $work/model/model.yaml; its evaluation: $work/evaluation/evaluation.md"
-say "to ship it: rm -rf '$root/assets/models/default' && cp -r '$work/model' '$root/assets/models/default'"
+say "to ship it: rm -rf '$root/assets/models/default' && cp -r '$work/model' '$root/assets/models/default'" \
+  "&& cp '$work'/evaluation/*.json '$work'/evaluation/*.md '$root/assets/models/default/'" \
+  "&& python3 '$root/bench/write_results.py'"
