@@ -6,4 +6,4 @@ kinema_library(dataset
           dataset_writer.cc families.cc jump.cc locomotion.cc motion_quality.cc portable_random.cc
           realism_report.cc segments.cc stick_figure.cc upper_body.cc
   PUBLIC_DEPS kinema::motion CLI11::CLI11
-  PRIVATE_DEPS PNG::PNG nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS kinema::prompt_reader PNG::PNG nlohmann_json::nlohmann_json)

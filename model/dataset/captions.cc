@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "model/dataset/curves.h"
+#include "model/reading/canonical_caption.h"
 
 namespace kinema::model {
 namespace {
@@ -25,25 +26,14 @@ std::string SideOf(kinema::model::Side side) {
 // "once", "twice", "three times", ... (train may also say "two times"); with `digits` "once",
 // "2 times", "3 times".
 std::string Times(int n, Rng& rng, bool digits) {
-  static const char* kWords[] = {
-      "zero",     "one",     "two",     "three",     "four",     "five",     "six",
-      "seven",    "eight",   "nine",    "ten",       "eleven",   "twelve",   "thirteen",
-      "fourteen", "fifteen", "sixteen", "seventeen", "eighteen", "nineteen", "twenty"};
   if (n == 1) return "once";
   if (digits) return std::to_string(n) + " times";
   if (n == 2) return rng.Bernoulli(0.7) ? "twice" : "two times";
-  return std::string(kWords[std::clamp(n, 0, 20)]) + " times";
+  return CaptionNumber(n) + " times";
 }
 
 // "three", or "3" with `digits`.
-std::string Number(int n, bool digits) {
-  static const char* kWords[] = {
-      "zero",     "one",     "two",     "three",     "four",     "five",     "six",
-      "seven",    "eight",   "nine",    "ten",       "eleven",   "twelve",   "thirteen",
-      "fourteen", "fifteen", "sixteen", "seventeen", "eighteen", "nineteen", "twenty"};
-  if (digits) return std::to_string(n);
-  return kWords[std::clamp(n, 0, 20)];
-}
+std::string Number(int n, bool digits) { return digits ? std::to_string(n) : CaptionNumber(n); }
 
 // " once" is usually left out for a single action.
 std::string CountSuffix(int n, Rng& rng, bool digits) {
@@ -55,19 +45,7 @@ std::string CountSuffix(int n, Rng& rng, bool digits) {
 std::string AngleWords(double radians, bool digits) {
   const double deg = std::abs(radians) * 180.0 / kPi;
   const int rounded = static_cast<int>(std::lround(deg / 45.0)) * 45;
-  if (digits) return std::to_string(rounded) + " degrees";
-  switch (rounded) {
-    case 45:
-      return "forty-five degrees";
-    case 90:
-      return "ninety degrees";
-    case 135:
-      return "a hundred and thirty-five degrees";
-    case 180:
-      return "a hundred and eighty degrees";
-    default:
-      return std::to_string(rounded) + " degrees";
-  }
+  return digits ? std::to_string(rounded) + " degrees" : CaptionAngle(rounded);
 }
 
 // A spin to the nearest half turn: "half a turn", "one full turn", ...; with `digits` the degrees

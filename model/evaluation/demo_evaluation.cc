@@ -103,14 +103,13 @@ int Count(const std::vector<DemoTrial>& trials, bool (DemoTrial::*test)() const)
       std::count_if(trials.begin(), trials.end(), [&](const DemoTrial& t) { return (t.*test)(); }));
 }
 
+// The median answer time of the trials that answered, or -1 when none did.
 double MedianResponse(const std::vector<DemoTrial>& trials) {
   std::vector<double> times;
   for (const DemoTrial& t : trials) {
     if (t.response_s >= 0) times.push_back(t.response_s);
   }
-  if (times.empty()) return -1.0;
-  std::sort(times.begin(), times.end());
-  return times[times.size() / 2];
+  return times.empty() ? -1.0 : Percentile(std::move(times), 0.5);
 }
 
 }  // namespace

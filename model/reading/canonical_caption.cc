@@ -6,17 +6,11 @@
 namespace kinema::model {
 namespace {
 
-std::string NumberWord(int n) {
-  static const char* kWords[] = {"zero",  "one",   "two",  "three", "four",   "five",  "six",
-                                 "seven", "eight", "nine", "ten",   "eleven", "twelve"};
-  return kWords[std::clamp(n, 0, 12)];
-}
-
 // " twice", " three times"; "" for none or one.
 std::string Times(int n) {
   if (n <= 1) return "";
   if (n == 2) return " twice";
-  return " " + NumberWord(n) + " times";
+  return " " + CaptionNumber(n) + " times";
 }
 
 std::string SideWord(Heading heading) { return heading == Heading::kRight ? "right" : "left"; }
@@ -41,17 +35,7 @@ std::string Adverb(Pace pace) {
 
 // The training grammar's angle words, to the nearest 45 degrees within [45, 180].
 std::string AngleWords(double degrees) {
-  const int rounded = std::clamp(static_cast<int>(std::lround(degrees / 45.0)), 1, 4) * 45;
-  switch (rounded) {
-    case 45:
-      return "forty-five degrees";
-    case 90:
-      return "ninety degrees";
-    case 135:
-      return "a hundred and thirty-five degrees";
-    default:
-      return "a hundred and eighty degrees";
-  }
+  return CaptionAngle(std::clamp(static_cast<int>(std::lround(degrees / 45.0)), 1, 4) * 45);
 }
 
 std::string SpinWords(double degrees) {
@@ -70,7 +54,7 @@ std::string DistanceWords(double metres) {
   const int whole = static_cast<int>(std::floor(std::max(stated, 0.5)));
   const bool half = stated - whole > 0.25;
   if (whole == 0) return "half a metre";
-  const std::string number = whole <= 12 ? NumberWord(whole) : std::to_string(whole);
+  const std::string number = whole <= 12 ? CaptionNumber(whole) : std::to_string(whole);
   return number + (half ? " and a half metres" : whole == 1 ? " metre" : " metres");
 }
 
@@ -78,7 +62,7 @@ std::string DistanceWords(double metres) {
 std::string DistancePhrase(const ReadAction& a) {
   const bool back = a.heading == Heading::kBackward;
   if (a.kind == MotionKind::kWalk && a.steps >= 2 && a.steps <= 12 && a.distance_m == 0) {
-    return "takes " + NumberWord(a.steps) + (back ? " steps backward" : " steps forward");
+    return "takes " + CaptionNumber(a.steps) + (back ? " steps backward" : " steps forward");
   }
   if (a.distance_m < 0.25) return "";
   const std::string d = DistanceWords(a.distance_m);
@@ -110,7 +94,7 @@ std::string Phrase(const ReadAction& a, const CanonicalCaptionOptions& options) 
     case MotionKind::kSidestep: {
       const int n = a.count > 0 ? std::clamp(a.count, 1, 6) : 2;
       return n == 1 ? "takes a step to the " + SideWord(a.heading)
-                    : "takes " + NumberWord(n) + " steps to the " + SideWord(a.heading);
+                    : "takes " + CaptionNumber(n) + " steps to the " + SideWord(a.heading);
     }
     case MotionKind::kTurn: {
       const double degrees = a.angle_degrees > 0 ? a.angle_degrees : 90.0;
@@ -197,6 +181,29 @@ std::string LayerPhrase(const ReadAction& a) {
 }
 
 }  // namespace
+
+std::string CaptionNumber(int n) {
+  static const char* kWords[] = {
+      "zero",     "one",     "two",     "three",     "four",     "five",     "six",
+      "seven",    "eight",   "nine",    "ten",       "eleven",   "twelve",   "thirteen",
+      "fourteen", "fifteen", "sixteen", "seventeen", "eighteen", "nineteen", "twenty"};
+  return kWords[std::clamp(n, 0, 20)];
+}
+
+std::string CaptionAngle(int degrees) {
+  switch (degrees) {
+    case 45:
+      return "forty-five degrees";
+    case 90:
+      return "ninety degrees";
+    case 135:
+      return "a hundred and thirty-five degrees";
+    case 180:
+      return "a hundred and eighty degrees";
+    default:
+      return std::to_string(degrees) + " degrees";
+  }
+}
 
 std::string CanonicalCaption(const ReadPart& part, const CanonicalCaptionOptions& options) {
   std::string caption = "a person " + Phrase(part.action, options);

@@ -21,6 +21,13 @@ struct CanonicalCaptionOptions {
   bool distances = false;
 };
 
+// The training grammar's words for amounts, which the data set's captions (model/dataset/
+// captions.h) write with these too: "zero" ... "twenty" (clamped), and "forty-five degrees",
+// "ninety degrees", "a hundred and thirty-five degrees", "a hundred and eighty degrees" (other
+// angles "N degrees").
+std::string CaptionNumber(int n);
+std::string CaptionAngle(int degrees);
+
 std::string CanonicalCaption(const ReadPart& part, const CanonicalCaptionOptions& options = {});
 
 }  // namespace kinema::model

@@ -315,14 +315,12 @@ class TorchMotionStream final : public MotionStream {
   std::optional<StreamStatus> Settled() {
     if (failed_) return StreamStatus::kFailed;
     if (ended_) return StreamStatus::kEnded;
-    const bool part_over = !queued_.empty() && options_.part_max_latents > 0 &&
-                           prompt_latents_ >= options_.part_max_latents;
-    if (part_over || limited_ ||
-        (options_.max_latents > 0 && prompt_latents_ >= options_.max_latents)) {
-      if (!queued_.empty()) {  // the part's time is up: the next part begins
-        NextPart();
-        return std::nullopt;
-      }
+    const auto over = [&](int limit) { return limit > 0 && prompt_latents_ >= limit; };
+    if (!queued_.empty()) {  // a part followed by another: at its time the next part begins
+      if (over(options_.max_latents) || over(options_.part_max_latents)) NextPart();
+      return std::nullopt;
+    }
+    if (limited_ || over(options_.max_latents)) {
       limited_ = true;
       return StreamStatus::kLimitReached;
     }
