@@ -2,6 +2,8 @@
 # metrics, batch retargeting and the retarget node (node/). Links MuJoCo; never the model.
 kinema_library(retarget
   SOURCES batch.cc dependency_check.cc mapping.cc metrics.cc mujoco_model.cc robot_model.cc
-          ik/box_qp.cc ik/retarget.cc ik/retarget_model.cc ik/stream_retargeter.cc
+          self_collision_pairs.cc
+          ik/box_qp.cc ik/retarget.cc ik/retarget_model.cc ik/self_collision.cc
+          ik/stream_retargeter.cc
           node/retarget_node.cc
   PUBLIC_DEPS kinema::msgs kinema::runtime mujoco::mujoco Eigen3::Eigen)

@@ -199,10 +199,10 @@ void ParsePlacement(const Config& config, const std::string& source, MappingConf
 
 ContactConfig ParseContact(const Config& config, const std::string& source) {
   config.CheckKnownKeys(
-      "contact",
-      {"enabled", "human_floor", "heel_height_on", "heel_height_off", "toe_height_on",
-       "toe_height_off", "speed_on", "speed_off", "ground_height", "plant_weight", "ground_weight",
-       "swing_clearance", "swing_ramp_s", "pivot_after", "foot_separation", "sole_clearance"});
+      "contact", {"enabled", "human_floor", "heel_height_on", "heel_height_off", "toe_height_on",
+                  "toe_height_off", "speed_on", "speed_off", "ground_height", "plant_weight",
+                  "ground_weight", "swing_clearance", "swing_ramp_s", "pivot_after",
+                  "foot_separation", "sole_clearance", "contact_distance"});
   ContactConfig c;
   c.enabled = config.GetBool("contact.enabled", c.enabled);
   c.human_floor = config.GetDouble("contact.human_floor", c.human_floor);
@@ -222,7 +222,8 @@ ContactConfig ParseContact(const Config& config, const std::string& source) {
                    {"swing_ramp_s", &ContactConfig::swing_ramp_s},
                    {"pivot_after", &ContactConfig::pivot_after},
                    {"foot_separation", &ContactConfig::foot_separation},
-                   {"sole_clearance", &ContactConfig::sole_clearance}},
+                   {"sole_clearance", &ContactConfig::sole_clearance},
+                   {"contact_distance", &ContactConfig::contact_distance}},
                   &c);
   CheckOrder(source, "heel_height_on", c.heel_height_on, "heel_height_off", c.heel_height_off);
   CheckOrder(source, "toe_height_on", c.toe_height_on, "toe_height_off", c.toe_height_off);
@@ -236,10 +237,11 @@ ContactConfig ParseContact(const Config& config, const std::string& source) {
 }
 
 SolverConfig ParseSolver(const Config& config, const std::string& source) {
-  config.CheckKnownKeys("solver",
-                        {"iterations", "first_frame_iterations", "tolerance", "damping", "max_step",
-                         "velocity_weight", "acceleration_weight", "root_velocity_weight",
-                         "root_acceleration_weight", "posture_weight", "qp_iterations"});
+  config.CheckKnownKeys(
+      "solver",
+      {"iterations", "first_frame_iterations", "tolerance", "damping", "max_step",
+       "velocity_weight", "acceleration_weight", "root_velocity_weight", "root_acceleration_weight",
+       "posture_weight", "qp_iterations", "max_joint_speed", "max_joint_acceleration"});
   SolverConfig s;
   s.iterations = static_cast<int>(config.GetInt("solver.iterations", s.iterations));
   s.first_frame_iterations =
@@ -256,6 +258,14 @@ SolverConfig ParseSolver(const Config& config, const std::string& source) {
                    {"max_step", &SolverConfig::max_step}},
                   &s);
   if (!(s.max_step > 0.0)) throw ConfigError(source + ": solver.max_step must be > 0");
+  s.max_joint_speed = config.GetDouble("solver.max_joint_speed", s.max_joint_speed);
+  s.max_joint_acceleration =
+      config.GetDouble("solver.max_joint_acceleration", s.max_joint_acceleration);
+  if (!(s.max_joint_speed > 0.0) || !(s.max_joint_acceleration > 0.0)) {
+    throw ConfigError(source +
+                      ": solver.max_joint_speed and max_joint_acceleration must be > 0 "
+                      "(.inf: no limit)");
+  }
   ReadNonNegative(config, source, "solver",
                   {{"velocity_weight", &SolverConfig::velocity_weight},
                    {"acceleration_weight", &SolverConfig::acceleration_weight},
@@ -289,14 +299,50 @@ BalanceConfig ParseBalance(const Config& config, const std::string& source) {
   return b;
 }
 
+SelfCollisionConfig ParseSelfCollision(const Config& config, const std::string& source) {
+  config.CheckKnownKeys("self_collision", {"enabled", "clearance", "activation", "weight",
+                                           "max_rows", "refresh_iterations", "repair_iterations",
+                                           "min_tree_distance", "exclude"});
+  SelfCollisionConfig c;
+  c.enabled = config.GetBool("self_collision.enabled", c.enabled);
+  ReadNonNegative(config, source, "self_collision",
+                  {{"clearance", &SelfCollisionConfig::clearance},
+                   {"activation", &SelfCollisionConfig::activation},
+                   {"weight", &SelfCollisionConfig::weight}},
+                  &c);
+  if (!(c.activation > c.clearance)) {
+    throw ConfigError(source + ": self_collision.activation (" + std::to_string(c.activation) +
+                      ") must be > self_collision.clearance (" + std::to_string(c.clearance) + ")");
+  }
+  c.max_rows = static_cast<int>(config.GetInt("self_collision.max_rows", c.max_rows));
+  c.refresh_iterations =
+      static_cast<int>(config.GetInt("self_collision.refresh_iterations", c.refresh_iterations));
+  c.repair_iterations =
+      static_cast<int>(config.GetInt("self_collision.repair_iterations", c.repair_iterations));
+  c.min_tree_distance =
+      static_cast<int>(config.GetInt("self_collision.min_tree_distance", c.min_tree_distance));
+  if (c.max_rows < 1 || c.max_rows > 256 || c.refresh_iterations < 1 || c.repair_iterations < 0 ||
+      c.repair_iterations > 100 || c.min_tree_distance < 1) {
+    throw ConfigError(source +
+                      ": self_collision.max_rows must be in [1, 256], refresh_iterations >= 1, "
+                      "repair_iterations in [0, 100] and min_tree_distance >= 1");
+  }
+  for (const std::vector<std::string>& pair :
+       config.GetStringListList("self_collision.exclude", 2)) {
+    c.exclude.emplace_back(pair[0], pair[1]);
+  }
+  return c;
+}
+
 }  // namespace
 
 MappingConfig ParseMappingConfig(const Config& config, const std::string& source_name) {
   MappingConfig m;
   m.source = source_name;
-  config.CheckKnownKeys("", {"robot", "targets", "feet", "rest_pose", "initial_pose", "scale",
-                             "human_ankle_height", "bone_correction", "height_offset",
-                             "align_heading", "recenter", "contact", "solver", "balance", "node"});
+  config.CheckKnownKeys(
+      "", {"robot", "targets", "feet", "rest_pose", "initial_pose", "scale", "human_ankle_height",
+           "bone_correction", "height_offset", "align_heading", "recenter", "contact", "solver",
+           "balance", "self_collision", "node"});
   const std::string& source = m.source;
 
   config.CheckKnownKeys("robot", {"mjcf", "root_body"});
@@ -315,6 +361,7 @@ MappingConfig ParseMappingConfig(const Config& config, const std::string& source
   m.contact = ParseContact(config, source);
   m.solver = ParseSolver(config, source);
   m.balance = ParseBalance(config, source);
+  m.self_collision = ParseSelfCollision(config, source);
   return m;
 }
 

@@ -101,6 +101,11 @@ struct ContactConfig {
   // rectangles), kept like foot_separation. A foot pivoting on the spot next to the other swings
   // its toe into it while their origins stay foot_separation apart across the heading.
   double sole_clearance = 0.01;
+  // m: a sole corner this close to the ground touches it (the sim node's
+  // kinematic.foot_contact_distance_m). While no part of the foot is planted, touching corners
+  // are held where they touched until they rise out of it, and a foot that touches when its
+  // human foot plants is planted where it is: take-offs and landings do not slide.
+  double contact_distance = 0.01;
 };
 
 struct SolverConfig {
@@ -115,7 +120,12 @@ struct SolverConfig {
   double root_velocity_weight = 0.0;  // 1/m, 1/rad: the floating base
   double root_acceleration_weight = 0.0;
   double posture_weight = 0.01;  // 1/rad: pull towards the initial pose (redundancy)
-  int qp_iterations = 30;        // projected Newton iterations of the box QP
+  // Joint speed and acceleration limits (rad/s, rad/s²), bounds of the step from the previous
+  // frames like the joint limits: a constraint that moves a light joint (a wrist) out of its way
+  // in one frame would otherwise snap it round.
+  double max_joint_speed = 25.0;
+  double max_joint_acceleration = 900.0;
+  int qp_iterations = 30;  // projected Newton iterations of the box QP
 };
 
 // The balance filter (StreamRetargeter, retarget/ik/stream_retargeter.h). A robot's mass is not
@@ -135,6 +145,28 @@ struct BalanceConfig {
   double gain = 1.0;              // correction applied per metre of centre-of-mass correction
   double contact_height = 0.005;  // m: a sole corner this close to the ground supports
   double max_shift = 0.12;        // m: the largest shift of the body
+};
+
+// Self-collision in the solve: a pair of the robot's collision geoms on bodies that must not touch
+// (retarget/self_collision_pairs.h: min_tree_distance and exclude, as the sim node's kinematic
+// check counts them) closer than `activation` is a row of the solve keeping it at least
+// `clearance` apart, like the ground keeps a sole corner up: a residual row while closer than
+// that, a watched inequality of the step otherwise. The `max_rows` closest pairs get rows. The
+// pairs are found (MuJoCo's narrow phase) on a frame's first iteration and every
+// `refresh_iterations` after; in between each is measured at the witness points it was found
+// with, which move with their bodies.
+struct SelfCollisionConfig {
+  bool enabled = true;
+  double clearance = 0.005;    // m: the least distance kept between two such geoms
+  double activation = 0.03;    // m: pairs closer than this are rows of the solve
+  double weight = 30.0;        // 1/m: weight of a row whose pair is closer than the clearance
+  int max_rows = 16;           // the closest pairs kept
+  int refresh_iterations = 6;  // Gauss–Newton iterations between two detections
+  // At most this many more iterations when, after a frame's, a pair is closer than half the
+  // clearance (one that closed in without being watched), each with the pairs found afresh.
+  int repair_iterations = 3;
+  int min_tree_distance = 2;  // bodies this close in the tree may touch (1 = parent and child)
+  std::vector<std::pair<std::string, std::string>> exclude;  // more body pairs that may touch
 };
 
 // The robot pose the solver starts a stream from (and the posture term pulls towards). The
@@ -174,6 +206,7 @@ struct MappingConfig {
   ContactConfig contact;
   SolverConfig solver;
   BalanceConfig balance;
+  SelfCollisionConfig self_collision;
 };
 
 // Reads a mapping from a parsed config (msgs::Config: a YAML file plus --set overrides). Throws

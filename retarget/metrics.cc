@@ -11,7 +11,6 @@ namespace {
 
 constexpr double kMm = 1000.0;
 constexpr double kDeg = 180.0 / M_PI;
-constexpr double kGroundContact = 0.005;  // m: a corner this close to the ground touches it
 
 bool Pinned(const FootState& foot, int k) {
   return foot.anchored && (k < 2 ? foot.heel_planted : foot.toe_planted);
@@ -22,11 +21,6 @@ void Accumulate(double value, double* sum, int64_t* count, double* max) {
   *sum += value;
   ++*count;
   *max = std::max(*max, value);
-}
-
-std::pair<int, int> BodyPair(const mjModel& m, const mjContact& c) {
-  const int a = m.geom_bodyid[c.geom1], b = m.geom_bodyid[c.geom2];
-  return {std::min(a, b), std::max(a, b)};
 }
 
 // RMS of third differences of each series (samples per second `fps`).
@@ -51,13 +45,11 @@ MetricsRecorder::MetricsRecorder(const RetargetModel& model, double fps)
       collision_(MakeData(model.mj())),
       qpos_(model.initial_qpos()) {
   const mjModel& m = model.mj();
-  Eigen::Map<Eigen::VectorXd>(collision_->qpos, m.nq) = model.initial_qpos();
-  mj_kinematics(&m, collision_.get());
-  mj_collision(&m, collision_.get());
-  for (int i = 0; i < collision_->ncon; ++i) {
-    const std::pair<int, int> pair = BodyPair(m, collision_->contact[i]);
-    if (pair.first > 0) resting_pairs_.insert(pair);
-  }
+  std::vector<int> bodies;
+  for (int b = 1; b < m.nbody; ++b) bodies.push_back(b);
+  const SelfCollisionConfig& rule = model.mapping().self_collision;
+  // The names were checked when the model was made.
+  self_pairs_ = SelfCollisionPairs(m, bodies, {rule.min_tree_distance, rule.exclude});
   reached_.resize(model.targets().size());
   targets_.resize(model.targets().size());
 }
@@ -115,14 +107,18 @@ void MetricsRecorder::AddJointLimitViolations(const msgs::RobotFrame& frame) {
 }
 
 // Per sole corner: depth below the ground, height of planted corners, and (from the second
-// frame) the slide of held plants and of corners on the ground.
+// frame) the slide of held plants; per foot, the sim node's sliding (contact_slide_*).
 void MetricsRecorder::AddFootMetrics(const RetargetData& data) {
-  const double ground = model_.mapping().contact.ground_height;
+  const ContactConfig& contact = model_.mapping().contact;
+  const double ground = contact.ground_height;
+  const double dt = 1.0 / fps_;
   for (int side = 0; side < 2; ++side) {
     const FootState& foot = data.feet[side];
     const FootState& before = previous_feet_[side];
+    int lowest = 0;
     for (int k = 0; k < 4; ++k) {
       const double height = foot.corners[k].z() - ground;
+      if (height < foot.corners[lowest].z() - ground) lowest = k;
       m_.penetration_max_mm = std::max(m_.penetration_max_mm, -height * kMm);
       if (Pinned(foot, k)) {
         Accumulate(std::max(0.0, height) * kMm, &float_sum_, &float_count_, &m_.float_max_mm);
@@ -133,10 +129,16 @@ void MetricsRecorder::AddFootMetrics(const RetargetData& data) {
       if (Pinned(foot, k) && Pinned(before, k)) {
         Accumulate(slide, &slide_sum_, &m_.planted_corner_frames, &m_.foot_slide_max_mm);
       }
-      if (height < kGroundContact && before.corners[k].z() - ground < kGroundContact) {
-        Accumulate(slide, &ground_slide_sum_, &ground_slide_count_, &m_.ground_slide_max_mm);
-      }
     }
+    const bool in_contact = foot.corners[lowest].z() - ground <= contact.contact_distance;
+    const int previous = contact_corner_[side];
+    if (in_contact && previous >= 0 && have_previous_) {
+      const double slid = (foot.corners[previous] - before.corners[previous]).head<2>().norm();
+      contact_slid_m_ += slid;
+      contact_time_s_ += dt;
+      m_.contact_slide_max_mps = std::max(m_.contact_slide_max_mps, slid / dt);
+    }
+    contact_corner_[side] = in_contact ? lowest : -1;
   }
 }
 
@@ -149,8 +151,9 @@ void MetricsRecorder::AddSelfCollisions(const msgs::RobotFrame& frame) {
   int contacts = 0;
   for (int i = 0; i < collision_->ncon; ++i) {
     const mjContact& c = collision_->contact[i];
-    const std::pair<int, int> pair = BodyPair(m, c);
-    if (pair.first == 0 || resting_pairs_.count(pair) || c.dist >= 0) continue;
+    if (c.dist >= 0 || !self_pairs_.Counts(m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])) {
+      continue;
+    }
     ++contacts;
     m_.self_penetration_max_mm = std::max(m_.self_penetration_max_mm, -c.dist * kMm);
   }
@@ -167,7 +170,7 @@ QualityMetrics MetricsRecorder::Result() const {
   r.scaled_error_mean_mm = mean(scaled_sum_, position_count_);
   r.orientation_error_mean_deg = mean(orientation_sum_, orientation_count_);
   r.foot_slide_mean_mm = mean(slide_sum_, m_.planted_corner_frames);
-  r.ground_slide_mean_mm = mean(ground_slide_sum_, ground_slide_count_);
+  r.contact_slide_mean_mps = contact_time_s_ > 0 ? contact_slid_m_ / contact_time_s_ : 0.0;
   r.float_mean_mm = mean(float_sum_, float_count_);
   r.iterations_mean = mean(iteration_sum_, m_.frames);
   r.residual_mean_mm = mean(residual_sum_, m_.frames);
@@ -214,8 +217,8 @@ std::vector<Field> Fields(const QualityMetrics& m) {
       {"planted_corner_frames", m.planted_corner_frames},
       {"foot_slide_mean_mm", m.foot_slide_mean_mm},
       {"foot_slide_max_mm", m.foot_slide_max_mm},
-      {"ground_slide_mean_mm", m.ground_slide_mean_mm},
-      {"ground_slide_max_mm", m.ground_slide_max_mm},
+      {"contact_slide_mean_mps", m.contact_slide_mean_mps},
+      {"contact_slide_max_mps", m.contact_slide_max_mps},
       {"penetration_max_mm", m.penetration_max_mm},
       {"float_mean_mm", m.float_mean_mm},
       {"float_max_mm", m.float_max_mm},

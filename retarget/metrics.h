@@ -10,26 +10,30 @@
 //   foot_slide_*          horizontal motion per frame of sole corners the human has planted
 //                         (heel = SMPL ankle, toe = SMPL foot joint), between two frames in
 //                         which the same plant holds, mm per frame
-//   ground_slide_*        the same for corners within 5 mm of the ground in both frames,
-//                         whatever the human does (independent of the contact detector)
+//   contact_slide_*       the sim node's foot sliding, whatever the human does: a foot is in
+//                         contact while its lowest sole corner is within contact.contact_distance
+//                         of the ground, and between two frames in contact the last frame's
+//                         contact corner moving horizontally slides; mean = distance slid over
+//                         time in contact, max = the fastest frame, m/s
 //   penetration_max_mm    deepest sole corner below the ground, any frame, either foot
 //   float_*               height above the ground of planted corners, mm
 //   jerk_ratio            RMS jerk of the reached body points over RMS jerk of their targets
 //                         (third differences): > 1 means the retargeter adds jitter
 //   joint_jerk_rms        RMS jerk of the joint positions, rad/s³
-//   self_collision_*      contacts between robot bodies that do not touch in the initial pose
-//                         (MuJoCo collision detection on the published pose): frames with one,
-//                         contacts in total, deepest, mm
+//   self_collision_*      penetrating contacts between robot bodies that must not touch
+//                         (retarget/self_collision_pairs.h with the self_collision section's
+//                         rule, as the sim node judges; MuJoCo collision detection on the
+//                         published pose): frames with one, contacts in total, deepest, mm
 #pragma once
 
 #include <cstdint>
-#include <set>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "msgs/robot_description.h"
 #include "retarget/ik/retarget.h"
+#include "retarget/self_collision_pairs.h"
 
 namespace kinema::retarget {
 
@@ -41,7 +45,7 @@ struct QualityMetrics {
   int64_t joint_limit_violations = 0;
   int64_t planted_corner_frames = 0;  // corner-frames in a held plant (the foot_slide sample)
   double foot_slide_mean_mm = 0, foot_slide_max_mm = 0;
-  double ground_slide_mean_mm = 0, ground_slide_max_mm = 0;
+  double contact_slide_mean_mps = 0, contact_slide_max_mps = 0;
   double penetration_max_mm = 0;
   double float_mean_mm = 0, float_max_mm = 0;
   double jerk_ratio = 0;
@@ -55,8 +59,7 @@ struct QualityMetrics {
 
 class MetricsRecorder {
  public:
-  // `fps`: the frame rate of the motion (jerk and speeds). Allocates the collision workspace
-  // and records which body pairs touch in the initial pose.
+  // `fps`: the frame rate of the motion (jerk and speeds). Allocates the collision workspace.
   MetricsRecorder(const RetargetModel& model, double fps);
 
   // After each Retarget: its result, the workspace and the frame it wrote.
@@ -75,11 +78,13 @@ class MetricsRecorder {
   msgs::RobotDescription description_;
   UniqueMjData collision_;
   Eigen::VectorXd qpos_;
-  std::set<std::pair<int, int>> resting_pairs_;  // body pairs in contact in the initial pose
+  SelfCollisionPairs self_pairs_;
   QualityMetrics m_;
-  double position_sum_ = 0, scaled_sum_ = 0, orientation_sum_ = 0, slide_sum_ = 0,
-         ground_slide_sum_ = 0, float_sum_ = 0, iteration_sum_ = 0, residual_sum_ = 0;
-  int64_t position_count_ = 0, orientation_count_ = 0, ground_slide_count_ = 0, float_count_ = 0;
+  double position_sum_ = 0, scaled_sum_ = 0, orientation_sum_ = 0, slide_sum_ = 0, float_sum_ = 0,
+         iteration_sum_ = 0, residual_sum_ = 0;
+  int64_t position_count_ = 0, orientation_count_ = 0, float_count_ = 0;
+  double contact_slid_m_ = 0, contact_time_s_ = 0;
+  std::array<int, 2> contact_corner_ = {-1, -1};  // per foot: last frame's contact corner, -1: none
   // History for slides and jerk.
   bool have_previous_ = false;
   std::array<FootState, 2> previous_feet_;

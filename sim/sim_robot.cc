@@ -107,21 +107,6 @@ SimJoint MakeJoint(const mjModel& m, const std::string& name, const retarget::Ro
   return joint;
 }
 
-// The number of edges between bodies a and b in the kinematic tree; `depth` is each body's
-// depth below the world.
-int TreeDistance(const mjModel& m, const std::vector<int>& depth, int a, int b) {
-  int d = 0;
-  while (a != b) {
-    if (depth[a] >= depth[b]) {
-      a = m.body_parentid[a];
-    } else {
-      b = m.body_parentid[b];
-    }
-    ++d;
-  }
-  return d;
-}
-
 }  // namespace
 
 const char* JointDriveName(JointDrive drive) {
@@ -262,29 +247,14 @@ void SimRobot::FindGround(const std::string& where) {
 // Self-collision pairs: robot bodies at least min_tree_distance apart, not excluded.
 void SimRobot::ResolveSelfCollisionPairs(const std::vector<std::string>& robot_body_names,
                                          const std::string& where) {
-  const mjModel& m = model();
   const KinematicSettings& kinematic = settings_->kinematic;
-  const int nb = m.nbody;
-  std::vector<int> depth(nb, 0);
-  for (int b = 1; b < nb; ++b) depth[b] = depth[m.body_parentid[b]] + 1;
-  self_pair_.assign(static_cast<size_t>(nb) * nb, 0);
-  for (int a : robot_bodies_) {
-    for (int b : robot_bodies_) {
-      if (a != b && TreeDistance(m, depth, a, b) >= kinematic.self_collision_min_tree_distance) {
-        self_pair_[static_cast<size_t>(a) * nb + b] = 1;
-      }
-    }
-  }
-  for (const auto& [first, second] : kinematic.self_collision_exclude) {
-    const int a = mj_name2id(&m, mjOBJ_BODY, first.c_str());
-    const int b = mj_name2id(&m, mjOBJ_BODY, second.c_str());
-    if (a < 0 || b < 0) {
-      throw SimSetupError("kinematic.self_collision_exclude: \"" + (a < 0 ? first : second) +
-                          "\" is not a body of " + where +
-                          " (bodies: " + msgs::Join(robot_body_names) + ")");
-    }
-    self_pair_[static_cast<size_t>(a) * nb + b] = 0;
-    self_pair_[static_cast<size_t>(b) * nb + a] = 0;
+  try {
+    self_pairs_ = retarget::SelfCollisionPairs(
+        model(), robot_bodies_,
+        {kinematic.self_collision_min_tree_distance, kinematic.self_collision_exclude});
+  } catch (const std::invalid_argument& e) {
+    throw SimSetupError("kinematic.self_collision_exclude: " + std::string(e.what()) + " of " +
+                        where + " (bodies: " + msgs::Join(robot_body_names) + ")");
   }
 }
 
@@ -308,8 +278,7 @@ std::vector<std::string> SimRobot::accepted_hashes() const {
 }
 
 bool SimRobot::CountsAsSelfCollision(int body_a, int body_b) const {
-  const size_t nb = body_names_.size();
-  return self_pair_[static_cast<size_t>(body_a) * nb + body_b] != 0;
+  return self_pairs_.Counts(body_a, body_b);
 }
 
 }  // namespace kinema::sim

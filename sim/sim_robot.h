@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "retarget/robot_model.h"
+#include "retarget/self_collision_pairs.h"
 #include "sim/sim_settings.h"
 
 namespace kinema::sim {
@@ -123,7 +124,7 @@ class SimRobot {
   std::vector<int> feet_;
   std::vector<int> foot_index_;
   std::vector<char> is_ground_geom_;
-  std::vector<char> self_pair_;  // [nbody * nbody] 1 = counts as self-collision
+  retarget::SelfCollisionPairs self_pairs_;
   std::vector<std::string> body_names_;
   double total_mass_ = 0.0;
   double gravity_ = 9.81;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <tuple>
 #include <utility>
 
 #include "retarget/ik/rotation.h"
@@ -400,6 +401,14 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
                                 c.heel_height_on, c.heel_height_off);
     foot.toe_planted = planted(foot.toe_planted, foot.toe_height, foot.toe_speed, c.toe_height_on,
                                c.toe_height_off);
+    // Corners still touching the ground (after the last frame) while no part is planted.
+    const bool any_held_before =
+        std::any_of(foot.held.begin(), foot.held.end(), [](bool h) { return h; });
+    for (int k = 0; k < 4; ++k) {
+      foot.held[k] = !first && !(foot.heel_planted || foot.toe_planted) &&
+                     foot.corners[k].z() - c.ground_height < c.contact_distance;
+      foot.held_at[k] = foot.corners[k].head<2>();
+    }
     if (!foot.heel_planted && !foot.toe_planted) {
       foot.anchored = false;
       const double rise =
@@ -428,7 +437,11 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
     const int first_corner = foot.heel_planted ? 0 : 2;
     Eigen::Vector3d mid_world = Eigen::Vector3d::Zero(), mid_rest = Eigen::Vector3d::Zero();
     for (int k = first_corner; k < first_corner + 2; ++k) {
-      mid_world += 0.5 * (origin + rotation * spec.corners_body[k]);
+      // A foot already touching the ground plants where it touches; one in the air where the
+      // human's lands.
+      mid_world +=
+          0.5 * (any_held_before ? foot.corners[k]
+                                 : Eigen::Vector3d(origin + rotation * spec.corners_body[k]));
       mid_rest += 0.5 * spec.corners_rest[k];
     }
     foot.anchor = AnchorPlacing(mid_world.head<2>(), mid_rest, yaw);
@@ -535,9 +548,51 @@ int SoleGapRow(const RetargetModel& model, RetargetData& data,
   return PlaceWatchedRow(c.ground_weight, w, data, row);
 }
 
+// The self-collision rows: each pair of collision geoms that must not touch and was closer than
+// self_collision.activation when last detected keeps at least self_collision.clearance between
+// its witness points along its normal (a residual row while closer, watched otherwise). `detect`:
+// find the pairs anew at this iterate. Returns the rows added.
+int SelfCollisionRows(const RetargetModel& model, RetargetData& data, bool detect, int row) {
+  const mjModel& m = model.mj();
+  const mjData* d = data.mj.get();
+  const SelfCollisionConfig& c = model.mapping().self_collision;
+  if (detect) {
+    data.near_count = model.self_collision().FindNear(
+        m, *d, c.activation, data.contact_scratch.data(), &data.near_contacts);
+  }
+  // Two planted feet are kept apart by moving their anchors (SeparatePlantedFeet): a row between
+  // them would fight the plants.
+  const bool feet_planted = model.has_feet() && data.feet[0].anchored && data.feet[1].anchored;
+  const auto both_feet = [&](const NearContact& near) {
+    const int left = model.feet()[0].body_id, right = model.feet()[1].body_id;
+    return (near.body1 == left && near.body2 == right) ||
+           (near.body1 == right && near.body2 == left);
+  };
+  int rows = 0;
+  for (int i = 0; i < data.near_count; ++i) {
+    const NearContact& near = data.near_contacts[i];
+    if (feet_planted && both_feet(near)) {
+      data.self_rows[i].free = false;  // neither a row nor watched
+      continue;
+    }
+    const Eigen::Vector3d p1 = Eigen::Vector3d(d->xpos + 3 * near.body1) +
+                               ik::FromMj(d->xmat + 9 * near.body1) * near.point1;
+    const Eigen::Vector3d p2 = Eigen::Vector3d(d->xpos + 3 * near.body2) +
+                               ik::FromMj(d->xmat + 9 * near.body2) * near.point2;
+    WatchedRow& w = data.self_rows[i];
+    w.margin = near.normal.dot(p2 - p1) - c.clearance;
+    mj_jac(&m, d, data.point_jacobian.data(), nullptr, p2.data(), near.body2);
+    w.jacobian.noalias() = near.normal.transpose() * data.point_jacobian;
+    mj_jac(&m, d, data.point_jacobian.data(), nullptr, p1.data(), near.body1);
+    w.jacobian.noalias() -= near.normal.transpose() * data.point_jacobian;
+    rows += PlaceWatchedRow(c.weight, w, data, row + rows);
+  }
+  return rows;
+}
+
 // One stacked residual: weighted errors of the targets and sole corners at the current pose,
 // with their Jacobians. Returns the row count.
-int BuildResidual(const RetargetModel& model, RetargetData& data) {
+int BuildResidual(const RetargetModel& model, RetargetData& data, bool detect_self_collision) {
   const mjModel& m = model.mj();
   const mjData* d = data.mj.get();
   int rows = 0;
@@ -558,6 +613,9 @@ int BuildResidual(const RetargetModel& model, RetargetData& data) {
           t.orientation_weight * ik::LogMap(data.target_rotations[i] * rotation.transpose());
       rows += 3;
     }
+  }
+  if (model.mapping().self_collision.enabled) {
+    rows += SelfCollisionRows(model, data, detect_self_collision, rows);
   }
   if (!model.has_feet()) return rows;
   const ContactConfig& c = model.mapping().contact;
@@ -581,6 +639,11 @@ int BuildResidual(const RetargetModel& model, RetargetData& data) {
         continue;
       }
       mj_jac(&m, d, data.point_jacobian.data(), nullptr, corner.data(), spec.body_id);
+      if (foot.held[k]) {  // touching: it may rise, not slide
+        data.jacobian.middleRows(rows, 2) = c.plant_weight * data.point_jacobian.topRows(2);
+        data.residual.segment<2>(rows) = c.plant_weight * (foot.held_at[k] - corner.head<2>());
+        rows += 2;
+      }
       // Height above the corner's floor: the ground, raised by the swing clearance in a swing.
       data.corner_height[index] = corner.z() - c.ground_height - foot.swing_floor;
       data.corner_jacobian.row(index) = data.point_jacobian.row(2);
@@ -604,7 +667,34 @@ struct Temporal {
   bool velocity = false;      // penalise q - q_prev
   bool acceleration = false;  // penalise (q - q_prev) - (q_prev - q_prev2)
   double velocity_scale = 1.0;
+  double dt = 0.0;  // s since the previous frame (with velocity)
 };
+
+// The step's bounds for one joint dof at position q: its limits, the trust region and, from the
+// previous frames, the joint's speed and acceleration limits (solver.max_joint_speed,
+// max_joint_acceleration), which give way to the joint limits if they cannot both hold.
+std::pair<double, double> JointStepBounds(const RetargetModel& model, const RetargetData& data,
+                                          const Temporal& temporal, int dof, double q) {
+  const SolverConfig& s = model.mapping().solver;
+  const double lower = model.dof_lower()[dof] - q, upper = model.dof_upper()[dof] - q;
+  double lo = std::max(-s.max_step, lower), hi = std::min(s.max_step, upper);
+  if (temporal.velocity) {
+    const double q_prev = data.q_prev[model.dof_qpos()[dof]];
+    double from = q_prev - s.max_joint_speed * temporal.dt;
+    double to = q_prev + s.max_joint_speed * temporal.dt;
+    if (temporal.acceleration) {
+      const double coasting = q_prev + data.v_prev[dof];
+      const double reach = s.max_joint_acceleration * temporal.dt * temporal.dt;
+      from = std::max(from, coasting - reach);
+      to = std::min(to, coasting + reach);
+    }
+    if (from - q <= upper && to - q >= lower && from <= to) {
+      lo = std::max(lo, std::min(from - q, 0.0));
+      hi = std::min(hi, std::max(to - q, 0.0));
+    }
+  }
+  return {std::min(lo, hi), hi};
+}
 
 // Per dof: Levenberg–Marquardt damping, the temporal and posture terms on the diagonal of the
 // normal equations, and the step's bounds (the trust region, and the joint limits from the
@@ -633,9 +723,7 @@ void AddDofTerms(const RetargetModel& model, RetargetData& data, const Temporal&
       const double w = s.posture_weight;
       h += w * w;
       g -= w * w * (q - model.initial_qpos()[dof_qpos[i]]);
-      lo = std::max(lo, model.dof_lower()[i] - q);
-      hi = std::min(hi, model.dof_upper()[i] - q);
-      lo = std::min(lo, hi);
+      std::tie(lo, hi) = JointStepBounds(model, data, temporal, i, q);
     }
     data.hessian(i, i) += h;
     data.gradient[i] += g;
@@ -646,8 +734,9 @@ void AddDofTerms(const RetargetModel& model, RetargetData& data, const Temporal&
 
 // The step's problem at the current pose (kinematics done): the Gauss–Newton normal equations
 // of the stacked residual with the per-dof terms, and the step's bounds.
-void BuildStepProblem(const RetargetModel& model, RetargetData& data, const Temporal& temporal) {
-  const int rows = BuildResidual(model, data);
+void BuildStepProblem(const RetargetModel& model, RetargetData& data, const Temporal& temporal,
+                      bool detect_self_collision) {
+  const int rows = BuildResidual(model, data, detect_self_collision);
   const auto j = data.jacobian.topRows(rows);
   data.hessian.noalias() = j.transpose() * j;
   data.gradient.noalias() = j.transpose() * data.residual.head(rows);
@@ -662,7 +751,7 @@ void BuildStepProblem(const RetargetModel& model, RetargetData& data, const Temp
 bool AddRowsTheStepViolates(const RetargetModel& model, RetargetData& data) {
   bool added = false;
   const double w2 = model.mapping().contact.ground_weight * model.mapping().contact.ground_weight;
-  for (int k = 0; k < 8; ++k) {
+  for (int k = 0; k < 8 && model.has_feet(); ++k) {
     if (!data.corner_free[k]) continue;
     const double predicted = data.corner_height[k] + data.corner_jacobian.row(k).dot(data.step);
     if (!(predicted < 0.0)) continue;
@@ -672,12 +761,19 @@ bool AddRowsTheStepViolates(const RetargetModel& model, RetargetData& data) {
     data.corner_free[k] = false;
     added = true;
   }
-  for (WatchedRow* watched : {&data.separation, &data.sole_gap}) {
-    if (!watched->free || watched->margin + watched->jacobian.dot(data.step) >= 0.0) continue;
-    data.hessian.noalias() += w2 * watched->jacobian.transpose() * watched->jacobian;
-    data.gradient.noalias() -= w2 * watched->margin * watched->jacobian.transpose();
-    watched->free = false;
+  const auto add_if_violated = [&](WatchedRow& watched, double weight_squared) {
+    if (!watched.free || watched.margin + watched.jacobian.dot(data.step) >= 0.0) return;
+    data.hessian.noalias() += weight_squared * watched.jacobian.transpose() * watched.jacobian;
+    data.gradient.noalias() -= weight_squared * watched.margin * watched.jacobian.transpose();
+    watched.free = false;
     added = true;
+  };
+  if (model.has_feet()) {
+    for (WatchedRow* watched : {&data.separation, &data.sole_gap}) add_if_violated(*watched, w2);
+  }
+  const double self_weight = model.mapping().self_collision.weight;
+  for (int i = 0; i < data.near_count; ++i) {
+    add_if_violated(data.self_rows[i], self_weight * self_weight);
   }
   return added;
 }
@@ -689,7 +785,7 @@ void SolveStep(const RetargetModel& model, RetargetData& data) {
   data.step.setZero();
   for (int pass = 0; pass <= 8; ++pass) {
     data.qp.Solve(data.hessian, data.gradient, data.lower, data.upper, &data.step);
-    if (!model.has_feet() || !AddRowsTheStepViolates(model, data)) break;
+    if (!AddRowsTheStepViolates(model, data)) break;
   }
 }
 
@@ -702,19 +798,46 @@ void ApplyStep(const RetargetModel& model, RetargetData& data) {
 }
 
 // Gauss–Newton with box-constrained steps; returns the iterations taken.
+// One Gauss–Newton iteration from the pose in data.mj->qpos.
+void Iterate(const RetargetModel& model, RetargetData& data, const Temporal& temporal,
+             bool detect_self_collision) {
+  mj_kinematics(&model.mj(), data.mj.get());
+  mj_comPos(&model.mj(), data.mj.get());
+  BuildStepProblem(model, data, temporal, detect_self_collision);
+  SolveStep(model, data);
+  ApplyStep(model, data);
+}
+
+// Whether a pair that must not touch is closer than half the clearance at the current pose
+// (kinematics done): the pairs are detected anew.
+bool SelfCollisionLeft(const RetargetModel& model, RetargetData& data) {
+  const SelfCollisionConfig& c = model.mapping().self_collision;
+  data.near_count = model.self_collision().FindNear(
+      model.mj(), *data.mj, c.activation, data.contact_scratch.data(), &data.near_contacts);
+  for (int i = 0; i < data.near_count; ++i) {
+    if (data.near_contacts[i].distance < 0.5 * c.clearance) return true;
+  }
+  return false;
+}
+
+// Gauss–Newton with box-constrained steps; returns the iterations taken. Self-collision pairs are
+// detected every self_collision.refresh_iterations; a pair that came close during the iterations
+// without being watched gets up to self_collision.repair_iterations more, detected afresh.
 int Solve(const RetargetModel& model, RetargetData& data, int max_iterations,
           const Temporal& temporal) {
-  const mjModel& m = model.mj();
-  mjData* d = data.mj.get();
+  const SelfCollisionConfig& self_collision = model.mapping().self_collision;
   int iteration = 0;
   while (iteration < max_iterations) {
-    mj_kinematics(&m, d);
-    mj_comPos(&m, d);
-    BuildStepProblem(model, data, temporal);
-    SolveStep(model, data);
-    ApplyStep(model, data);
+    Iterate(model, data, temporal, iteration % self_collision.refresh_iterations == 0);
     ++iteration;
     if (data.step.lpNorm<Eigen::Infinity>() < model.mapping().solver.tolerance) break;
+  }
+  if (!self_collision.enabled) return iteration;
+  for (int repair = 0; repair < self_collision.repair_iterations; ++repair) {
+    mj_kinematics(&model.mj(), data.mj.get());
+    if (!SelfCollisionLeft(model, data)) break;
+    Iterate(model, data, temporal, false);
+    ++iteration;
   }
   return iteration;
 }
@@ -821,6 +944,11 @@ RetargetData::RetargetData(const RetargetModel& model)
   corner_jacobian.setZero(8, nv);
   separation.jacobian.setZero(nv);
   sole_gap.jacobian.setZero(nv);
+  const int self_rows_kept =
+      model.mapping().self_collision.enabled ? model.mapping().self_collision.max_rows : 0;
+  near_contacts.assign(self_rows_kept, NearContact{});
+  self_rows.assign(self_rows_kept, WatchedRow{0.0, Eigen::RowVectorXd::Zero(nv), false});
+  contact_scratch.assign(mjMAXCONPAIR, mjContact{});
   point_jacobian.setZero(3, nv);
   Eigen::Map<Eigen::VectorXd>(mj->qpos, nq) = model.initial_qpos();
   Reset();
@@ -885,6 +1013,7 @@ RetargetResult Retarget(const RetargetModel& model, RetargetData& data,
     }
     temporal.velocity = true;
     temporal.velocity_scale = 1.0 / static_cast<double>(gap);
+    temporal.dt = dt;
     temporal.acceleration = data.frames >= 2 && gap == 1;
     iterations = model.mapping().solver.iterations;
   }

@@ -28,8 +28,12 @@
 //     Jacobians (mj_kinematics, mj_comPos, mj_jac), warm-started from the previous frame, with
 //     temporal terms (velocity and acceleration against the previous frames), a small posture
 //     term and Levenberg–Marquardt damping. Each step is a box-constrained QP (BoxQp): joint
-//     limits and a per-dof trust region are bounds of the step, so every iterate is within the
-//     limits; nothing is clamped afterwards.
+//     limits, a per-dof trust region and the joints' speed and acceleration limits from the
+//     previous frames are bounds of the step, so every iterate is within the limits; nothing is
+//     clamped afterwards. Collision geoms of bodies that must not touch
+//     (retarget/self_collision_pairs.h) are rows of the same kind as the ground's: a pair
+//     closer than self_collision.activation is kept self_collision.clearance apart
+//     (retarget/ik/self_collision.h).
 //
 // Contract: Retarget never throws on frame content and never emits NaN, Inf or a joint outside
 // its limits, whatever the input (bad input is rejected with a reason and leaves the workspace
@@ -72,6 +76,12 @@ struct FootState {
   double heel_speed = 0.0, toe_speed = 0.0;    // human, m/s
   double swing_floor = 0.0;  // m above the ground: the lowest its sole corners may go now
                              // (ContactConfig::swing_clearance, ramped; 0 while planted)
+  // A foot with no part planted: the sole corners that were within contact.contact_distance of
+  // the ground after the last frame, held where they were (world x, y, m) until they rise out of
+  // it, so that a take-off or landing does not slide while the foot still touches.
+  std::array<bool, 4> held{};
+  std::array<Eigen::Vector2d, 4> held_at = {Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(),
+                                            Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
 };
 
 // A one-sided row of the solve, margin >= 0: the margin (m) at the current iterate and its
@@ -163,6 +173,12 @@ class RetargetData {
   // While a foot swings: the feet's separation across their heading beyond
   // contact.foot_separation, and the gap between their soles beyond contact.sole_clearance.
   WatchedRow separation, sole_gap;
+  // Self-collision: the closest geom pairs at the current iterate (self_collision.max_rows of
+  // them; near_count in use), their rows, and the narrow phase's contact buffer.
+  std::vector<NearContact> near_contacts;
+  std::vector<WatchedRow> self_rows;
+  int near_count = 0;
+  std::vector<mjContact> contact_scratch;
   Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> point_jacobian;  // [3, nv]
   BoxQp qp;
 };

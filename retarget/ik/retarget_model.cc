@@ -375,6 +375,18 @@ double TrackedPointHeight(const mjData& d, const TargetSpec& t) {
   return d.xpos[3 * t.body_id + 2] + (r * t.point).z();
 }
 
+// The robot's bodies: the root body and every body below it.
+std::vector<int> RobotBodies(const RobotModel& robot) {
+  const mjModel& m = robot.model();
+  std::vector<int> bodies;
+  for (int b = 1; b < m.nbody; ++b) {
+    int a = b;
+    while (a > 0 && a != robot.root_body_id()) a = m.body_parentid[a];
+    if (a == robot.root_body_id()) bodies.push_back(b);
+  }
+  return bodies;
+}
+
 }  // namespace
 
 RetargetModel RetargetModel::Create(RobotModel robot, MappingConfig mapping) {
@@ -415,9 +427,23 @@ RetargetModel RetargetModel::Create(RobotModel robot, MappingConfig mapping) {
     MeasureFoot(m, *d, map.feet[side], side == 0 ? "feet.left" : "feet.right", ankle_z, &foot,
                 &problems);
   }
+  if (map.self_collision.enabled) {
+    try {
+      rm.self_collision_ = SelfCollisionGeoms(
+          m,
+          SelfCollisionPairs(m, RobotBodies(rm.robot_),
+                             {map.self_collision.min_tree_distance, map.self_collision.exclude}));
+    } catch (const std::invalid_argument& e) {
+      problems.Add("self_collision.exclude: " + std::string(e.what()) + " of robot " +
+                   rm.robot_.name());
+    }
+  }
   problems.ThrowIfAny(map.source);
-  // With feet: four sole corners of three rows each, the feet's separation and their soles' gap.
-  rm.max_rows_ = std::max(TargetRows(rm.targets_) + (with_feet ? 2 * 4 * 3 + 2 : 0), 1);
+  // With feet: four sole corners of three rows each, the feet's separation and their soles' gap;
+  // a row per kept self-collision pair.
+  rm.max_rows_ = std::max(TargetRows(rm.targets_) + (with_feet ? 2 * 4 * 3 + 2 : 0) +
+                              (map.self_collision.enabled ? map.self_collision.max_rows : 0),
+                          1);
 
   // Standing: the initial pose with its lowest sole corner on the ground (unless root_height is
   // given), and its pelvis point above that corner.

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "msgs/smpl_skeleton.h"
+#include "retarget/ik/self_collision.h"
 #include "retarget/mapping.h"
 #include "retarget/mujoco_model.h"
 #include "retarget/robot_model.h"
@@ -86,7 +87,9 @@ class RetargetModel {
   // The pelvis target's point above the lowest sole corner in the initial pose, m (0 if the
   // pelvis is not mapped or there are no feet): what a standing human's pelvis maps to.
   double standing_pelvis_height() const { return standing_pelvis_height_; }
-  // Rows of the stacked residual at most (targets and sole corners).
+  // The collision-geom pairs the solve keeps apart (none when self_collision.enabled is off).
+  const SelfCollisionGeoms& self_collision() const { return self_collision_; }
+  // Rows of the stacked residual at most (targets, sole corners, self-collision).
   int max_rows() const { return max_rows_; }
   // Per SMPL joint ([22]): the tracked point of its target in the rest pose (world, m; zero if
   // not mapped), and the nearest strict ancestor that is mapped (-1 if none).
@@ -108,6 +111,7 @@ class RetargetModel {
   std::vector<int> dof_qpos_;
   double robot_leg_length_ = 0.0, robot_arm_length_ = 0.0, robot_spine_length_ = 0.0;
   double standing_pelvis_height_ = 0.0;
+  SelfCollisionGeoms self_collision_;
   int max_rows_ = 0;
   std::array<Eigen::Vector3d, msgs::kSmplJointCount> rest_points_;
   std::array<int, msgs::kSmplJointCount> mapped_ancestor_{};

@@ -1,7 +1,10 @@
 // Quality on the real clip (a person hopping and jumping, 644 frames at 30 fps) and its mirror,
 // for the project's robot, the Unitree G1 and the untuned T-pose robot, with the bounds the
 // retargeter promises: no joint-limit violation, planted feet that neither slide (<= 5 mm per
-// frame) nor sink (<= 10 mm) nor float, bounded tracking error and no added jitter.
+// frame) nor sink (<= 10 mm) nor float, feet that do not slide while touching the ground, no
+// body inside another, bounded tracking error and no added jitter. The largest position errors
+// are the frames where the human's foot or hand passes where the robot's own body is (a crossing
+// step, a hand at the hip): the robot's limb stays outside.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,15 +17,14 @@ namespace {
 
 struct Bounds {
   double position_mean_mm, position_max_mm, orientation_mean_deg;
-  double self_collision_fraction;  // frames with a self-contact / frames
 };
 
 class ClipQualityTest : public ::testing::TestWithParam<std::tuple<std::string, bool>> {};
 
 Bounds BoundsOf(const std::string& robot) {
-  if (robot == "g1") return {25.0, 100.0, 10.0, 0.25};
-  if (robot == "tpose") return {45.0, 180.0, 10.0, 0.15};
-  return {35.0, 120.0, 15.0, 0.02};
+  if (robot == "g1") return {25.0, 120.0, 10.0};
+  if (robot == "tpose") return {45.0, 240.0, 10.0};
+  return {35.0, 120.0, 15.0};
 }
 
 TEST_P(ClipQualityTest, MeetsTheBounds) {
@@ -42,12 +44,12 @@ TEST_P(ClipQualityTest, MeetsTheBounds) {
   EXPECT_LE(m.foot_slide_mean_mm, 0.5);
   EXPECT_LE(m.penetration_max_mm, 10.0);
   EXPECT_LE(m.float_max_mm, 10.0);
-  EXPECT_LE(m.ground_slide_mean_mm, 2.0);
+  EXPECT_LE(m.contact_slide_mean_mps, 0.05);
   EXPECT_LE(m.position_error_mean_mm, b.position_mean_mm);
   EXPECT_LE(m.position_error_max_mm, b.position_max_mm);
   EXPECT_LE(m.orientation_error_mean_deg, b.orientation_mean_deg);
   EXPECT_LE(m.jerk_ratio, 2.5);
-  EXPECT_LE(m.self_collision_frames, b.self_collision_fraction * m.frames);
+  EXPECT_EQ(m.self_collision_frames, 0);
   for (const msgs::RobotFrame& f : result.frames) {
     for (float q : f.joint_positions) ASSERT_TRUE(std::isfinite(q));
     for (float v : f.joint_velocities) ASSERT_TRUE(std::isfinite(v));

@@ -11,6 +11,9 @@ kinema_test(sim/checks/balance_zmp_test LIBS kinema::sim kinema::dataset LABELS 
 foreach(test IN ITEMS render/video_writer_test render/renderer_test report/report_writer_test)
   kinema_test(sim/${test} LIBS kinema::sim LABELS integration)
 endforeach()
+# The shipped robots retargeted from the real motions, judged.
+kinema_test(sim/retargeted_motion_test LIBS kinema::sim kinema::retarget kinema::motion
+            LABELS integration)
 # kinema_sim as a process over real sockets, fed by kinema_retarget.
 kinema_test(sim/node/sim_node_test LIBS kinema::sim LABELS integration
             BINS kinema_sim kinema_retarget)

@@ -112,6 +112,10 @@ contact:
                          # foot that lands or pivots closer is moved out, a swing held
   sole_clearance: 0.01   # m, least gap between the soles' footprints, kept the same way (a toe
                          # pivoting round next to the other foot meets it)
+  contact_distance: 0.01 # m: a sole corner this close to the ground touches it (the sim's
+                         # foot_contact_distance_m): a foot with nothing planted keeps touching
+                         # corners where they are until they rise, and one that touches when its
+                         # human foot plants is planted there (take-offs and landings do not slide)
 
 solver:
   iterations: 6               # Gauss-Newton iterations per frame (warm-started)
@@ -125,6 +129,25 @@ solver:
   root_acceleration_weight: 0.0
   posture_weight: 0.01        # 1/rad, towards the initial pose (resolves redundancy)
   qp_iterations: 30           # projected-Newton iterations of the box QP
+  max_joint_speed: 25.0       # rad/s, a bound of the step from the previous frame
+  max_joint_acceleration: 900.0  # rad/s², the same (.inf: no bound)
+
+# self_collision: collision-geom pairs of bodies that must not touch (bodies min_tree_distance
+# or more apart in the tree, as the sim's self-collision check counts them) are kept clearance
+# apart inside the solve: rows like the ground's for the max_rows pairs closer than activation,
+# found with MuJoCo's narrow phase on a frame's first iteration, every refresh_iterations after,
+# and, when a pair came close unwatched, in up to repair_iterations more. Two planted feet are
+# kept apart by contact.sole_clearance instead.
+self_collision:
+  enabled: true
+  clearance: 0.005         # m
+  activation: 0.03         # m
+  weight: 30.0             # 1/m, a pair closer than the clearance
+  max_rows: 16
+  refresh_iterations: 6
+  repair_iterations: 3
+  min_tree_distance: 2     # 1 = parent and child
+  exclude: []              # more body pairs that may touch: [[body_a, body_b], ...]
 
 # balance: keeps the zero-moment point the motion needs inside the feet. This robot's legs are
 # 42 % of its mass (a human's: ~32 %), so a generated walk retargeted as it is needs a ZMP well

@@ -41,6 +41,11 @@ feet:
   left:  {body: left_ankle_roll_link}
   right: {body: right_ankle_roll_link}
 
+# A foot in swing keeps its soles 3 cm up (ramped in after lift-off): a scaled human swing skims
+# the floor, and a foot within contact.contact_distance (1 cm) of it counts as touching.
+contact:
+  swing_clearance: 0.03
+
 # The G1's zero pose has the arms hanging down; SMPL's rest pose is a T-pose.
 rest_pose:
   left_shoulder_roll_joint: 90

@@ -57,9 +57,11 @@ void ExpectWithinLimits(const RetargetModel& model, const double* qpos) {
 TEST(IkTest, ReachesTargetsMadeByForwardKinematicsOfAKnownPose) {
   for (const std::string robot : {"kinema", "g1", "tpose"}) {
     SCOPED_TRACE(robot);
-    // Random poses may cross the feet: no foot-separation bound for an exact solve.
-    const RetargetModel model =
-        LoadRobot(robot, {"solver.posture_weight=0", "contact.foot_separation=0"});
+    // Random poses may cross the feet and put one limb inside another: no foot-separation bound
+    // and no self-collision rows for an exact solve.
+    const RetargetModel model = LoadRobot(
+        robot,
+        {"solver.posture_weight=0", "contact.foot_separation=0", "self_collision.enabled=false"});
     RetargetData data(model);
     std::mt19937 rng(3);
     for (int trial = 0; trial < 5; ++trial) {

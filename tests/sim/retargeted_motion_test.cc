@@ -1,0 +1,87 @@
+// Every shipped robot, retargeted from the three real motions (the clip, its mirror, the AMASS
+// sample) with its committed configs, passes every judged check of the sim node; and the
+// retargeter's foot-sliding metric measures what the sim's does (the same contact rule: a foot
+// within 1 cm of the floor).
+#include <gtest/gtest.h>
+
+#include <string>
+#include <tuple>
+
+#include "model/motion/motion_input.h"
+#include "retarget/batch.h"
+#include "retarget/ik/retarget.h"
+#include "sim/report/report.h"
+#include "tests/sim/g1_motions.h"
+
+namespace kinema::sim {
+namespace {
+
+struct ShippedRobot {
+  std::string name;
+  std::string config_dir;  // under the source tree: retarget.yaml and sim.yaml
+  std::string mjcf, scene;
+};
+
+ShippedRobot Robot(const std::string& name) {
+  const std::string source = KINEMA_SOURCE_DIR;
+  if (name == "unitree_g1") {
+    return {name, source + "/assets/robots/unitree_g1", testing::G1Mjcf(), testing::G1Scene()};
+  }
+  const std::string dir = source + "/assets/robots/kinema_humanoid";
+  return {name, dir, dir + "/kinema_humanoid.xml", dir + "/scene.xml"};
+}
+
+std::vector<msgs::SmplFrame> Motion(const std::string& name) {
+  const std::string data = std::string(KINEMA_SHARED_DIR) + "/data/";
+  model::MotionInputOptions options;
+  options.mirror = name == "clip_mirrored";
+  return model::LoadMotion(
+             data + (name == "amass" ? "amass_sample_smplh.npz" : "clip_000000_272.npy"), options)
+      .frames;
+}
+
+class RetargetedMotionTest : public ::testing::TestWithParam<std::tuple<std::string, std::string>> {
+};
+
+TEST_P(RetargetedMotionTest, PassesEveryJudgedCheck) {
+  const auto [robot_name, motion] = GetParam();
+  const ShippedRobot robot = Robot(robot_name);
+  const retarget::RetargetModel model = retarget::RetargetModel::Create(
+      testing::CachedRobotModel(robot.mjcf),
+      retarget::LoadMappingConfig(robot.config_dir + "/retarget.yaml"));
+  const retarget::BatchResult retargeted =
+      retarget::RetargetMotion(model, Motion(motion), 30.0, true);
+  ASSERT_EQ(retargeted.rejected, 0);
+
+  SimSettings settings =
+      LoadSimSettings(msgs::Config::Load(robot.config_dir + "/sim.yaml", {"render.enabled=false"}));
+  settings.robot.mjcf = robot.mjcf;
+  settings.robot.scene = robot.scene;
+  const SimRobot sim = SimRobot::Make(testing::CachedRobotModel(robot.mjcf),
+                                      testing::CachedRobotModel(robot.scene), settings);
+  Validation validation(sim, "test", Validation::Mode::kDeferred);
+  for (const msgs::RobotFrame& frame : retargeted.frames) {
+    ASSERT_FALSE(validation.Add(frame).has_value());
+  }
+  validation.Run(2);
+  const Verdict verdict = Judge(validation.Result(), settings.checks);
+  for (const CheckResult& check : verdict.checks) {
+    EXPECT_TRUE(check.passed || check.advisory)
+        << check.name << ": " << check.metric << " = " << check.value << " (threshold "
+        << check.threshold << ")";
+  }
+  // The two sliding measures agree (corners against contact geoms: within a centimetre a
+  // second of each other).
+  EXPECT_NEAR(retargeted.metrics.contact_slide_mean_mps, verdict.metrics.at("foot_slide_mean_mps"),
+              0.01);
+}
+
+INSTANTIATE_TEST_SUITE_P(ShippedRobots, RetargetedMotionTest,
+                         ::testing::Combine(::testing::Values("kinema_humanoid", "unitree_g1"),
+                                            ::testing::Values("clip", "clip_mirrored", "amass")),
+                         [](const ::testing::TestParamInfo<RetargetedMotionTest::ParamType>& info) {
+                           return std::get<0>(info.param) + "_" + std::get<1>(info.param);
+                         });
+
+}  // namespace
+}  // namespace kinema::sim
