@@ -25,6 +25,9 @@ endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)            # libeigen3-dev
 find_package(mujoco 2.2.2 REQUIRED)                    # libmujoco-dev (+ libqhull-dev)
+# MJCF read and written as XML by kinema_robot import (retarget/robot_import/); target
+# tinyxml2::tinyxml2.
+find_package(tinyxml2 9.0 REQUIRED)                    # libtinyxml2-dev
 find_package(PkgConfig REQUIRED)
 # libzip-dev: through pkg-config, because Debian 12's libzip CMake config fails unless the
 # unrelated zipcmp, zipmerge and ziptool programs are installed too.

@@ -13,6 +13,8 @@
 variables:
   run_dir: /tmp/kinema            # the ipc sockets live here
   assets: ${launch_dir}/../assets
+  # The robot: a folder with retarget.yaml and sim.yaml, which name its model files
+  # (assets/robots/: kinema_humanoid, unitree_g1, unitree_h1; retarget/README.md, "Your own robot").
   robot: ${assets}/robots/kinema_humanoid
   # The project's trained default model. Another one: --set model=DIR/model.yaml, e.g. a small
   # random-weight one written by `kinema_generation --write-random-model DIR` (it moves, but not
@@ -55,8 +57,7 @@ nodes:
 
   sim:
     executable: kinema_sim
-    args: [--config, "${robot}/sim.yaml", --robot, "${robot}/kinema_humanoid.xml",
-           --scene, "${robot}/scene.xml", --log-level, "${log_level}",
+    args: [--config, "${robot}/sim.yaml", --log-level, "${log_level}",
            --set, "network.retarget_endpoint=ipc://${run_dir}/retarget.pub",
            --set, "network.pub_endpoint=ipc://${run_dir}/sim.pub",
            --set, "output_dir=${report_dir}", --set, "render.enabled=${render}",

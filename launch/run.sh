@@ -11,6 +11,8 @@
 #   --out DIR            where everything goes (default ./out)
 #   --max-duration S     seconds of motion per prompt (default 5)
 #   --model FILE         the model config (default: the shipped assets/models/default/model.yaml)
+#   --robot NAME|DIR     the robot: a shipped one (kinema_humanoid, unitree_g1, unitree_h1; the
+#                        default kinema_humanoid) or a folder with retarget.yaml and sim.yaml
 #   --preset NAME        an offered sampling preset for the model (docs/fast_sampling/)
 #   --stream ID          the stream id (default demo; 1 to 64 letters, digits, _ - .)
 #   --seed N             sampling seed (default 1)
@@ -33,6 +35,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="out"
 duration=5
 model=""
+robot=""
 preset=""
 stream="demo"
 seed=1
@@ -42,7 +45,7 @@ build_dir="$root/build"
 setup=1
 prompts=()
 
-usage() { sed -n '2,27p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; }
 bad() { printf 'run.sh: %s (see --help)\n' "$*" >&2; exit 2; }
 die() { printf 'run.sh: error: %s\n' "$*" >&2; exit 1; }
 say() { printf '[run] %s\n' "$*"; }
@@ -53,6 +56,7 @@ while [ $# -gt 0 ]; do
     --out) value "$@"; out="$2"; shift ;;
     --max-duration) value "$@"; duration="$2"; shift ;;
     --model) value "$@"; model="$2"; shift ;;
+    --robot) value "$@"; robot="$2"; shift ;;
     --preset) value "$@"; preset="$2"; shift ;;
     --stream) value "$@"; stream="$2"; shift ;;
     --seed) value "$@"; seed="$2"; shift ;;
@@ -83,6 +87,17 @@ for p in "${prompts[@]}"; do [ -n "$p" ] || bad "an empty prompt"; done
 if [ -n "$model" ]; then
   [ -f "$model" ] || bad "--model: no such file: $model"
   model="$(cd "$(dirname "$model")" && pwd)/$(basename "$model")"
+fi
+
+if [ -n "$robot" ]; then
+  if [[ "$robot" != */* ]] && [ -d "$root/assets/robots/$robot" ]; then
+    robot="$root/assets/robots/$robot"
+  fi
+  [ -d "$robot" ] || bad "--robot: '$robot' is neither a shipped robot ($(ls "$root/assets/robots" | paste -sd ' ')) nor a folder"
+  for f in retarget.yaml sim.yaml; do
+    [ -f "$robot/$f" ] || bad "--robot: $robot has no $f (kinema_robot suggest drafts both)"
+  done
+  robot="$(cd "$robot" && pwd)"
 fi
 
 if [ "$setup" -eq 1 ]; then
@@ -132,6 +147,7 @@ alive() { kill -0 "$launch_pid" 2>/dev/null || { log_tail; die "kinema_launch en
 
 sets=(--set "run_dir=$run_dir" --set render=true --set "report_dir=$out/report")
 [ -z "$model" ] || sets+=(--set "model=$model")
+[ -z "$robot" ] || sets+=(--set "robot=$robot")
 [ -z "$preset" ] || sets+=(--set "preset=$preset")
 say "starting the pipeline: sockets in $run_dir, log in $out/launch.log"
 # Both in their own session: Ctrl-C at the terminal reaches this script and kinema_prompt only

@@ -37,7 +37,7 @@ packages=(
   libeigen3-dev
   libzmq3-dev cppzmq-dev
   libmsgpack-cxx-dev libboost-dev
-  libmujoco-dev libqhull-dev
+  libmujoco-dev libqhull-dev libtinyxml2-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   # packaged helpers: config, command line, logging, JSON, zip (.npz/.pth), images
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev libzip-dev libpng-dev zlib1g-dev

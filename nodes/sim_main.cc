@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     sim::SimSettings settings = sim::LoadSimSettings(config);
+    sim::ResolveRobotFiles(common.config_path, common.overrides, &settings.robot);
     if (!robot_mjcf.empty()) settings.robot.mjcf = robot_mjcf;
     if (!scene_mjcf.empty()) settings.robot.scene = scene_mjcf;
     if (threads > 0) settings.threads = threads;

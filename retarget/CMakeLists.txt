@@ -7,3 +7,5 @@ kinema_library(retarget
           ik/stream_retargeter.cc
           node/retarget_node.cc
   PUBLIC_DEPS kinema::msgs kinema::runtime mujoco::mujoco Eigen3::Eigen)
+# MuJoCo 3.x models converted for MuJoCo 2.2.2 (kinema_robot import): a library of its own.
+add_subdirectory(robot_import)

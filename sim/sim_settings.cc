@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 
 #include "msgs/strings.h"
 #include "msgs/topics.h"
@@ -275,6 +276,22 @@ SimSettings LoadSimSettings(const Config& config) {
   s.output_dir = config.GetString("output_dir", s.output_dir);
   s.threads = IntIn(config, "threads", s.threads, 1, 16);
   return s;
+}
+
+void ResolveRobotFiles(const std::string& config_path, const std::vector<std::string>& overrides,
+                       RobotSettings* robot) {
+  if (config_path.empty()) return;
+  const std::filesystem::path folder = std::filesystem::path(config_path).parent_path();
+  const auto resolve = [&](const std::string& key, std::string* file) {
+    for (const std::string& o : overrides) {
+      if (o.rfind(key + "=", 0) == 0) return;
+    }
+    if (!file->empty() && std::filesystem::path(*file).is_relative()) {
+      *file = (folder / *file).lexically_normal().string();
+    }
+  };
+  resolve("robot.mjcf", &robot->mjcf);
+  resolve("robot.scene", &robot->scene);
 }
 
 }  // namespace kinema::sim

@@ -168,6 +168,12 @@ struct SimSettings {
 // of range (e.g. a negative distance, fps <= 0, an unknown video format).
 SimSettings LoadSimSettings(const msgs::Config& config);
 
+// Makes a relative robot.mjcf or robot.scene read from the config file at `config_path`
+// relative to that file's folder, as the retargeting config's robot.mjcf (a value given with
+// --set, one of `overrides`, stays relative to the working directory like any command-line path).
+void ResolveRobotFiles(const std::string& config_path, const std::vector<std::string>& overrides,
+                       RobotSettings* robot);
+
 // The name of every check the verdict can make (report.h), in report order.
 std::vector<std::string> CheckNames();
 

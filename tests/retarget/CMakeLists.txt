@@ -12,3 +12,13 @@ foreach(test IN ITEMS ik/foot_turn_and_swing_test ik/feet_apart_test ik/stream_r
 endforeach()
 kinema_test(retarget/node/node_test LIBS kinema::retarget kinema::motion LABELS integration
             BINS kinema_retarget)
+# kinema_robot import (retarget/robot_import/): hand-built MuJoCo 3.x models and bad input, then
+# the shared Menagerie G1 and H1, and the program end to end.
+foreach(test IN ITEMS robot_import/conversions_test robot_import/bad_input_test)
+  kinema_test(retarget/${test} LIBS kinema::robot_import LABELS unit)
+endforeach()
+foreach(test IN ITEMS robot_import/import_g1_test robot_import/import_h1_test)
+  kinema_test(retarget/${test} LIBS kinema::robot_import LABELS integration)
+endforeach()
+kinema_test(retarget/robot_import/program_test LIBS kinema::robot_import LABELS integration
+            BINS kinema_robot)

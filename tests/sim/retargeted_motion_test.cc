@@ -16,19 +16,9 @@
 namespace kinema::sim {
 namespace {
 
-struct ShippedRobot {
-  std::string name;
-  std::string config_dir;  // under the source tree: retarget.yaml and sim.yaml
-  std::string mjcf, scene;
-};
-
-ShippedRobot Robot(const std::string& name) {
-  const std::string source = KINEMA_SOURCE_DIR;
-  if (name == "unitree_g1") {
-    return {name, source + "/assets/robots/unitree_g1", testing::G1Mjcf(), testing::G1Scene()};
-  }
-  const std::string dir = source + "/assets/robots/kinema_humanoid";
-  return {name, dir, dir + "/kinema_humanoid.xml", dir + "/scene.xml"};
+// A shipped robot's folder: retarget.yaml and sim.yaml, which name its model files.
+std::string RobotDir(const std::string& name) {
+  return std::string(KINEMA_SOURCE_DIR) + "/assets/robots/" + name;
 }
 
 std::vector<msgs::SmplFrame> Motion(const std::string& name) {
@@ -45,20 +35,20 @@ class RetargetedMotionTest : public ::testing::TestWithParam<std::tuple<std::str
 
 TEST_P(RetargetedMotionTest, PassesEveryJudgedCheck) {
   const auto [robot_name, motion] = GetParam();
-  const ShippedRobot robot = Robot(robot_name);
-  const retarget::RetargetModel model = retarget::RetargetModel::Create(
-      testing::CachedRobotModel(robot.mjcf),
-      retarget::LoadMappingConfig(robot.config_dir + "/retarget.yaml"));
+  const std::string dir = RobotDir(robot_name);
+  const retarget::MappingConfig mapping = retarget::LoadMappingConfig(dir + "/retarget.yaml");
+  const retarget::RetargetModel model =
+      retarget::RetargetModel::Create(testing::CachedRobotModel(mapping.robot_mjcf), mapping);
   const retarget::BatchResult retargeted =
       retarget::RetargetMotion(model, Motion(motion), 30.0, true);
   ASSERT_EQ(retargeted.rejected, 0);
 
-  SimSettings settings =
-      LoadSimSettings(msgs::Config::Load(robot.config_dir + "/sim.yaml", {"render.enabled=false"}));
-  settings.robot.mjcf = robot.mjcf;
-  settings.robot.scene = robot.scene;
-  const SimRobot sim = SimRobot::Make(testing::CachedRobotModel(robot.mjcf),
-                                      testing::CachedRobotModel(robot.scene), settings);
+  const std::vector<std::string> overrides = {"render.enabled=false"};
+  SimSettings settings = LoadSimSettings(msgs::Config::Load(dir + "/sim.yaml", overrides));
+  ResolveRobotFiles(dir + "/sim.yaml", overrides, &settings.robot);
+  ASSERT_EQ(settings.robot.mjcf, mapping.robot_mjcf);  // the frames are for the sim's robot
+  const SimRobot sim = SimRobot::Make(testing::CachedRobotModel(settings.robot.mjcf),
+                                      testing::CachedRobotModel(settings.robot.scene), settings);
   Validation validation(sim, "test", Validation::Mode::kDeferred);
   for (const msgs::RobotFrame& frame : retargeted.frames) {
     ASSERT_FALSE(validation.Add(frame).has_value());

@@ -67,14 +67,22 @@ TEST(SimSettingsTest, AnAdvisoryCheckMustExistAndTheDynamicsWindowMustBeCentred)
   EXPECT_THROW(FromYaml("dynamics: {smoothing_frame: 5}"), msgs::ConfigError);
 }
 
-TEST(SimSettingsTest, TheCommittedG1ConfigLoadsAndNamesNoRobotFile) {
-  const SimSettings s = LoadSimSettings(msgs::Config::Load(testing::G1Config(), {}));
+TEST(SimSettingsTest, TheCommittedG1ConfigNamesTheShippedFilesBesideIt) {
+  SimSettings s = LoadSimSettings(msgs::Config::Load(testing::G1Config(), {}));
   EXPECT_EQ(s.robot.feet,
             (std::vector<std::string>{"left_ankle_roll_link", "right_ankle_roll_link"}));
-  // The product must not depend on ../shared: the robot files come from the command line.
-  EXPECT_TRUE(s.robot.mjcf.empty());
-  EXPECT_TRUE(s.robot.scene.empty());
   EXPECT_EQ(s.physics.fall_min_root_height_m, 0.45);
+  // Relative to the config file; the product never needs ../shared.
+  ResolveRobotFiles(testing::G1Config(), {}, &s.robot);
+  const std::string dir = std::string(KINEMA_SOURCE_DIR) + "/assets/robots/unitree_g1/";
+  EXPECT_EQ(s.robot.mjcf, dir + "g1.xml");
+  EXPECT_EQ(s.robot.scene, dir + "scene.xml");
+  // A file given with --set stays as given (relative to the working directory).
+  SimSettings given =
+      LoadSimSettings(msgs::Config::Load(testing::G1Config(), {"robot.mjcf=x.xml"}));
+  ResolveRobotFiles(testing::G1Config(), {"robot.mjcf=x.xml"}, &given.robot);
+  EXPECT_EQ(given.robot.mjcf, "x.xml");
+  EXPECT_EQ(given.robot.scene, dir + "scene.xml");
 }
 
 TEST(SimSettingsTest, ReadsMapsPairsAndInfinity) {

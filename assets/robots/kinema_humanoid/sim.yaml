@@ -1,19 +1,12 @@
 # Sim node configuration for kinema_humanoid, the project's 21-DoF humanoid (1.3 m). The keys
 # are those of assets/robots/unitree_g1/sim.yaml (documented there and in sim/README.md); only
-# the foot bodies and the camera height differ.
+# the model files, the foot bodies and the camera height differ.
 #
-#   kinema_sim --config assets/robots/kinema_humanoid/sim.yaml \
-#       --robot assets/robots/kinema_humanoid/kinema_humanoid.xml \
-#       --scene assets/robots/kinema_humanoid/scene.xml validate motion.csv --out report/
-#
-# The robot files are not named here: give them on the command line (--robot, --scene) or with
-# --set robot.mjcf=PATH --set robot.scene=PATH.
+#   kinema_sim --config assets/robots/kinema_humanoid/sim.yaml validate motion.csv --out report/
 
 robot:
-  # mjcf: the robot MJCF the frames are computed for (what the retarget node loads); frames
-  #   must carry its model hash. Required; no default.
-  # scene: optional MJCF that includes the robot and adds a floor, lights and textures (for the
-  #   scene.xml beside the robot). Frames carrying its hash are accepted too.
+  mjcf: kinema_humanoid.xml   # relative to this file; --robot PATH or --set robot.mjcf=PATH
+  scene: scene.xml            # the robot on a floor; --scene PATH
   feet: [left_foot, right_foot]   # foot bodies (contact, sliding)
   fps: 30              # Hz, nominal rate of robot frames (RobotFrame carries no rate)
 

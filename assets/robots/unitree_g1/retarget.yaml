@@ -1,13 +1,13 @@
 # Retargeting config of the Unitree G1 (29 DoF; MuJoCo Menagerie model converted for MuJoCo
-# 2.2.2). The keys are documented in assets/robots/kinema_humanoid/retarget.yaml; this file only
-# says what differs for this robot. Body correspondences follow the choices of public
-# retargeters for the G1 (GMR, PHC, ProtoMotions, holosoma), as listed in the robot's README.
+# 2.2.2 by kinema_robot import: g1.xml beside this file). The keys are documented in
+# assets/robots/kinema_humanoid/retarget.yaml; this file only says what differs for this robot.
+# Body correspondences follow the choices of public retargeters for the G1 (GMR, PHC,
+# ProtoMotions, holosoma).
 #
-# The robot file is not named here: give it on the command line,
-#   kinema_retarget --config assets/robots/unitree_g1/retarget.yaml --robot PATH/g1_mj222.xml run
-# or with --set robot.mjcf=PATH.
+#   kinema_retarget --config assets/robots/unitree_g1/retarget.yaml run
 
 robot:
+  mjcf: g1.xml   # relative to this file; --robot PATH or --set robot.mjcf=PATH
   root_body: pelvis
 
 targets:
@@ -65,3 +65,10 @@ initial_pose:
     right_shoulder_roll_joint: -11.5
     left_elbow_joint: 73
     right_elbow_joint: 73
+
+# The balance filter (see the template): a generated walk retargeted as it is asks for a
+# zero-moment point outside the stance foot at many steps on this robot too. A gain below 1:
+# the AMASS sample's quick weight shifts are overcorrected at 1.
+balance:
+  enabled: true
+  gain: 0.7

@@ -1,19 +1,18 @@
 # Sim node configuration for the Unitree G1 (29 DoF, MuJoCo Menagerie model converted for
-# MuJoCo 2.2.2). Every key kinema_sim knows is listed here with its meaning and units; keys
-# left out keep the defaults shown. Use it as the template for another robot.
+# MuJoCo 2.2.2 by kinema_robot import). Every key kinema_sim knows is listed here with its meaning
+# and units; keys left out keep the defaults shown. Use it as the template for another robot.
 #
-#   kinema_sim --config assets/robots/unitree_g1/sim.yaml --robot g1.xml --scene scene.xml \
-#       validate motion.csv --out report/
-#   kinema_sim --config assets/robots/unitree_g1/sim.yaml --robot g1.xml --scene scene.xml run
-#
-# The robot files are not named here: give them on the command line (--robot, --scene) or with
-# --set robot.mjcf=PATH --set robot.scene=PATH.
+#   kinema_sim --config assets/robots/unitree_g1/sim.yaml validate motion.csv --out report/
+#   kinema_sim --config assets/robots/unitree_g1/sim.yaml run
 
 robot:
   # mjcf: the robot MJCF the frames are computed for (what the retarget node loads); frames
-  #   must carry its model hash. Required; no default.
-  # scene: optional MJCF that includes the robot and adds a floor, lights and textures (for the
-  #   G1: scene_mj222.xml). Frames carrying its hash are accepted too.
+  #   must carry its model hash. Required. A relative path is relative to this file; --robot
+  #   PATH or --set robot.mjcf=PATH replace it.
+  mjcf: g1.xml
+  # scene: optional MJCF that includes the robot and adds a floor, lights and textures; frames
+  #   carrying its hash are accepted too (--scene PATH).
+  scene: scene.xml
   feet: [left_ankle_roll_link, right_ankle_roll_link]  # foot bodies (contact, sliding)
   fps: 30              # Hz, nominal rate of robot frames (RobotFrame carries no rate)
 
