@@ -26,6 +26,7 @@ kinema_executable(kinema_train SOURCES train_main.cc DEPS kinema::training)
 kinema_executable(kinema_evaluate SOURCES evaluate_main.cc DEPS kinema::evaluation)
 kinema_executable(kinema_quality_guard SOURCES quality_guard_main.cc DEPS kinema::evaluation)
 
-# Robot models: kinema_robot import converts a MuJoCo 3.x robot for MuJoCo 2.2.2.
+# Robot models: kinema_robot import converts a MuJoCo 3.x robot for MuJoCo 2.2.2, suggest drafts
+# its configs.
 kinema_executable(kinema_robot SOURCES robot_main.cc
-  DEPS kinema::robot_import kinema::runtime)
+  DEPS kinema::robot_import kinema::mapping_draft kinema::runtime)

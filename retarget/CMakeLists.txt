@@ -9,3 +9,5 @@ kinema_library(retarget
   PUBLIC_DEPS kinema::msgs kinema::runtime mujoco::mujoco Eigen3::Eigen)
 # MuJoCo 3.x models converted for MuJoCo 2.2.2 (kinema_robot import): a library of its own.
 add_subdirectory(robot_import)
+# kinema_robot suggest: retarget.yaml and sim.yaml drafted from a humanoid's structure.
+add_subdirectory(mapping_draft)

@@ -22,3 +22,11 @@ foreach(test IN ITEMS robot_import/import_g1_test robot_import/import_h1_test)
 endforeach()
 kinema_test(retarget/robot_import/program_test LIBS kinema::robot_import LABELS integration
             BINS kinema_robot)
+# kinema_robot suggest (retarget/mapping_draft/): what it finds in kinema_humanoid, the G1 and the
+# H1, that its drafts load, bad input; and the drafts' quality on the real clip against the
+# hand-written configs.
+foreach(test IN ITEMS mapping_draft/mapping_draft_test mapping_draft/draft_quality_test)
+  kinema_test(retarget/${test} LIBS kinema::mapping_draft kinema::sim kinema::motion LABELS unit)
+endforeach()
+kinema_test(retarget/mapping_draft/suggest_program_test LIBS kinema::runtime LABELS integration
+            BINS kinema_robot kinema_retarget)
