@@ -76,15 +76,16 @@ TEST(MappingTest, MeasuredAndGivenSolesAgree) {
   EXPECT_NEAR(model.feet()[0].corners_rest[0].z(), -0.06, 1e-9);
 }
 
-TEST(MappingTest, TheG1ConfigNamesNoRobotFileAndSaysHowToGiveOne) {
+TEST(MappingTest, AConfigNamingNoRobotFileSaysHowToGiveOne) {
   try {
-    RetargetModel::Load(SourcePath(testing::kG1Config));
+    RetargetModel::Load(SourcePath(testing::kG1Config), {"robot.mjcf=''"});
     FAIL() << "loaded without a robot";
   } catch (const RetargetError& e) {
     EXPECT_NE(std::string(e.what()).find("--robot PATH"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("robot.mjcf"), std::string::npos) << e.what();
   }
-  // ... and --set works as well as the argument.
+  // The shipped G1 config names the model beside it; --set and the argument replace it.
+  EXPECT_EQ(RetargetModel::Load(SourcePath(testing::kG1Config)).robot().name(), "g1_29dof_rev_1_0");
   const RetargetModel g1 = RetargetModel::Load(
       SourcePath(testing::kG1Config), {"robot.mjcf=" + testing::SharedPath(testing::kG1Mjcf)});
   EXPECT_EQ(g1.robot().name(), "g1_29dof_rev_1_0");
@@ -105,6 +106,14 @@ TEST(MappingTest, ABodyTheModelLacksIsAnErrorAtStartUpNamingIt) {
     EXPECT_NE(what.find("\"right_hoof\""), std::string::npos) << what;  // every problem at once
     EXPECT_NE(what.find("joint \"left_wing_joint\""), std::string::npos) << what;
     EXPECT_NE(what.find("left_hand"), std::string::npos) << what;  // the bodies that do exist
+  }
+  try {
+    LoadRobot("kinema", {"self_collision.exclude=[[left_hand, left_talon]]"});
+    FAIL() << "accepted a missing excluded body";
+  } catch (const RetargetError& e) {
+    EXPECT_NE(std::string(e.what()).find("self_collision.exclude: \"left_talon\""),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(LoadRobot("kinema", {"robot.root_body=torso"}), RetargetError);
   EXPECT_THROW(LoadRobot("kinema", {"initial_pose.keyframe=sit"}), RetargetError);
@@ -141,6 +150,16 @@ TEST(MappingTest, MistakesInTheFileAreErrorsNamingTheKey) {
       {"feet.left", "heel_x, toe_x, half_width and bottom_z"});
   ExpectConfigError("targets:\n  pelvis: {body: p}\n", {"feet", "contact.enabled: false"});
   ExpectConfigError(std::string(kMinimal) + "bone_correction: 2\n", {"bone_correction", "[0, 1]"});
+  ExpectConfigError(std::string(kMinimal) + "self_collision: {clearance: 0.05}\n",
+                    {"self_collision.activation", "self_collision.clearance"});
+  ExpectConfigError(std::string(kMinimal) + "self_collision: {max_rows: 0}\n",
+                    {"self_collision.max_rows", "[1, 256]"});
+  ExpectConfigError(std::string(kMinimal) + "self_collision: {margin: 1}\n",
+                    {"self_collision.margin", "activation"});
+  ExpectConfigError(std::string(kMinimal) + "solver: {max_joint_speed: 0}\n",
+                    {"solver.max_joint_speed", "> 0"});
+  ExpectConfigError(std::string(kMinimal) + "contact: {contact_distance: -0.01}\n",
+                    {"contact.contact_distance", ">= 0"});
   // Without contact handling no feet are needed.
   EXPECT_NO_THROW(Parse("targets:\n  pelvis: {body: p}\ncontact: {enabled: false}\n"));
 }
