@@ -12,9 +12,7 @@
 # whose clips last at most 8 s (a motion's sampled length stays well inside the model's 77-latent
 # block) and 30 % of whose two-segment clips are locomotion followed by a turn, a spin, a wave or
 # standing, half of the turns and spins beginning mid-stride, so that the model learns what an
-# appended prompt does. Both draws hold clips with an arm action layered over a walk or a turn
-# and clips of three actions; the AR draw's captions also write amounts as digits and state how
-# far straight walks go. The AR stage sees each caption's clip whole (76-latent windows). The
+# appended prompt does. The AR stage sees each caption's clip whole (76-latent windows). The
 # decoder stage runs on 1 thread, as the shipped tuning did: a run is bit-identical only at the
 # same thread count and on the same kind of CPU. What each stage and option does:
 # model/README.md ("kinema_train"); the shipped model's figures: docs/results.md.
@@ -47,14 +45,13 @@ mkdir -p "$work"
 if [ ! -f "$work/tae_dataset/dataset.json" ]; then
   say "TAE data set: $clips clips"
   "$bin/kinema_dataset" generate "$work/tae_dataset" --count "$clips" --seed "$seed" \
-    --layered 0.2 --three-segment 0.1 --threads "$threads"
+    --threads "$threads"
 fi
 if [ ! -f "$work/dataset/dataset.json" ]; then
   say "AR data set: $clips clips of at most 8 s with follow-ups"
   "$bin/kinema_dataset" generate "$work/dataset" --count "$clips" --seed "$seed" --max-seconds 8 \
     --follow-locomotion 0.3 --follow-families turn_in_place,spin,wave,stand_idle \
-    --follow-moving 0.5 --layered 0.25 --three-segment 0.1 --digits 0.3 --distances 0.5 \
-    --threads "$threads"
+    --follow-moving 0.5 --threads "$threads"
   # Every later stage normalises with the TAE's statistics, which the model ships with.
   cp "$work/tae_dataset/mean.npy" "$work/tae_dataset/std.npy" "$work/dataset/"
 fi
