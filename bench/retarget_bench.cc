@@ -1,8 +1,9 @@
 // Retargeting speed: frames per second on one thread, streaming the real clip (644 frames at
 // 30 fps, decoded once) through one workspace, for each robot. The stream restarts when the clip
 // ends (the first-frame solve, 60 iterations from the initial pose, is in the average once per
-// 644 frames). BM_StreamRetarget is what the node runs (StreamRetargeter): kinema_humanoid with
-// its balance filter (each frame solved twice) and without. Writes JSON with
+// 644 frames). BM_StreamRetarget is what the node runs (StreamRetargeter): kinema_humanoid and
+// the G1 with their balance filters (each frame solved twice), kinema_humanoid without. Writes JSON
+// with
 // --benchmark_format=json; "frames_per_second" is the number.
 #include <benchmark/benchmark.h>
 
@@ -27,8 +28,7 @@ const std::vector<kinema::msgs::SmplFrame>& Clip() {
 
 RetargetModel Robot(const std::string& name, const std::vector<std::string>& overrides = {}) {
   if (name == "g1") {
-    return RetargetModel::Load(kSource + "/assets/robots/unitree_g1/retarget.yaml", {},
-                               kShared + "/robots/unitree_g1/g1_mj222.xml");
+    return RetargetModel::Load(kSource + "/assets/robots/unitree_g1/retarget.yaml", overrides);
   }
   if (name == "tpose")
     return RetargetModel::Load(kSource + "/tests/testdata/tpose_bot.retarget.yaml");
@@ -60,9 +60,9 @@ void BM_Retarget(benchmark::State& state, const std::string& robot) {
   state.counters["targets"] = static_cast<double>(model.targets().size());
 }
 
-void BM_StreamRetarget(benchmark::State& state, bool balance) {
+void BM_StreamRetarget(benchmark::State& state, const std::string& robot, bool balance) {
   const RetargetModel model =
-      Robot("kinema", {std::string("balance.enabled=") + (balance ? "true" : "false")});
+      Robot(robot, {std::string("balance.enabled=") + (balance ? "true" : "false")});
   const std::vector<kinema::msgs::SmplFrame>& clip = Clip();
   kinema::retarget::StreamRetargeter stream(model);
   int64_t ready = 0;
@@ -86,8 +86,11 @@ void BM_StreamRetarget(benchmark::State& state, bool balance) {
   state.counters["frames_ready"] = static_cast<double>(ready);
 }
 
-BENCHMARK_CAPTURE(BM_StreamRetarget, kinema_humanoid_balanced, true)->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(BM_StreamRetarget, kinema_humanoid_unbalanced, false)
+BENCHMARK_CAPTURE(BM_StreamRetarget, kinema_humanoid_balanced, std::string("kinema"), true)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_StreamRetarget, kinema_humanoid_unbalanced, std::string("kinema"), false)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_StreamRetarget, unitree_g1_balanced, std::string("g1"), true)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_Retarget, kinema_humanoid, std::string("kinema"))
     ->Unit(benchmark::kMicrosecond);

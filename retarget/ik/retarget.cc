@@ -826,16 +826,22 @@ bool SelfCollisionLeft(const RetargetModel& model, RetargetData& data) {
 int Solve(const RetargetModel& model, RetargetData& data, int max_iterations,
           const Temporal& temporal) {
   const SelfCollisionConfig& self_collision = model.mapping().self_collision;
+  const bool start_with_last_frames = data.near_from_last_frame && temporal.velocity;
   int iteration = 0;
   while (iteration < max_iterations) {
-    Iterate(model, data, temporal, iteration % self_collision.refresh_iterations == 0);
+    const bool detect = iteration % self_collision.refresh_iterations == 0 &&
+                        !(iteration == 0 && start_with_last_frames);
+    Iterate(model, data, temporal, detect);
     ++iteration;
     if (data.step.lpNorm<Eigen::Infinity>() < model.mapping().solver.tolerance) break;
   }
+  data.near_from_last_frame = false;
   if (!self_collision.enabled) return iteration;
   for (int repair = 0; repair < self_collision.repair_iterations; ++repair) {
     mj_kinematics(&model.mj(), data.mj.get());
-    if (!SelfCollisionLeft(model, data)) break;
+    const bool left = SelfCollisionLeft(model, data);
+    data.near_from_last_frame = !left;  // found at the final pose
+    if (!left) break;
     Iterate(model, data, temporal, false);
     ++iteration;
   }
@@ -965,6 +971,7 @@ void RetargetData::Reset() {
   body_shift.setZero();
   for (FootState& f : feet) f = FootState{};
   last = RetargetResult{};
+  near_from_last_frame = false;
 }
 
 int SolveIk(const RetargetModel& model, RetargetData& data, int iterations) {

@@ -178,6 +178,9 @@ class RetargetData {
   std::vector<NearContact> near_contacts;
   std::vector<WatchedRow> self_rows;
   int near_count = 0;
+  // near_contacts were found at the end of the last frame's solve (its final check), so the next
+  // frame, which starts from that pose, begins with them instead of a detection of its own.
+  bool near_from_last_frame = false;
   std::vector<mjContact> contact_scratch;
   Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> point_jacobian;  // [3, nv]
   BoxQp qp;
