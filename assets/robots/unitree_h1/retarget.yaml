@@ -42,12 +42,13 @@ targets:
                    position_weight: 1.0, orientation_weight: 0.05}
 
 # The soles where the foot touches the ground: the heel capsule's rear end and the toe capsule
-# across the front, 0.07 m below the ankle. The box of the three capsules (what a sole left out
-# measures) is wider at the heel than the single point the heel stands on, so balance would
-# count on support that is not there.
+# across the front, 0.07 m below the ankle. The foot stands on a narrow triangle (one point at
+# the heel, the 6 cm toe bar), which a sole rectangle cannot be: a narrow strip along the foot's
+# middle, inside that triangle, so that the balance filter counts on no support that is not
+# there.
 feet:
-  left:  {body: left_ankle_link, heel_x: -0.035, toe_x: 0.14, half_width: 0.03, bottom_z: -0.07}
-  right: {body: right_ankle_link, heel_x: -0.035, toe_x: 0.14, half_width: 0.03, bottom_z: -0.07}
+  left:  {body: left_ankle_link, heel_x: -0.035, toe_x: 0.14, half_width: 0.005, bottom_z: -0.07}
+  right: {body: right_ankle_link, heel_x: -0.035, toe_x: 0.14, half_width: 0.005, bottom_z: -0.07}
 
 # The H1's zero pose has the arms hanging down with the elbows bent 90 degrees (the forearms
 # point forward); SMPL's rest pose is a T-pose with straight arms. Its legs slope back too (the
@@ -83,9 +84,11 @@ contact:
   swing_clearance: 0.02
 
 # A 1.8 m robot replays a person's jumps at about their own size, on feet much smaller than a
-# person's: the balance filter keeps the zero-moment point the motion needs nearer the feet.
+# person's: the balance filter keeps the zero-moment point the motion needs nearer the feet. On
+# supports this narrow its full correction overshoots: half of it.
 balance:
   enabled: true
+  gain: 0.5
 
 # The hips are as wide as the shoulders, so the hands hang right beside the thighs. The solve
 # keeps them apart with soft rows, which a fast swing past the thigh pushes into: a wider
