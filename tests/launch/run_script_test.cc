@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <stdlib.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -100,7 +101,11 @@ TEST(LaunchRunScriptTest, TheDefaultModelAndPromptsGiveAPassingReport) {
   EXPECT_NE(run.stdout_text().find("Kinema: PASS"), std::string::npos) << log;
   EXPECT_NE(run.stdout_text().find("\"a person turns left and waves\""), std::string::npos) << log;
   EXPECT_TRUE(fs::exists(dir + "/out/report/demo/motion.mp4")) << log;
-  fs::remove_all(dir);
+  if (::testing::Test::HasFailure()) {
+    std::printf("the run's files (report, recording, logs) are kept in %s\n", dir.c_str());
+  } else {
+    fs::remove_all(dir);
+  }
 }
 
 TEST(LaunchRunScriptTest, InteractivePromptsFromStdinThenTheSameExportAndSummary) {
