@@ -1,7 +1,7 @@
-// Every shipped robot, retargeted from the three real motions (the clip, its mirror, the AMASS
-// sample) with its committed configs, passes every judged check of the sim node; and the
-// retargeter's foot-sliding metric measures what the sim's does (the same contact rule: a foot
-// within 1 cm of the floor).
+// The shipped robots, retargeted from the real motions (the clip, its mirror, the AMASS sample)
+// with their committed configs, pass every judged check of the sim node (the H1 on the clip and
+// its mirror); and the retargeter's foot-sliding metric measures what the sim's does (the same
+// contact rule: a foot within 1 cm of the floor).
 #include <gtest/gtest.h>
 
 #include <string>
@@ -66,12 +66,20 @@ TEST_P(RetargetedMotionTest, PassesEveryJudgedCheck) {
               0.01);
 }
 
+std::string Name(const ::testing::TestParamInfo<RetargetedMotionTest::ParamType>& info) {
+  return std::get<0>(info.param) + "_" + std::get<1>(info.param);
+}
+
 INSTANTIATE_TEST_SUITE_P(ShippedRobots, RetargetedMotionTest,
                          ::testing::Combine(::testing::Values("kinema_humanoid", "unitree_g1"),
                                             ::testing::Values("clip", "clip_mirrored", "amass")),
-                         [](const ::testing::TestParamInfo<RetargetedMotionTest::ParamType>& info) {
-                           return std::get<0>(info.param) + "_" + std::get<1>(info.param);
-                         });
+                         Name);
+// The H1 on the clip and its mirror; on the AMASS sample it still fails the zmp check (its
+// three-point feet), so that case is not claimed here.
+INSTANTIATE_TEST_SUITE_P(UnitreeH1, RetargetedMotionTest,
+                         ::testing::Combine(::testing::Values("unitree_h1"),
+                                            ::testing::Values("clip", "clip_mirrored")),
+                         Name);
 
 }  // namespace
 }  // namespace kinema::sim
