@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "msgs/runtime/program.h"
 #include "retarget/mapping_draft/mapping_draft.h"
+#include "retarget/robot_import/model_selection.h"
 #include "retarget/robot_import/robot_import.h"
 
 int main(int argc, char** argv) {
@@ -66,9 +68,10 @@ int main(int argc, char** argv) {
   suggest->add_option("ROBOT", suggest_robot, "the robot's MJCF (MuJoCo 2.2.2 loads it)")
       ->required();
   suggest->add_option("-o,--out", suggest_out, "folder for retarget.yaml and sim.yaml")->required();
-  suggest->add_option("--scene", suggest_scene,
-                      "the MJCF that includes the robot and adds a floor (default: the one "
-                      "file beside ROBOT with \"scene\" in its name, if there is one)");
+  suggest->add_option(
+      "--scene", suggest_scene,
+      "the MJCF that includes the robot and adds a floor (default: the one "
+      ".xml beside ROBOT with \"scene\" in its name that includes it, if there is one)");
   suggest->add_flag("--force", suggest_force, "replace retarget.yaml and sim.yaml in DIR");
 
   if (const std::optional<int> status = msgs::ParseCommandLine(app, argc, argv)) return *status;
@@ -97,7 +100,18 @@ int main(int argc, char** argv) {
   if (suggest->parsed()) {
     return run("suggest", [&] {
       namespace fs = std::filesystem;
-      if (suggest_scene.empty()) suggest_scene = mapping_draft::FindScene(suggest_robot);
+      if (suggest_scene.empty()) {
+        // The one scene beside the robot that includes it, found as the import finds it.
+        const fs::path robot(suggest_robot);
+        const fs::path folder = robot.parent_path().empty() ? "." : robot.parent_path();
+        try {
+          const std::vector<std::string> scenes =
+              robot_import::SelectModelFiles(folder.string(), robot.filename().string()).scenes;
+          if (scenes.size() == 1) suggest_scene = (folder / scenes.front()).string();
+        } catch (const robot_import::ImportError&) {
+          // No readable scene beside it: the draft names none and says so.
+        }
+      }
       // The drafts name the files relative to where they are written when they are in that
       // folder or below it, else by absolute path.
       const fs::path out = fs::absolute(suggest_out).lexically_normal();

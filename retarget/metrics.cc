@@ -44,12 +44,6 @@ MetricsRecorder::MetricsRecorder(const RetargetModel& model, double fps)
       description_(model.robot().Describe()),
       collision_(MakeData(model.mj())),
       qpos_(model.initial_qpos()) {
-  const mjModel& m = model.mj();
-  std::vector<int> bodies;
-  for (int b = 1; b < m.nbody; ++b) bodies.push_back(b);
-  const SelfCollisionConfig& rule = model.mapping().self_collision;
-  // The names were checked when the model was made.
-  self_pairs_ = SelfCollisionPairs(m, bodies, {rule.min_tree_distance, rule.exclude});
   reached_.resize(model.targets().size());
   targets_.resize(model.targets().size());
 }
@@ -151,7 +145,8 @@ void MetricsRecorder::AddSelfCollisions(const msgs::RobotFrame& frame) {
   int contacts = 0;
   for (int i = 0; i < collision_->ncon; ++i) {
     const mjContact& c = collision_->contact[i];
-    if (c.dist >= 0 || !self_pairs_.Counts(m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])) {
+    if (c.dist >= 0 ||
+        !model_.self_collision_pairs().Counts(m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2])) {
       continue;
     }
     ++contacts;

@@ -33,7 +33,6 @@
 
 #include "msgs/robot_description.h"
 #include "retarget/ik/retarget.h"
-#include "retarget/self_collision_pairs.h"
 
 namespace kinema::retarget {
 
@@ -78,7 +77,6 @@ class MetricsRecorder {
   msgs::RobotDescription description_;
   UniqueMjData collision_;
   Eigen::VectorXd qpos_;
-  SelfCollisionPairs self_pairs_;
   QualityMetrics m_;
   double position_sum_ = 0, scaled_sum_ = 0, orientation_sum_ = 0, slide_sum_ = 0, float_sum_ = 0,
          iteration_sum_ = 0, residual_sum_ = 0;

@@ -427,16 +427,16 @@ RetargetModel RetargetModel::Create(RobotModel robot, MappingConfig mapping) {
     MeasureFoot(m, *d, map.feet[side], side == 0 ? "feet.left" : "feet.right", ankle_z, &foot,
                 &problems);
   }
-  if (map.self_collision.enabled) {
-    try {
-      rm.self_collision_ = SelfCollisionGeoms(
-          m,
-          SelfCollisionPairs(m, RobotBodies(rm.robot_),
-                             {map.self_collision.min_tree_distance, map.self_collision.exclude}));
-    } catch (const std::invalid_argument& e) {
-      problems.Add("self_collision.exclude: " + std::string(e.what()) + " of robot " +
-                   rm.robot_.name());
+  try {
+    rm.self_collision_pairs_ =
+        SelfCollisionPairs(m, RobotBodies(rm.robot_),
+                           {map.self_collision.min_tree_distance, map.self_collision.exclude});
+    if (map.self_collision.enabled) {
+      rm.self_collision_ = SelfCollisionGeoms(m, rm.self_collision_pairs_);
     }
+  } catch (const std::invalid_argument& e) {
+    problems.Add("self_collision.exclude: " + std::string(e.what()) + " of robot " +
+                 rm.robot_.name());
   }
   problems.ThrowIfAny(map.source);
   // With feet: four sole corners of three rows each, the feet's separation and their soles' gap;

@@ -87,7 +87,10 @@ class RetargetModel {
   // The pelvis target's point above the lowest sole corner in the initial pose, m (0 if the
   // pelvis is not mapped or there are no feet): what a standing human's pelvis maps to.
   double standing_pelvis_height() const { return standing_pelvis_height_; }
-  // The collision-geom pairs the solve keeps apart (none when self_collision.enabled is off).
+  // The body pairs that must not touch (self_collision.min_tree_distance and exclude), what the
+  // metrics count; and the collision-geom pairs on them the solve keeps apart (none when
+  // self_collision.enabled is off).
+  const SelfCollisionPairs& self_collision_pairs() const { return self_collision_pairs_; }
   const SelfCollisionGeoms& self_collision() const { return self_collision_; }
   // Rows of the stacked residual at most (targets, sole corners, self-collision).
   int max_rows() const { return max_rows_; }
@@ -111,6 +114,7 @@ class RetargetModel {
   std::vector<int> dof_qpos_;
   double robot_leg_length_ = 0.0, robot_arm_length_ = 0.0, robot_spine_length_ = 0.0;
   double standing_pelvis_height_ = 0.0;
+  SelfCollisionPairs self_collision_pairs_;
   SelfCollisionGeoms self_collision_;
   int max_rows_ = 0;
   std::array<Eigen::Vector3d, msgs::kSmplJointCount> rest_points_;

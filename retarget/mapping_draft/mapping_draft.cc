@@ -2,7 +2,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <string>
 #include <vector>
 
@@ -86,27 +85,6 @@ std::vector<std::string> WriteRobotConfigDraft(const RobotConfigDraft& draft,
     if (!out) throw DraftError(paths[i] + ": cannot be written");
   }
   return paths;
-}
-
-std::string FindScene(const std::string& mjcf_path) {
-  namespace fs = std::filesystem;
-  const fs::path robot(mjcf_path);
-  std::error_code error;
-  std::vector<std::string> scenes;
-  for (const fs::directory_entry& entry :
-       fs::directory_iterator(robot.parent_path().empty() ? "." : robot.parent_path(), error)) {
-    const std::string name = entry.path().filename().string();
-    if (!entry.is_regular_file() || entry.path().extension() != ".xml" ||
-        name.find("scene") == std::string::npos || entry.path().filename() == robot.filename()) {
-      continue;
-    }
-    std::ifstream in(entry.path());
-    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (text.find(robot.filename().string()) != std::string::npos) {
-      scenes.push_back(entry.path().string());
-    }
-  }
-  return scenes.size() == 1 ? scenes.front() : "";
 }
 
 std::string UnsureList(const RobotConfigDraft& draft) {

@@ -78,10 +78,6 @@ std::vector<std::string> WriteRobotConfigDraft(const RobotConfigDraft& draft,
                                                const std::string& directory,
                                                bool overwrite = false);
 
-// The scene of a robot file: the one .xml beside it with "scene" in its name that mentions the
-// robot file's name (its <include>); empty if there is none or more than one.
-std::string FindScene(const std::string& mjcf_path);
-
 // "<file> <key>: <message>" per item, one line each: what `kinema_robot suggest` prints.
 std::string UnsureList(const RobotConfigDraft& draft);
 
