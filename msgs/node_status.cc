@@ -103,6 +103,21 @@ std::string Encode(const SimReport& report) {
   w.DoubleMap("metrics", report.metrics);
   w.BoolMap("checks", report.checks);
   if (!report.end_reason.empty()) w.String("end_reason", report.end_reason);
+  if (!report.rules.empty()) {
+    std::map<std::string, double> thresholds;
+    std::map<std::string, std::string> metrics;
+    std::vector<std::string> at_least, advisory;
+    for (const auto& [check, rule] : report.rules) {
+      thresholds[check] = rule.threshold;
+      metrics[check] = rule.metric;
+      if (!rule.at_most) at_least.push_back(check);
+      if (rule.advisory) advisory.push_back(check);
+    }
+    w.DoubleMap("thresholds", thresholds);
+    w.StringMap("threshold_metrics", metrics);
+    w.StringArray("at_least", at_least);
+    w.StringArray("advisory", advisory);
+  }
   w.Uint("incarnation", report.incarnation);
   return w.Finish();
 }
@@ -120,6 +135,35 @@ SimReport DecodeSimReport(std::string_view bytes) {
   report.checks = r.BoolMap("checks", kMaxMapEntries);
   if (r.Find("end_reason") != nullptr) {
     report.end_reason = r.String("end_reason", kMaxEndReasonBytes);
+  }
+  if (r.Find("thresholds") != nullptr || r.Find("threshold_metrics") != nullptr) {
+    const std::map<std::string, double> thresholds = r.DoubleMap("thresholds", kMaxMapEntries);
+    const std::map<std::string, std::string> metrics =
+        r.StringMap("threshold_metrics", kMaxMapEntries, kMaxKeyBytes);
+    for (const auto& [check, threshold] : thresholds) {
+      const auto metric = metrics.find(check);
+      if (metric == metrics.end()) {
+        r.Fail("threshold_metrics", "no metric for the check \"" + wire::Printable(check) + "\"");
+      }
+      report.rules[check] = CheckRule{metric->second, threshold, true, false};
+    }
+    for (const auto& [check, metric] : metrics) {
+      if (thresholds.count(check) == 0) {
+        r.Fail("thresholds", "no threshold for the check \"" + wire::Printable(check) + "\"");
+      }
+    }
+    const auto flag = [&](std::string_view key, bool CheckRule::*field, bool value) {
+      if (r.Find(key) == nullptr) return;
+      for (const std::string& check : r.StringVector(key, kMaxMapEntries, kMaxKeyBytes)) {
+        const auto rule = report.rules.find(check);
+        if (rule == report.rules.end()) {
+          r.Fail(key, "names \"" + wire::Printable(check) + "\", a check without a threshold");
+        }
+        rule->second.*field = value;
+      }
+    };
+    flag("at_least", &CheckRule::at_most, false);
+    flag("advisory", &CheckRule::advisory, true);
   }
   if (r.Find("incarnation") != nullptr) report.incarnation = r.Uint("incarnation");
   return report;

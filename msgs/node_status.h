@@ -56,6 +56,15 @@ struct NodeStatus {
 std::string Encode(const NodeStatus& status);
 NodeStatus DecodeNodeStatus(std::string_view bytes);
 
+// How a check of the verdict judges its metric (sim/report/report.h), so that a reader can set a
+// metric against its threshold without the sim's configuration.
+struct CheckRule {
+  std::string metric;  // the metric it judges, a key of SimReport::metrics
+  double threshold = 0.0;
+  bool at_most = true;    // passes when metric <= threshold (false: metric >= threshold)
+  bool advisory = false;  // reported, not part of the verdict
+};
+
 struct SimReport {
   static constexpr char kType[] = "sim_report";
   static constexpr uint64_t kVersion = 1;
@@ -68,13 +77,18 @@ struct SimReport {
   bool passed = false;  // every check passed
   std::map<std::string, double> metrics;  // name -> value, units in the name ("max_penetration_m")
   std::map<std::string, bool> checks;     // check name -> passed
+  // check name -> its rule, for the checks that judge a metric against a threshold (empty from
+  // senders older than this field).
+  std::map<std::string, CheckRule> rules;
   // Final report: why the stream ended ("end of stream", "producer lost: ...", "shutdown").
   std::string end_reason;
   uint64_t incarnation = 0;  // the publishing process (msgs/incarnation.h)
 };
 
 // Wire keys: type v stream seq t_wall frames final passed metrics checks [end_reason]
-// incarnation.
+// [thresholds threshold_metrics at_least advisory] incarnation. The rules travel as two maps keyed
+// by check (thresholds: f64, threshold_metrics: str) and two lists of check names; a decoder
+// rejects rules whose maps name different checks or whose lists name checks without a rule.
 std::string Encode(const SimReport& report);
 SimReport DecodeSimReport(std::string_view bytes);
 

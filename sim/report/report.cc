@@ -408,7 +408,12 @@ msgs::SimReport MakeSimReport(const ValidationResult& result, const Verdict& ver
   report.final = final;
   report.passed = verdict.passed;
   report.metrics = verdict.metrics;
-  for (const CheckResult& c : verdict.checks) report.checks[c.name] = c.passed;
+  for (const CheckResult& c : verdict.checks) {
+    report.checks[c.name] = c.passed;
+    if (!c.metric.empty()) {
+      report.rules[c.name] = msgs::CheckRule{c.metric, c.threshold, c.at_most, c.advisory};
+    }
+  }
   report.end_reason = result.end_reason;
   return report;
 }

@@ -240,6 +240,7 @@ TEST(MessagesTest, StatusAndReportRoundTrip) {
   EXPECT_EQ(r_back.checks, r.checks);
   EXPECT_EQ(r_back.final, true);
   EXPECT_EQ(r_back.passed, false);
+  EXPECT_TRUE(r_back.rules.empty());
 }
 
 // --- Bad input ---------------------------------------------------------------------------
@@ -282,6 +283,37 @@ void ExpectDecodeError(const std::function<void()>& decode, const std::string& f
     EXPECT_EQ(e.field(), field) << e.what();
     EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
   }
+}
+
+TEST(MessagesTest, SimReportRulesRoundTripAndMustBeConsistent) {
+  SimReport r = SampleReport();
+  r.rules["penetration"] = CheckRule{"max_penetration_m", 0.01, true, false};
+  r.rules["joint_limits"] = CheckRule{"min_limit_margin_rad", -0.02, false, false};
+  r.rules["no_fall"] = CheckRule{"physics_falls", 0.0, true, true};
+  const SimReport back = DecodeSimReport(Encode(r));
+  ASSERT_EQ(back.rules.size(), 3u);
+  EXPECT_EQ(back.rules.at("joint_limits").metric, "min_limit_margin_rad");
+  EXPECT_EQ(back.rules.at("joint_limits").threshold, -0.02);
+  EXPECT_FALSE(back.rules.at("joint_limits").at_most);
+  EXPECT_TRUE(back.rules.at("penetration").at_most);
+  EXPECT_FALSE(back.rules.at("penetration").advisory);
+  EXPECT_TRUE(back.rules.at("no_fall").advisory);
+
+  // A threshold without its metric, or a flag naming a check without a rule, is refused.
+  const std::string bytes = Encode(r);
+  const auto one_metric = [](msgpack::packer<msgpack::sbuffer>& p) {
+    p.pack_map(1);
+    p.pack(std::string("penetration"));
+    p.pack(std::string("max_penetration_m"));
+  };
+  ExpectDecodeError([&] { DecodeSimReport(WithKey(bytes, "threshold_metrics", one_metric)); },
+                    "sim_report.threshold_metrics", "no metric for the check \"joint_limits\"");
+  const auto unknown_check = [](msgpack::packer<msgpack::sbuffer>& p) {
+    p.pack_array(1);
+    p.pack(std::string("zmp"));
+  };
+  ExpectDecodeError([&] { DecodeSimReport(WithKey(bytes, "at_least", unknown_check)); },
+                    "sim_report.at_least", "names \"zmp\", a check without a threshold");
 }
 
 TEST(MessagesTest, SmplFrameRejectsEachKindOfBadField) {

@@ -61,6 +61,16 @@ TEST_F(ReportTest, SimReportSurvivesTheWire) {
   EXPECT_TRUE(back.checks.at("joint_limits"));
   EXPECT_EQ(back.metrics.size(), verdict_.metrics.size());
   EXPECT_TRUE(std::isnan(back.metrics.at("physics_first_fall_time_s")));  // no fall: NaN
+  // Each check's rule travels with it: a reader plots the metric against its threshold.
+  for (const CheckResult& c : verdict_.checks) {
+    if (c.metric.empty()) continue;
+    const msgs::CheckRule& rule = back.rules.at(c.name);
+    EXPECT_EQ(rule.metric, c.metric);
+    EXPECT_EQ(rule.threshold, c.threshold);
+    EXPECT_EQ(rule.at_most, c.at_most);
+    EXPECT_EQ(rule.advisory, c.advisory);
+  }
+  EXPECT_FALSE(back.rules.at("joint_limits").at_most);
 }
 
 TEST_F(ReportTest, JsonIsCompleteAndDeterministic) {
