@@ -43,3 +43,8 @@ kinema_bench(sim_bench LIBS kinema::sim)
 kinema_bench(pipeline_bench PROGRAM LIBS kinema::runtime)
 target_compile_definitions(pipeline_bench PRIVATE KINEMA_NODES_DIR="${PROJECT_BINARY_DIR}/nodes")
 add_dependencies(pipeline_bench kinema_launch kinema_generation kinema_retarget kinema_sim)
+# The web console's bridge: robot/frame to WebSocket latency with one and ten pages.
+kinema_bench(web_bench PROGRAM LIBS kinema::retarget kinema::runtime Boost::headers)
+target_include_directories(web_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_definitions(web_bench PRIVATE KINEMA_WEB_BIN="$<TARGET_FILE:kinema_web>")
+add_dependencies(web_bench kinema_web)

@@ -27,6 +27,8 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)            # libeigen3-dev
 find_package(mujoco 2.2.2 REQUIRED)                    # libmujoco-dev (+ libqhull-dev)
 # MJCF read and written as XML by kinema_robot import (retarget/robot_import/); target
 # tinyxml2::tinyxml2.
+# The web console's HTTP and WebSocket server: Boost.Beast (header-only, libboost-dev).
+find_package(Boost 1.74 REQUIRED)
 find_package(tinyxml2 9.0 REQUIRED)                    # libtinyxml2-dev
 find_package(PkgConfig REQUIRED)
 # libzip-dev: through pkg-config, because Debian 12's libzip CMake config fails unless the

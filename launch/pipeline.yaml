@@ -1,8 +1,10 @@
-# The whole pipeline on one host: generation -> retarget -> sim over ipc sockets in ${run_dir}.
+# The whole pipeline on one host: generation -> retarget -> sim over ipc sockets in ${run_dir},
+# and with --set web=true the web console watching and driving them.
 #
 #   build/nodes/kinema_launch launch/pipeline.yaml                 # Ctrl-C stops it
 #   build/nodes/kinema_launch launch/pipeline.yaml --set run_dir=/tmp/kinema2 --set render=true
 #   build/nodes/kinema_launch launch/pipeline.yaml --only retarget # one node alone
+#   build/nodes/kinema_launch launch/pipeline.yaml --set web=true  # and the web console
 #   build/nodes/kinema_launch launch/pipeline.yaml --print         # the resolved command lines
 #
 # Then send prompts to the generation node's command endpoint and watch the sim's reports, e.g.
@@ -25,6 +27,9 @@ variables:
   preset: ""
   report_dir: ${run_dir}/reports  # the sim node writes report files per finished stream here
   render: "false"                 # contact sheet and video in the report files (needs EGL)
+  # The web console (web/README.md): --set web=true serves it on http://127.0.0.1:${web_port}/
+  web: "false"
+  web_port: "8470"
   log_level: info
 
 stop_timeout_s: 5                 # SIGTERM, then SIGKILL after this long
@@ -62,6 +67,21 @@ nodes:
            --set, "network.pub_endpoint=ipc://${run_dir}/sim.pub",
            --set, "output_dir=${report_dir}", --set, "render.enabled=${render}",
            run]
+    restart: on-failure
+    max_restarts: 3
+    restart_delay_s: 0.5
+    max_restart_delay_s: 4
+
+  web:
+    executable: kinema_web
+    enabled: "${web}"
+    args: [--robot, "${robot}", --log-level, "${log_level}",
+           --set, "web.port=${web_port}",
+           --set, "network.generation_endpoint=ipc://${run_dir}/generation.pub",
+           --set, "network.retarget_endpoint=ipc://${run_dir}/retarget.pub",
+           --set, "network.sim_endpoint=ipc://${run_dir}/sim.pub",
+           --set, "network.command_endpoint=ipc://${run_dir}/generation.cmd",
+           --set, "network.pub_endpoint=ipc://${run_dir}/web.pub"]
     restart: on-failure
     max_restarts: 3
     restart_delay_s: 0.5

@@ -7,6 +7,8 @@
 #   launch/run.sh "a person jumps" "a person waves" # the first starts the stream, the others
 #                                                   # are appended live
 #   launch/run.sh --interactive                     # prompts from stdin; empty line/EOF/Ctrl-C ends
+#   launch/run.sh --web                             # the web console: prints its URL, runs until
+#                                                   # Ctrl-C; prompts come from the browser
 # Options:
 #   --out DIR            where everything goes (default ./out)
 #   --max-duration S     seconds of motion per prompt (default 5)
@@ -17,6 +19,9 @@
 #   --stream ID          the stream id (default demo; 1 to 64 letters, digits, _ - .)
 #   --seed N             sampling seed (default 1)
 #   --interactive        keep the pipeline running and read prompts from stdin
+#   --web                the web console too (web/README.md); without --interactive the pipeline
+#                        runs until Ctrl-C and the prompts come from the page
+#   --web-port N         the console's port (default 8470)
 #   --report-timeout S   how long to wait for the sim report after the stop (default 60)
 #   --build-dir DIR      the build to run (default build/)
 #   --no-setup           do not run launch/setup.sh first (it installs, configures and builds)
@@ -40,6 +45,8 @@ preset=""
 stream="demo"
 seed=1
 interactive=0
+web=0
+web_port=8470
 report_timeout=60
 build_dir="$root/build"
 setup=1
@@ -61,6 +68,8 @@ while [ $# -gt 0 ]; do
     --stream) value "$@"; stream="$2"; shift ;;
     --seed) value "$@"; seed="$2"; shift ;;
     --interactive) interactive=1 ;;
+    --web) web=1 ;;
+    --web-port) value "$@"; web_port="$2"; shift ;;
     --report-timeout) value "$@"; report_timeout="$2"; shift ;;
     --build-dir) value "$@"; build_dir="$2"; shift ;;
     --no-setup) setup=0 ;;
@@ -82,6 +91,12 @@ done
 if [ "$interactive" -eq 1 ] && [ ${#prompts[@]} -gt 0 ]; then
   bad "--interactive reads the prompts from stdin: give no prompts on the command line"
 fi
+if [ "$web" -eq 1 ] && [ "$interactive" -eq 0 ] && [ ${#prompts[@]} -gt 0 ]; then
+  bad "--web takes its prompts from the page: give no prompts on the command line"
+fi
+[[ "$web_port" =~ ^[0-9]+$ ]] && [ "$web_port" -ge 1 ] && [ "$web_port" -le 65535 ] ||
+  bad "--web-port must be a port number 1..65535, got '$web_port'"
+
 [ ${#prompts[@]} -gt 0 ] || prompts=("a person walks forward" "a person turns left and waves")
 for p in "${prompts[@]}"; do [ -n "$p" ] || bad "an empty prompt"; done
 if [ -n "$model" ]; then
@@ -105,7 +120,7 @@ if [ "$setup" -eq 1 ]; then
 fi
 bin="$build_dir/nodes"
 for tool in kinema_launch kinema_bag kinema_prompt kinema_convert kinema_generation \
-            kinema_retarget kinema_sim; do
+            kinema_retarget kinema_sim kinema_web; do
   [ -x "$bin/$tool" ] || die "$bin/$tool is not built (run launch/setup.sh, or pass --build-dir)"
 done
 command -v jq >/dev/null || die "jq is not installed (launch/setup.sh installs it)"
@@ -149,6 +164,7 @@ sets=(--set "run_dir=$run_dir" --set render=true --set "report_dir=$out/report")
 [ -z "$model" ] || sets+=(--set "model=$model")
 [ -z "$robot" ] || sets+=(--set "robot=$robot")
 [ -z "$preset" ] || sets+=(--set "preset=$preset")
+[ "$web" -eq 0 ] || sets+=(--set web=true --set "web_port=$web_port")
 say "starting the pipeline: sockets in $run_dir, log in $out/launch.log"
 # Both in their own session: Ctrl-C at the terminal reaches this script and kinema_prompt only
 # (which stops the stream); the cleanup stops these two.
@@ -174,11 +190,47 @@ for ((i = 0; ; i++)); do
   sleep 0.1
 done
 
+if [ "$web" -eq 1 ]; then
+  for ((i = 0; ; i++)); do
+    url="$(sed -n 's|.*\[web\] \[info\] serving \(http://[^ ]*\) .*|\1|p' "$out/launch.log" | tail -n 1)"
+    [ -z "$url" ] || break
+    alive
+    if [ "$i" -ge 300 ]; then log_tail; die "the web console did not start within 30 s"; fi
+    sleep 0.1
+  done
+  say "the web console: $url"
+fi
+
 prompt() {
   "$bin/kinema_prompt" -e "ipc://$run_dir/generation.cmd" --stream "$stream" \
     --max-duration "$duration" --timeout 10 "$@"
 }
-if [ "$interactive" -eq 1 ]; then
+if [ "$web" -eq 1 ] && [ "$interactive" -eq 0 ]; then
+  # Prompts come from the page; Ctrl-C (or SIGTERM) ends the run.
+  say "open $url in a browser; Ctrl-C stops the pipeline"
+  stopped=0
+  trap 'stopped=1' INT TERM
+  while [ "$stopped" -eq 0 ] && kill -0 "$launch_pid" 2>/dev/null; do sleep 0.5; done
+  trap 'exit 130' INT
+  trap 'exit 143' TERM
+  [ "$stopped" -eq 1 ] || { log_tail; die "kinema_launch ended early"; }
+  launch_status=0
+  stop_all
+  echo
+  echo "Kinema web console run: sockets were in $run_dir"
+  found=0
+  for json in "$out"/report/*/report.json; do
+    [ -f "$json" ] || continue
+    found=1
+    jq -r '"  stream \"\(.stream)\": \(if .passed then "PASS" else "FAIL" end) (\(.metrics.frames) frames)"' "$json"
+  done
+  [ "$found" -eq 1 ] || echo "  no stream finished (reports are written when a stream ends)"
+  echo "files:"
+  echo "  $out/recording.kbag (kinema_bag info / play; kinema_convert bvh|csv --stream ID)"
+  echo "  $out/report/ (one folder per finished stream)"
+  echo "  $out/launch.log (the nodes' output)"
+  exit 0
+elif [ "$interactive" -eq 1 ]; then
   say "type prompts, one a line (the first starts the motion, each next one changes it);"
   say "an empty line, \"stop\", Ctrl-D or Ctrl-C ends and exports"
   trap ':' INT  # Ctrl-C ends kinema_prompt (which stops the stream), not this script

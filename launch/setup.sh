@@ -50,6 +50,8 @@ packages=(
   python3-msgpack python3-zmq
   # run.sh: its summary reads the sim report's JSON
   jq
+  # tests: the web console in a real browser (headless, software WebGL)
+  chromium
 )
 
 missing=()
@@ -95,6 +97,24 @@ for lib in libblas.so.3 liblapack.so.3; do
   fi
 done
 say "BLAS: $(readlink -f "/etc/alternatives/libblas.so.3-$arch")"
+
+# The web console's JavaScript (three.js, uPlot; puppeteer-core for its browser test) from the npm
+# registry, exactly as web/page/package-lock.json pins it. Node.js and npm come with Debian when
+# the machine has none (an existing installation, e.g. a newer one, is kept).
+if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+  say "installing Node.js and npm (Debian's nodejs, npm)"
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
+    nodejs npm || die "cannot install Debian packages 'nodejs' and 'npm'"
+fi
+page="$root/web/page"
+installed="$page/node_modules/.package-lock.json"
+if [ ! -f "$installed" ] || [ "$page/package-lock.json" -nt "$installed" ]; then
+  say "installing the web console's npm packages (npm ci in web/page)"
+  (cd "$page" && npm ci --no-audit --no-fund --loglevel=error) ||
+    die "npm ci in web/page failed (the npm registry must be reachable)"
+else
+  say "the web console's npm packages are installed"
+fi
 
 [ "$do_build" -eq 1 ] || exit 0
 

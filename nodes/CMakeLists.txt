@@ -30,3 +30,7 @@ kinema_executable(kinema_quality_guard SOURCES quality_guard_main.cc DEPS kinema
 # its configs.
 kinema_executable(kinema_robot SOURCES robot_main.cc
   DEPS kinema::robot_import kinema::mapping_draft kinema::runtime)
+
+# The web console: the page served, the topics bridged to it, its prompts sent on.
+kinema_executable(kinema_web SOURCES web_main.cc DEPS kinema::web)
+add_dependencies(kinema_web web_page)

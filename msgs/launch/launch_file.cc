@@ -16,8 +16,9 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string> kTopKeys = {"variables", "stop_timeout_s", "nodes"};
 const std::vector<std::string> kNodeKeys = {
-    "executable",          "args",          "prepare", "restart", "max_restarts", "restart_delay_s",
-    "max_restart_delay_s", "stable_after_s"};
+    "executable",    "args",         "prepare",         "enabled",
+    "restart",       "max_restarts", "restart_delay_s", "max_restart_delay_s",
+    "stable_after_s"};
 
 // Replaces each ${name} in `text` by its value; `where` names the key in errors.
 std::string Substitute(const std::string& text, const std::map<std::string, std::string>& vars,
@@ -145,6 +146,12 @@ LaunchFile LoadLaunchFile(const std::string& path, const std::vector<std::string
       throw ConfigError(where + ": a node name is lower-case letters, digits, '_' and '-'");
     }
     config.CheckKnownKeys(key, kNodeKeys);
+    const std::string enabled =
+        Substitute(config.GetString(key + ".enabled", "true"), file.variables, where + ".enabled");
+    if (enabled != "true" && enabled != "false") {
+      throw ConfigError(where + ".enabled: expected true or false, found \"" + enabled + "\"");
+    }
+    if (enabled == "false") continue;
     if (!config.Has(key + ".executable")) throw ConfigError(where + ": missing key \"executable\"");
     LaunchNode node;
     node.name = name;

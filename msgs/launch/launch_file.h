@@ -12,6 +12,7 @@
 //       executable: kinema_retarget # a bare name is looked up beside kinema_launch, then PATH;
 //                                   # a relative path is relative to the launch file's folder
 //       args: [run]                 # optional
+//       enabled: "${web}"           # optional: "true" (default) or "false", after substitution
 //       prepare: [...]              # optional: a command run to completion before the first start
 //       restart: on-failure         # never (default) | on-failure
 //       max_restarts: 3             # restarts allowed over the whole run (default 3)

@@ -75,6 +75,29 @@ nodes:
   EXPECT_DOUBLE_EQ(node.restart.stable_after_s, 30);
 }
 
+TEST(LaunchFileTest, ANodeThatIsNotEnabledIsLeftOut) {
+  TempDir dir;
+  const std::string path = dir.Write("web.yaml", R"(
+variables:
+  web: "false"
+nodes:
+  a:
+    executable: /bin/true
+  web:
+    executable: /bin/echo
+    enabled: "${web}"
+)");
+  const LaunchFile off = LoadLaunchFile(path, {}, BinDir());
+  ASSERT_EQ(off.nodes.size(), 1u);
+  EXPECT_EQ(off.nodes[0].name, "a");
+  const LaunchFile on = LoadLaunchFile(path, {"web=true"}, BinDir());
+  ASSERT_EQ(on.nodes.size(), 2u);
+  EXPECT_EQ(on.nodes[1].name, "web");
+  EXPECT_NE(LoadError("nodes:\n  a:\n    executable: /bin/true\n    enabled: maybe\n")
+                .find("nodes.a.enabled: expected true or false, found \"maybe\""),
+            std::string::npos);
+}
+
 TEST(LaunchFileTest, BareNamesAreFoundBesideTheLauncherFirst) {
   const std::string yaml = "nodes:\n  t:\n    executable: kinema_topic\n";
   TempDir dir;
@@ -82,10 +105,12 @@ TEST(LaunchFileTest, BareNamesAreFoundBesideTheLauncherFirst) {
   EXPECT_EQ(file.nodes[0].executable, BinDir() + "/kinema_topic");
 }
 
-TEST(LaunchFileTest, TheShippedPipelineNamesThreeNodes) {
+TEST(LaunchFileTest, TheShippedPipelineNamesItsNodes) {
   // Only the key checks: the node binaries may not be built in this test's build.
   const Config config = Config::Load(std::string(KINEMA_SOURCE_DIR) + "/launch/pipeline.yaml", {});
-  EXPECT_EQ(config.Keys("nodes"), (std::vector<std::string>{"generation", "retarget", "sim"}));
+  EXPECT_EQ(config.Keys("nodes"),
+            (std::vector<std::string>{"generation", "retarget", "sim", "web"}));
+  EXPECT_EQ(config.GetString("variables.web"), "false");  // the console only when asked for
 }
 
 TEST(LaunchFileTest, BadFilesNameTheKey) {
