@@ -449,6 +449,45 @@ void UpdateContacts(const RetargetModel& model, RetargetData& data, double dt, b
     moved[side] = FootMove::kLanded;
   }
   if (data.feet[0].anchored && data.feet[1].anchored) SeparatePlantedFeet(model, data, moved);
+  for (int side = 0; side < 2; ++side)
+    data.feet[side].anchor_moved = moved[side] != FootMove::kHeld;
+}
+
+// Two planted feet whose collision geometry is closer than self_collision.clearance after the
+// solve (a foot that landed or pivoted into the other: its footprint, the sole rectangle, does
+// not hold all of its geometry): the feet that got a new ground pose this frame are moved apart
+// along the horizontal part of the pair's normal (or between the feet where that is nearly
+// vertical), by what is missing. Only feet placed this frame move: a held plant stays put.
+// Returns whether an anchor moved (the repair iterations then take the feet there).
+bool SeparateTouchingPlantedFeet(const RetargetModel& model, RetargetData& data) {
+  if (!model.has_feet() || !data.feet[0].anchored || !data.feet[1].anchored) return false;
+  const bool left_moved = data.feet[0].anchor_moved, right_moved = data.feet[1].anchor_moved;
+  if (!left_moved && !right_moved) return false;
+  const int left = model.feet()[0].body_id, right = model.feet()[1].body_id;
+  const double clearance = model.mapping().self_collision.clearance;
+  const mjData* d = data.mj.get();
+  const NearContact* worst = nullptr;
+  for (int i = 0; i < data.near_count; ++i) {
+    const NearContact& near = data.near_contacts[i];
+    const bool feet =
+        (near.body1 == left && near.body2 == right) || (near.body1 == right && near.body2 == left);
+    if (feet && near.distance < clearance && (!worst || near.distance < worst->distance)) {
+      worst = &near;
+    }
+  }
+  if (worst == nullptr) return false;
+  // From the left foot towards the right one.
+  Eigen::Vector2d away = worst->normal.head<2>() * (worst->body1 == left ? 1.0 : -1.0);
+  if (away.norm() < 0.3) {
+    away = (Eigen::Vector3d(d->xpos + 3 * right) - Eigen::Vector3d(d->xpos + 3 * left)).head<2>();
+  }
+  if (away.norm() < 1e-9) return false;
+  away.normalize();
+  const double push = clearance - worst->distance;
+  const double left_share = left_moved == right_moved ? 0.5 : (left_moved ? 1.0 : 0.0);
+  data.feet[0].anchor.head<2>() -= left_share * push * away;
+  data.feet[1].anchor.head<2>() += (1.0 - left_share) * push * away;
+  return true;
 }
 
 // The first frame's starting pose: the initial pose turned about the vertical and moved on the
@@ -842,6 +881,7 @@ int Solve(const RetargetModel& model, RetargetData& data, int max_iterations,
     const bool left = SelfCollisionLeft(model, data);
     data.near_from_last_frame = !left;  // found at the final pose
     if (!left) break;
+    SeparateTouchingPlantedFeet(model, data);
     Iterate(model, data, temporal, false);
     ++iteration;
   }

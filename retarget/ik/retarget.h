@@ -67,6 +67,7 @@ struct FootState {
   bool heel_planted = false;  // the human's heel (SMPL ankle) is planted
   bool toe_planted = false;   // the human's toe (SMPL foot joint) is planted
   bool anchored = false;      // the robot foot has a ground pose (some part planted)
+  bool anchor_moved = false;  // this frame's contacts gave it a new ground pose (landed, pivoted)
   Eigen::Vector3d anchor = Eigen::Vector3d::Zero();  // ground pose: x, y (m), yaw (rad)
   // World sole corners after the solve, m. Zero-initialised: Eigen leaves a vector's
   // coefficients uninitialised otherwise.
