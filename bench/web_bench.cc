@@ -7,8 +7,9 @@
 // latency of a pose is its arrival at a page minus its frame's publication, so it holds the
 // ZeroMQ hop and the bridge (decode, forward kinematics, encode, the page's outbox, the socket).
 // In the ten-page runs, nine pages read everything and one reads ten messages a second (a third
-// of the frames) through a small receive window: the bridge must give it the newest poses, not a
-// growing queue, and the others must not wait for it. Each
+// of the frames) through a small receive window: the bridge must skip poses for it (newer ones
+// replace those it has not taken), not queue them, and the others must not wait for it. (How
+// old the poses it gets are depends on the client's own buffering, not measured here.) Each
 // figure is the median over --repetitions runs of --seconds each.
 //
 //   build/bench/web_bench --out docs/benchmarks/web_bench.json
@@ -96,7 +97,6 @@ class Page {
   }
   std::vector<double> latencies_ms() const { return latencies_ms_; }
   uint64_t poses() const { return poses_; }
-  uint64_t newest_frame() const { return newest_frame_; }
 
  private:
   void Run() {
@@ -111,7 +111,10 @@ class Page {
       {
         beast::error_code ec;
         ws_.read(buffer, ec);
-        if (ec) return;
+        if (ec) {
+          if (!stop_) std::cerr << "web_bench: a page's read ended: " << ec.message() << "\n";
+          return;
+        }
         const int64_t now = Now();
         const std::string bytes = beast::buffers_to_string(buffer.data());
         buffer.consume(buffer.size());
@@ -124,7 +127,6 @@ class Page {
         const int64_t sent = sent_ns_[frame].load();
         if (sent == 0) continue;
         ++poses_;
-        newest_frame_ = std::max<uint64_t>(newest_frame_, frame);
         latencies_ms_.push_back(1e-6 * static_cast<double>(now - sent));
       }
     }
@@ -137,14 +139,13 @@ class Page {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::vector<double> latencies_ms_;
-  std::atomic<uint64_t> poses_{0}, newest_frame_{0};
+  std::atomic<uint64_t> poses_{0};
 };
 
 struct RunResult {
   double p50_ms = NAN, p95_ms = NAN, max_ms = NAN;  // over the pages that read everything
   double fast_pages_received_fraction = NAN;        // poses received / frames published
   double slow_page_received_fraction = NAN;
-  double slow_page_newest_lag_frames = NAN;  // frames between the last published and its newest
   uint64_t frames = 0;
 };
 
@@ -248,7 +249,6 @@ RunResult RunOnce(const retarget::RobotModel& robot, const std::string& robot_pa
   if (pages > 1) {
     const Page& slow = *readers.back();
     r.slow_page_received_fraction = static_cast<double>(slow.poses()) / static_cast<double>(frames);
-    r.slow_page_newest_lag_frames = static_cast<double>(frames - slow.newest_frame());
   }
   readers.clear();
   web.Signal(SIGTERM);
@@ -269,7 +269,6 @@ json Summarise(const std::vector<RunResult>& runs) {
             {"pages_received_fraction", median(&RunResult::fast_pages_received_fraction)}};
   if (!std::isnan(runs.front().slow_page_received_fraction)) {
     j["slow_page_received_fraction"] = median(&RunResult::slow_page_received_fraction);
-    j["slow_page_newest_lag_frames"] = median(&RunResult::slow_page_newest_lag_frames);
   }
   return j;
 }

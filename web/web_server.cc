@@ -30,7 +30,13 @@ constexpr size_t kMaxHeaderBytes = 8192;
 constexpr size_t kMaxRequestBodyBytes = 65536;
 constexpr size_t kMaxPageMessageBytes = 65536;  // a page's WebSocket message
 constexpr auto kRequestTimeout = std::chrono::seconds(30);
-constexpr int kSocketSendBufferBytes = 16384;
+// The kernel's send buffer of a page's socket: small while poses go out, so that what a slow
+// page cannot take backs up into its outbox (where newer poses replace older ones) rather than
+// into seconds of stale frames in the kernel; large while a bulk message (the scene's meshes)
+// goes out, which a small buffer would slow to a crawl.
+constexpr int kPoseSendBufferBytes = 16384;
+constexpr int kBulkSendBufferBytes = 4 << 20;
+constexpr size_t kBulkMessageBytes = 65536;
 constexpr char kCookie[] = "kinema_token";
 constexpr char kServerName[] = "kinema_web";
 
@@ -303,6 +309,14 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     }
     writing_ = true;
     queued_bytes_ -= current_.data->size();
+    const bool bulk = current_.data->size() >= kBulkMessageBytes;
+    if (bulk != bulk_buffer_) {
+      bulk_buffer_ = bulk;
+      beast::error_code ignored;
+      beast::get_lowest_layer(ws_).socket().set_option(
+          net::socket_base::send_buffer_size(bulk ? kBulkSendBufferBytes : kPoseSendBufferBytes),
+          ignored);
+    }
     ws_.binary(current_.binary);
     ws_.async_write(
         net::buffer(*current_.data),
@@ -349,6 +363,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   PageMessage current_;
   size_t queued_bytes_ = 0;
   bool open_ = false, writing_ = false, closing_ = false, close_sent_ = false;
+  bool bulk_buffer_ = true;  // the socket's send buffer is the bulk one (it starts as the system's)
 };
 
 // One HTTP connection: file requests (keep-alive) until it becomes a WebSocket or closes.
@@ -424,11 +439,6 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         return;
       }
       stream_.expires_never();
-      // A small kernel send buffer: what a slow page cannot take backs up into its outbox,
-      // where newer poses replace older ones, not into seconds of stale frames in the kernel.
-      beast::error_code ignored;
-      stream_.socket().set_option(net::socket_base::send_buffer_size(kSocketSendBufferBytes),
-                                  ignored);
       const WebServer::SessionId id = server_->next_session++;
       std::make_shared<WsSession>(stream_.release_socket(), server_, id)->Run(std::move(req));
       return;
