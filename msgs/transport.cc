@@ -7,6 +7,7 @@
 #include "msgs/clock.h"
 #include "msgs/endpoint_lock.h"
 #include "msgs/strings.h"
+#include "msgs/zap_authenticator.h"
 
 namespace kinema::msgs {
 namespace {
@@ -39,6 +40,36 @@ EndpointLock Bind(zmq::socket_t& socket, const std::string& endpoint) {
   } catch (const std::filesystem::filesystem_error& e) {
     throw std::runtime_error("cannot bind " + endpoint + ": " + e.what());
   }
+}
+
+// Makes `socket` a CURVE server admitting the listed clients, before it binds `endpoint`.
+void ApplyCurveServer(zmq::socket_t& socket, const std::string& endpoint, const CurveServer& c) {
+  if (c.authenticator == nullptr) {
+    throw std::invalid_argument(endpoint + ": CURVE needs the context's ZAP authenticator");
+  }
+  if (!IsCurveKey(c.keys.secret_key) || !IsCurveKey(c.keys.public_key)) {
+    throw std::invalid_argument(endpoint + ": the CURVE key pair is not two Z85 keys");
+  }
+  for (const std::string& key : c.allowed_clients) {
+    if (!IsCurveKey(key)) {
+      throw std::invalid_argument(endpoint + ": \"" + key + "\" is not a Z85 CURVE public key");
+    }
+  }
+  c.authenticator->Allow(endpoint, c.allowed_clients);
+  socket.set(zmq::sockopt::zap_domain, endpoint);
+  socket.set(zmq::sockopt::curve_server, true);
+  socket.set(zmq::sockopt::curve_secretkey, c.keys.secret_key);
+}
+
+// Makes the next connect of `socket` a CURVE client of the server with `c.server_key`.
+void ApplyCurveClient(zmq::socket_t& socket, const std::string& endpoint, const CurveClient& c) {
+  if (!IsCurveKey(c.server_key) || !IsCurveKey(c.keys.public_key) ||
+      !IsCurveKey(c.keys.secret_key)) {
+    throw std::invalid_argument(endpoint + ": CURVE needs the server's key and a key pair (Z85)");
+  }
+  socket.set(zmq::sockopt::curve_serverkey, c.server_key);
+  socket.set(zmq::sockopt::curve_publickey, c.keys.public_key);
+  socket.set(zmq::sockopt::curve_secretkey, c.keys.secret_key);
 }
 
 std::string WithEndpoint(const std::string& what, const std::string& endpoint,
@@ -79,6 +110,7 @@ Publisher::Publisher(zmq::context_t& context, const PublisherOptions& options)
   // Report every subscribe and unsubscribe, also repeated ones from further subscribers, so
   // each late subscriber gets the latched messages and Subscribers() counts them all.
   socket_.set(zmq::sockopt::xpub_verboser, 1);
+  if (options.curve) ApplyCurveServer(socket_, options.endpoint, *options.curve);
   lock_ = Bind(socket_, options.endpoint);
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
 }
@@ -159,11 +191,18 @@ Subscriber::Subscriber(zmq::context_t& context, const SubscriberOptions& options
   } else {
     for (const std::string& topic : options.topics) socket_.set(zmq::sockopt::subscribe, topic);
   }
-  for (const std::string& endpoint : options.endpoints) {
-    try {
-      socket_.connect(endpoint);
-    } catch (const zmq::error_t& e) {
-      throw std::invalid_argument(WithEndpoint("cannot connect to", endpoint, e));
+  // A socket's security options apply to the connections made after they are set: the
+  // plaintext endpoints are connected first, then each CURVE one with its server's key.
+  for (const bool with_curve : {false, true}) {
+    for (const std::string& endpoint : options.endpoints) {
+      const auto curve = options.curve.find(endpoint);
+      if ((curve != options.curve.end()) != with_curve) continue;
+      if (with_curve) ApplyCurveClient(socket_, endpoint, curve->second);
+      try {
+        socket_.connect(endpoint);
+      } catch (const zmq::error_t& e) {
+        throw std::invalid_argument(WithEndpoint("cannot connect to", endpoint, e));
+      }
     }
   }
 }
@@ -229,11 +268,13 @@ std::vector<ReceivedMessage> Subscriber::ReceiveLatest(std::chrono::milliseconds
 // ---- Command server and client --------------------------------------------------------------
 
 CommandServer::CommandServer(zmq::context_t& context, const std::string& endpoint,
-                             bool allow_remote, int64_t max_message_bytes)
+                             bool allow_remote, int64_t max_message_bytes,
+                             const std::optional<CurveServer>& curve)
     : socket_(context, zmq::socket_type::rep) {
   CheckEndpoint(endpoint, allow_remote);
   socket_.set(zmq::sockopt::maxmsgsize, max_message_bytes);
   socket_.set(zmq::sockopt::linger, 200);
+  if (curve) ApplyCurveServer(socket_, endpoint, *curve);
   lock_ = Bind(socket_, endpoint);
   endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
 }
@@ -264,14 +305,16 @@ void CommandServer::SendReply(const std::string& reply) {
   socket_.send(zmq::buffer(reply), zmq::send_flags::none);
 }
 
-CommandClient::CommandClient(zmq::context_t& context, const std::string& endpoint)
-    : context_(&context), endpoint_(endpoint) {
+CommandClient::CommandClient(zmq::context_t& context, const std::string& endpoint,
+                             std::optional<CurveClient> curve)
+    : context_(&context), endpoint_(endpoint), curve_(std::move(curve)) {
   Connect();
 }
 
 void CommandClient::Connect() {
   socket_ = zmq::socket_t(*context_, zmq::socket_type::req);
   socket_.set(zmq::sockopt::linger, 0);
+  if (curve_) ApplyCurveClient(socket_, endpoint_, *curve_);
   try {
     socket_.connect(endpoint_);
   } catch (const zmq::error_t& e) {
@@ -288,10 +331,19 @@ std::optional<std::string> CommandClient::Request(std::string_view request,
                             " would drop the connection without a reply); nothing was sent");
   }
   if (awaiting_reply_) Connect();
-  socket_.send(zmq::buffer(request), zmq::send_flags::none);
+  const auto deadline = Clock::now() + timeout;
+  const auto left = [&] {
+    return std::max(std::chrono::milliseconds(0),
+                    std::chrono::ceil<std::chrono::milliseconds>(deadline - Clock::now()));
+  };
+  // A REQ socket with no connection to send on (the server is not there yet, or refused the
+  // CURVE handshake) would block in send: wait for one within the timeout instead.
   awaiting_reply_ = true;
+  zmq::pollitem_t writable{socket_.handle(), 0, ZMQ_POLLOUT, 0};
+  if (zmq::poll(&writable, 1, left()) <= 0) return std::nullopt;
+  if (!socket_.send(zmq::buffer(request), zmq::send_flags::dontwait)) return std::nullopt;
   zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
-  if (zmq::poll(&item, 1, timeout) <= 0) return std::nullopt;
+  if (zmq::poll(&item, 1, left()) <= 0) return std::nullopt;
   zmq::message_t reply;
   if (!socket_.recv(reply, zmq::recv_flags::dontwait)) return std::nullopt;
   awaiting_reply_ = false;

@@ -33,6 +33,7 @@
 #include <vector>
 #include <zmq.hpp>
 
+#include "msgs/curve_keys.h"
 #include "msgs/endpoint_lock.h"
 #include "msgs/limits.h"
 
@@ -43,11 +44,30 @@ namespace kinema::msgs {
 // network is an explicit choice.
 void CheckEndpoint(const std::string& endpoint, bool allow_remote);
 
+class ZapAuthenticator;
+
+// CURVE on a bound socket (a Publisher or CommandServer): the server's key pair, and the client
+// public keys it admits, checked by `authenticator` (the context's ZAP handler, with the bound
+// endpoint as the socket's ZAP domain). Clients without CURVE, with another server key or with a
+// key not listed get nothing: no message, no reply.
+struct CurveServer {
+  CurveKeyPair keys;
+  std::vector<std::string> allowed_clients;   // Z85 public keys
+  ZapAuthenticator* authenticator = nullptr;  // required; must outlive the socket
+};
+
+// CURVE on a connecting socket: the server's public key and this client's own key pair.
+struct CurveClient {
+  std::string server_key;  // Z85
+  CurveKeyPair keys;
+};
+
 struct PublisherOptions {
   std::string endpoint;       // bind address, e.g. "ipc:///tmp/kinema/generation.pub"
   bool allow_remote = false;  // permit binding a non-loopback tcp address
   int send_hwm = 1000;        // messages queued per subscriber before it starts losing them
   int linger_ms = 200;        // how long close() may flush pending messages, ms
+  std::optional<CurveServer> curve = std::nullopt;  // CURVE security; none: plaintext
 };
 
 // An XPUB socket: publishes [topic, body] and sees subscriptions, which it uses for the start-up
@@ -104,6 +124,7 @@ struct SubscriberOptions {
   int64_t max_message_bytes = kMaxPublishedMessageBytes;
   int socket_buffer_bytes = 0;  // kernel SO_RCVBUF on tcp; 0 = OS default. Small values bound
                                 // the tcp backlog (and so the latency) of a slow reader
+  std::map<std::string, CurveClient> curve = {};  // endpoint -> its CURVE keys; others: plaintext
 };
 
 // One received message; `receive_mono_ns` is the steady clock when it was taken off the socket.
@@ -162,7 +183,8 @@ class CommandServer {
  public:
   // Binds like Publisher (same errors).
   CommandServer(zmq::context_t& context, const std::string& endpoint, bool allow_remote = false,
-                int64_t max_message_bytes = kMaxRequestFrameBytes);
+                int64_t max_message_bytes = kMaxRequestFrameBytes,
+                const std::optional<CurveServer>& curve = std::nullopt);
   CommandServer(CommandServer&&) = default;
   CommandServer& operator=(CommandServer&&) = default;
 
@@ -204,8 +226,10 @@ class CommandServer {
 // old socket.
 class CommandClient {
  public:
-  // Throws std::invalid_argument naming the endpoint if it cannot be connected to.
-  CommandClient(zmq::context_t& context, const std::string& endpoint);
+  // Throws std::invalid_argument naming the endpoint if it cannot be connected to. With `curve`,
+  // the connection is CURVE-encrypted and authenticated.
+  CommandClient(zmq::context_t& context, const std::string& endpoint,
+                std::optional<CurveClient> curve = std::nullopt);
   CommandClient(CommandClient&&) = default;
   CommandClient& operator=(CommandClient&&) = default;
   // Sends `request` and waits up to `timeout` for the reply; nullopt on timeout. Throws
@@ -218,6 +242,7 @@ class CommandClient {
 
   zmq::context_t* context_;
   std::string endpoint_;
+  std::optional<CurveClient> curve_;
   zmq::socket_t socket_;
   bool awaiting_reply_ = false;  // the last request timed out: replace the socket first
 };

@@ -14,6 +14,7 @@ kinema_executable(kinema_launch SOURCES launch_main.cc DEPS kinema::launch)
 kinema_executable(kinema_topic SOURCES topic_main.cc DEPS kinema::tools kinema::runtime)
 kinema_executable(kinema_bag SOURCES bag_main.cc DEPS kinema::tools kinema::runtime)
 kinema_executable(kinema_prompt SOURCES prompt_main.cc DEPS kinema::tools kinema::runtime)
+kinema_executable(kinema_keys SOURCES keys_main.cc DEPS kinema::runtime)
 kinema_executable(kinema_convert SOURCES convert_main.cc DEPS kinema::motion kinema::retarget)
 kinema_executable(kinema_doctor SOURCES doctor_main.cc
   DEPS kinema::model kinema::runtime kinema::retarget kinema::sim nlohmann_json::nlohmann_json)

@@ -64,6 +64,11 @@ add_test(NAME retarget_rejects_bad_input COMMAND sh -c
   "out=$(\"$0\" batch \"$1\" /tmp/x.csv 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 1 ] && echo \"$out\" | grep -q 'kinema_retarget: error: .*unknown motion format'"
   $<TARGET_FILE:kinema_retarget> ${data}/clip_000000.bvh)
 
+# kinema_keys: a key pair written and its public key shown; an existing file refused (status 1).
+add_test(NAME keys_generate_and_show COMMAND sh -c
+  "rm -rf \"$1\" && out=$(\"$0\" generate sim --dir \"$1\") && key=$(\"$0\" show \"$1/sim.pub\") && [ $(printf %s \"$key\" | wc -c) -eq 40 ] && echo \"$out\" | grep -qF \"$key\" && [ $(stat -c %a \"$1/sim.key\") = 600 ] && out=$(\"$0\" generate sim --dir \"$1\" 2>&1); [ $? -eq 1 ] && echo \"$out\" | grep -q 'exists (--force replaces it)'"
+  $<TARGET_FILE:kinema_keys> ${out}/keys)
+
 # The doctor runs end to end and finds every dependency working.
 add_test(NAME doctor COMMAND kinema_doctor --threads 2)
 
@@ -72,5 +77,6 @@ set_tests_properties(convert_bvh convert_amass convert_rejects_bad_input dataset
                      dataset_rejects_bad_arguments dataset_rejects_bad_family_weight
                      dataset_generate_layers_sequences_amounts
                      retarget_batch_csv retarget_batch_g1_npz retarget_metrics_json
-                     retarget_rejects_bad_input doctor PROPERTIES LABELS integration)
+                     retarget_rejects_bad_input keys_generate_and_show doctor
+                     PROPERTIES LABELS integration)
 set_tests_properties(generation_preset_offered generation_preset_rejected PROPERTIES LABELS model)
