@@ -232,7 +232,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
       queue_.push_back(m);
     }
     queued_bytes_ += size;
-    if (queued_bytes_ > server_->options.client_queue_bytes) {
+    if (queued_bytes_ > server_->options.client_queue_bytes + welcome_bytes_) {
       ++server_->slow_disconnects;
       server_->log->warn("page {} is {} bytes behind (web.client_queue_bytes): disconnected", id_,
                          queued_bytes_);
@@ -266,7 +266,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     ++server_->connections;
     server_->clients = server_->sessions.size();
     server_->log->info("page {} connected ({} now)", id_, server_->sessions.size());
-    for (const PageMessage& m : server_->welcome()) Enqueue(m);
+    // The welcome (the scene and its meshes: megabytes for a robot with meshes) does not count
+    // against client_queue_bytes: a page is too far behind only beyond it.
+    const std::vector<PageMessage> welcome = server_->welcome();
+    for (const PageMessage& m : welcome) welcome_bytes_ += m.data->size();
+    for (const PageMessage& m : welcome) Enqueue(m);
     Read();
   }
 
@@ -362,6 +366,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::deque<std::string> latest_order_;
   PageMessage current_;
   size_t queued_bytes_ = 0;
+  size_t welcome_bytes_ = 0;  // what the page was sent on connecting
   bool open_ = false, writing_ = false, closing_ = false, close_sent_ = false;
   bool bulk_buffer_ = true;  // the socket's send buffer is the bulk one (it starts as the system's)
 };

@@ -410,6 +410,24 @@ TEST_F(WebServerTest, APageTooFarBehindIsDisconnected) {
   EXPECT_TRUE(page->closed()) << page->error();
 }
 
+TEST_F(WebServerTest, AWelcomeLargerThanTheQueueBoundIsSentWhole) {
+  // A robot's meshes can be more than client_queue_bytes: what a page is sent on connecting
+  // does not count against it.
+  WebServerOptions options;
+  options.client_queue_bytes = 1u << 20;
+  for (int i = 0; i < 3; ++i) welcome_.push_back(Binary(std::string(1u << 20, char('a' + i))));
+  const std::unique_ptr<WebServer> server = Serve(options);
+  const std::unique_ptr<WsClient> page = Connect(*server);
+  for (int i = 0; i < 3; ++i) {
+    const std::optional<WsMessage> m = page->Read(seconds(10));
+    ASSERT_TRUE(m.has_value()) << page->error();
+    EXPECT_EQ(m->data.size(), 1u << 20);
+    EXPECT_EQ(m->data[0], char('a' + i));
+  }
+  EXPECT_EQ(server->counters().slow_disconnects, 0u);
+  EXPECT_EQ(server->counters().clients, 1u);
+}
+
 TEST_F(WebServerTest, StopWithPagesConnectedReturnsPromptly) {
   std::unique_ptr<WebServer> server = Serve();
   const std::unique_ptr<WsClient> page = Connect(*server);
