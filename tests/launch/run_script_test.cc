@@ -3,8 +3,12 @@
 // with pictures, the exports and the summary. The verdict of a random model may be FAIL: the test
 // checks the files, their contents against the recording, the summary and the exit status
 // (0 PASS or 3 FAIL, matching the summary), and that every node was stopped cleanly.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <stdlib.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -138,7 +142,73 @@ TEST(LaunchRunScriptTest, InteractivePromptsFromStdinThenTheSameExportAndSummary
   fs::remove_all(dir);
 }
 
+// A loopback port no one listens on now.
+int FreePort() {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t size = sizeof address;
+  bind(fd, reinterpret_cast<sockaddr*>(&address), size);
+  getsockname(fd, reinterpret_cast<sockaddr*>(&address), &size);
+  close(fd);
+  return ntohs(address.sin_port);
+}
+
+// The status line of GET / on 127.0.0.1:port ("" when nothing answers).
+std::string HttpStatusLine(int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_port = htons(static_cast<uint16_t>(port));
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string reply;
+  if (connect(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0) {
+    const std::string request = "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    if (write(fd, request.data(), request.size()) == static_cast<ssize_t>(request.size())) {
+      char buffer[4096];
+      ssize_t n;
+      while ((n = read(fd, buffer, sizeof buffer)) > 0) reply.append(buffer, n);
+    }
+  }
+  close(fd);
+  return reply.substr(0, reply.find("\r\n"));
+}
+
+TEST(LaunchRunScriptTest, WebServesTheConsoleUntilStopped) {
+  std::string pattern = (fs::temp_directory_path() / "kinema_run_test_XXXXXX").string();
+  const std::string dir = mkdtemp(pattern.data());
+  testing::ChildProcess writer({KINEMA_GENERATION_BIN, "--write-random-model", dir + "/model"});
+  ASSERT_EQ(writer.Wait(60s), 0) << writer.stderr_text();
+  const int port = FreePort();
+  testing::ChildProcess run({"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--no-setup",
+                             "--build-dir", KINEMA_BUILD_DIR, "--out", dir + "/out", "--model",
+                             dir + "/model/model.yaml", "--web", "--web-port",
+                             std::to_string(port)});
+  const std::string url = "the web console: http://127.0.0.1:" + std::to_string(port) + "/";
+  ASSERT_TRUE(run.WaitForOutput(url, 120s)) << run.stdout_text() << run.stderr_text();
+  EXPECT_EQ(HttpStatusLine(port), "HTTP/1.1 200 OK");
+  // It runs until told to stop, then stops everything and says what it leaves.
+  EXPECT_EQ(run.Wait(2s), -1);
+  run.Signal(SIGTERM);
+  EXPECT_EQ(run.Wait(60s), 0) << run.stdout_text() << run.stderr_text();
+  EXPECT_NE(run.stdout_text().find("Kinema web console run"), std::string::npos);
+  EXPECT_NE(run.stdout_text().find("no stream finished"), std::string::npos);
+  EXPECT_EQ(HttpStatusLine(port), "");  // the console is gone
+  fs::remove_all(dir);
+}
+
 TEST(LaunchRunScriptTest, BadCommandLinesExitTwoNamingTheOption) {
+  testing::ChildProcess web_prompts(
+      {"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--no-setup", "--web", "a person waves"});
+  EXPECT_EQ(web_prompts.Wait(30s), 2);
+  EXPECT_NE(web_prompts.stderr_text().find("--web takes its prompts from the page"),
+            std::string::npos)
+      << web_prompts.stderr_text();
+  testing::ChildProcess web_port(
+      {"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--no-setup", "--web", "--web-port", "0"});
+  EXPECT_EQ(web_port.Wait(30s), 2);
+  EXPECT_NE(web_port.stderr_text().find("--web-port must be a port number"), std::string::npos);
   testing::ChildProcess run(
       {"/bin/bash", KINEMA_SOURCE_DIR "/launch/run.sh", "--no-setup", "--max-duration", "soon"});
   EXPECT_EQ(run.Wait(30s), 2);
