@@ -79,6 +79,11 @@ std::string WithEndpoint(const std::string& what, const std::string& endpoint,
 
 }  // namespace
 
+bool IsLoopbackHost(std::string_view host) {
+  if (StartsWith(host, "127.")) return host.find_first_not_of("0123456789.") == std::string::npos;
+  return host == "localhost" || host == "[::1]" || host == "::1";
+}
+
 void CheckEndpoint(const std::string& endpoint, bool allow_remote) {
   if (StartsWith(endpoint, "ipc://") || StartsWith(endpoint, "inproc://")) return;
   if (!StartsWith(endpoint, "tcp://")) {
@@ -91,8 +96,7 @@ void CheckEndpoint(const std::string& endpoint, bool allow_remote) {
     throw std::invalid_argument("endpoint \"" + endpoint + "\": expected tcp://HOST:PORT");
   }
   const std::string host = address.substr(0, colon);
-  const bool loopback = StartsWith(host, "127.") || host == "localhost" || host == "[::1]";
-  if (!loopback && !allow_remote) {
+  if (!IsLoopbackHost(host) && !allow_remote) {
     throw std::invalid_argument(
         "endpoint \"" + endpoint +
         "\" would expose this node beyond this machine; use tcp://127.0.0.1:PORT or ipc://, or "

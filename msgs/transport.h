@@ -39,6 +39,10 @@
 
 namespace kinema::msgs {
 
+// Whether `host` names this machine's loopback: "localhost", "[::1]" or "::1", or an IPv4 address
+// 127.x.x.x (digits and dots only: "127.0.0.1.example.org" is a name anyone can own).
+bool IsLoopbackHost(std::string_view host);
+
 // Throws std::invalid_argument unless `endpoint` is ipc://, inproc:// or tcp:// on a loopback
 // address (127.x.x.x, localhost, [::1]) -- or `allow_remote` is true. Exposing a node on a
 // network is an explicit choice.

@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "msgs/transport.h"
+
 namespace kinema::web {
 namespace {
 
@@ -62,10 +64,6 @@ std::string RobotMjcf(const std::string& robot) {
   return mjcf;
 }
 
-bool IsLoopbackAddress(const std::string& address) {
-  return address.rfind("127.", 0) == 0 || address == "::1" || address == "localhost";
-}
-
 WebConfig ParseWebConfig(const msgs::Config& config, const std::string& config_path,
                          const std::string& default_root) {
   const std::string& source = config.source();
@@ -117,7 +115,7 @@ WebConfig ParseWebConfig(const msgs::Config& config, const std::string& config_p
   }
   if (!token_file.empty()) c.token = ReadTokenFile(token_file, source);
   if (!c.token.empty()) CheckToken(c.token, source + ": web.token");
-  if (!IsLoopbackAddress(c.bind)) {
+  if (!msgs::IsLoopbackHost(c.bind)) {
     if (!c.allow_remote) {
       throw msgs::ConfigError(source + ": web.bind: \"" + c.bind +
                               "\" would open the console beyond this machine; set "

@@ -42,7 +42,4 @@ WebConfig ParseWebConfig(const msgs::Config& config, const std::string& config_p
 // retarget.yaml names its model. Throws msgs::ConfigError when neither is there.
 std::string RobotMjcf(const std::string& robot);
 
-// Whether `address` is a loopback address ("127.x.x.x", "::1", "localhost").
-bool IsLoopbackAddress(const std::string& address);
-
 }  // namespace kinema::web

@@ -13,6 +13,7 @@
 #include <sstream>
 #include <thread>
 
+#include "msgs/transport.h"
 #include "web/page_messages.h"
 
 namespace kinema::web {
@@ -122,15 +123,6 @@ std::string HostName(std::string_view host) {
     return Lower(host.substr(0, close == std::string_view::npos ? host.size() : close + 1));
   }
   return Lower(host.substr(0, host.find(':')));
-}
-
-bool IsLoopbackName(const std::string& name) {
-  // An address, not a name that begins like one: "127.0.0.1.evil.example" is a DNS name that
-  // a rebinding attacker controls.
-  if (name.rfind("127.", 0) == 0) {
-    return name.find_first_not_of("0123456789.") == std::string::npos;
-  }
-  return name == "localhost" || name == "[::1]";
 }
 
 const char* ContentType(const std::filesystem::path& path) {
@@ -474,7 +466,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 std::string WebServer::Impl::CheckAccess(const Request& req, bool websocket,
                                          bool* set_cookie) const {
   const std::string host = HostName(View(req[http::field::host]));
-  if (options.token.empty() && !IsLoopbackName(host)) {
+  if (options.token.empty() && !msgs::IsLoopbackHost(host)) {
     return "this console serves loopback names only (Host \"" + host +
            "\"): open it as http://127.0.0.1:PORT/";
   }

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "msgs/topics.h"
+#include "msgs/transport.h"
 #include "tests/support/temp_dir.h"
 #include "tests/web/web_test_support.h"
 
@@ -170,14 +171,14 @@ TEST(WebConfigTest, RobotMjcfOfAFolderIsTheModelItsRetargetConfigNames) {
 }
 
 TEST(WebConfigTest, LoopbackAddresses) {
-  EXPECT_TRUE(IsLoopbackAddress("127.0.0.1"));
-  EXPECT_TRUE(IsLoopbackAddress("127.1.2.3"));
-  EXPECT_TRUE(IsLoopbackAddress("::1"));
-  EXPECT_TRUE(IsLoopbackAddress("localhost"));
-  EXPECT_FALSE(IsLoopbackAddress("0.0.0.0"));
-  EXPECT_FALSE(IsLoopbackAddress("192.168.1.2"));
-  EXPECT_FALSE(IsLoopbackAddress("::"));
-  EXPECT_FALSE(IsLoopbackAddress(""));
+  EXPECT_TRUE(msgs::IsLoopbackHost("127.0.0.1"));
+  EXPECT_TRUE(msgs::IsLoopbackHost("127.1.2.3"));
+  EXPECT_TRUE(msgs::IsLoopbackHost("::1"));
+  EXPECT_TRUE(msgs::IsLoopbackHost("localhost"));
+  EXPECT_FALSE(msgs::IsLoopbackHost("0.0.0.0"));
+  EXPECT_FALSE(msgs::IsLoopbackHost("192.168.1.2"));
+  EXPECT_FALSE(msgs::IsLoopbackHost("::"));
+  EXPECT_FALSE(msgs::IsLoopbackHost(""));
 }
 
 }  // namespace
