@@ -1,7 +1,5 @@
 #include "web/web_node.h"
 
-#include <unistd.h>
-
 #include <mutex>
 #include <optional>
 
@@ -102,7 +100,6 @@ int RunWebNode(const msgs::NodeContext& node, const retarget::RobotModel& robot,
       config.read_only ? " (read-only)" : "");
 
   msgs::Heartbeat heartbeat("web", {}, node.incarnation, Milliseconds(config.heartbeat_period_s));
-  const Clock::time_point start = Clock::now();
   const auto health = [&] {
     msgs::NodeHealth h;
     {
@@ -124,18 +121,8 @@ int RunWebNode(const msgs::NodeContext& node, const retarget::RobotModel& robot,
     h.counters.published = c.poses_sent;
     return h;
   };
-  // The pages see this node as they see the others.
-  const auto own_status = [&](msgs::NodeState state, const msgs::NodeHealth& h) {
-    msgs::NodeStatus s;
-    s.node = "web";
-    s.pid = static_cast<uint32_t>(getpid());
-    s.state = state;
-    s.uptime_s = std::chrono::duration<double>(Clock::now() - start).count();
-    s.counters = h.counters;
-    s.last_errors = h.last_errors;
-    s.incarnation = node.incarnation;
-    return Text(StatusJson(s, true, 0.0, 0));
-  };
+  // The pages see this node as they see the others: its status as last published.
+  const auto own_status = [&] { return Text(StatusJson(heartbeat.status(), true, 0.0, 0)); };
 
   std::vector<PageMessage> out;
   while (!node.shutdown.Requested()) {
@@ -155,16 +142,15 @@ int RunWebNode(const msgs::NodeContext& node, const retarget::RobotModel& robot,
       }
       bridge.Tick(Clock::now(), &out);
     }
-    const msgs::NodeHealth h = health();
-    if (heartbeat.MaybePublish(publisher, msgs::NodeState::kRunning, h)) {
-      out.push_back(own_status(msgs::NodeState::kRunning, h));
+    if (heartbeat.Due()) {  // the health is gathered only then: it copies and locks
+      heartbeat.PublishNow(publisher, msgs::NodeState::kRunning, health());
+      out.push_back(own_status());
     }
     server.Broadcast(std::move(out));
     out = {};
   }
-  const msgs::NodeHealth h = health();
-  heartbeat.PublishNow(publisher, msgs::NodeState::kStopping, h);
-  server.Broadcast({own_status(msgs::NodeState::kStopping, h)});
+  heartbeat.PublishNow(publisher, msgs::NodeState::kStopping, health());
+  server.Broadcast({own_status()});
   server.Stop();
   forwarder.reset();
   log->info("stopping: {} pages served, {} poses sent, {} skipped for slow pages",

@@ -37,8 +37,12 @@ Heartbeat::Heartbeat(std::string node, std::vector<std::string> topics, uint64_t
   }
 }
 
+bool Heartbeat::Due() const {
+  return !sent_ || std::chrono::steady_clock::now() - last_ >= period_;
+}
+
 bool Heartbeat::MaybePublish(Publisher& publisher, NodeState state, const NodeHealth& health) {
-  if (sent_ && std::chrono::steady_clock::now() - last_ < period_) return false;
+  if (!Due()) return false;
   PublishNow(publisher, state, health);
   return true;
 }

@@ -35,8 +35,12 @@ class Heartbeat {
   // Publishes if `period` has passed since the last heartbeat (or none was sent yet); returns
   // whether it did. Call it from the node loop at least every `period`.
   bool MaybePublish(Publisher& publisher, NodeState state, const NodeHealth& health);
+  // Whether MaybePublish would publish now: for a node whose health is costly to gather.
+  bool Due() const;
   // Publishes now (e.g. the final "stopping" status).
   void PublishNow(Publisher& publisher, NodeState state, const NodeHealth& health);
+  // The status last published (the node's own view of itself, e.g. to show it elsewhere).
+  const NodeStatus& status() const { return status_; }
 
  private:
   NodeStatus status_;
