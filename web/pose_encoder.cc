@@ -2,6 +2,7 @@
 
 #include <mujoco/mujoco.h>
 
+#include "retarget/ik/rotation.h"
 #include "web/binary_writer.h"
 
 namespace kinema::web {
@@ -39,9 +40,17 @@ std::string PoseEncoder::Encode(const std::string& stream, uint64_t frame, float
   return w.Take();
 }
 
+namespace {
+
+Eigen::Vector3f InRobotAxes(const float* smpl) {
+  return retarget::ik::SmplToRobot().cast<float>() * Eigen::Vector3f(smpl[0], smpl[1], smpl[2]);
+}
+
+}  // namespace
+
 std::array<float, 2> SmplOrigin(const msgs::SmplFrame& frame) {
-  // Robot axes from SMPL's: x = z, y = x, z = y (a rotation: the axes cycle).
-  return {frame.root_translation[2], frame.root_translation[0]};
+  const Eigen::Vector3f root = InRobotAxes(frame.root_translation.data());
+  return {root.x(), root.y()};
 }
 
 std::string SmplPose(const msgs::SmplFrame& frame, const std::array<float, 2>& origin) {
@@ -53,10 +62,10 @@ std::string SmplPose(const msgs::SmplFrame& frame, const std::array<float, 2>& o
   w.U32(frame.segment);
   w.PaddedText(frame.stream);
   for (int j = 0; j < msgs::kSmplJointCount; ++j) {
-    const float* p = frame.joint_positions.data() + 3 * j;
-    w.F32(p[2] - origin[0]);
-    w.F32(p[0] - origin[1]);
-    w.F32(p[1]);
+    const Eigen::Vector3f p = InRobotAxes(frame.joint_positions.data() + 3 * j);
+    w.F32(p.x() - origin[0]);
+    w.F32(p.y() - origin[1]);
+    w.F32(p.z());
   }
   return w.Take();
 }
