@@ -35,6 +35,9 @@ find_package(PkgConfig REQUIRED)
 # unrelated zipcmp, zipmerge and ziptool programs are installed too.
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip>=1.7)
 find_package(PNG 1.6 REQUIRED)                         # libpng-dev
+# SentencePiece (libsentencepiece-dev), the sentence-T5 text encoder's tokeniser; it ships a
+# pkg-config file and no CMake package.
+pkg_check_modules(SENTENCEPIECE REQUIRED IMPORTED_TARGET sentencepiece>=0.1.97)
 # WordNet's C library (wordnet-dev; its data: wordnet-base), for the text encoder's synonym
 # lexicon (model/text/synonym_lexicon.h). No CMake or pkg-config file ships with it.
 # model links the library file itself (an absolute path), so an installed kinema::model links it

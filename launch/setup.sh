@@ -43,6 +43,8 @@ packages=(
   libyaml-cpp-dev libcli11-dev libspdlog-dev nlohmann-json3-dev libzip-dev libpng-dev zlib1g-dev
   # the text encoder's synonym lexicon: WordNet's library and its data
   wordnet-dev wordnet-base
+  # the sentence-T5 text encoder's tokeniser
+  libsentencepiece-dev
   # sim rendering: MuJoCo's renderer in a headless EGL context (device platform, Mesa's
   # software rasteriser when there is no GPU), and ffmpeg for the report's MP4 video
   libegl-dev libopengl-dev libgl1-mesa-dri ffmpeg

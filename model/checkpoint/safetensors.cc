@@ -123,23 +123,54 @@ TensorData ReadTensor(std::ifstream& in, const TensorEntry& t, uint64_t data_sta
 
 }  // namespace
 
-StateDict ReadSafetensors(const std::string& path, std::map<std::string, std::string>* metadata) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw WeightsError(path + ": cannot open for reading");
+struct SafetensorsFile::Entry {
+  TensorEntry tensor;
+};
+
+SafetensorsFile::SafetensorsFile(std::string path) : path_(std::move(path)) {
+  std::ifstream in(path_, std::ios::binary | std::ios::ate);
+  if (!in) throw WeightsError(path_ + ": cannot open for reading");
   const uint64_t size = static_cast<uint64_t>(in.tellg());
   in.seekg(0);
-  uint64_t data_start = 0;
-  const nlohmann::json header = ReadHeader(in, path, size, &data_start);
-  StateDict out;
+  const nlohmann::json header = ReadHeader(in, path_, size, &data_start_);
   for (const auto& [name, entry] : header.items()) {
     if (name == "__metadata__") {
-      ReadMetadata(entry, metadata);
+      ReadMetadata(entry, &metadata_);
       continue;
     }
-    const std::string where = path + ": tensor '" + name + "'";
-    const TensorEntry tensor = ParseTensorEntry(entry, where, size - data_start);
-    out.emplace(name, ReadTensor(in, tensor, data_start, where));
+    const std::string where = path_ + ": tensor '" + name + "'";
+    entries_.emplace(name, Entry{ParseTensorEntry(entry, where, size - data_start_)});
   }
+}
+
+SafetensorsFile::~SafetensorsFile() = default;
+
+TensorShapes SafetensorsFile::shapes() const {
+  TensorShapes shapes;
+  for (const auto& [name, entry] : entries_) shapes.emplace(name, entry.tensor.shape);
+  return shapes;
+}
+
+const SafetensorsFile::Entry& SafetensorsFile::Find(const std::string& name) const {
+  const auto it = entries_.find(name);
+  if (it == entries_.end()) throw WeightsError(path_ + ": no tensor '" + name + "'");
+  return it->second;
+}
+
+DType SafetensorsFile::dtype(const std::string& name) const { return Find(name).tensor.dtype; }
+
+TensorData SafetensorsFile::Read(const std::string& name) const {
+  const Entry& entry = Find(name);
+  std::ifstream in(path_, std::ios::binary);
+  if (!in) throw WeightsError(path_ + ": cannot open for reading");
+  return ReadTensor(in, entry.tensor, data_start_, path_ + ": tensor '" + name + "'");
+}
+
+StateDict ReadSafetensors(const std::string& path, std::map<std::string, std::string>* metadata) {
+  const SafetensorsFile file(path);
+  StateDict out;
+  for (const auto& [name, shape] : file.shapes()) out.emplace(name, file.Read(name));
+  if (metadata) *metadata = file.metadata();
   return out;
 }
 

@@ -12,6 +12,34 @@
 
 namespace kinema::model {
 
+// A safetensors file opened for reading one tensor at a time: the header is read and every
+// entry checked when it is opened, the tensor data only by Read. For models larger than half
+// the memory: each tensor can be converted and released before the next is read.
+class SafetensorsFile {
+ public:
+  // Throws WeightsError naming the file: cannot open, not safetensors, a bad header entry.
+  explicit SafetensorsFile(std::string path);
+  ~SafetensorsFile();
+  SafetensorsFile(const SafetensorsFile&) = delete;
+  SafetensorsFile& operator=(const SafetensorsFile&) = delete;
+
+  const std::string& path() const { return path_; }
+  TensorShapes shapes() const;
+  DType dtype(const std::string& name) const;  // throws WeightsError for an unknown name
+  const std::map<std::string, std::string>& metadata() const { return metadata_; }
+  // The tensor `name` in its own buffer. Throws WeightsError naming the file and the tensor.
+  TensorData Read(const std::string& name) const;
+
+ private:
+  struct Entry;
+  const Entry& Find(const std::string& name) const;
+
+  std::string path_;
+  std::map<std::string, Entry> entries_;
+  std::map<std::string, std::string> metadata_;
+  uint64_t data_start_ = 0;
+};
+
 // Reads a safetensors file; its "__metadata__" strings go to `metadata` if given.
 StateDict ReadSafetensors(const std::string& path,
                           std::map<std::string, std::string>* metadata = nullptr);

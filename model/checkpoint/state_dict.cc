@@ -11,6 +11,8 @@
 #include <set>
 #include <sstream>
 
+#include "model/kernels/packed_linear.h"
+
 namespace kinema::model {
 namespace {
 
@@ -21,32 +23,6 @@ T Load(const uint8_t* p) {
   return value;
 }
 
-float HalfToFloat(uint16_t h) {
-  const uint32_t sign = (h & 0x8000u) << 16;
-  const uint32_t exponent = (h >> 10) & 0x1f;
-  const uint32_t mantissa = h & 0x3ff;
-  if (exponent == 0) {  // zero or subnormal: mantissa * 2^-24
-    const float value = std::ldexp(static_cast<float>(mantissa), -24);
-    return sign ? -value : value;
-  }
-  uint32_t bits;
-  if (exponent == 31) {
-    bits = sign | 0x7f800000u | (mantissa << 13);
-  } else {
-    bits = sign | ((exponent + 112) << 23) | (mantissa << 13);
-  }
-  float value;
-  std::memcpy(&value, &bits, sizeof(value));
-  return value;
-}
-
-float BFloat16ToFloat(uint16_t b) {
-  const uint32_t bits = static_cast<uint32_t>(b) << 16;
-  float value;
-  std::memcpy(&value, &bits, sizeof(value));
-  return value;
-}
-
 double ElementAsDouble(DType dtype, const uint8_t* p) {
   switch (dtype) {
     case DType::kFloat32:
@@ -54,9 +30,9 @@ double ElementAsDouble(DType dtype, const uint8_t* p) {
     case DType::kFloat64:
       return Load<double>(p);
     case DType::kFloat16:
-      return HalfToFloat(Load<uint16_t>(p));
+      return kernels::Float16ToFloat(Load<uint16_t>(p));
     case DType::kBFloat16:
-      return BFloat16ToFloat(Load<uint16_t>(p));
+      return kernels::BFloat16ToFloat(Load<uint16_t>(p));
     case DType::kInt64:
       return static_cast<double>(Load<int64_t>(p));
     case DType::kInt32:
@@ -218,22 +194,33 @@ double TensorData::ScalarValue() const {
   return ElementAsDouble(dtype_, data_);
 }
 
+TensorShapes ShapesOf(const StateDict& weights) {
+  TensorShapes shapes;
+  for (const auto& [name, tensor] : weights) shapes.emplace(name, tensor.shape());
+  return shapes;
+}
+
 void CheckWeights(const StateDict& weights, const std::vector<ExpectedTensor>& expected,
                   const std::string& source) {
+  CheckTensorShapes(ShapesOf(weights), expected, source);
+}
+
+void CheckTensorShapes(const TensorShapes& found, const std::vector<ExpectedTensor>& expected,
+                       const std::string& source) {
   std::vector<std::string> missing, unexpected, misshaped;
   std::set<std::string> wanted;
   for (const ExpectedTensor& e : expected) {
     wanted.insert(e.name);
-    const auto it = weights.find(e.name);
-    if (it == weights.end()) {
+    const auto it = found.find(e.name);
+    if (it == found.end()) {
       missing.push_back(e.name + " " + ShapeString(e.shape));
-    } else if (it->second.shape() != e.shape) {
+    } else if (it->second != e.shape) {
       misshaped.push_back(e.name + ": expected " + ShapeString(e.shape) + ", found " +
-                          ShapeString(it->second.shape()));
+                          ShapeString(it->second));
     }
   }
-  for (const auto& [name, tensor] : weights) {
-    if (!wanted.count(name)) unexpected.push_back(name + " " + ShapeString(tensor.shape()));
+  for (const auto& [name, shape] : found) {
+    if (!wanted.count(name)) unexpected.push_back(name + " " + ShapeString(shape));
   }
   if (missing.empty() && unexpected.empty() && misshaped.empty()) return;
 

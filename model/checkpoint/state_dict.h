@@ -92,6 +92,14 @@ struct ExpectedTensor {
 void CheckWeights(const StateDict& weights, const std::vector<ExpectedTensor>& expected,
                   const std::string& source);
 
+// Tensor shapes by name, as a file lists them before any tensor is read.
+using TensorShapes = std::map<std::string, std::vector<int64_t>>;
+// The shapes of `weights`.
+TensorShapes ShapesOf(const StateDict& weights);
+// CheckWeights on the shapes alone.
+void CheckTensorShapes(const TensorShapes& found, const std::vector<ExpectedTensor>& expected,
+                       const std::string& source);
+
 // Returns the entries whose names start with `prefix`, with the prefix removed if `strip`.
 StateDict SelectPrefix(const StateDict& weights, const std::string& prefix, bool strip);
 

@@ -48,6 +48,11 @@ float PanelWeight(WeightPrecision precision, const uint8_t* panel, int k, int co
     }
     case WeightPrecision::kInt8:
       return static_cast<float>(static_cast<int8_t>(row[column]));
+    case WeightPrecision::kFloat16: {
+      uint16_t bits;
+      std::memcpy(&bits, row + sizeof(uint16_t) * column, sizeof(bits));
+      return Float16ToFloat(bits);
+    }
   }
   return 0.0f;
 }
@@ -74,6 +79,13 @@ void WidenRow(WeightPrecision precision, const uint8_t* row, float* out) {
     case WeightPrecision::kInt8:
       for (int c = 0; c < kPanelColumns; ++c) {
         out[c] = static_cast<float>(static_cast<int8_t>(row[c]));
+      }
+      break;
+    case WeightPrecision::kFloat16:
+      for (int c = 0; c < kPanelColumns; ++c) {
+        uint16_t bits;
+        std::memcpy(&bits, row + sizeof(uint16_t) * c, sizeof(bits));
+        out[c] = Float16ToFloat(bits);
       }
       break;
   }
@@ -130,17 +142,19 @@ const char* WeightPrecisionName(WeightPrecision precision) {
       return "bfloat16";
     case WeightPrecision::kInt8:
       return "int8";
+    case WeightPrecision::kFloat16:
+      return "float16";
   }
   return "unknown";
 }
 
 WeightPrecision ParseWeightPrecision(const std::string& name) {
-  for (WeightPrecision p :
-       {WeightPrecision::kFloat32, WeightPrecision::kBFloat16, WeightPrecision::kInt8}) {
+  for (WeightPrecision p : {WeightPrecision::kFloat32, WeightPrecision::kBFloat16,
+                            WeightPrecision::kInt8, WeightPrecision::kFloat16}) {
     if (name == WeightPrecisionName(p)) return p;
   }
   throw std::invalid_argument("unknown weight precision '" + name +
-                              "' (expected float32, bfloat16 or int8)");
+                              "' (expected float32, bfloat16, int8 or float16)");
 }
 
 uint16_t FloatToBFloat16(float value) {
@@ -156,6 +170,44 @@ uint16_t FloatToBFloat16(float value) {
 
 float BFloat16ToFloat(uint16_t bits) {
   const uint32_t wide = static_cast<uint32_t>(bits) << 16;
+  float value;
+  std::memcpy(&value, &wide, sizeof(value));
+  return value;
+}
+
+uint16_t FloatToFloat16(float value) {
+  uint32_t bits;
+  std::memcpy(&bits, &value, sizeof(bits));
+  const uint32_t sign = (bits >> 16) & 0x8000u;
+  uint32_t magnitude = bits & 0x7fffffffu;
+  if (magnitude > 0x7f800000u) {  // NaN: keep the top payload bits, set the quiet bit
+    return static_cast<uint16_t>(sign | 0x7e00u | ((magnitude >> 13) & 0x3ffu));
+  }
+  // 65520 (halfway between the largest half, 65504, and 2^16) and above round to infinity.
+  if (magnitude >= 0x477ff000u) return static_cast<uint16_t>(sign | 0x7c00u);
+  if (magnitude < 0x38800000u) {  // below 2^-14: a subnormal half, in units of 2^-24
+    float scaled;
+    std::memcpy(&scaled, &magnitude, sizeof(scaled));
+    // Exact scaling by a power of two, then the current (nearest-even) rounding mode.
+    return static_cast<uint16_t>(sign |
+                                 static_cast<uint32_t>(std::nearbyint(scaled * 16777216.0f)));
+  }
+  // Normal: rebias the exponent (127 -> 15) and round the 13 dropped mantissa bits to even; a
+  // carry out of the mantissa moves to the next binade, as it should.
+  magnitude += 0xfffu + ((magnitude >> 13) & 1u);
+  return static_cast<uint16_t>(sign | ((magnitude - (uint32_t{112} << 23)) >> 13));
+}
+
+float Float16ToFloat(uint16_t bits) {
+  const uint32_t sign = static_cast<uint32_t>(bits & 0x8000u) << 16;
+  const uint32_t exponent = (bits >> 10) & 0x1fu;
+  const uint32_t mantissa = bits & 0x3ffu;
+  if (exponent == 0) {  // zero or subnormal: mantissa * 2^-24
+    const float value = std::ldexp(static_cast<float>(mantissa), -24);
+    return sign ? -value : value;
+  }
+  const uint32_t wide = exponent == 31 ? sign | 0x7f800000u | (mantissa << 13)
+                                       : sign | ((exponent + 112) << 23) | (mantissa << 13);
   float value;
   std::memcpy(&value, &wide, sizeof(value));
   return value;
@@ -226,6 +278,11 @@ PackedLinear::PackedLinear(const float* weight, int out_features, int in_feature
           case WeightPrecision::kBFloat16: {
             const uint16_t bits = FloatToBFloat16(w[k]);
             std::memcpy(row + sizeof(uint16_t) * internal::Bf16Slot(c), &bits, sizeof(bits));
+            break;
+          }
+          case WeightPrecision::kFloat16: {
+            const uint16_t bits = FloatToFloat16(w[k]);
+            std::memcpy(row + sizeof(uint16_t) * c, &bits, sizeof(bits));
             break;
           }
           case WeightPrecision::kInt8: {

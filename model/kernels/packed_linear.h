@@ -4,9 +4,9 @@
 // the time is the time to stream the weights from memory. BLAS sgemm is tuned for large
 // products and reads the weights several times slower than the memory allows at these sizes.
 // PackedLinear repacks a weight once, at load, into column panels that one call streams
-// strictly sequentially, optionally stored as bfloat16 or int8: half / a quarter of the bytes,
-// so up to 2x / 4x faster while a call is memory bound (int8 at 1..2 rows is soon bound by the
-// multiply-adds instead: one per weight and row). Activations and accumulation stay float32.
+// strictly sequentially, optionally stored as bfloat16, float16 or int8: half / a quarter of the
+// bytes, so up to 2x / 4x faster while a call is memory bound (int8 at 1..2 rows is soon bound by
+// the multiply-adds instead: one per weight and row). Activations and accumulation stay float32.
 //
 // Layout: the output columns are cut into panels of kPanelColumns; a panel holds, for every
 // input feature k in order, the kPanelColumns weights of its columns for that k (the last panel
@@ -30,9 +30,10 @@ enum class WeightPrecision {
   kFloat32,   // exact
   kBFloat16,  // round-to-nearest-even of each weight (8 significant bits)
   kInt8,      // symmetric per output channel: w ~ q * scale, q in [-127, 127]
+  kFloat16,   // IEEE half, round-to-nearest-even (11 significant bits; exact for float16 files)
 };
 
-// "float32", "bfloat16", "int8".
+// "float32", "bfloat16", "int8", "float16".
 const char* WeightPrecisionName(WeightPrecision precision);
 // The inverse of WeightPrecisionName. Throws std::invalid_argument naming the bad value and the
 // accepted ones.
@@ -45,6 +46,11 @@ inline constexpr int kPanelColumns = 32;
 uint16_t FloatToBFloat16(float value);
 // bfloat16 bits -> float (exact).
 float BFloat16ToFloat(uint16_t bits);
+// float -> IEEE half bits, rounding to nearest, ties to even (beyond the half range: infinity;
+// NaN stays a quiet NaN).
+uint16_t FloatToFloat16(float value);
+// IEEE half bits -> float (exact, subnormals included).
+float Float16ToFloat(uint16_t bits);
 
 class PackedLinear;
 
@@ -66,6 +72,8 @@ class PackedLinear {
   // during the constructor.
   //   kFloat32:  the weights as given.
   //   kBFloat16: each weight rounded to nearest-even bfloat16.
+  //   kFloat16:  each weight rounded to nearest-even IEEE half (weights read from a float16
+  //              file are held exactly).
   //   kInt8:     per output channel (row of `weight`): scale = max|w| / 127,
   //              q = round(w / scale) clamped to [-127, 127]; an all-zero row gets scale 0
   //              and q = 0 (and so gives exact zeros).
@@ -78,7 +86,8 @@ class PackedLinear {
   WeightPrecision precision() const { return precision_; }
   // Bytes one Apply reads from the packed weights (the last panel's zero padding included)
   // plus, for kInt8, the per-column scales (4 bytes per padded column):
-  //   ceil(out / kPanelColumns) * kPanelColumns * (in * {4, 2, 1} + {0, 0, 4}).
+  //   ceil(out / kPanelColumns) * kPanelColumns * (in * {4, 2, 1, 2} + {0, 0, 4, 0})
+  // for float32, bfloat16, int8, float16.
   size_t weight_bytes() const;
 
   // y = x . W^T (+ bias) (+ y if accumulate):

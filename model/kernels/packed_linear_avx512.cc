@@ -62,6 +62,14 @@ struct Avx512Row<WeightPrecision::kBFloat16> {
 };
 
 template <>
+struct Avx512Row<WeightPrecision::kFloat16> {
+  KINEMA_AVX512_INLINE static void Load(const uint8_t* row, __m512* lo, __m512* hi) {
+    *lo = _mm512_cvtph_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(row)));
+    *hi = _mm512_cvtph_ps(_mm256_load_si256(reinterpret_cast<const __m256i*>(row + 32)));
+  }
+};
+
+template <>
 struct Avx512Row<WeightPrecision::kInt8> {
   KINEMA_AVX512_INLINE static void Load(const uint8_t* row, __m512* lo, __m512* hi) {
     // Two 16-byte loads that the widening instruction takes as its memory operand (one 32-byte
@@ -286,6 +294,9 @@ KINEMA_AVX512 void RunPanelsAvx512(const PanelJob& job, WeightPrecision precisio
       break;
     case WeightPrecision::kInt8:
       Panels<WeightPrecision::kInt8>(job, first_panel, last_panel);
+      break;
+    case WeightPrecision::kFloat16:
+      Panels<WeightPrecision::kFloat16>(job, first_panel, last_panel);
       break;
   }
 }

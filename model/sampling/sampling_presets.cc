@@ -28,6 +28,7 @@ uint64_t PackedBytes(int64_t out, int64_t in, WeightPrecision precision) {
     case WeightPrecision::kFloat32:
       return static_cast<uint64_t>(columns * in * 4);
     case WeightPrecision::kBFloat16:
+    case WeightPrecision::kFloat16:
       return static_cast<uint64_t>(columns * in * 2);
     case WeightPrecision::kInt8:
       return static_cast<uint64_t>(columns * (in + 4));

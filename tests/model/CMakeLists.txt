@@ -14,6 +14,12 @@ kinema_test(model/checkpoint/pickle_test LIBS kinema::model LABELS unit)
 kinema_test(model/text/text_encoder_test LIBS kinema::model LABELS unit)
 kinema_test(model/text/hashing_text_encoder_test LIBS kinema::model LABELS unit)
 kinema_test(model/text/synonym_lexicon_test LIBS kinema::model LABELS unit)
+# Sentence-T5 against the reference implementation's outputs (ST5_FIXTURES, default
+# ../shared/fixtures/sentence_t5).
+kinema_test(model/text/sentence_t5_parity_test LIBS kinema::model nlohmann_json::nlohmann_json
+            LABELS unit)
+kinema_test(model/text/sentence_t5_folder_test LIBS kinema::model nlohmann_json::nlohmann_json
+            LABELS unit)
 kinema_test(model/reading/prompt_reader_test LIBS kinema::prompt_reader kinema::dataset LABELS unit)
 kinema_test(model/kernels/packed_linear_test LIBS kinema::model LABELS unit)
 kinema_test(model/sampling/latent_sampler_test LIBS kinema::model LABELS unit)

@@ -1,7 +1,7 @@
 // PackedLinear against a double-precision y = x . W^T + b computed here: float32 exactly up to
-// float rounding, bfloat16 and int8 against the same reference over their dequantised weights,
-// at the layer shapes the model uses and odd ones (partial panels, one row, one input), with
-// strides, bias, accumulate, 1 and 2 threads, and both the AVX-512 and the portable kernel.
+// float rounding, bfloat16, float16 and int8 against the same reference over their dequantised
+// weights, at the layer shapes the model uses and odd ones (partial panels, one row, one input),
+// with strides, bias, accumulate, 1 and 2 threads, and both the AVX-512 and the portable kernel.
 #include "model/kernels/packed_linear.h"
 
 #include <gtest/gtest.h>
@@ -174,20 +174,21 @@ void CheckAllShapes(WeightPrecision precision) {
 }
 
 TEST(PackedLinearTest, NamesAndParsingRoundTrip) {
-  for (WeightPrecision p :
-       {WeightPrecision::kFloat32, WeightPrecision::kBFloat16, WeightPrecision::kInt8}) {
+  for (WeightPrecision p : {WeightPrecision::kFloat32, WeightPrecision::kBFloat16,
+                            WeightPrecision::kInt8, WeightPrecision::kFloat16}) {
     EXPECT_EQ(ParseWeightPrecision(WeightPrecisionName(p)), p);
   }
   EXPECT_STREQ(WeightPrecisionName(WeightPrecision::kFloat32), "float32");
   EXPECT_STREQ(WeightPrecisionName(WeightPrecision::kBFloat16), "bfloat16");
   EXPECT_STREQ(WeightPrecisionName(WeightPrecision::kInt8), "int8");
+  EXPECT_STREQ(WeightPrecisionName(WeightPrecision::kFloat16), "float16");
   try {
     ParseWeightPrecision("fp16");
     ADD_FAILURE() << "no exception";
   } catch (const std::invalid_argument& e) {
     const std::string message = e.what();
     EXPECT_NE(message.find("'fp16'"), std::string::npos) << message;
-    EXPECT_NE(message.find("float32, bfloat16 or int8"), std::string::npos) << message;
+    EXPECT_NE(message.find("float32, bfloat16, int8 or float16"), std::string::npos) << message;
   }
 }
 
@@ -234,6 +235,50 @@ TEST(PackedLinearTest, BFloat16RoundsToNearestEven) {
 
 TEST(PackedLinearTest, BFloat16MatchesTheReferenceOverItsRoundedWeights) {
   CheckAllShapes(WeightPrecision::kBFloat16);
+}
+
+TEST(PackedLinearTest, Float16RoundsToNearestEven) {
+  const auto bits_of = [](uint32_t float_bits) {
+    float value;
+    std::memcpy(&value, &float_bits, sizeof(value));
+    return FloatToFloat16(value);
+  };
+  EXPECT_EQ(FloatToFloat16(1.0f), 0x3c00);
+  EXPECT_EQ(FloatToFloat16(-2.0f), 0xc000);
+  EXPECT_EQ(FloatToFloat16(65504.0f), 0x7bff);  // the largest half
+  EXPECT_EQ(bits_of(0x3f801000), 0x3c00);       // 1 + 2^-11: a tie, down to the even 1.0
+  EXPECT_EQ(bits_of(0x3f803000), 0x3c02);       // 1 + 3 * 2^-11: a tie, up to the even one
+  EXPECT_EQ(bits_of(0x3f801001), 0x3c01);       // just above the tie: up
+  EXPECT_EQ(bits_of(0x3f800fff), 0x3c00);       // just below the tie: down
+  EXPECT_EQ(bits_of(0xbf801000), 0xbc00);       // sign-symmetric
+  EXPECT_EQ(FloatToFloat16(65519.0f), 0x7bff);  // below the half-way to 2^16: finite
+  EXPECT_EQ(FloatToFloat16(65520.0f), 0x7c00);  // the half-way ties to even: infinity
+  EXPECT_EQ(FloatToFloat16(std::numeric_limits<float>::infinity()), 0x7c00);
+  EXPECT_EQ(FloatToFloat16(std::ldexp(1.0f, -24)), 0x0001);     // the smallest subnormal
+  EXPECT_EQ(FloatToFloat16(std::ldexp(1.0f, -25)), 0x0000);     // its half: a tie, to zero
+  EXPECT_EQ(FloatToFloat16(std::ldexp(3.0f, -25)), 0x0002);     // 1.5 units: a tie, up to 2
+  EXPECT_EQ(FloatToFloat16(std::ldexp(1023.5f, -24)), 0x0400);  // rounds up into the normals
+  EXPECT_TRUE(std::isnan(Float16ToFloat(FloatToFloat16(std::nanf("")))));
+  EXPECT_EQ(Float16ToFloat(0x3c01), 1.0009765625f);
+  EXPECT_EQ(Float16ToFloat(0x0001), std::ldexp(1.0f, -24));
+  EXPECT_EQ(Float16ToFloat(0xfc00), -std::numeric_limits<float>::infinity());
+  // Every finite half survives the round trip through float.
+  for (uint32_t h = 0; h < 0x10000; ++h) {
+    if ((h & 0x7c00u) == 0x7c00u) continue;  // infinities and NaNs
+    ASSERT_EQ(FloatToFloat16(Float16ToFloat(static_cast<uint16_t>(h))), h) << std::hex << h;
+  }
+
+  const std::vector<float> weight = RandomValues(37 * 53, 4);
+  const PackedLinear linear(weight.data(), 37, 53, WeightPrecision::kFloat16);
+  const std::vector<float> held = linear.Dequantized();
+  ASSERT_EQ(held.size(), weight.size());
+  for (size_t i = 0; i < weight.size(); ++i) {
+    ASSERT_EQ(held[i], Float16ToFloat(FloatToFloat16(weight[i]))) << "weight " << i;
+  }
+}
+
+TEST(PackedLinearTest, Float16MatchesTheReferenceOverItsRoundedWeights) {
+  CheckAllShapes(WeightPrecision::kFloat16);
 }
 
 TEST(PackedLinearTest, Int8QuantisesPerOutputChannel) {
@@ -300,8 +345,8 @@ TEST(PackedLinearTest, Int8RejectsNonFiniteWeights) {
 }
 
 TEST(PackedLinearTest, TwoThreadsGiveTheSameBitsAsOne) {
-  for (WeightPrecision precision :
-       {WeightPrecision::kFloat32, WeightPrecision::kBFloat16, WeightPrecision::kInt8}) {
+  for (WeightPrecision precision : {WeightPrecision::kFloat32, WeightPrecision::kBFloat16,
+                                    WeightPrecision::kInt8, WeightPrecision::kFloat16}) {
     for (const Shape& shape :
          {Shape{1792, 1792}, Shape{2304, 768}, Shape{1800, 1500}, Shape{200, 300}}) {
       const std::vector<float> weight = RandomValues(static_cast<size_t>(shape.out) * shape.in, 11);
@@ -325,8 +370,8 @@ TEST(PackedLinearTest, TwoThreadsGiveTheSameBitsAsOne) {
 
 TEST(PackedLinearTest, PortableKernelAgreesWithAvx512) {
   if (!HasAvx512()) GTEST_SKIP() << "this CPU has no AVX-512: Apply already is the portable path";
-  for (WeightPrecision precision :
-       {WeightPrecision::kFloat32, WeightPrecision::kBFloat16, WeightPrecision::kInt8}) {
+  for (WeightPrecision precision : {WeightPrecision::kFloat32, WeightPrecision::kBFloat16,
+                                    WeightPrecision::kInt8, WeightPrecision::kFloat16}) {
     const std::vector<float> weight = RandomValues(300 * 77, 13);
     const PackedLinear linear(weight.data(), 300, 77, precision);
     for (int rows : {1, 2, 3, 4, 7, 8, 9, 33}) {
@@ -354,6 +399,8 @@ TEST(PackedLinearTest, WeightBytesCountWhatOneCallReads) {
             1792u * 1792u * 2u);
   EXPECT_EQ(PackedLinear(big.data(), 1792, 1792, WeightPrecision::kInt8).weight_bytes(),
             1792u * 1792u + 1792u * 4u);
+  EXPECT_EQ(PackedLinear(big.data(), 1792, 1792, WeightPrecision::kFloat16).weight_bytes(),
+            1792u * 1792u * 2u);
   // 37 columns are two panels of 32: 64 padded columns.
   const std::vector<float> odd = RandomValues(37 * 53, 17);
   EXPECT_EQ(PackedLinear(odd.data(), 37, 53, WeightPrecision::kFloat32).weight_bytes(),
