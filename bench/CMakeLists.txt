@@ -32,6 +32,14 @@ kinema_bench(torch_linear_bench LIBS kinema::model)
 kinema_bench(packed_linear_bench LIBS kinema::model)
 kinema_bench(motionstreamer_bench PROGRAM LIBS kinema::model)
 kinema_bench(fast_sampling_bench PROGRAM LIBS kinema::model)
+# The sentence-T5 text encoder at sentence-t5-xxl's size: load, memory, prompt encoding.
+kinema_bench(sentence_t5_bench PROGRAM LIBS kinema::model CLI11::CLI11 nlohmann_json::nlohmann_json)
+# ... and in the generation node: underruns of a stream while other prompts are encoded.
+kinema_bench(prompt_encoding_bench PROGRAM LIBS kinema::model kinema::runtime CLI11::CLI11
+             nlohmann_json::nlohmann_json)
+target_compile_definitions(prompt_encoding_bench PRIVATE
+                           KINEMA_GENERATION_BIN="$<TARGET_FILE:kinema_generation>")
+add_dependencies(prompt_encoding_bench kinema_generation)
 # Commands to frames in-process: first-frame latency, throughput at 1/4/8 streams, soak.
 kinema_bench(generation_bench PROGRAM LIBS kinema::generation)
 # The service's resident memory before, at the peak of and after N streams (JSON).

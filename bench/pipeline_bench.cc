@@ -14,9 +14,6 @@
 //   cmake --build build --target pipeline_bench
 //   build/bench/pipeline_bench > pipeline_bench.json                   # ~6 minutes
 //   build/bench/pipeline_bench --soak-seconds 30 --starts 10            # a quick look
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -31,6 +28,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/child_process.h"
 #include "msgs/motion_command.h"
 #include "msgs/node_status.h"
 #include "msgs/smpl_frame.h"
@@ -62,47 +60,6 @@ double Percentile(std::vector<double> v, double p) {
   const size_t hi = std::min(lo + 1, v.size() - 1);
   return v[lo] + (rank - lo) * (v[hi] - v[lo]);
 }
-
-// kinema_launch as a child process in its own process group; SIGTERM on destruction.
-class Pipeline {
- public:
-  Pipeline(const std::vector<std::string>& argv, const std::string& log_path) {
-    pid_ = fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
-    if (pid_ == 0) {
-      setpgid(0, 0);
-      const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (fd >= 0) {
-        dup2(fd, 1);
-        dup2(fd, 2);
-      }
-      std::vector<char*> args;
-      for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-      args.push_back(nullptr);
-      execv(args[0], args.data());
-      _exit(127);
-    }
-  }
-  ~Pipeline() { Stop(); }
-  // SIGTERM (the launcher stops its nodes cleanly), then wait; returns the exit status.
-  int Stop() {
-    if (pid_ <= 0) return status_;
-    kill(pid_, SIGTERM);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    status_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    return status_;
-  }
-  bool Running() {
-    if (pid_ <= 0) return false;
-    return waitpid(pid_, nullptr, WNOHANG) == 0;
-  }
-
- private:
-  pid_t pid_ = -1;
-  int status_ = 0;
-};
 
 struct Client {
   Client(zmq::context_t& context, const std::string& run_dir)
@@ -202,7 +159,7 @@ int main(int argc, char** argv) {
   out["launch"] = launch;
   out["log"] = run_dir + "/launch.log";
   try {
-    Pipeline pipeline(launch, run_dir + "/launch.log");
+    kinema::bench::ChildProcess pipeline(launch, run_dir + "/launch.log");
     zmq::context_t context;
     Client client(context, run_dir);
     // Up: both nodes' heartbeats seen (the retarget node sits between them).

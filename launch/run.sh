@@ -13,6 +13,10 @@
 #   --out DIR            where everything goes (default ./out)
 #   --max-duration S     seconds of motion per prompt (default 5)
 #   --model FILE         the model config (default: the shipped assets/models/default/model.yaml)
+#   --published RELEASE_DIR ST5_DIR
+#                        the published MotionStreamer release and the sentence-t5-xxl folder:
+#                        launch/use_published_weights.sh writes OUT/published_model.yaml for
+#                        them and the demo runs on it (instead of --model)
 #   --robot NAME|DIR     the robot: a shipped one (kinema_humanoid, unitree_g1, unitree_h1; the
 #                        default kinema_humanoid) or a folder with retarget.yaml and sim.yaml
 #   --preset NAME        an offered sampling preset for the model (docs/fast_sampling/)
@@ -40,6 +44,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="out"
 duration=5
 model=""
+published=()
 robot=""
 preset=""
 stream="demo"
@@ -52,7 +57,7 @@ build_dir="$root/build"
 setup=1
 prompts=()
 
-usage() { sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,34p' "$0" | sed 's/^# \{0,1\}//'; }
 bad() { printf 'run.sh: %s (see --help)\n' "$*" >&2; exit 2; }
 die() { printf 'run.sh: error: %s\n' "$*" >&2; exit 1; }
 say() { printf '[run] %s\n' "$*"; }
@@ -63,6 +68,9 @@ while [ $# -gt 0 ]; do
     --out) value "$@"; out="$2"; shift ;;
     --max-duration) value "$@"; duration="$2"; shift ;;
     --model) value "$@"; model="$2"; shift ;;
+    --published)
+      [ $# -ge 3 ] && [ -n "$2" ] && [ -n "$3" ] || bad "--published needs RELEASE_DIR and ST5_DIR"
+      published=("$2" "$3"); shift 2 ;;
     --robot) value "$@"; robot="$2"; shift ;;
     --preset) value "$@"; preset="$2"; shift ;;
     --stream) value "$@"; stream="$2"; shift ;;
@@ -99,6 +107,9 @@ fi
 
 [ ${#prompts[@]} -gt 0 ] || prompts=("a person walks forward" "a person turns left and waves")
 for p in "${prompts[@]}"; do [ -n "$p" ] || bad "an empty prompt"; done
+if [ -n "$model" ] && [ ${#published[@]} -gt 0 ]; then
+  bad "--model and --published both name the model: give one"
+fi
 if [ -n "$model" ]; then
   [ -f "$model" ] || bad "--model: no such file: $model"
   model="$(cd "$(dirname "$model")" && pwd)/$(basename "$model")"
@@ -128,6 +139,13 @@ command -v jq >/dev/null || die "jq is not installed (launch/setup.sh installs i
 mkdir -p "$out"
 out="$(cd "$out" && pwd)"
 report="$out/report/$stream"
+if [ ${#published[@]} -gt 0 ]; then
+  say "the published model: ${published[0]}, text encoder ${published[1]}"
+  "$root/launch/use_published_weights.sh" "${published[@]}" --out "$out/published_model.yaml" \
+    --build-dir "$build_dir" >"$out/published_model.log" 2>&1 ||
+    die "launch/use_published_weights.sh failed: $(tail -n 5 "$out/published_model.log")"
+  model="$out/published_model.yaml"
+fi
 rm -rf "$out/report" "$out/recording.kbag" "$out/recording.kbag.idx" "$out/motion_smpl.bvh" \
   "$out/robot_motion.csv"
 run_dir="$(mktemp -d /tmp/kinema_run.XXXXXX)"

@@ -2,21 +2,26 @@
 # Makes the published MotionStreamer release usable by Kinema: writes a model config for it,
 # checks it loads, and prints the commands that run it.
 #
-# Usage: launch/use_published_weights.sh RELEASE_DIR EMBEDDINGS_JSON [options]
+# Usage: launch/use_published_weights.sh RELEASE_DIR ST5_DIR [options]
 #   RELEASE_DIR      the published release folder: Causal_TAE/net_last.pth,
 #                    Experiments/t2m_model/latest.pth, humanml3d_272/mean_std/{Mean,Std}.npy,
 #                    reference_end_latent_t2m_272.npy
-#   EMBEDDINGS_JSON  the sentence-T5-XXL embedding table (launch/write_embeddings.py writes it)
+#   ST5_DIR          the sentence-t5-xxl folder as published (sentence-transformers/
+#                    sentence-t5-xxl: modules.json, config.json, spiece.model,
+#                    model.safetensors, 1_Pooling/, 2_Dense/, ...): any prompt is encoded.
+#                    An embedding table (.json, launch/write_embeddings.py) instead takes only
+#                    the prompts in it.
 # Options:
+#   --cache TABLE    with ST5_DIR: an embedding table whose prompts are answered from it
 #   --config FILE    the sizes (default assets/configs/motionstreamer_published.yaml); its
 #                    `files:` paths are taken relative to RELEASE_DIR
 #   --out FILE       the model config to write (default RELEASE_DIR/kinema_model.yaml)
 #   --build-dir DIR  the build whose kinema_generation checks the model (default build/)
 #
 # Steps: every file of the config's `files:` section (resolved against RELEASE_DIR) and the
-# table must exist; the config is written with those paths absolute and `text_encoder` set to
-# the table; `kinema_generation --model OUT --check-model` loads it as the node would; then the
-# commands that run the demo and the node on it are printed.
+# text encoder must exist; the config is written with those paths absolute and `text_encoder`
+# set to the folder (or the table); `kinema_generation --model OUT --check-model` loads it as
+# the node would; then the commands that run the demo and the node on it are printed.
 # Exit status: 0 the model loads, 1 an error (a missing file, a failed check), 2 a bad command
 # line.
 set -euo pipefail
@@ -24,10 +29,11 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 config="$root/assets/configs/motionstreamer_published.yaml"
 out=""
+cache=""
 build_dir="$root/build"
 positional=()
 
-usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,26p' "$0" | sed 's/^# \{0,1\}//'; }
 bad() { printf 'use_published_weights.sh: %s (see --help)\n' "$*" >&2; exit 2; }
 die() { printf 'use_published_weights.sh: error: %s\n' "$*" >&2; exit 1; }
 value() { [ $# -ge 2 ] && [ -n "$2" ] || bad "$1 needs a value"; }
@@ -36,6 +42,7 @@ absolute() { echo "$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"; }
 while [ $# -gt 0 ]; do
   case "$1" in
     --config) value "$@"; config="$2"; shift ;;
+    --cache) value "$@"; cache="$2"; shift ;;
     --out) value "$@"; out="$2"; shift ;;
     --build-dir) value "$@"; build_dir="$2"; shift ;;
     -h|--help) usage; exit 0 ;;
@@ -45,12 +52,25 @@ while [ $# -gt 0 ]; do
   shift
 done
 [ ${#positional[@]} -eq 2 ] ||
-  bad "expected RELEASE_DIR and EMBEDDINGS_JSON, got ${#positional[@]} arguments"
+  bad "expected RELEASE_DIR and ST5_DIR, got ${#positional[@]} arguments"
 [ -d "${positional[0]}" ] || die "the release folder ${positional[0]} does not exist"
 release="$(cd "${positional[0]}" && pwd)"
-[ -f "${positional[1]}" ] ||
-  die "the text embedding table ${positional[1]} does not exist (launch/write_embeddings.py writes it)"
-embeddings="$(absolute "${positional[1]}")"
+if [ -d "${positional[1]}" ]; then
+  [ -f "${positional[1]}/modules.json" ] ||
+    die "${positional[1]} is not a sentence-transformers folder (no modules.json; the published one is sentence-transformers/sentence-t5-xxl)"
+  encoder_kind="sentence-t5"
+  encoder_path="$(cd "${positional[1]}" && pwd)"
+elif [ -f "${positional[1]}" ]; then
+  [ -z "$cache" ] || bad "--cache goes with a sentence-t5 folder, not with a table"
+  encoder_kind="table"
+  encoder_path="$(absolute "${positional[1]}")"
+else
+  die "${positional[1]} does not exist (the sentence-t5-xxl folder, or an embedding table)"
+fi
+if [ -n "$cache" ]; then
+  [ -f "$cache" ] || die "the cache table $cache does not exist"
+  cache="$(absolute "$cache")"
+fi
 [ -f "$config" ] || die "the sizes config $config does not exist"
 [ -n "$out" ] || out="$release/kinema_model.yaml"
 generation="$build_dir/nodes/kinema_generation"
@@ -69,18 +89,20 @@ describe() {
 }
 
 # The config, line by line, with the `files:` values resolved against the release folder and
-# the `text_encoder:` section replaced by the table. The config is ours (block YAML, one key a
+# the `text_encoder:` section replaced by the encoder. The config is ours (block YAML, one key a
 # line), so a line-based rewrite is enough. The resolved files also go to $list as
 # "key<TAB>path" lines, for the checks below.
 rewrite() {
-  awk -v release="$release" -v embeddings="$embeddings" -v list="$list" -v q="'" '
+  awk -v release="$release" -v kind="$encoder_kind" -v encoder="$encoder_path" -v cache="$cache" \
+      -v list="$list" -v q="'" '
     function quoted(s) { gsub(/\\/, "\\\\", s); gsub(/"/, "\\\"", s); return "\"" s "\"" }
     /^[A-Za-z_]+:/ {
       section = $1; sub(/:.*/, "", section)
       if (section == "text_encoder") {
         print "text_encoder:"
-        print "  kind: table"
-        print "  path: " quoted(embeddings)
+        print "  kind: " kind
+        print "  path: " quoted(encoder)
+        if (cache != "") print "  cache: " quoted(cache)
         next
       }
     }
@@ -106,11 +128,13 @@ list="$(mktemp)"
 trap 'rm -f "$tmp" "$list"' EXIT
 {
   echo "# Written by launch/use_published_weights.sh from $config"
-  echo "# for the release $release and the table $embeddings."
+  echo "# for the release $release and the text encoder $encoder_path."
   rewrite
 } >"$tmp"
-grep -q '^text_encoder:' "$tmp" ||
-  printf 'text_encoder:\n  kind: table\n  path: "%s"\n' "$embeddings" >>"$tmp"
+if ! grep -q '^text_encoder:' "$tmp"; then
+  printf 'text_encoder:\n  kind: %s\n  path: "%s"\n' "$encoder_kind" "$encoder_path" >>"$tmp"
+  [ -z "$cache" ] || printf '  cache: "%s"\n' "$cache" >>"$tmp"
+fi
 [ -s "$list" ] || die "$config has no files: section (the weights and statistics)"
 while IFS=$'\t' read -r key path; do
   [ -f "$path" ] || die "missing $path: $(describe "$key")"
@@ -129,7 +153,8 @@ run_sh="$root/launch/run.sh"
 model_arg="$(printf '%q' "$out")"
 cat <<EOF
 
-The model is ready; every prompt must be in the table. The demo (the three nodes, a recording,
+The model is ready; $([ "$encoder_kind" = table ] && echo "every prompt must be in the table" ||
+  echo "sentence-T5 encodes any prompt"). The demo (the three nodes, a recording,
 the sim report and the exports in ./out):
   $run_sh --model $model_arg "a person walks forward" "a person turns left and waves"
 In exact mode (the published 50-step DDPM, the default) it runs slower than real time on two

@@ -13,7 +13,7 @@ kinema_library(model
           kernels/memory_bandwidth.cc kernels/packed_linear.cc kernels/packed_linear_avx512.cc
           sampling/ddpm.cc sampling/latent_sampler.cc sampling/noise.cc
           sampling/sampling_method.cc sampling/sampling_presets.cc
-          text/hashing_text_encoder.cc text/sentence_t5.cc text/synonym_lexicon.cc
+          text/hashing_text_encoder.cc text/random_sentence_t5.cc text/sentence_t5.cc text/synonym_lexicon.cc
           text/t5_encoder.cc text/t5_tokenizer.cc text/text_encoder.cc
           torch/ar_transformer.cc torch/blas_info.cc torch/causal_tae.cc
           torch/diffusion_head.cc torch/motionstreamer.cc torch/torch_runtime.cc

@@ -167,10 +167,17 @@ ModelFiles ReadFiles(const Config& config) {
 }
 
 TextEncoderConfig ReadTextEncoder(const Config& config) {
-  config.CheckKnownKeys("text_encoder", {"kind", "path"});
+  config.CheckKnownKeys("text_encoder", {"kind", "path", "cache", "threads"});
   TextEncoderConfig t;
   Read(config, "text_encoder.kind", &t.kind);
   Read(config, "text_encoder.path", &t.path);
+  Read(config, "text_encoder.cache", &t.cache);
+  t.threads = static_cast<int>(config.GetInt("text_encoder.threads", t.threads));
+  if (t.threads < 0) {
+    throw ConfigError(config.source() +
+                      ": text_encoder.threads must be >= 0 (0 = all cores), got " +
+                      std::to_string(t.threads));
+  }
   return t;
 }
 
@@ -270,9 +277,9 @@ ModelBundle LoadModelBundle(const std::string& path) {
   text << in.rdbuf();
   ModelBundle bundle = ParseModelBundle(text.str(), path);
   const std::filesystem::path folder = std::filesystem::path(path).parent_path();
-  for (std::string* file :
-       {&bundle.files.tae_weights, &bundle.files.transformer_weights, &bundle.files.mean,
-        &bundle.files.std, &bundle.files.end_latent, &bundle.text_encoder.path}) {
+  for (std::string* file : {&bundle.files.tae_weights, &bundle.files.transformer_weights,
+                            &bundle.files.mean, &bundle.files.std, &bundle.files.end_latent,
+                            &bundle.text_encoder.path, &bundle.text_encoder.cache}) {
     if (!file->empty() && std::filesystem::path(*file).is_relative()) {
       *file = (folder / *file).lexically_normal().string();
     }

@@ -135,9 +135,13 @@ struct ModelFiles {
 
 // How prompts become text features (see model/text/text_encoder.h).
 struct TextEncoderConfig {
-  std::string kind = "table";  // "table": precomputed embeddings; "hashing": the project's own
-  std::string path;            // the table file (format in model/README.md) or the hashing
-                               // encoder's parameter file
+  // "table": precomputed embeddings; "hashing": the project's own; "sentence-t5": a
+  // sentence-transformers folder (the published model's sentence-t5-xxl).
+  std::string kind = "table";
+  std::string path;        // the table file (format in model/README.md), the hashing encoder's
+                           // parameter file, or the sentence-t5 folder
+  std::string cache = {};  // sentence-t5: a table whose prompts are answered from it (optional)
+  int threads = 0;         // sentence-t5: threads encoding a prompt; 0 = all cores
 };
 
 // A config file: the model config plus its files and text encoder.

@@ -147,6 +147,8 @@ std::string ModelConfigYaml(const ModelConfig& c, const ModelFiles& files,
   y << YAML::Key << "text_encoder" << YAML::Value << YAML::BeginMap;
   y << YAML::Key << "kind" << YAML::Value << text_encoder.kind;
   y << YAML::Key << "path" << YAML::Value << text_encoder.path;
+  if (!text_encoder.cache.empty()) y << YAML::Key << "cache" << YAML::Value << text_encoder.cache;
+  if (text_encoder.threads > 0) y << YAML::Key << "threads" << YAML::Value << text_encoder.threads;
   y << YAML::EndMap;
   y << YAML::EndMap;
   return std::string(y.c_str()) + "\n";

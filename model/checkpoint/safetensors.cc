@@ -108,14 +108,17 @@ TensorEntry ParseTensorEntry(const nlohmann::json& entry, const std::string& whe
 // Reads the tensor `t` of the data part at `data_start` of `in`.
 TensorData ReadTensor(std::ifstream& in, const TensorEntry& t, uint64_t data_start,
                       const std::string& where) {
-  // Each tensor gets its own buffer, so that the model can release what it has converted.
-  std::vector<uint8_t> bytes(t.end - t.begin);
+  // Each tensor gets its own buffer, so that the model can release what it has converted; the
+  // buffer is not cleared first (the read fills it).
+  const size_t size = t.end - t.begin;
+  std::shared_ptr<uint8_t> bytes = AllocateTensorBytes(std::max<size_t>(size, 1));
   in.seekg(static_cast<std::streamoff>(data_start + t.begin));
-  if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()))) {
+  if (!in.read(reinterpret_cast<char*>(bytes.get()), static_cast<std::streamsize>(size))) {
     throw WeightsError(where + ": read failed");
   }
   try {
-    return TensorData(t.dtype, t.shape, std::move(bytes));
+    const uint8_t* data = bytes.get();
+    return TensorData(t.dtype, t.shape, std::move(bytes), data, size);
   } catch (const WeightsError& e) {
     throw WeightsError(where + ": " + e.what());
   }
@@ -174,22 +177,26 @@ StateDict ReadSafetensors(const std::string& path, std::map<std::string, std::st
   return out;
 }
 
-void WriteSafetensors(const std::string& path, const StateDict& tensors,
+void WriteSafetensors(const std::string& path, const std::vector<TensorSpec>& specs,
+                      const std::function<TensorData(const TensorSpec&)>& make,
                       const std::map<std::string, std::string>& metadata) {
-  std::vector<const StateDict::value_type*> order;
-  for (const auto& entry : tensors) order.push_back(&entry);
-  std::stable_sort(order.begin(), order.end(), [](const auto* a, const auto* b) {
-    return DTypeSize(a->second.dtype()) > DTypeSize(b->second.dtype());
+  std::vector<const TensorSpec*> order;
+  for (const TensorSpec& spec : specs) order.push_back(&spec);
+  std::stable_sort(order.begin(), order.end(), [](const TensorSpec* a, const TensorSpec* b) {
+    const int size_a = DTypeSize(a->dtype);
+    const int size_b = DTypeSize(b->dtype);
+    return size_a != size_b ? size_a > size_b : a->name < b->name;
   });
   nlohmann::ordered_json header = nlohmann::ordered_json::object();
   if (!metadata.empty()) header["__metadata__"] = metadata;
   uint64_t offset = 0;
-  for (const auto* entry : order) {
-    const TensorData& t = entry->second;
-    header[entry->first] = {{"dtype", SafetensorsName(t.dtype())},
-                            {"shape", t.shape()},
-                            {"data_offsets", {offset, offset + t.nbytes()}}};
-    offset += t.nbytes();
+  for (const TensorSpec* spec : order) {
+    uint64_t bytes = static_cast<uint64_t>(DTypeSize(spec->dtype));
+    for (int64_t dim : spec->shape) bytes *= static_cast<uint64_t>(dim);
+    header[spec->name] = {{"dtype", SafetensorsName(spec->dtype)},
+                          {"shape", spec->shape},
+                          {"data_offsets", {offset, offset + bytes}}};
+    offset += bytes;
   }
   std::string text = header.dump();
   text.append((kAlignment - (8 + text.size()) % kAlignment) % kAlignment, ' ');
@@ -200,11 +207,26 @@ void WriteSafetensors(const std::string& path, const StateDict& tensors,
     length[i] = static_cast<char>((uint64_t{text.size()} >> (8 * i)) & 0xff);
   out.write(length, 8);
   out.write(text.data(), static_cast<std::streamsize>(text.size()));
-  for (const auto* entry : order) {
-    out.write(reinterpret_cast<const char*>(entry->second.data()),
-              static_cast<std::streamsize>(entry->second.nbytes()));
+  for (const TensorSpec* spec : order) {
+    const TensorData tensor = make(*spec);
+    if (tensor.dtype() != spec->dtype || tensor.shape() != spec->shape) {
+      throw WeightsError(path + ": tensor '" + spec->name + "' was made as " +
+                         DTypeName(tensor.dtype()) + " " + ShapeString(tensor.shape()) +
+                         ", declared " + DTypeName(spec->dtype) + " " + ShapeString(spec->shape));
+    }
+    out.write(reinterpret_cast<const char*>(tensor.data()),
+              static_cast<std::streamsize>(tensor.nbytes()));
   }
   if (!out.flush()) throw WeightsError(path + ": write failed");
+}
+
+void WriteSafetensors(const std::string& path, const StateDict& tensors,
+                      const std::map<std::string, std::string>& metadata) {
+  std::vector<TensorSpec> specs;
+  for (const auto& [name, tensor] : tensors)
+    specs.push_back({name, tensor.dtype(), tensor.shape()});
+  WriteSafetensors(
+      path, specs, [&](const TensorSpec& spec) { return tensors.at(spec.name); }, metadata);
 }
 
 }  // namespace kinema::model

@@ -5,6 +5,7 @@
 // truncated, corrupted or hostile file gives a WeightsError naming the file and what is wrong.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <string>
 
@@ -43,6 +44,20 @@ class SafetensorsFile {
 // Reads a safetensors file; its "__metadata__" strings go to `metadata` if given.
 StateDict ReadSafetensors(const std::string& path,
                           std::map<std::string, std::string>* metadata = nullptr);
+
+// One tensor of a file written tensor by tensor.
+struct TensorSpec {
+  std::string name;
+  DType dtype = DType::kFloat32;
+  std::vector<int64_t> shape;
+};
+
+// Writes a safetensors file holding `specs` without holding them all in memory: `make` is
+// called once per spec, as it is written, and must return a tensor of that dtype and shape.
+// Tensors are sorted by element size then name, so every tensor is aligned to its element size.
+void WriteSafetensors(const std::string& path, const std::vector<TensorSpec>& specs,
+                      const std::function<TensorData(const TensorSpec&)>& make,
+                      const std::map<std::string, std::string>& metadata = {});
 
 // Writes a safetensors file (tensors sorted by element size then name, so every tensor is
 // aligned to its element size).

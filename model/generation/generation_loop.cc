@@ -246,7 +246,30 @@ void RunGenerationLoop(GenerationService::State& state, const GenerationSettings
         }
       }
     }
+    state.generated.notify_all();
   }
+}
+
+void WaitForCushion(const GenerationService::State& state, const GenerationSettings& settings,
+                    std::chrono::milliseconds max_wait) {
+  const size_t cushion = static_cast<size_t>(std::max(1, 2 * settings.buffer_frames / 3));
+  const double latent_ms = state.generator.config().tae.frames_per_latent() / settings.fps * 1000;
+  std::unique_lock<std::mutex> lock(state.mutex);
+  int generating = 0;
+  for (const auto& [id, slot] : state.streams) generating += !slot->generation_done;
+  // Streams that are not served in real time anyway would never build the cushion: waiting
+  // would only hold the prompt up.
+  if (generating == 0 || !state.costs.calibrated() ||
+      state.costs.PeriodMs(generating) > latent_ms) {
+    return;
+  }
+  state.generated.wait_for(lock, max_wait, [&] {
+    if (state.shutdown) return true;
+    for (const auto& [id, slot] : state.streams) {
+      if (!slot->generation_done && !slot->retired && slot->buffer.size() < cushion) return false;
+    }
+    return true;
+  });
 }
 
 void CalibrateRoundCosts(GenerationService::State& state, const GenerationSettings& settings,

@@ -90,6 +90,7 @@ struct GenerationService::State {
   // the next PumpFrames, before any frame of the stream that replaced them.
   std::vector<std::shared_ptr<StreamSlot>> replaced;
   RoundCosts costs;  // real-time pacing: calibrated at construction, updated by every round
+  mutable std::condition_variable generated;  // a round's frames were buffered (WaitForCushion)
   GenerationCounters counters;
   std::map<std::string, std::string> errors;
   uint64_t rounds = 0;
@@ -100,6 +101,17 @@ struct GenerationService::State {
 // The generation thread's loop (model/generation/generation_loop.cc): runs until
 // state.shutdown. When it has no stream left, it gives the memory they held back to the system.
 void RunGenerationLoop(GenerationService::State& state, const GenerationSettings& settings);
+
+// Background work (encoding a prompt) calls this between its steps, with real-time pacing: it
+// returns once every stream that is being generated has at least two thirds of
+// settings.buffer_frames generated ahead, or after `max_wait` (so that it cannot be starved), or
+// at once when the streams are not served in real time anyway.
+// Work that runs beside the rounds slows them far more than its share of CPU time says (a large
+// text encoder takes the caches and the memory bandwidth their weights need, whatever its thread
+// priority); while the streams are that far ahead, a step of it cannot make a frame late, and
+// when they fall behind it waits until the generation has caught up.
+void WaitForCushion(const GenerationService::State& state, const GenerationSettings& settings,
+                    std::chrono::milliseconds max_wait);
 
 // Times rounds of throwaway streams (a zero text feature, the model's default sampler, never
 // ending) as the generation loop runs them: one untimed round that starts them all, then the

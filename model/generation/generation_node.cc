@@ -1,7 +1,10 @@
 #include "model/generation/generation_node.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <mutex>
+#include <thread>
 
 #include "msgs/runtime/heartbeat.h"
 #include "msgs/smpl_frame.h"
@@ -79,8 +82,10 @@ GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
 
 namespace {
 
-// The node's sockets and heartbeat around a GenerationService, one thread: commands are
-// served, frames published when due and the heartbeat sent from Run's loop.
+// The node's sockets and heartbeat around a GenerationService. Run's loop publishes frames when
+// due and sends the heartbeat; a second thread serves commands, so that a command that takes
+// long (a prompt encoded by a large text encoder) never holds up the frames of running streams.
+// Each socket is used by one thread only.
 class GenerationNode {
  public:
   GenerationNode(const msgs::NodeContext& node, GenerationService& service,
@@ -112,20 +117,22 @@ class GenerationNode {
         ++frames_refused_;
       }
     };
+    std::atomic<bool> stop{false};
+    std::thread commands([&] { ServeCommands(stop); });
     while (true) {
       const Clock::time_point next_due = service_.PumpFrames(Clock::now(), sink);
       const auto timeout =
           std::clamp(std::chrono::duration_cast<std::chrono::milliseconds>(next_due - Clock::now()),
                      std::chrono::milliseconds(0), std::chrono::milliseconds(10));
-      zmq::pollitem_t items[] = {{server_.socket().handle(), 0, ZMQ_POLLIN, 0},
-                                 {publisher_.socket().handle(), 0, ZMQ_POLLIN, 0},
+      zmq::pollitem_t items[] = {{publisher_.socket().handle(), 0, ZMQ_POLLIN, 0},
                                  {nullptr, node_.shutdown.fd(), ZMQ_POLLIN, 0}};
-      zmq::poll(items, 3, timeout);
+      zmq::poll(items, 2, timeout);
       if (node_.shutdown.Requested()) break;
-      if (items[0].revents & ZMQ_POLLIN) ServeCommand();
       publisher_.ProcessSubscriptions();
       if (Clock::now() - last_beat_ >= period_) Beat(/*running=*/true);
     }
+    stop = true;
+    commands.join();
     node_.log->info("stopping (signal {})", node_.shutdown.signal_number());
     service_.EndAllStreams(Clock::now(), sink);  // every stream's end_of_stream frame
     Beat(/*running=*/false);
@@ -133,6 +140,16 @@ class GenerationNode {
   }
 
  private:
+  // The command thread: serves requests until `stop`. (The service encodes a prompt here at
+  // background priority, stepping aside for its own rounds.)
+  void ServeCommands(const std::atomic<bool>& stop) {
+    while (!stop) {
+      zmq::pollitem_t items[] = {{server_.socket().handle(), 0, ZMQ_POLLIN, 0}};
+      zmq::poll(items, 1, std::chrono::milliseconds(50));
+      if ((items[0].revents & ZMQ_POLLIN) && !stop) ServeCommand();
+    }
+  }
+
   void ServeCommand() {
     const msgs::ServeOutcome outcome = server_.ServeOne(
         std::chrono::milliseconds(0),
@@ -152,10 +169,13 @@ class GenerationNode {
         [&](const std::string& reason) {
           // A request the service never saw: too large, not one frame, or an internal error.
           node_.log->warn("request rejected: {}", reason);
+          const std::lock_guard<std::mutex> lock(request_mutex_);
           last_request_error_ = reason;
           return msgs::Encode(msgs::CommandReply{false, reason, "", {}});
         });
     if (outcome == msgs::ServeOutcome::kFailed) ++requests_failed_;
+    requests_oversized_ = server_.requests_oversized();
+    requests_malformed_ = server_.requests_malformed();
   }
 
   // Publishes the status: running (degraded while underruns or failed streams grew since the
@@ -164,8 +184,8 @@ class GenerationNode {
     const GenerationCounters c = service_.counters();
     msgs::NodeHealth h;
     // Requests the transport answered itself are rejected commands too.
-    const uint64_t oversized = server_.requests_oversized();
-    const uint64_t malformed = server_.requests_malformed();
+    const uint64_t oversized = requests_oversized_;
+    const uint64_t malformed = requests_malformed_;
     const uint64_t rejected = c.commands_rejected + oversized + malformed + requests_failed_;
     h.counters.received = c.commands_accepted + rejected;
     h.counters.published = frames_sent_;
@@ -188,7 +208,10 @@ class GenerationNode {
                         {"streams_refused_capacity", c.streams_refused_capacity},
                         {"prompts_with_unknown_words", c.prompts_with_unknown_words}};
     h.last_errors = service_.errors();
-    if (!last_request_error_.empty()) h.last_errors["request"] = last_request_error_;
+    {
+      const std::lock_guard<std::mutex> lock(request_mutex_);
+      if (!last_request_error_.empty()) h.last_errors["request"] = last_request_error_;
+    }
     const bool degraded = c.underruns > underruns_ || c.streams_failed > failures_;
     underruns_ = c.underruns;
     failures_ = c.streams_failed;
@@ -210,8 +233,11 @@ class GenerationNode {
   uint64_t seq_ = 0;
   uint64_t frames_sent_ = 0, frames_refused_ = 0;  // by the publisher
   uint64_t underruns_ = 0, failures_ = 0;          // at the last heartbeat
-  uint64_t requests_failed_ = 0;                   // the service threw (answered "internal error")
-  std::string last_request_error_;                 // why the last request answered by `reject` was
+  // Written by the command thread, read by the heartbeat.
+  std::atomic<uint64_t> requests_failed_{0};  // the service threw (answered "internal error")
+  std::atomic<uint64_t> requests_oversized_{0}, requests_malformed_{0};  // the server's counts
+  std::mutex request_mutex_;
+  std::string last_request_error_;  // why the last request answered by `reject` was
 };
 
 }  // namespace

@@ -4,18 +4,18 @@
 //                                                             └──▶ motion/smpl (SmplFrame)
 //                                                             └──▶ generation/status (NodeStatus)
 //
-// One thread serves commands, publishes frames when due and sends the 1 Hz heartbeat; the
-// service's own thread generates. NodeStatus carries the standard counters (received =
-// commands, published = frames sent on motion/smpl, decode_errors = malformed commands, dropped
-// = malformed commands and frames the publisher refused) plus, under counters, the node's own:
-// underruns, late_publishes, frames_discarded (generated ahead, not needed at a stop, a stream's
-// end or its replacement), streams_active, streams_started, streams_failed, latents,
-// frames_published, commands_rejected (every rejected request, those below included),
-// requests_oversized (over msgs::kMaxRequestBytes) and requests_malformed (not one frame), both
-// answered by the transport, capacity (the streams a start may bring it to) and
-// streams_refused_capacity (msgs/README.md says what each counts). The state is
-// "degraded" while underruns grow (generation behind real time) or a stream failed in the last
-// heartbeat period.
+// One thread serves commands (a prompt's encoding takes as long as it takes there), another
+// publishes frames when due and sends the 1 Hz heartbeat; the service's own thread generates.
+// NodeStatus carries the standard counters (received = commands, published = frames sent on
+// motion/smpl, decode_errors = malformed commands, dropped = malformed commands and frames the
+// publisher refused) plus, under counters, the node's own: underruns, late_publishes,
+// frames_discarded (generated ahead, not needed at a stop, a stream's end or its replacement),
+// streams_active, streams_started, streams_failed, latents, frames_published, commands_rejected
+// (every rejected request, those below included), requests_oversized (over msgs::kMaxRequestBytes)
+// and requests_malformed (not one frame), both answered by the transport, capacity (the streams a
+// start may bring it to) and streams_refused_capacity (msgs/README.md says what each counts). The
+// state is "degraded" while underruns grow (generation behind real time) or a stream failed in the
+// last heartbeat period.
 #pragma once
 
 #include <string>

@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
+#include "model/generation/background_priority.h"
 #include "model/generation/generation_loop.h"
 #include "model/motion/smpl_frame_conversion.h"
 #include "msgs/clock.h"
@@ -15,6 +17,10 @@ namespace kinema::model {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// The longest an encoding waits for the streams' cushion at each of its steps (a step is one
+// layer), so that a prompt gets encoded whatever the streams do.
+constexpr std::chrono::milliseconds kMaxEncodingPause{1000};
 
 msgs::CommandReply Reject(const std::string& stream, const std::string& reason) {
   return {false, reason, stream, {}};
@@ -185,12 +191,21 @@ std::string PreparePrompt(const msgs::MotionCommand& command, const GenerationSe
     }
     change->feature = *command.embedding;
   } else {
+    // In real time a long encoding waits, between its steps, while the streams are not far
+    // enough ahead (WaitForCushion says why); in batch pacing nothing is due, and it runs
+    // straight through.
+    EncodePause pause;
+    if (settings.pacing == Pacing::kRealTime) {
+      pause = [&s, &settings] { WaitForCushion(s, settings, kMaxEncodingPause); };
+    }
     try {
       const PromptPlan plan = s.text_encoder.Plan(command.text);
       *reading = plan.reading;
-      change->feature = s.text_encoder.Encode(plan.parts.front());
+      std::optional<ScopedBackgroundPriority> background;
+      if (s.text_encoder.costly()) background.emplace();
+      change->feature = s.text_encoder.EncodePausing(plan.parts.front(), pause);
       for (size_t i = 1; i < plan.parts.size(); ++i) {
-        change->later_parts.push_back(s.text_encoder.Encode(plan.parts[i]));
+        change->later_parts.push_back(s.text_encoder.EncodePausing(plan.parts[i], pause));
       }
     } catch (const std::exception& e) {
       return e.what();

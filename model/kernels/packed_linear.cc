@@ -220,8 +220,16 @@ bool HasAvx512() {
 
 PackedLinear::PackedLinear(const float* weight, int out_features, int in_features,
                            WeightPrecision precision)
+    : PackedLinear(WeightView{weight, WeightPrecision::kFloat32}, out_features, in_features,
+                   precision) {}
+
+PackedLinear::PackedLinear(WeightView weight, int out_features, int in_features,
+                           WeightPrecision precision)
     : in_features_(in_features), out_features_(out_features), precision_(precision) {
-  if (weight == nullptr) throw std::invalid_argument("PackedLinear: weight is null");
+  if (weight.data == nullptr) throw std::invalid_argument("PackedLinear: weight is null");
+  if (weight.element == WeightPrecision::kInt8) {
+    throw std::invalid_argument("PackedLinear: a weight to pack is float32, float16 or bfloat16");
+  }
   if (out_features <= 0) {
     throw std::invalid_argument("PackedLinear: out_features must be positive, got " +
                                 std::to_string(out_features));
@@ -240,21 +248,41 @@ PackedLinear::PackedLinear(const float* weight, int out_features, int in_feature
   if (data == nullptr) throw std::bad_alloc();
   packed_ = std::shared_ptr<const uint8_t>(
       data, [](const uint8_t* p) { std::free(const_cast<uint8_t*>(p)); });
-  std::memset(data, 0, allocated);  // zero padding columns (and scales)
+
+  // Element i of the weight as float, and (16-bit elements) as its bits.
+  const WeightPrecision element = weight.element;
+  const auto bits_at = [&weight](size_t i) {
+    uint16_t bits;
+    std::memcpy(&bits, static_cast<const uint8_t*>(weight.data) + 2 * i, sizeof(bits));
+    return bits;
+  };
+  const auto value_at = [&weight, element, &bits_at](size_t i) {
+    switch (element) {
+      case WeightPrecision::kFloat16:
+        return Float16ToFloat(bits_at(i));
+      case WeightPrecision::kBFloat16:
+        return BFloat16ToFloat(bits_at(i));
+      default: {
+        float value;
+        std::memcpy(&value, static_cast<const uint8_t*>(weight.data) + 4 * i, sizeof(value));
+        return value;
+      }
+    }
+  };
 
   std::vector<float> scales;
   if (precision == WeightPrecision::kInt8) {
     scales.assign(static_cast<size_t>(n_panels) * kPanelColumns, 0.0f);
     for (int o = 0; o < out_features; ++o) {
-      const float* w = weight + static_cast<size_t>(o) * in_features;
       float max_abs = 0.0f;
       for (int k = 0; k < in_features; ++k) {
-        if (!std::isfinite(w[k])) {
+        const float w = value_at(static_cast<size_t>(o) * in_features + k);
+        if (!std::isfinite(w)) {  // (packed_ frees the buffer)
           throw std::invalid_argument("PackedLinear: int8 needs finite weights, got " +
-                                      std::to_string(w[k]) + " at [" + std::to_string(o) + ", " +
+                                      std::to_string(w) + " at [" + std::to_string(o) + ", " +
                                       std::to_string(k) + "]");
         }
-        max_abs = std::max(max_abs, std::abs(w[k]));
+        max_abs = std::max(max_abs, std::abs(w));
       }
       scales[o] = max_abs / 127.0f;
     }
@@ -263,39 +291,56 @@ PackedLinear::PackedLinear(const float* weight, int out_features, int in_feature
   }
 
   const size_t row_bytes = PanelRowBytes(precision);
+  const bool copy_bits = precision == element && precision != WeightPrecision::kFloat32;
+  const int64_t work = static_cast<int64_t>(out_features) * in_features;
+#pragma omp parallel for schedule(static) if (work >= (int64_t{1} << 22))
   for (int p = 0; p < n_panels; ++p) {
     uint8_t* panel = data + p * panel_bytes;
+    std::memset(panel, 0, panel_bytes);  // the padding columns of a partial panel
     const int width = std::min(kPanelColumns, out_features - p * kPanelColumns);
     for (int c = 0; c < width; ++c) {
       const int o = p * kPanelColumns + c;
-      const float* w = weight + static_cast<size_t>(o) * in_features;
+      const size_t first = static_cast<size_t>(o) * in_features;
+      const size_t slot = precision == WeightPrecision::kBFloat16
+                              ? sizeof(uint16_t) * internal::Bf16Slot(c)
+                              : static_cast<size_t>(c) * (row_bytes / kPanelColumns);
       for (int k = 0; k < in_features; ++k) {
-        uint8_t* row = panel + k * row_bytes;
+        uint8_t* cell = panel + k * row_bytes + slot;
+        if (copy_bits) {
+          const uint16_t bits = bits_at(first + k);
+          std::memcpy(cell, &bits, sizeof(bits));
+          continue;
+        }
+        const float w = value_at(first + k);
         switch (precision) {
           case WeightPrecision::kFloat32:
-            std::memcpy(row + sizeof(float) * c, &w[k], sizeof(float));
+            std::memcpy(cell, &w, sizeof(float));
             break;
           case WeightPrecision::kBFloat16: {
-            const uint16_t bits = FloatToBFloat16(w[k]);
-            std::memcpy(row + sizeof(uint16_t) * internal::Bf16Slot(c), &bits, sizeof(bits));
+            const uint16_t bits = FloatToBFloat16(w);
+            std::memcpy(cell, &bits, sizeof(bits));
             break;
           }
           case WeightPrecision::kFloat16: {
-            const uint16_t bits = FloatToFloat16(w[k]);
-            std::memcpy(row + sizeof(uint16_t) * c, &bits, sizeof(bits));
+            const uint16_t bits = FloatToFloat16(w);
+            std::memcpy(cell, &bits, sizeof(bits));
             break;
           }
           case WeightPrecision::kInt8: {
             const float scale = scales[o];
             const float q =
-                scale > 0.0f ? std::clamp(std::round(w[k] / scale), -127.0f, 127.0f) : 0.0f;
-            row[c] = static_cast<uint8_t>(static_cast<int8_t>(q));
+                scale > 0.0f ? std::clamp(std::round(w / scale), -127.0f, 127.0f) : 0.0f;
+            *cell = static_cast<uint8_t>(static_cast<int8_t>(q));
             break;
           }
         }
       }
     }
   }
+  // The bytes after the panels that no panel covers (the allocation's rounding, int8's scales
+  // are written above).
+  const size_t covered = weights_bytes + ScaleBytes(precision, n_panels);
+  std::memset(data + covered, 0, allocated - covered);
 }
 
 size_t PackedLinear::weight_bytes() const {

@@ -54,6 +54,13 @@ float Float16ToFloat(uint16_t bits);
 
 class PackedLinear;
 
+// A row-major [out_features, in_features] weight as a file stores it: `data` holds float32
+// (kFloat32), IEEE half (kFloat16) or bfloat16 (kBFloat16) elements.
+struct WeightView {
+  const void* data = nullptr;
+  WeightPrecision element = WeightPrecision::kFloat32;
+};
+
 namespace detail {
 // PackedLinear::Apply with the portable kernel whatever the CPU: for tests that check the
 // AVX-512 path against it, and for benchmarks.
@@ -80,6 +87,10 @@ class PackedLinear {
   // Throws std::invalid_argument for a null weight, non-positive sizes, or (kInt8) a
   // non-finite weight.
   PackedLinear(const float* weight, int out_features, int in_features, WeightPrecision precision);
+  // The same from a weight in any element type (a 16-bit weight packed at its own precision is
+  // copied bit for bit). Large weights are packed by all of OpenMP's threads. Throws
+  // std::invalid_argument also for an element type other than float32, float16, bfloat16.
+  PackedLinear(WeightView weight, int out_features, int in_features, WeightPrecision precision);
 
   int in_features() const { return in_features_; }
   int out_features() const { return out_features_; }

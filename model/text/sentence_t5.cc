@@ -179,9 +179,9 @@ std::shared_ptr<const SentenceT5Encoder> SentenceT5Encoder::Load(const std::stri
 }
 
 SentenceT5Stages SentenceT5Encoder::Run(const std::vector<int>& ids, const std::vector<int>& mask,
-                                        int batch, int length) const {
+                                        int batch, int length, const EncodePause& pause) const {
   SentenceT5Stages stages;
-  stages.last_hidden_state = encoder_->Forward(ids, mask, batch, length, threads_);
+  stages.last_hidden_state = encoder_->Forward(ids, mask, batch, length, threads_, nullptr, pause);
   const int d = encoder_->config().d_model;
   stages.mean_pooled.assign(static_cast<size_t>(batch) * d, 0.0f);
   for (int b = 0; b < batch; ++b) {
@@ -224,9 +224,14 @@ SentenceT5Stages SentenceT5Encoder::Run(const std::vector<int>& ids, const std::
 }
 
 std::vector<float> SentenceT5Encoder::Encode(const std::string& text) const {
+  return EncodePausing(text, {});
+}
+
+std::vector<float> SentenceT5Encoder::EncodePausing(const std::string& text,
+                                                    const EncodePause& pause) const {
   const std::vector<int> ids = tokenizer_->Encode(text);
   const std::vector<int> mask(ids.size(), 1);
-  return Run(ids, mask, 1, static_cast<int>(ids.size())).embedding;
+  return Run(ids, mask, 1, static_cast<int>(ids.size()), pause).embedding;
 }
 
 size_t SentenceT5Encoder::weight_bytes() const {

@@ -44,11 +44,16 @@ class SentenceT5Encoder final : public TextEncoder {
   std::string name() const override;
   // The normalised feature of `text` (any text; over max_seq_length tokens it is truncated).
   std::vector<float> Encode(const std::string& text) const override;
+  bool costly() const override { return true; }  // every weight is read per prompt
+  // Encode, calling `pause` before each linear layer of each encoder block.
+  std::vector<float> EncodePausing(const std::string& text,
+                                   const EncodePause& pause) const override;
   void PrintVocabulary(std::ostream& out) const override;
 
-  // Every stage for `ids` [batch, length] with `mask` [batch, length] (1 token, 0 padding).
+  // Every stage for `ids` [batch, length] with `mask` [batch, length] (1 token, 0 padding);
+  // `pause` as in EncodePausing.
   SentenceT5Stages Run(const std::vector<int>& ids, const std::vector<int>& mask, int batch,
-                       int length) const;
+                       int length, const EncodePause& pause = {}) const;
   const T5Tokenizer& tokenizer() const { return *tokenizer_; }
   const T5Encoder& encoder() const { return *encoder_; }
   // Bytes of all weights held (encoder and Dense layers).

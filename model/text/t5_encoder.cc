@@ -66,21 +66,40 @@ TensorData TakeFloating(TensorReader& weights, const std::string& name) {
   return tensor;
 }
 
-// One packed linear from the row-major [out, in] weights of `names`, stacked in order.
+// One packed linear from the row-major [out, in] weights of `names`, stacked in order, at the
+// precision they are stored in (16-bit weights are copied, not converted).
 PackedLinear PackStacked(TensorReader& weights, const std::vector<std::string>& names,
                          WeightPrecision* precision) {
-  std::vector<float> stacked;
+  std::vector<TensorData> parts;
+  for (const std::string& name : names) parts.push_back(TakeFloating(weights, name));
+  const DType dtype = parts.front().dtype();
   int out = 0;
-  int in = 0;
-  for (const std::string& name : names) {
-    const TensorData tensor = TakeFloating(weights, name);
-    *precision = StoredPrecision(tensor.dtype());
-    const std::vector<float> values = tensor.ToFloats();
-    stacked.insert(stacked.end(), values.begin(), values.end());
-    out += static_cast<int>(tensor.shape()[0]);
-    in = static_cast<int>(tensor.shape()[1]);
+  const int in = static_cast<int>(parts.front().shape()[1]);
+  for (const TensorData& part : parts) {
+    if (part.dtype() != dtype) {
+      throw WeightsError(weights.path() + ": " + names.front() +
+                         " and the tensors stacked with it " + "differ in dtype");
+    }
+    out += static_cast<int>(part.shape()[0]);
   }
-  return PackedLinear(stacked.data(), out, in, *precision);
+  *precision = StoredPrecision(dtype);
+  if (dtype == DType::kFloat64) {
+    std::vector<float> values;
+    for (const TensorData& part : parts) {
+      const std::vector<float> v = part.ToFloats();
+      values.insert(values.end(), v.begin(), v.end());
+    }
+    return PackedLinear(values.data(), out, in, *precision);
+  }
+  if (parts.size() == 1) {
+    return PackedLinear(kernels::WeightView{parts.front().data(), *precision}, out, in, *precision);
+  }
+  std::vector<uint8_t> stacked;
+  for (TensorData& part : parts) {
+    stacked.insert(stacked.end(), part.data(), part.data() + part.nbytes());
+    part = TensorData();  // released as soon as copied
+  }
+  return PackedLinear(kernels::WeightView{stacked.data(), *precision}, out, in, *precision);
 }
 
 // rms(x) * weight for each of `rows` rows of `width` values.
@@ -367,7 +386,8 @@ void T5Encoder::Attention(const std::vector<float>& qkv, const std::vector<int>&
 
 std::vector<float> T5Encoder::Forward(const std::vector<int>& ids, const std::vector<int>& mask,
                                       int batch, int length, int threads,
-                                      std::vector<std::vector<float>>* block_outputs) const {
+                                      std::vector<std::vector<float>>* block_outputs,
+                                      const std::function<void()>& pause) const {
   if (batch <= 0 || length <= 0) {
     throw std::invalid_argument("T5 encoder: batch and length must be positive, got " +
                                 std::to_string(batch) + " and " + std::to_string(length));
@@ -388,14 +408,20 @@ std::vector<float> T5Encoder::Forward(const std::vector<int>& ids, const std::ve
   std::vector<float> qkv(tokens * 3 * inner);
   std::vector<float> context(tokens * inner);
   std::vector<float> ff(tokens * ff_width);
+  const auto step = [&pause] {
+    if (pause) pause();
+  };
   for (const Block& block : blocks_) {
     RmsNorm(x.data(), rows, d, block.attention_norm, config_.layer_norm_epsilon, h.data());
+    step();
     block.qkv.Apply(h.data(), rows, d, qkv.data(), 3 * inner, nullptr, threads);
     Attention(qkv, mask, batch, length, bias, threads, &context);
+    step();
     block.out.Apply(context.data(), rows, inner, x.data(), d, nullptr, threads,
                     /*accumulate=*/true);
 
     RmsNorm(x.data(), rows, d, block.ff_norm, config_.layer_norm_epsilon, h.data());
+    step();
     block.wi.Apply(h.data(), rows, d, ff.data(), ff_width, nullptr, threads);
     const int d_ff = config_.d_ff;
     for (int r = 0; r < rows; ++r) {
@@ -407,6 +433,7 @@ std::vector<float> T5Encoder::Forward(const std::vector<int>& ids, const std::ve
         for (int i = 0; i < d_ff; ++i) row[i] = Activate(config_.activation, row[i]);
       }
     }
+    step();
     block.wo.Apply(ff.data(), rows, ff_width, x.data(), d, nullptr, threads, /*accumulate=*/true);
     if (block_outputs) block_outputs->push_back(x);
   }

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -74,11 +75,13 @@ class T5Encoder {
   // last_hidden_state [batch, length, d_model] of `ids` [batch, length] (each id below
   // vocab_size) with `mask` [batch, length] (1: a token, 0: padding, which no query attends
   // to). If `block_outputs` is given, each block's output [batch, length, d_model] is appended
-  // to it. Uses up to `threads` threads. Thread-safe. Throws std::invalid_argument for bad sizes
-  // or ids.
+  // to it. `pause`, if set, is called before each of the four linear layers of each block (the
+  // caller may block in it: each step of the computation is one layer's weights). Uses up to
+  // `threads` threads. Thread-safe. Throws std::invalid_argument for bad sizes or ids.
   std::vector<float> Forward(const std::vector<int>& ids, const std::vector<int>& mask, int batch,
                              int length, int threads,
-                             std::vector<std::vector<float>>* block_outputs = nullptr) const;
+                             std::vector<std::vector<float>>* block_outputs = nullptr,
+                             const std::function<void()>& pause = {}) const;
   // shared[ids]: [ids.size(), d_model].
   std::vector<float> Embed(const std::vector<int>& ids) const;
   // Block 0's bias for `length` tokens: [num_heads, length (query), length (key)].

@@ -1,10 +1,13 @@
 #include "model/text/text_encoder.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "model/text/hashing_text_encoder.h"
+#include "model/text/sentence_t5.h"
 
 namespace kinema::model {
 namespace {
@@ -95,14 +98,48 @@ std::string EmbeddingTable::name() const {
 }
 
 std::vector<float> EmbeddingTable::Encode(const std::string& text) const {
-  const auto it = table_.find(text);
-  if (it == table_.end()) {
+  const std::vector<float>* vector = Find(text);
+  if (vector == nullptr) {
     throw TextEncoderError(
         "no precomputed text embedding for the prompt '" + text + "' in " +
         (source_.empty() ? "the table" : source_) + " (" + std::to_string(table_.size()) +
-        " prompts); add it to the table (launch/write_embeddings.py writes the table)");
+        " prompts); add it to the table (launch/write_embeddings.py writes the table), or use the "
+        "sentence-t5 encoder, which takes any prompt");
   }
-  return it->second;
+  return *vector;
+}
+
+const std::vector<float>* EmbeddingTable::Find(const std::string& text) const {
+  const auto it = table_.find(text);
+  return it == table_.end() ? nullptr : &it->second;
+}
+
+CachedTextEncoder::CachedTextEncoder(std::shared_ptr<const EmbeddingTable> cache,
+                                     std::shared_ptr<const TextEncoder> encoder)
+    : cache_(std::move(cache)), encoder_(std::move(encoder)) {
+  if (cache_->dim() != encoder_->dim()) {
+    throw TextEncoderError("the cache table " + cache_->name() + " has " +
+                           std::to_string(cache_->dim()) + " values per prompt, the encoder " +
+                           encoder_->name() + " " + std::to_string(encoder_->dim()));
+  }
+}
+
+std::string CachedTextEncoder::name() const {
+  return encoder_->name() + ", with a cache of " + std::to_string(cache_->size()) + " prompts";
+}
+
+std::vector<float> CachedTextEncoder::Encode(const std::string& text) const {
+  return EncodePausing(text, {});
+}
+
+std::vector<float> CachedTextEncoder::EncodePausing(const std::string& text,
+                                                    const EncodePause& pause) const {
+  if (const std::vector<float>* cached = cache_->Find(text)) return *cached;
+  return encoder_->EncodePausing(text, pause);
+}
+
+std::vector<float> TextEncoder::EncodePausing(const std::string& text, const EncodePause&) const {
+  return Encode(text);
 }
 
 PromptWords TextEncoder::Words(const std::string&) const { return {}; }
@@ -125,8 +162,20 @@ std::shared_ptr<const TextEncoder> MakeTextEncoder(const TextEncoderConfig& conf
       return std::make_shared<HashingTextEncoder>(DefaultHashingTextEncoderConfig());
     return HashingTextEncoder::Load(config.path);
   }
+  if (config.kind == "sentence-t5") {
+    if (config.path.empty()) {
+      throw TextEncoderError(
+          "text encoder 'sentence-t5' needs a path to the sentence-transformers folder");
+    }
+    const int threads = config.threads > 0
+                            ? config.threads
+                            : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    std::shared_ptr<const TextEncoder> encoder = SentenceT5Encoder::Load(config.path, threads);
+    if (config.cache.empty()) return encoder;
+    return std::make_shared<CachedTextEncoder>(EmbeddingTable::Load(config.cache), encoder);
+  }
   throw TextEncoderError("unknown text encoder kind '" + config.kind +
-                         "' (known kinds: table, hashing)");
+                         "' (known kinds: table, hashing, sentence-t5)");
 }
 
 }  // namespace kinema::model

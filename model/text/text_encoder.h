@@ -4,16 +4,18 @@
 // published model, whose encoder is sentence-T5-XXL). Encoders are interchangeable behind
 // TextEncoder; MakeTextEncoder is the registry that builds the one a model config names.
 //  * "table" (EmbeddingTable): embeddings precomputed offline and loaded from a file, prompt
-//    -> vector. For users of the published weights: sentence-T5-XXL is far too large to run
-//    here, so its features are computed once in Python (launch/write_embeddings.py writes the
-//    table).
+//    -> vector, computed offline in Python (launch/write_embeddings.py writes the table).
 //  * "hashing" (HashingTextEncoder, model/text/hashing_text_encoder.h): the project's own encoder
 //    for its default model, feature hashing of words and character n-grams; `path` is its
 //    parameter file (empty: the built-in defaults).
+//  * "sentence-t5" (SentenceT5Encoder, model/text/sentence_t5.h): the published model's own
+//    encoder run here from its sentence-transformers folder (`path`), any prompt; `cache` may
+//    name a table answered first.
 // The empty prompt '' (the unconditional branch of classifier-free guidance) is encoded once
 // per generator.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <ostream>
@@ -47,6 +49,10 @@ struct PromptPlan {
   std::string reading;             // for people: what the encoder understood; "" if verbatim
 };
 
+// Called by an encoder between the steps of a long encoding; it may block, so that work that
+// is due goes first. Empty: no pauses.
+using EncodePause = std::function<void()>;
+
 class TextEncoder {
  public:
   virtual ~TextEncoder() = default;
@@ -54,6 +60,12 @@ class TextEncoder {
   virtual std::string name() const = 0;  // for logs, e.g. "sentence-t5-xxl table (12 prompts)"
   // The feature of `text`, [dim()]. Thread-safe. Throws TextEncoderError.
   virtual std::vector<float> Encode(const std::string& text) const = 0;
+  // Whether an encoding takes long enough (and enough of the machine) that a caller serving
+  // real-time work should run it in the background. This default: no.
+  virtual bool costly() const { return false; }
+  // Encode, calling `pause` (if set) between the steps of an encoding that takes long. This
+  // default, for an encoder that is quick, is Encode.
+  virtual std::vector<float> EncodePausing(const std::string& text, const EncodePause& pause) const;
   // Which of the prompt's words the encoder knows. This default, for an encoder that takes any
   // text as meant (a table: a prompt is in it or cannot be encoded at all), knows them all.
   virtual PromptWords Words(const std::string& text) const;
@@ -82,12 +94,36 @@ class EmbeddingTable final : public TextEncoder {
   std::vector<float> Encode(const std::string& text) const override;
   void PrintVocabulary(std::ostream& out) const override;  // the prompts, one per line
   size_t size() const { return table_.size(); }
+  // The vector of `text`, or null if the table has none.
+  const std::vector<float>* Find(const std::string& text) const;
 
  private:
   std::map<std::string, std::vector<float>> table_;
   int dim_;
   std::string encoder_;  // what produced the vectors, e.g. "sentence-t5-xxl"
   std::string source_;   // the file it was loaded from, if any
+};
+
+// An encoder with a table in front: a prompt in the table is answered from it, any other by the
+// encoder (e.g. sentence-T5 with the table launch/write_embeddings.py wrote, whose prompts then
+// cost nothing to encode). Throws TextEncoderError if the two differ in dim.
+class CachedTextEncoder final : public TextEncoder {
+ public:
+  CachedTextEncoder(std::shared_ptr<const EmbeddingTable> cache,
+                    std::shared_ptr<const TextEncoder> encoder);
+  int dim() const override { return encoder_->dim(); }
+  std::string name() const override;
+  std::vector<float> Encode(const std::string& text) const override;
+  std::vector<float> EncodePausing(const std::string& text,
+                                   const EncodePause& pause) const override;
+  bool costly() const override { return encoder_->costly(); }
+  PromptWords Words(const std::string& text) const override { return encoder_->Words(text); }
+  PromptPlan Plan(const std::string& text) const override { return encoder_->Plan(text); }
+  void PrintVocabulary(std::ostream& out) const override { encoder_->PrintVocabulary(out); }
+
+ private:
+  std::shared_ptr<const EmbeddingTable> cache_;
+  std::shared_ptr<const TextEncoder> encoder_;
 };
 
 // The encoder `config` describes. Throws TextEncoderError for an unknown kind (listing the

@@ -2,10 +2,12 @@
 // release: the parity fixtures' checkpoints (real torch.save files in the published format, at
 // small sizes) as Causal_TAE/net_last.pth and Experiments/t2m_model/latest.pth, the real
 // statistics and end latent of ../shared/data, a sizes config made from the fixtures' manifest
-// and a three-prompt embedding table the test writes. The written config has absolute paths and
-// the node's --check-model loads it; a missing checkpoint and a table without the empty prompt
-// fail with messages naming what is missing.
+// and a three-prompt embedding table or a small random sentence-T5 folder the test writes. The
+// written config has absolute paths and the node's --check-model loads it; with the sentence-T5
+// folder the node answers a typed prompt no table holds; a missing checkpoint and a table without
+// the empty prompt fail with messages naming what is missing.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <stdlib.h>
 
 #include <cmath>
@@ -14,8 +16,13 @@
 #include <sstream>
 
 #include "model/random_model.h"
+#include "model/text/random_sentence_t5.h"
+#include "msgs/motion_command.h"
+#include "msgs/smpl_frame.h"
+#include "msgs/transport.h"
 #include "tests/model/parity_fixture.h"
 #include "tests/support/child_process.h"
+#include "tests/support/generation_node_command.h"
 
 namespace kinema {
 namespace {
@@ -71,6 +78,25 @@ class LaunchPublishedWeightsTest : public ::testing::Test {
     const std::string path = dir_ + "/t5xxl_embeddings.json";
     model::EmbeddingTable(std::move(table), dim, "test").Save(path);
     return path;
+  }
+
+  // Writes a small random sentence-T5 folder in float16 whose features fit the fixtures' model;
+  // returns its path.
+  std::string WriteSentenceT5() const {
+    model::RandomSentenceT5Options options;
+    options.encoder.vocab_size = 320;
+    options.encoder.d_model = 32;
+    options.encoder.d_kv = 8;
+    options.encoder.num_heads = 4;
+    options.encoder.d_ff = 64;
+    options.encoder.num_layers = 2;
+    options.dense_out = model::parity::ConfigFromManifest().transformer.text_dim;
+    options.max_seq_length = 32;
+    options.spiece_model =
+        std::string(KINEMA_SHARED_DIR) + "/fixtures/sentence_t5/model/spiece.model";
+    const std::string folder = dir_ + "/sentence-t5-small";
+    model::WriteRandomSentenceT5(options, folder);
+    return folder;
   }
 
   // Runs the script with `args`; returns its exit status, with its output in *log.
@@ -147,6 +173,71 @@ TEST_F(LaunchPublishedWeightsTest, WritesAnAbsoluteConfigThatTheNodeLoads) {
   EXPECT_EQ(model::LoadModelBundle(other).files.tae_weights, release_ + "/Causal_TAE/net_last.pth");
 }
 
+// With a sentence-T5 folder the config names it, and the node answers a prompt typed at run
+// time that no table holds.
+TEST_F(LaunchPublishedWeightsTest, ASentenceT5FolderAnswersATypedPrompt) {
+  const std::string st5 = WriteSentenceT5();
+  const std::string cache = WriteTable(kPrompts);
+  std::string log;
+  ASSERT_EQ(
+      Run({release_, st5, "--cache", cache, "--config", sizes(), "--build-dir", KINEMA_BUILD_DIR},
+          &log),
+      0)
+      << log;
+  const std::string out = release_ + "/kinema_model.yaml";
+  const model::ModelBundle bundle = model::LoadModelBundle(out);
+  EXPECT_EQ(bundle.text_encoder.kind, "sentence-t5");
+  EXPECT_EQ(bundle.text_encoder.path, st5);
+  EXPECT_EQ(bundle.text_encoder.cache, cache);
+  for (const std::string& line :
+       {std::string("text encoder: sentence-t5"), std::string("float16 weights"),
+        std::string("with a cache of 3 prompts"), std::string("sentence-T5 encodes any prompt"),
+        std::string("ok: the generation node can serve this model")}) {
+    EXPECT_NE(stdout_.find(line), std::string::npos) << line << "\n" << log;
+  }
+
+  const std::string pub = "ipc://" + dir_ + "/pub";
+  const std::string cmd = "ipc://" + dir_ + "/cmd";
+  testing::ChildProcess node(testing::GenerationNodeCommand(
+      KINEMA_BUILD_DIR "/nodes/kinema_generation", out, pub, cmd,
+      {"--set", "generation.pacing=batch", "--set", "generation.on_motion_end=end"}));
+  zmq::context_t context(1);
+  msgs::Subscriber frames(context, {{pub}, {"motion/smpl", "generation/status"}});
+  msgs::CommandClient client(context, cmd);
+  std::optional<msgs::ReceivedMessage> first;
+  for (int i = 0; i < 300 && !first; ++i) first = frames.Receive(100ms);
+  ASSERT_TRUE(first) << "no status from the node: " << node.stderr_text();
+  msgs::MotionCommand start;
+  start.stream = "typed";
+  start.action = msgs::CommandAction::kStart;
+  start.text = "Somebody hops sideways twice, then bows deeply.";  // in no table
+  start.max_duration = 1.0;
+  start.seed = 3;
+  std::optional<msgs::CommandReply> reply;
+  for (int attempt = 0; attempt < 100 && !reply; ++attempt) {
+    if (auto bytes = client.Request(msgs::Encode(start), 200ms))
+      reply = msgs::DecodeCommandReply(*bytes);
+  }
+  ASSERT_TRUE(reply) << node.stderr_text();
+  ASSERT_TRUE(reply->accepted) << reply->reason;
+  int received = 0;
+  bool ended = false;
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while (!ended && std::chrono::steady_clock::now() < deadline) {
+    auto message = frames.Receive(100ms);
+    if (!message || message->topic != "motion/smpl") continue;
+    const msgs::SmplFrame frame = msgs::DecodeSmplFrame(message->body);
+    if (frame.stream != "typed") continue;
+    ++received;
+    ended = frame.end_of_stream;
+  }
+  EXPECT_TRUE(ended) << received << " frames\n" << node.stderr_text();
+  EXPECT_GT(received, 0);
+  EXPECT_LE(received, 32) << "1 s of motion: 8 latents of 4 frames";
+  ::kill(node.pid(), SIGTERM);
+  EXPECT_EQ(node.Wait(30s), 0) << node.stderr_text();
+}
+
 TEST_F(LaunchPublishedWeightsTest, AMissingCheckpointFailsNamingIt) {
   const std::string table = WriteTable(kPrompts);
   fs::remove(release_ + "/Experiments/t2m_model/latest.pth");
@@ -175,11 +266,13 @@ TEST_F(LaunchPublishedWeightsTest, ATableWithoutTheEmptyPromptFailsSayingSo) {
 TEST_F(LaunchPublishedWeightsTest, BadCommandLinesExitTwo) {
   std::string log;
   EXPECT_EQ(Run({release_}, &log), 2) << log;
-  EXPECT_NE(stderr_.find("expected RELEASE_DIR and EMBEDDINGS_JSON"), std::string::npos) << log;
+  EXPECT_NE(stderr_.find("expected RELEASE_DIR and ST5_DIR"), std::string::npos) << log;
   EXPECT_EQ(Run({release_, WriteTable(kPrompts), "--fast"}, &log), 2) << log;
   EXPECT_NE(stderr_.find("unknown option '--fast'"), std::string::npos) << log;
   EXPECT_EQ(Run({release_, dir_ + "/none.json"}, &log), 1) << log;
   EXPECT_NE(stderr_.find("none.json does not exist"), std::string::npos) << log;
+  EXPECT_EQ(Run({release_, dir_}, &log), 1) << log;  // a folder that is no sentence-T5 model
+  EXPECT_NE(stderr_.find("not a sentence-transformers folder"), std::string::npos) << log;
 }
 
 }  // namespace

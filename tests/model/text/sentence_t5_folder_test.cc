@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +15,7 @@
 
 #include "model/checkpoint/safetensors.h"
 #include "model/kernels/packed_linear.h"
+#include "model/text/random_sentence_t5.h"
 #include "tests/model/text/sentence_t5_fixture.h"
 
 namespace kinema::model::st5 {
@@ -72,6 +74,10 @@ TEST(SentenceT5Folder, LoadsAndDescribesItself) {
   double norm = 0.0;
   for (float v : feature) norm += v * v;
   EXPECT_NEAR(norm, 1.0, 1e-5);
+  // Paused before each of the four linear layers of every block, with the same result.
+  int pauses = 0;
+  EXPECT_EQ(encoder.EncodePausing("a person waves", [&] { ++pauses; }), feature);
+  EXPECT_EQ(pauses, 4 * config.num_layers);
 }
 
 TEST(SentenceT5Folder, MissingFilesAreNamed) {
@@ -189,6 +195,68 @@ TEST(SentenceT5Folder, Float16WeightsStayInSixteenBits) {
     double dot = 0.0;
     for (size_t i = 0; i < a.size(); ++i) dot += a[i] * b[i];
     EXPECT_GT(dot, 0.999) << prompt.at("tag");  // cosine of unit vectors
+  }
+}
+
+// A folder of the other kind (T5 v1.1's gated-gelu feed-forward, bfloat16 weights, other sizes),
+// as WriteRandomSentenceT5 writes it: it loads as what it says, and a prompt in a padded batch
+// gives what it gives alone.
+TEST(SentenceT5Folder, GatedBFloat16FolderLoadsAndPaddingChangesNothing) {
+  const fs::path folder = fs::temp_directory_path() / ("st5_gated_" + std::to_string(getpid()));
+  RandomSentenceT5Options options;
+  options.encoder.vocab_size = 400;
+  options.encoder.d_model = 48;
+  options.encoder.d_kv = 8;
+  options.encoder.num_heads = 3;  // inner 24, not d_model
+  options.encoder.d_ff = 72;
+  options.encoder.num_layers = 3;
+  options.encoder.relative_attention_num_buckets = 16;
+  options.encoder.relative_attention_max_distance = 40;
+  options.encoder.feed_forward_proj = "gated-gelu";
+  options.encoder.gated = true;
+  options.dense_out = 20;
+  options.max_seq_length = 16;
+  options.dtype = DType::kBFloat16;
+  options.spiece_model = ModelDir() + "/spiece.model";
+  WriteRandomSentenceT5(options, folder.string());
+  const auto encoder = SentenceT5Encoder::Load(folder.string(), 2);
+  fs::remove_all(folder);
+  const T5Config& config = encoder->encoder().config();
+  EXPECT_TRUE(config.gated);
+  EXPECT_EQ(config.activation, T5Activation::kGeluTanh) << "gated-gelu is gelu_new";
+  EXPECT_EQ(config.num_layers, 3);
+  EXPECT_EQ(encoder->encoder().precision(), kernels::WeightPrecision::kBFloat16);
+  EXPECT_EQ(encoder->dim(), 20);
+  EXPECT_EQ(encoder->tokenizer().max_seq_length(), 16);
+
+  const std::vector<std::string> texts = {
+      "a person waves", "",
+      "walks forward, turns left and sits down slowly, then stands up and waves with both "
+      "hands again"};
+  std::vector<std::vector<int>> ids;
+  int length = 0;
+  for (const std::string& text : texts) {
+    ids.push_back(encoder->tokenizer().Encode(text));
+    length = std::max(length, static_cast<int>(ids.back().size()));
+  }
+  EXPECT_EQ(ids.back().size(), 16u) << "truncated to max_seq_length";
+  std::vector<int> batch_ids, mask;
+  for (const auto& row : ids) {
+    for (int t = 0; t < length; ++t) {
+      batch_ids.push_back(t < static_cast<int>(row.size()) ? row[t] : T5Tokenizer::kPad);
+      mask.push_back(t < static_cast<int>(row.size()) ? 1 : 0);
+    }
+  }
+  const SentenceT5Stages batch =
+      encoder->Run(batch_ids, mask, static_cast<int>(texts.size()), length);
+  for (size_t b = 0; b < texts.size(); ++b) {
+    const std::vector<float> alone = encoder->Encode(texts[b]);
+    double norm = 0.0;
+    for (int i = 0; i < encoder->dim(); ++i) {
+      EXPECT_NEAR(batch.embedding[b * encoder->dim() + i], alone[i], 1e-5) << texts[b];
+      norm += alone[i] * alone[i];
+    }
+    EXPECT_NEAR(norm, 1.0, 1e-5);
   }
 }
 
