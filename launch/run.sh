@@ -221,7 +221,7 @@ fi
 
 prompt() {
   "$bin/kinema_prompt" -e "ipc://$run_dir/generation.cmd" --stream "$stream" \
-    --max-duration "$duration" --timeout 10 "$@"
+    --max-duration "$duration" --timeout 30 "$@"
 }
 if [ "$web" -eq 1 ] && [ "$interactive" -eq 0 ]; then
   # Prompts come from the page; Ctrl-C (or SIGTERM) ends the run.

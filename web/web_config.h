@@ -26,8 +26,8 @@ struct WebConfig {
   std::string sim_endpoint = msgs::kSimPubEndpoint;
   std::string command_endpoint = msgs::kGenerationCommandEndpoint;
   std::string pub_endpoint = "ipc:///tmp/kinema/web.pub";  // web/status
-  double command_timeout_s = 5.0;
-  double node_timeout_s = 3.0;  // a node whose last status is older is shown as lost
+  double command_timeout_s = 30.0;  // a large text encoder answers in seconds under load
+  double node_timeout_s = 3.0;      // a node whose last status is older is shown as lost
   double heartbeat_period_s = 1.0;
 };
 

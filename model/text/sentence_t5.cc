@@ -242,8 +242,10 @@ size_t SentenceT5Encoder::weight_bytes() const {
 
 std::string SentenceT5Encoder::name() const {
   const T5Config& c = encoder_->config();
-  return "sentence-t5 " + fs::path(folder_).filename().string() + " (" +
-         std::to_string(c.num_layers) + " layers, d_model " + std::to_string(c.d_model) + ", " +
+  fs::path folder = fs::path(folder_).lexically_normal();
+  if (folder.filename().empty()) folder = folder.parent_path();  // "dir/"
+  return "sentence-t5 " + folder.filename().string() + " (" + std::to_string(c.num_layers) +
+         " layers, d_model " + std::to_string(c.d_model) + ", " +
          kernels::WeightPrecisionName(encoder_->precision()) + " weights, " + std::to_string(dim_) +
          "-d output)";
 }

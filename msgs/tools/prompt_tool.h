@@ -30,7 +30,9 @@ struct PromptOptions {
   std::optional<uint32_t> sampling_steps;             // diffusion steps per latent (start only)
   std::optional<std::string> sampler;                 // ddpm, ddim, dpm-solver++ (start only)
   std::optional<float> max_duration_s;                // s of motion per prompt (start, append)
-  double timeout_s = 5.0;                             // wait this long for each reply, s
+  // Wait this long for each reply, s: a prompt is encoded before the node answers, which with
+  // sentence-T5-XXL beside running streams takes seconds.
+  double timeout_s = 30.0;
 };
 
 // The command `action` with `text` and the options that apply to it: the per-stream ones (seed,

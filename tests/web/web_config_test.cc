@@ -50,7 +50,7 @@ TEST(WebConfigTest, DefaultsAreTheReadmesAndLoopbackOnly) {
   EXPECT_EQ(c.sim_endpoint, msgs::kSimPubEndpoint);
   EXPECT_EQ(c.command_endpoint, msgs::kGenerationCommandEndpoint);
   EXPECT_EQ(c.pub_endpoint, "ipc:///tmp/kinema/web.pub");
-  EXPECT_DOUBLE_EQ(c.command_timeout_s, 5.0);
+  EXPECT_DOUBLE_EQ(c.command_timeout_s, 30.0);
   EXPECT_DOUBLE_EQ(c.node_timeout_s, 3.0);
 }
 

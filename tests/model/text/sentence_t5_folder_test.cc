@@ -70,6 +70,12 @@ TEST(SentenceT5Folder, LoadsAndDescribesItself) {
             ReadJsonFile(ModelDir() + "/sentence_bert_config.json")["max_seq_length"]);
   EXPECT_NE(encoder.name().find("sentence-t5"), std::string::npos) << encoder.name();
   EXPECT_NE(encoder.name().find("float32 weights"), std::string::npos) << encoder.name();
+  // The folder's name, also when given with a trailing slash.
+  const std::string folder_name = fs::path(ModelDir()).filename().string();
+  EXPECT_NE(SentenceT5Encoder::Load(ModelDir() + "/", 1)
+                ->name()
+                .find("sentence-t5 " + folder_name + " ("),
+            std::string::npos);
   const std::vector<float> feature = encoder.Encode("a person waves");
   double norm = 0.0;
   for (float v : feature) norm += v * v;
