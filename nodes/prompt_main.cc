@@ -3,6 +3,7 @@
 
 #include <iostream>
 
+#include "msgs/curve_keys.h"
 #include "msgs/limits.h"
 #include "msgs/runtime/program.h"
 #include "msgs/runtime/shutdown_signal.h"
@@ -54,6 +55,14 @@ int main(int argc, char** argv) {
       app.add_option("--sampler", sampler,
                      "ddpm (the published, exact), ddim or dpm-solver++ (few-step; start)")
           ->check(CLI::IsMember({"ddpm", "ddim", "dpm-solver++"}));
+  std::string key_file, server_key;
+  CLI::Option* key_opt =
+      app.add_option("--key", key_file,
+                     "this client's key pair (kinema_keys generate NAME), for a node with CURVE");
+  CLI::Option* server_key_opt =
+      app.add_option("--server-key", server_key, "the node's public key (text or .pub file)");
+  key_opt->needs(server_key_opt);
+  server_key_opt->needs(key_opt);
   app.add_option("--timeout", options.timeout_s, "seconds to wait for each reply")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -67,6 +76,10 @@ int main(int argc, char** argv) {
     if (*guidance_opt) options.guidance_scale = guidance;
     if (*steps_opt) options.sampling_steps = steps;
     if (*sampler_opt) options.sampler = sampler;
+    if (*key_opt) {
+      options.curve = kinema::msgs::CurveClient{kinema::msgs::ReadCurvePublicKey(server_key),
+                                                kinema::msgs::ReadCurveSecretKeyFile(key_file)};
+    }
     zmq::context_t context;
     if (*interactive) {
       return kinema::msgs::RunPromptInteractive(

@@ -21,7 +21,8 @@ using Clock = std::chrono::steady_clock;
 GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
                                                const std::string& source) {
   GenerationNodeConfig c;
-  config.CheckKnownKeys("", {"node", "generation"});
+  config.CheckKnownKeys("", {"node", "generation", "security"});
+  c.security = msgs::ReadNodeSecurity(config);
   config.CheckKnownKeys("node", {"model", "preset", "threads", "pub_endpoint", "command_endpoint",
                                  "allow_remote", "send_hwm", "heartbeat_period_s"});
   config.CheckKnownKeys(
@@ -93,8 +94,10 @@ class GenerationNode {
       : node_(node),
         service_(service),
         config_(config),
-        publisher_(node.zmq, {config.pub_endpoint, config.allow_remote, config.send_hwm}),
-        server_(node.zmq, config.command_endpoint, config.allow_remote),
+        secure_(node.zmq, config.security),
+        publisher_(node.zmq, PublisherOptionsOf(config, secure_)),
+        server_(node.zmq, config.command_endpoint, config.allow_remote, msgs::kMaxRequestFrameBytes,
+                secure_.ServerFor(config.command_endpoint)),
         heartbeat_(
             "generation", {std::string(msgs::kSmplFrameTopic)}, node.incarnation,
             std::chrono::milliseconds(static_cast<int64_t>(config.heartbeat_period_s * 1000))),
@@ -206,7 +209,8 @@ class GenerationNode {
                         {"requests_malformed", malformed},
                         {"capacity", c.capacity},
                         {"streams_refused_capacity", c.streams_refused_capacity},
-                        {"prompts_with_unknown_words", c.prompts_with_unknown_words}};
+                        {"prompts_with_unknown_words", c.prompts_with_unknown_words},
+                        {"peers_refused", secure_.refused()}};
     h.last_errors = service_.errors();
     {
       const std::lock_guard<std::mutex> lock(request_mutex_);
@@ -222,9 +226,20 @@ class GenerationNode {
     last_beat_ = Clock::now();
   }
 
+  static msgs::PublisherOptions PublisherOptionsOf(const GenerationNodeConfig& config,
+                                                   const msgs::SecureSockets& secure) {
+    msgs::PublisherOptions options;
+    options.endpoint = config.pub_endpoint;
+    options.allow_remote = config.allow_remote;
+    options.send_hwm = config.send_hwm;
+    options.curve = secure.ServerFor(config.pub_endpoint);
+    return options;
+  }
+
   const msgs::NodeContext& node_;
   GenerationService& service_;
   const GenerationNodeConfig& config_;
+  msgs::SecureSockets secure_;  // before the sockets: its ZAP handler outlives them
   msgs::Publisher publisher_;
   msgs::CommandServer server_;
   msgs::Heartbeat heartbeat_;

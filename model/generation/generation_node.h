@@ -23,6 +23,7 @@
 #include "model/generation/generation_service.h"
 #include "msgs/runtime/config.h"
 #include "msgs/runtime/node_context.h"
+#include "msgs/runtime/node_security.h"
 #include "msgs/topics.h"
 
 namespace kinema::model {
@@ -39,13 +40,15 @@ struct GenerationNodeConfig {
   int send_hwm = 10000;       // messages queued per subscriber (batch pacing sends bursts)
   double heartbeat_period_s = 1.0;
   GenerationSettings generation;
+  msgs::NodeSecurity security = {};  // CURVE on both sockets (msgs/runtime/node_security.h)
 };
 
 // Reads the sections "node" (model, preset, threads, pub_endpoint, command_endpoint, allow_remote,
 // send_hwm, heartbeat_period_s) and "generation" (pacing: realtime|batch, buffer_frames,
 // publish_lead_frames, max_streams, max_batch, default_duration_s, on_motion_end: idle|end,
 // idle_prompt, capacity_margin; each key's meaning and default: GenerationSettings in
-// model/generation/generation_service.h; a command's limits are the wire's, msgs/limits.h).
+// model/generation/generation_service.h; a command's limits are the wire's, msgs/limits.h) and
+// "security" (msgs/runtime/node_security.h).
 // Throws msgs::ConfigError for unknown keys, wrong types and out-of-range values, naming them.
 GenerationNodeConfig ParseGenerationNodeConfig(const msgs::Config& config,
                                                const std::string& source);

@@ -136,7 +136,7 @@ MotionCommand MakePromptCommand(const PromptOptions& options, CommandAction acti
 
 int RunPrompt(zmq::context_t& context, const PromptOptions& options, CommandAction action,
               const std::string& text, std::ostream& out, std::ostream& err) {
-  CommandClient client(context, options.endpoint);
+  CommandClient client(context, options.endpoint, options.curve);
   return Send(client, options, MakePromptCommand(options, action, text), out, err) ==
                  Outcome::kAccepted
              ? 0
@@ -146,7 +146,7 @@ int RunPrompt(zmq::context_t& context, const PromptOptions& options, CommandActi
 int RunPromptInteractive(zmq::context_t& context, const PromptOptions& options, int input_fd,
                          const std::function<bool()>& stop_requested, bool prompt_marker,
                          std::ostream& out, std::ostream& err) {
-  CommandClient client(context, options.endpoint);
+  CommandClient client(context, options.endpoint, options.curve);
   LineReader reader(input_fd);
   bool running = false;  // a stream of ours is running
   bool all_accepted = true;

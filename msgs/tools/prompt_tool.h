@@ -19,6 +19,7 @@
 
 #include "msgs/motion_command.h"
 #include "msgs/topics.h"
+#include "msgs/transport.h"
 
 namespace kinema::msgs {
 
@@ -33,6 +34,8 @@ struct PromptOptions {
   // Wait this long for each reply, s: a prompt is encoded before the node answers, which with
   // sentence-T5-XXL beside running streams takes seconds.
   double timeout_s = 30.0;
+  // CURVE to a node that has a key: its public key and this client's key pair; none: plaintext.
+  std::optional<CurveClient> curve = std::nullopt;
 };
 
 // The command `action` with `text` and the options that apply to it: the per-stream ones (seed,

@@ -14,6 +14,7 @@ kinema_test(msgs/runtime/dependency_check_test LIBS kinema::runtime LABELS integ
 kinema_test(msgs/runtime/runtime_test LIBS kinema::runtime LABELS unit)
 kinema_test(msgs/runtime/config_lists_test LIBS kinema::runtime LABELS unit)
 kinema_test(msgs/runtime/free_memory_test LIBS kinema::runtime LABELS unit)
+kinema_test(msgs/runtime/node_security_test LIBS kinema::runtime LABELS unit)
 
 # Launch files in-process; kinema_launch as a process on real programs.
 kinema_test(msgs/launch/launcher_test LIBS kinema::launch LABELS integration

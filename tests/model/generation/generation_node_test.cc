@@ -16,6 +16,7 @@
 #include <zmq.hpp>
 
 #include "model/random_model.h"
+#include "msgs/curve_keys.h"
 #include "msgs/motion_command.h"
 #include "msgs/node_status.h"
 #include "msgs/smpl_frame.h"
@@ -295,6 +296,60 @@ TEST_F(GenerationNodeTest, BadSetupIsAClearErrorAndExitStatus) {
               std::string::npos)
         << node->stderr_text();
   }
+}
+
+// With a security section the node's sockets are CURVE servers: a client with a listed key is
+// answered and receives the status; a plaintext client and one with an unlisted key get nothing,
+// and the node counts the unlisted key as a refused peer. A non-loopback tcp bind in plaintext is
+// refused.
+TEST_F(GenerationNodeTest, CurveKeysAdmitOnlyListedClients) {
+  const msgs::CurveKeyPair node_keys = msgs::GenerateCurveKeyPair();
+  const msgs::CurveKeyPair client_keys = msgs::GenerateCurveKeyPair();
+  const msgs::CurveKeyPair stranger_keys = msgs::GenerateCurveKeyPair();
+  msgs::WriteCurveKeyFiles(node_keys, dir_, "generation", false);
+  msgs::WriteCurveKeyFiles(client_keys, dir_, "client", false);
+  auto node = StartNode({"--set", "security.key=" + dir_ + "/generation.key", "--set",
+                         "security.clients=[" + dir_ + "/client.pub]"});
+  msgs::SubscriberOptions options{{pub_}, {"generation/status"}};
+  options.curve[pub_] = {node_keys.public_key, client_keys};
+  msgs::Subscriber status(context_, options);
+  std::optional<msgs::ReceivedMessage> first;
+  for (int i = 0; i < 300 && !first; ++i) first = status.Receive(100ms);
+  ASSERT_TRUE(first) << "no status over CURVE: " << node->stderr_text();
+
+  // The listed client is answered.
+  msgs::CommandClient listed(context_, cmd_, msgs::CurveClient{node_keys.public_key, client_keys});
+  const auto reply = listed.Request(msgs::Encode(Command("a", msgs::CommandAction::kStop)), 5s);
+  ASSERT_TRUE(reply) << node->stderr_text();
+  EXPECT_NE(msgs::DecodeCommandReply(*reply).reason.find("no such stream"), std::string::npos);
+  // A plaintext client and an unlisted key get no reply.
+  msgs::CommandClient plaintext(context_, cmd_);
+  EXPECT_FALSE(plaintext.Request(msgs::Encode(Command("a", msgs::CommandAction::kStop)), 1s));
+  msgs::CommandClient stranger(context_, cmd_,
+                               msgs::CurveClient{node_keys.public_key, stranger_keys});
+  EXPECT_FALSE(stranger.Request(msgs::Encode(Command("a", msgs::CommandAction::kStop)), 1s));
+  uint64_t refused = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (refused < 1 && std::chrono::steady_clock::now() < deadline) {
+    if (auto message = status.Receive(100ms)) {
+      refused = msgs::DecodeNodeStatus(message->body).counters.extra.at("peers_refused");
+    }
+  }
+  // (ZeroMQ drops the plaintext client at the mechanism mismatch, before ZAP sees it.)
+  EXPECT_EQ(refused, 1u) << "the unlisted key";
+  node->Signal(SIGTERM);
+  EXPECT_EQ(node->Wait(10s), 0) << node->stderr_text();
+
+  // A network address in plaintext is refused before anything binds; with a key it is not this
+  // check that stops it.
+  auto remote = StartNode(
+      {"--set", "node.allow_remote=true", "--set", "node.pub_endpoint=tcp://192.0.2.1:7000"});
+  EXPECT_NE(remote->Wait(20s), 0);
+  EXPECT_NE(remote->stderr_text().find("tcp://192.0.2.1:7000\" is reachable from the network "
+                                       "and would be plaintext"),
+            std::string::npos)
+      << remote->stderr_text();
+  EXPECT_NE(remote->stderr_text().find("security.allow_insecure"), std::string::npos);
 }
 
 TEST(GenerationVocabularyTest, TheShippedModelPrintsItsWordsSynonymsAndStopWords) {

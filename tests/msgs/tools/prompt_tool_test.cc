@@ -13,6 +13,7 @@
 #include <sstream>
 #include <zmq.hpp>
 
+#include "msgs/curve_keys.h"
 #include "msgs/smpl_frame.h"
 #include "msgs/transport.h"
 #include "tests/support/child_process.h"
@@ -39,10 +40,18 @@ class PromptToolTest : public ::testing::Test {
     node_.reset();
     std::filesystem::remove_all(dir_);
   }
-  void StartNode() {
-    node_ = std::make_unique<ChildProcess>(std::vector<std::string>{
-        KINEMA_GENERATION_BIN, "--model", dir_ + "/model/model.yaml", "--threads", "1", "--set",
-        "node.pub_endpoint=" + pub_, "--set", "node.command_endpoint=" + options_.endpoint});
+  void StartNode(const std::vector<std::string>& extra = {}) {
+    std::vector<std::string> argv = {KINEMA_GENERATION_BIN,
+                                     "--model",
+                                     dir_ + "/model/model.yaml",
+                                     "--threads",
+                                     "1",
+                                     "--set",
+                                     "node.pub_endpoint=" + pub_,
+                                     "--set",
+                                     "node.command_endpoint=" + options_.endpoint};
+    argv.insert(argv.end(), extra.begin(), extra.end());
+    node_ = std::make_unique<ChildProcess>(argv);
   }
   // Runs one command in-process; the exit status, with stdout and stderr.
   int Run(CommandAction action, const std::string& text, std::string* out, std::string* err) {
@@ -207,6 +216,32 @@ TEST_F(PromptToolTest, CommandLineExitStatuses) {
   ChildProcess rejected({bin, "-e", options_.endpoint, "--stream", "cli", "append", ""});
   EXPECT_EQ(rejected.Wait(20s), 1);
   EXPECT_NE(rejected.stderr_text().find("rejected: "), std::string::npos) << rejected.stderr_text();
+}
+
+// With --key and --server-key the tool talks CURVE to a node that admits its key; without them,
+// it gets no reply from that node; one of the two alone is a bad command line.
+TEST_F(PromptToolTest, KeysReachANodeWithCurve) {
+  const std::string bin = KINEMA_PROMPT_BIN;
+  WriteCurveKeyFiles(GenerateCurveKeyPair(), dir_, "generation", false);
+  WriteCurveKeyFiles(GenerateCurveKeyPair(), dir_, "prompt", false);
+  StartNode({"--set", "security.key=" + dir_ + "/generation.key", "--set",
+             "security.clients=[" + dir_ + "/prompt.pub]"});
+  ChildProcess with_keys({bin, "-e", options_.endpoint, "--key", dir_ + "/prompt.key",
+                          "--server-key", dir_ + "/generation.pub", "stop"});
+  EXPECT_EQ(with_keys.Wait(40s), 1) << "answered: no such stream";
+  EXPECT_NE(with_keys.stderr_text().find("no such stream"), std::string::npos)
+      << with_keys.stderr_text();
+  ChildProcess without({bin, "-e", options_.endpoint, "--timeout", "1", "stop"});
+  EXPECT_EQ(without.Wait(20s), 1);
+  EXPECT_NE(without.stderr_text().find("no reply from"), std::string::npos)
+      << without.stderr_text();
+  ChildProcess half({bin, "-e", options_.endpoint, "--key", dir_ + "/prompt.key", "stop"});
+  EXPECT_EQ(half.Wait(20s), 2);
+  EXPECT_NE(half.stderr_text().find("--server-key"), std::string::npos) << half.stderr_text();
+  ChildProcess missing({bin, "-e", options_.endpoint, "--key", dir_ + "/none.key", "--server-key",
+                        dir_ + "/generation.pub", "stop"});
+  EXPECT_EQ(missing.Wait(20s), 1);
+  EXPECT_NE(missing.stderr_text().find("none.key"), std::string::npos) << missing.stderr_text();
 }
 
 }  // namespace
