@@ -3,7 +3,8 @@
 // opens the page. Checked: the page loads with no console errors; the G1's scene and meshes
 // arrive; a prompt typed and started is accepted and the robot's bodies move; the sim's rolling
 // reports fill the plots; the web node killed mid-stream is restarted by the launcher and the
-// page reconnects, says so and goes on; a stop ends the stream with a final verdict. The render
+// page reconnects, says so and drives the pipeline again (a new start moves the robot); a stop
+// ends the stream with a final verdict. The render
 // rate is printed (bench/web_console_bench.mjs measures it), the screenshot is kept.
 //
 //   node tests/web/console_browser_test.mjs BUILD_DIR [ARTIFACT_DIR]
@@ -157,15 +158,24 @@ async function main() {
     assert.match(banner, /reconnected/i);
     await waitFor(page, `k => k.meshesReceived === k.sceneMeshes && k.posesReceived > ${
       back.posesReceived + 30}`, 30000);
+    // The page drives the pipeline again: a new start (the first walk may have ended by now, and
+    // the robot stands still then) moves the robot.
+    await page.click('#prompt-text', { clickCount: 3 });
+    await page.type('#prompt-text', 'a person walks forward');
+    await page.click('#prompt-start');
+    const restarted = await waitFor(page, 'k => k.replies.length >= 2', 20000);
+    assert.equal(restarted.replies[1].accepted, true, restarted.replies[1].reason);
+    await waitFor(page, `k => k.posesReceived > ${restarted.posesReceived + 60}`, 30000);
     const c = (await state(page)).lastRootPosition;
-    await sleep(1000);
+    await sleep(2000);
     const d = (await state(page)).lastRootPosition;
+    step(`after the reconnection the pelvis moved ${(distance(c, d) * 100).toFixed(1)} cm in 2 s`);
     assert.ok(distance(c, d) > 0.01, 'the robot does not move after the reconnection');
 
     // Stop: the stream ends and the sim gives its final verdict.
     await page.click('#prompt-stop');
-    const stopped = await waitFor(page, 'k => k.replies.length >= 2', 20000);
-    assert.equal(stopped.replies[1].accepted, true, stopped.replies[1].reason);
+    const stopped = await waitFor(page, 'k => k.replies.length >= 3', 20000);
+    assert.equal(stopped.replies[2].accepted, true, stopped.replies[2].reason);
     const verdict = await waitFor(page, "k => k.finalVerdicts && k.finalVerdicts.browser", 60000);
     step(`final verdict: ${verdict.finalVerdicts.browser}`);
 
