@@ -33,6 +33,7 @@
 #include <vector>
 
 #include "bench/child_process.h"
+#include "bench/median.h"
 #include "bench/random_bench_model.h"
 #include "model/model_config.h"
 #include "model/random_model.h"
@@ -56,12 +57,6 @@ std::string NovelPrompt(int i) {
                                      "with both arms", "cheerfully", "backwards"};
   return std::string("Someone ") + kVerbs[i % 6] + " " + kHow[(i / 6) % 6] + ", then pauses for " +
          std::to_string(i + 2) + " heartbeats.";
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
 double PeakRssGiB(pid_t pid) {
@@ -231,12 +226,12 @@ int main(int argc, char** argv) {
     nlohmann::ordered_json p;
     p["seconds"] = phase_s;
     p["rounds"] = rounds;
-    p["underruns_median"] = Median(underruns);
-    p["late_publishes_median"] = Median(late);
-    p["frames_a_per_s_median"] = Median(fps);
+    p["underruns_median"] = bench::Median(underruns);
+    p["late_publishes_median"] = bench::Median(late);
+    p["frames_a_per_s_median"] = bench::Median(fps);
     p["prompts"] = latency.size();
     p["prompts_accepted"] = accepted;
-    p["start_reply_s_median"] = Median(latency);
+    p["start_reply_s_median"] = latency.empty() ? 0.0 : bench::Median(latency);
     out[phase] = p;
     std::fprintf(stderr, "%s: %s\n", phase.c_str(), p.dump().c_str());
   }

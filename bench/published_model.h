@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/median.h"
 #include "model/checkpoint/safetensors.h"
 #include "model/checkpoint/torch_zip.h"
 #include "model/model_config.h"
@@ -42,13 +43,6 @@ using model::WriteSafetensors;
 using model::WriteTorchCheckpoint;
 
 constexpr char kPrompt[] = "a person walks forward";
-
-inline double Median(std::vector<double> values) {
-  if (values.empty()) return NAN;
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
 
 using msgs::SecondsSince;
 

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/median.h"
 #include "model/kernels/memory_bandwidth.h"
 #include "model/text/random_sentence_t5.h"
 #include "model/text/sentence_t5.h"
@@ -33,16 +34,11 @@
 namespace {
 
 using namespace kinema::model;  // NOLINT: a benchmark main
+using kinema::bench::Median;
 using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 double ProcStatusGiB(const std::string& field) {

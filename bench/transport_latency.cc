@@ -36,6 +36,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench/median.h"
 #include "bench/sample_messages.h"
 #include "msgs/clock.h"
 #include "msgs/decode_error.h"
@@ -117,12 +118,6 @@ double Percentile(const std::vector<int64_t>& sorted, double p) {
   if (sorted.empty()) return std::nan("");
   const size_t rank = static_cast<size_t>(std::ceil(p * static_cast<double>(sorted.size())));
   return static_cast<double>(sorted[std::clamp<size_t>(rank, 1, sorted.size()) - 1]);
-}
-
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 // One latency run: `batch` frames (one per stream, round robin) every batch/(streams*rate) s.
@@ -237,7 +232,7 @@ json Summarize(const json& runs, const std::vector<std::string>& keys) {
   for (const std::string& key : keys) {
     std::vector<double> values;
     for (const json& run : runs) values.push_back(run.at(key).get<double>());
-    median[key] = Median(values);
+    median[key] = kinema::bench::Median(values);
   }
   uint64_t lost = 0;
   for (const json& run : runs) lost += run.at("lost").get<uint64_t>();

@@ -84,6 +84,13 @@ bool IsLoopbackHost(std::string_view host) {
   return host == "localhost" || host == "[::1]" || host == "::1";
 }
 
+bool IsRemoteEndpoint(const std::string& endpoint) {
+  if (!StartsWith(endpoint, "tcp://")) return false;
+  const std::string address = endpoint.substr(6);
+  const size_t colon = address.rfind(':');
+  return !IsLoopbackHost(colon == std::string::npos ? address : address.substr(0, colon));
+}
+
 void CheckEndpoint(const std::string& endpoint, bool allow_remote) {
   if (StartsWith(endpoint, "ipc://") || StartsWith(endpoint, "inproc://")) return;
   if (!StartsWith(endpoint, "tcp://")) {
@@ -95,8 +102,7 @@ void CheckEndpoint(const std::string& endpoint, bool allow_remote) {
   if (colon == std::string::npos || colon + 1 == address.size()) {
     throw std::invalid_argument("endpoint \"" + endpoint + "\": expected tcp://HOST:PORT");
   }
-  const std::string host = address.substr(0, colon);
-  if (!IsLoopbackHost(host) && !allow_remote) {
+  if (IsRemoteEndpoint(endpoint) && !allow_remote) {
     throw std::invalid_argument(
         "endpoint \"" + endpoint +
         "\" would expose this node beyond this machine; use tcp://127.0.0.1:PORT or ipc://, or "

@@ -43,6 +43,9 @@ namespace kinema::msgs {
 // 127.x.x.x (digits and dots only: "127.0.0.1.example.org" is a name anyone can own).
 bool IsLoopbackHost(std::string_view host);
 
+// Whether `endpoint` is tcp:// on an address other than this machine's loopback.
+bool IsRemoteEndpoint(const std::string& endpoint);
+
 // Throws std::invalid_argument unless `endpoint` is ipc://, inproc:// or tcp:// on a loopback
 // address (127.x.x.x, localhost, [::1]) -- or `allow_remote` is true. Exposing a node on a
 // network is an explicit choice.

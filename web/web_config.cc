@@ -10,12 +10,6 @@ namespace {
 
 constexpr size_t kMinTokenBytes = 16;
 
-// A path read from the config file, relative to that file's folder.
-std::string Beside(const std::string& config_path, const std::string& path) {
-  if (path.empty() || config_path.empty() || std::filesystem::path(path).is_absolute()) return path;
-  return (std::filesystem::path(config_path).parent_path() / path).lexically_normal().string();
-}
-
 void CheckToken(const std::string& token, const std::string& where) {
   if (token.size() < kMinTokenBytes) {
     throw msgs::ConfigError(where + ": the access token must have at least " +
@@ -57,7 +51,7 @@ std::string RobotMjcf(const std::string& robot) {
     throw msgs::ConfigError("--robot: the robot folder \"" + robot + "\" has no retarget.yaml");
   }
   const msgs::Config config = msgs::Config::Load(config_path, {});
-  const std::string mjcf = Beside(config_path, config.GetString("robot.mjcf"));
+  const std::string mjcf = msgs::PathBesideConfig(config_path, config.GetString("robot.mjcf"));
   if (!fs::is_regular_file(mjcf)) {
     throw msgs::ConfigError(config_path + ": robot.mjcf: no such file \"" + mjcf + "\"");
   }
@@ -75,15 +69,17 @@ WebConfig ParseWebConfig(const msgs::Config& config, const std::string& config_p
       "network", {"generation_endpoint", "retarget_endpoint", "sim_endpoint", "command_endpoint",
                   "pub_endpoint", "command_timeout_s", "node_timeout_s", "heartbeat_period_s"});
   WebConfig c;
-  c.robot_mjcf = Beside(config_path, config.GetString("robot.mjcf", ""));
+  c.robot_mjcf = msgs::PathBesideConfig(config_path, config.GetString("robot.mjcf", ""));
   c.bind = config.GetString("web.bind", c.bind);
   c.port = static_cast<int>(config.GetInt("web.port", c.port));
   c.allow_remote = config.GetBool("web.allow_remote", c.allow_remote);
   c.token = config.GetString("web.token", "");
-  const std::string token_file = Beside(config_path, config.GetString("web.token_file", ""));
+  const std::string token_file =
+      msgs::PathBesideConfig(config_path, config.GetString("web.token_file", ""));
   c.read_only = config.GetBool("web.read_only", c.read_only);
-  c.root =
-      config.Has("web.root") ? Beside(config_path, config.GetString("web.root")) : default_root;
+  c.root = config.Has("web.root")
+               ? msgs::PathBesideConfig(config_path, config.GetString("web.root"))
+               : default_root;
   c.max_clients = static_cast<int>(config.GetInt("web.max_clients", c.max_clients));
   const int64_t queue =
       config.GetInt("web.client_queue_bytes", static_cast<int64_t>(c.client_queue_bytes));

@@ -153,10 +153,8 @@ std::shared_ptr<const SentenceT5Encoder> SentenceT5Encoder::Load(const std::stri
       std::vector<ExpectedTensor> expected = {{"linear.weight", {out, width}}};
       if (bias) expected.push_back({"linear.bias", {out}});
       CheckTensorShapes(weights.shapes(), expected, weights.path() + " (Dense)");
-      const TensorData weight = weights.Take("linear.weight");
       Dense dense;
-      dense.linear = kernels::PackedLinear(weight.ToFloats().data(), out, width,
-                                           StoredPrecision(weight.dtype()));
+      dense.linear = PackStoredWeight(weights.Take("linear.weight"));
       if (bias) dense.bias = weights.Take("linear.bias").ToFloats();
       dense.tanh = activation == kTanh;
       result->dense_.push_back(std::move(dense));

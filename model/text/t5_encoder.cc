@@ -66,40 +66,27 @@ TensorData TakeFloating(TensorReader& weights, const std::string& name) {
   return tensor;
 }
 
-// One packed linear from the row-major [out, in] weights of `names`, stacked in order, at the
-// precision they are stored in (16-bit weights are copied, not converted).
+// One packed linear from the row-major [out, in] weights of `names`, stacked in order.
 PackedLinear PackStacked(TensorReader& weights, const std::vector<std::string>& names,
                          WeightPrecision* precision) {
   std::vector<TensorData> parts;
   for (const std::string& name : names) parts.push_back(TakeFloating(weights, name));
   const DType dtype = parts.front().dtype();
-  int out = 0;
-  const int in = static_cast<int>(parts.front().shape()[1]);
-  for (const TensorData& part : parts) {
-    if (part.dtype() != dtype) {
-      throw WeightsError(weights.path() + ": " + names.front() +
-                         " and the tensors stacked with it " + "differ in dtype");
-    }
-    out += static_cast<int>(part.shape()[0]);
-  }
   *precision = StoredPrecision(dtype);
-  if (dtype == DType::kFloat64) {
-    std::vector<float> values;
-    for (const TensorData& part : parts) {
-      const std::vector<float> v = part.ToFloats();
-      values.insert(values.end(), v.begin(), v.end());
-    }
-    return PackedLinear(values.data(), out, in, *precision);
-  }
-  if (parts.size() == 1) {
-    return PackedLinear(kernels::WeightView{parts.front().data(), *precision}, out, in, *precision);
-  }
+  if (parts.size() == 1) return PackStoredWeight(parts.front());
+  const int64_t in = parts.front().shape()[1];
+  int64_t out = 0;
   std::vector<uint8_t> stacked;
   for (TensorData& part : parts) {
+    if (part.dtype() != dtype) {
+      throw WeightsError(weights.path() + ": " + names.front() +
+                         " and the tensors stacked with it differ in dtype");
+    }
+    out += part.shape()[0];
     stacked.insert(stacked.end(), part.data(), part.data() + part.nbytes());
     part = TensorData();  // released as soon as copied
   }
-  return PackedLinear(kernels::WeightView{stacked.data(), *precision}, out, in, *precision);
+  return PackStoredWeight(TensorData(dtype, {out, in}, std::move(stacked)));
 }
 
 // rms(x) * weight for each of `rows` rows of `width` values.
@@ -207,6 +194,20 @@ WeightPrecision StoredPrecision(DType dtype) {
     default:
       return WeightPrecision::kFloat32;
   }
+}
+
+kernels::PackedLinear PackStoredWeight(const TensorData& weight) {
+  if (weight.shape().size() != 2 || !IsFloating(weight.dtype())) {
+    throw WeightsError("a linear weight must be [out, in] floating point, got " +
+                       std::string(DTypeName(weight.dtype())) + " " + ShapeString(weight.shape()));
+  }
+  const int out = static_cast<int>(weight.shape()[0]);
+  const int in = static_cast<int>(weight.shape()[1]);
+  const WeightPrecision precision = StoredPrecision(weight.dtype());
+  if (weight.dtype() == DType::kFloat64) {
+    return PackedLinear(weight.ToFloats().data(), out, in, precision);
+  }
+  return PackedLinear(kernels::WeightView{weight.data(), precision}, out, in, precision);
 }
 
 int RelativePositionBucket(int relative_position, int num_buckets, int max_distance) {

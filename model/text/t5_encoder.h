@@ -54,6 +54,10 @@ struct T5Config {
 // bits; float64 becomes float32).
 kernels::WeightPrecision StoredPrecision(DType dtype);
 
+// A row-major [out, in] linear weight packed at StoredPrecision of its dtype (a 16-bit weight is
+// copied bit for bit). Throws WeightsError unless it is 2-d and floating point.
+kernels::PackedLinear PackStoredWeight(const TensorData& weight);
+
 // T5's bidirectional relative position bucket of `relative_position` = key - query, evaluated in
 // float32 as Hugging Face does (so that boundary cases land in the same bucket).
 int RelativePositionBucket(int relative_position, int num_buckets, int max_distance);

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <sstream>
 
 namespace kinema::msgs {
@@ -319,6 +320,11 @@ std::string Config::Dump() const {
   YAML::Emitter out;
   out << *root_;
   return out.c_str();
+}
+
+std::string PathBesideConfig(const std::string& config_path, const std::string& path) {
+  if (path.empty() || config_path.empty() || std::filesystem::path(path).is_absolute()) return path;
+  return (std::filesystem::path(config_path).parent_path() / path).lexically_normal().string();
 }
 
 }  // namespace kinema::msgs

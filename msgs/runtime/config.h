@@ -85,4 +85,8 @@ class Config {
   std::string source_;
 };
 
+// A file named in the config file at `config_path`, taken relative to that file's folder: `path`
+// itself when it is absolute or empty, or when there is no config file ("").
+std::string PathBesideConfig(const std::string& config_path, const std::string& path);
+
 }  // namespace kinema::msgs

@@ -1,21 +1,12 @@
 #include "msgs/runtime/node_security.h"
 
-#include <filesystem>
-
 namespace kinema::msgs {
 namespace {
-
-// A file named in the config, resolved against the config file's folder.
-std::string Beside(const Config& config, const std::string& file) {
-  const std::filesystem::path path(file);
-  if (path.is_absolute() || config.source().empty()) return file;
-  return (std::filesystem::path(config.source()).parent_path() / path).lexically_normal().string();
-}
 
 // A public key given as Z85 text or a file: the text as is, a file beside the config.
 std::string PublicKey(const Config& config, const std::string& key, const std::string& where) {
   try {
-    return ReadCurvePublicKey(IsCurveKey(key) ? key : Beside(config, key));
+    return ReadCurvePublicKey(IsCurveKey(key) ? key : PathBesideConfig(config.source(), key));
   } catch (const std::exception& e) {
     throw ConfigError(config.source() + ": " + where + ": " + e.what());
   }
@@ -31,7 +22,7 @@ NodeSecurity ReadNodeSecurity(const Config& config) {
   const std::string key = config.GetString("security.key", "");
   if (!key.empty()) {
     try {
-      s.keys = ReadCurveSecretKeyFile(Beside(config, key));
+      s.keys = ReadCurveSecretKeyFile(PathBesideConfig(config.source(), key));
     } catch (const std::exception& e) {
       throw ConfigError(config.source() + ": security.key: " + e.what());
     }
@@ -48,13 +39,6 @@ NodeSecurity ReadNodeSecurity(const Config& config) {
                       "kinema_keys generate NAME writes one)");
   }
   return s;
-}
-
-bool IsRemoteEndpoint(const std::string& endpoint) {
-  if (endpoint.rfind("tcp://", 0) != 0) return false;
-  const std::string address = endpoint.substr(6);
-  const size_t colon = address.rfind(':');
-  return !IsLoopbackHost(colon == std::string::npos ? address : address.substr(0, colon));
 }
 
 SecureSockets::SecureSockets(zmq::context_t& context, NodeSecurity security)

@@ -37,9 +37,6 @@ struct NodeSecurity {
 // key readable by others, clients or servers without a key of its own).
 NodeSecurity ReadNodeSecurity(const Config& config);
 
-// Whether `endpoint` is tcp:// on an address other than this machine's loopback.
-bool IsRemoteEndpoint(const std::string& endpoint);
-
 // What the node's sockets need: the context's ZAP handler (made when the node has a key; it
 // counts refusals) and the CURVE of each socket.
 class SecureSockets {
